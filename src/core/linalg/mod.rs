@@ -1,0 +1,1 @@
+//! The only module that touches faer (its API changes between minor versions).

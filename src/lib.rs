@@ -1,0 +1,4 @@
+//! touchdown: flexible-rigid coupled landing dynamics of a four-legged reusable rocket.
+pub mod core;
+pub mod model;
+pub mod sim;

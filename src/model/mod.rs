@@ -1,0 +1,3 @@
+//! The lander model built from a vehicle description.
+pub mod config;
+pub mod vehicle;
