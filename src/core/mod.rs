@@ -1,3 +1,4 @@
 //! Numerical core: bodies, joints, force laws, integrator, linear algebra, FE reduction, splines,
 //! fitting. No I/O, nothing of FMI.
+pub mod forces;
 pub mod linalg;
