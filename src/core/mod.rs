@@ -1,4 +1,6 @@
 //! Numerical core: bodies, joints, force laws, integrator, linear algebra, FE reduction, splines,
 //! fitting. No I/O, nothing of FMI.
+pub mod body;
 pub mod forces;
 pub mod linalg;
+pub mod math;
