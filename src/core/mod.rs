@@ -2,5 +2,7 @@
 //! fitting. No I/O, nothing of FMI.
 pub mod body;
 pub mod forces;
+pub mod integrator;
+pub mod joint;
 pub mod linalg;
 pub mod math;
