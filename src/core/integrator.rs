@@ -140,6 +140,57 @@ pub struct GaState {
     lin: LinPoint,
 }
 
+impl GaState {
+    /// Append a pointer-free image (see [`crate::core::bytes`]).
+    pub fn write(&self, w: &mut crate::core::bytes::ByteWriter<'_>) {
+        let c = &self.cur;
+        w.f64(c.t);
+        for v in [&c.q, &c.v, &c.a, &c.qdd, &c.lam] {
+            w.f64s(v);
+        }
+        w.f64(self.h_next);
+        let s = &self.stats;
+        for x in [s.steps, s.rejected, s.newton_iterations, s.factorizations, s.events] {
+            w.u64(x);
+        }
+        let l = &self.lin;
+        w.bool(l.valid);
+        w.f64(l.t);
+        for v in [&l.q, &l.v, &l.qdd, &l.lam] {
+            w.f64s(v);
+        }
+        w.f64(l.cv);
+        w.f64(l.ck);
+        w.f64(l.h);
+    }
+    /// Read an image written by [`write`](Self::write) into a state of the same dimensions.
+    pub fn read(&mut self, r: &mut crate::core::bytes::ByteReader<'_>) -> Result<(), String> {
+        let c = &mut self.cur;
+        c.t = r.finite()?;
+        for v in [&mut c.q, &mut c.v, &mut c.a, &mut c.qdd, &mut c.lam] {
+            r.f64s_into(v)?;
+        }
+        self.h_next = r.finite()?;
+        if self.h_next <= 0.0 {
+            return Err("non-positive step size".into());
+        }
+        let s = &mut self.stats;
+        for x in [&mut s.steps, &mut s.rejected, &mut s.newton_iterations, &mut s.factorizations, &mut s.events] {
+            *x = r.u64()?;
+        }
+        let l = &mut self.lin;
+        l.valid = r.bool()?;
+        l.t = r.finite()?;
+        for v in [&mut l.q, &mut l.v, &mut l.qdd, &mut l.lam] {
+            r.f64s_into(v)?;
+        }
+        l.cv = r.finite()?;
+        l.ck = r.finite()?;
+        l.h = r.finite()?;
+        Ok(())
+    }
+}
+
 /// Integration failure.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum IntegrationError {

@@ -1,8 +1,10 @@
 //! Numerical core: bodies, joints, force laws, integrator, linear algebra, FE reduction, splines,
 //! fitting. No I/O, nothing of FMI.
 pub mod body;
+pub mod bytes;
 pub mod forces;
 pub mod integrator;
 pub mod joint;
 pub mod linalg;
 pub mod math;
+pub mod spline;

@@ -1,3 +1,4 @@
 //! The lander model built from a vehicle description.
 pub mod config;
+pub mod lander;
 pub mod vehicle;

@@ -1,14 +1,22 @@
 //! The `Simulation` API: build a lander from a vehicle and run parameters, advance it, read its
 //! outputs, save and restore its complete state. No I/O, no FMI.
 //!
-//! PLACEHOLDER BODY (session 1 scaffolding): the physics behind this API is being written in
-//! `core`/`model::lander`; until it lands, `advance_to` integrates a point mass in free flight so
-//! the FMI and CLI layers can be developed against the final signatures.
+//! Invariants:
+//! - `advance_to` either reaches the target time or leaves the simulation exactly at its last
+//!   good state (integrator, ledger and environment restored from a preallocated backup);
+//! - `set_inputs` validates every field first and changes nothing on error;
+//! - the complete state is `SimState`; serialization is versioned and pointer-free, and a state
+//!   restored in another process continues bit-identically (the integrator's cached Newton
+//!   matrix is rebuilt at the saved linearization point).
 pub mod io;
 
 pub use io::{Energy, Inputs, LegOutputs, Outputs, RunParams};
 
+use crate::core::bytes::{ByteReader, ByteWriter};
+use crate::core::integrator::{GaSettings, GaState, GenAlpha};
+use crate::core::math::{cardan_a, rot_x, rot_y, rot_z, V3};
 use crate::model::config::Setup;
+use crate::model::lander::{Deck, Lander, Ledger, ThrustState, Topology, LEGS};
 
 /// Errors of the simulation API. Every message names the offending item.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -34,105 +42,436 @@ pub enum SimError {
 /// [`Simulation::save_state_into`] to avoid allocation.
 #[derive(Clone, Debug)]
 pub struct SimState {
-    t: f64,
-    x: [f64; 6],
-    outputs: Outputs,
+    ga: GaState,
+    ledger: Ledger,
+    deck: Deck,
+    thrust: ThrustState,
+    wind_force: [f64; 3],
     inputs: Inputs,
+    outputs: Outputs,
+    peak_deflection: [f64; LEGS],
 }
 
 /// A running lander simulation.
 #[derive(Clone, Debug)]
 pub struct Simulation {
     setup: Setup,
-    st: SimState,
+    lander: Lander,
+    ga: GenAlpha,
+    inputs: Inputs,
+    outputs: Outputs,
+    backup: SimState,
+    peak_deflection: [f64; LEGS],
+}
+
+const STATE_MAGIC: u64 = 0x5344_4e57_4f44_4854; // "THDOWNDS" little-endian-ish tag
+const STATE_VERSION: u64 = 1;
+
+fn check_finite(name: &str, v: f64) -> Result<(), SimError> {
+    if v.is_finite() {
+        Ok(())
+    } else {
+        Err(SimError::InvalidValue { name: name.into(), reason: format!("{v} is not a finite number") })
+    }
 }
 
 impl Simulation {
-    /// Build the model and its consistent initial state at t = 0.
+    /// Build the model and its consistent initial state at t = 0 on a fixed ground.
     pub fn new(setup: &Setup) -> Result<Simulation, SimError> {
+        Self::with_inputs(setup, Inputs::default())
+    }
+
+    /// Build with the given inputs in force at t = 0 (e.g. a deck pose: the vehicle starts
+    /// `init.clearance` above the deck).
+    pub fn with_inputs(setup: &Setup, inputs: Inputs) -> Result<Simulation, SimError> {
+        Self::build(setup, inputs, Topology::Redundant, None)
+    }
+
+    /// Build with a chosen leg topology and optionally a fixed step (`Some(h)`: no error control,
+    /// for the redundant-vs-reduced equivalence and convergence studies).
+    pub fn build(setup: &Setup, inputs: Inputs, topology: Topology, fixed_step: Option<f64>) -> Result<Simulation, SimError> {
+        validate_inputs(&inputs)?;
         let r = &setup.run;
-        let st = SimState {
-            t: 0.0,
-            x: [0.0, 0.0, 5.64 + 1.2, r.init_v[0], r.init_v[1], r.init_v[2]],
+        if r.modes != 0 {
+            return Err(SimError::Build(format!(
+                "modes = {}: flexible struts are not available in this build yet; set modes = 0 for the rigid model",
+                r.modes
+            )));
+        }
+        for (name, v) in [("solver.tolerance", r.solver_tolerance), ("solver.maxStep", r.solver_max_step)] {
+            check_finite(name, v)?;
+            if v <= 0.0 {
+                return Err(SimError::InvalidValue { name: name.into(), reason: format!("{v} must be positive") });
+            }
+        }
+        let (mut lander, q_ref) = Lander::new(&setup.vehicle, topology).map_err(SimError::Build)?;
+        lander.thrust = ThrustState { mode: r.thrust_mode, t0: r.thrust_t0, command: inputs.thrust_command, cutoff: None };
+        lander.wind_enable = r.wind_enable;
+        apply_environment(&mut lander, &inputs, 0.0);
+        let r_gb = rot_x(r.init_roll_deg.to_radians()) * rot_y(r.init_pitch_deg.to_radians()) * rot_z(r.init_yaw_deg.to_radians());
+        let w = V3::from(r.init_w_deg).map(f64::to_radians);
+        let (q0, v0) = lander
+            .initial_state(&q_ref, &r_gb, r.init_clearance, V3::from(r.init_v), w, 0.0)
+            .map_err(SimError::Build)?;
+        let mut settings = GaSettings { tol: r.solver_tolerance, h_max: r.solver_max_step, ..GaSettings::default() };
+        if let Some(h) = fixed_step {
+            settings.adaptive = false;
+            settings.h_max = h;
+        }
+        let ga = GenAlpha::new(&mut lander, settings, 0.0, &q0, &v0).map_err(|e| SimError::Build(e.to_string()))?;
+        lander.set_state(&q0, &v0);
+        let (ke, pe, se) = lander.energies(0.0);
+        lander.ledger.initial_total = ke + pe + se;
+        let backup = SimState {
+            ga: ga.st.clone(),
+            ledger: lander.ledger,
+            deck: lander.deck,
+            thrust: lander.thrust,
+            wind_force: lander.wind_force.into(),
+            inputs,
             outputs: Outputs::default(),
-            inputs: Inputs::default(),
+            peak_deflection: [0.0; LEGS],
         };
-        let mut s = Simulation { setup: setup.clone(), st };
+        let mut s = Simulation { setup: setup.clone(), lander, ga, inputs, outputs: Outputs::default(), backup, peak_deflection: [0.0; LEGS] };
         s.update_outputs();
         Ok(s)
     }
+
     pub fn setup(&self) -> &Setup {
         &self.setup
     }
     /// Current simulated time, s.
     pub fn time(&self) -> f64 {
-        self.st.t
+        self.ga.time()
     }
     pub fn inputs(&self) -> &Inputs {
-        &self.st.inputs
+        &self.inputs
     }
+    /// The lander model (read-only: bodies, joints, the redundancy found).
+    pub fn lander(&self) -> &Lander {
+        &self.lander
+    }
+    /// Integrator statistics.
+    pub fn stats(&self) -> crate::core::integrator::GaStats {
+        self.ga.st.stats
+    }
+
     /// Replace the inputs. Validates every field (finite, in range); on error nothing changes.
+    /// The deck moves on from the given pose with the given twist until the next call; a rising
+    /// `thrust_cutoff` in thrust mode 2 starts the aftereffect from the commanded thrust.
     pub fn set_inputs(&mut self, inputs: Inputs) -> Result<(), SimError> {
-        self.st.inputs = inputs;
+        validate_inputs(&inputs)?;
+        let t = self.time();
+        let lt = &mut self.lander.thrust;
+        if lt.mode == 2 && inputs.thrust_cutoff && !self.inputs.thrust_cutoff && lt.cutoff.is_none() {
+            lt.cutoff = Some((t, inputs.thrust_command));
+        }
+        lt.command = inputs.thrust_command;
+        apply_environment(&mut self.lander, &inputs, t);
+        self.inputs = inputs;
+        self.update_outputs();
         Ok(())
     }
+
     /// Advance to time `t` (> current time), landing exactly on it. On error the simulation stays
     /// at its last good state.
     pub fn advance_to(&mut self, t: f64) -> Result<(), SimError> {
-        let h = t - self.st.t;
-        let x = &mut self.st.x;
-        x[2] += x[5] * h - 0.5 * 9.81 * h * h;
-        x[5] -= 9.81 * h;
-        x[0] += x[3] * h;
-        x[1] += x[4] * h;
-        self.st.t = t;
-        self.update_outputs();
-        Ok(())
+        let now = self.time();
+        if !t.is_finite() {
+            return Err(SimError::BadTime { t, reason: "not finite".into() });
+        }
+        if t < now {
+            return Err(SimError::BadTime { t, reason: format!("before the current time {now}") });
+        }
+        if t == now {
+            return Ok(());
+        }
+        self.save_into_backup();
+        match self.ga.advance_to(&mut self.lander, t) {
+            Ok(()) => {
+                self.update_outputs();
+                Ok(())
+            }
+            Err(e) => {
+                let t_fail = self.time();
+                let b = std::mem::replace(&mut self.backup, placeholder_state(&self.ga));
+                self.restore_from(&b);
+                self.backup = b;
+                Err(SimError::StepFailed { t_good: self.time(), t_fail, reason: e.to_string() })
+            }
+        }
     }
+
+    fn save_into_backup(&mut self) {
+        let mut b = std::mem::replace(&mut self.backup, placeholder_state(&self.ga));
+        self.save_state_into(&mut b);
+        self.backup = b;
+    }
+
     pub fn outputs(&self) -> &Outputs {
-        &self.st.outputs
+        &self.outputs
     }
+
     pub fn save_state(&self) -> SimState {
-        self.st.clone()
+        let mut s = self.backup.clone();
+        self.save_state_into(&mut s);
+        s
     }
     /// Copy the state into `dst` (no allocation once `dst` has been sized by a previous save).
     pub fn save_state_into(&self, dst: &mut SimState) {
-        dst.clone_from(&self.st);
+        dst.ga.clone_from(&self.ga.st);
+        dst.ledger = self.lander.ledger;
+        dst.deck = self.lander.deck;
+        dst.thrust = self.lander.thrust;
+        dst.wind_force = self.lander.wind_force.into();
+        dst.inputs = self.inputs;
+        dst.outputs = self.outputs;
+        dst.peak_deflection = self.peak_deflection;
     }
+    fn restore_from(&mut self, s: &SimState) {
+        self.ga.restore(&s.ga);
+        self.lander.ledger = s.ledger;
+        self.lander.deck = s.deck;
+        self.lander.thrust = s.thrust;
+        self.lander.wind_force = V3::from(s.wind_force);
+        self.inputs = s.inputs;
+        self.outputs = s.outputs;
+        self.peak_deflection = s.peak_deflection;
+    }
+    /// Restore a state saved from a simulation with the same setup.
     pub fn restore_state(&mut self, s: &SimState) -> Result<(), SimError> {
-        self.st = s.clone();
+        if s.ga.cur.q.len() != self.ga.st.cur.q.len() || s.ga.cur.lam.len() != self.ga.st.cur.lam.len() {
+            return Err(SimError::BadState("the state belongs to a model of another size".into()));
+        }
+        self.restore_from(s);
         Ok(())
     }
+
     /// Number of bytes `serialize_state` writes.
     pub fn serialized_size(&self) -> usize {
-        8 * 7
+        let mut v = Vec::new();
+        self.serialize_state(&mut v);
+        v.len()
     }
+
     /// Append a versioned, pointer-free image of the complete state to `out`.
     pub fn serialize_state(&self, out: &mut Vec<u8>) {
-        out.extend_from_slice(&self.st.t.to_le_bytes());
-        for v in self.st.x {
-            out.extend_from_slice(&v.to_le_bytes());
+        let mut w = ByteWriter(out);
+        w.u64(STATE_MAGIC);
+        w.u64(STATE_VERSION);
+        w.u64(self.ga.st.cur.q.len() as u64);
+        w.u64(self.ga.st.cur.lam.len() as u64);
+        self.ga.st.write(&mut w);
+        let l = &self.lander.ledger;
+        for k in 0..LEGS {
+            w.f64(l.impulse[k]);
+            w.bool(l.bottomed[k]);
+            w.f64(self.peak_deflection[k]);
         }
+        w.f64(l.dissipated);
+        w.f64(l.work);
+        w.bool(l.tipped);
+        w.f64(l.initial_total);
+        let d = &self.lander.deck;
+        w.f64(d.t_ref);
+        for x in d.pos.iter().chain(d.rot.iter()).chain(d.vel.iter()).chain(d.omega.iter()) {
+            w.f64(*x);
+        }
+        let th = &self.lander.thrust;
+        w.u64(th.mode as u64);
+        w.f64(th.t0);
+        w.f64(th.command);
+        w.bool(th.cutoff.is_some());
+        let (tc, tv) = th.cutoff.unwrap_or((0.0, 0.0));
+        w.f64(tc);
+        w.f64(tv);
+        for x in self.lander.wind_force.iter() {
+            w.f64(*x);
+        }
+        let i = &self.inputs;
+        w.f64(i.thrust_command);
+        w.bool(i.thrust_cutoff);
+        for x in i.deck_pos.iter().chain(&i.deck_rpy).chain(&i.deck_vel).chain(&i.deck_omega) {
+            w.f64(*x);
+        }
+        w.f64(i.wind_speed);
+        w.f64(i.wind_direction_deg);
     }
+
     /// Restore from bytes written by `serialize_state` of a simulation with the same setup.
+    /// On error nothing changes.
     pub fn deserialize_state(&mut self, bytes: &[u8]) -> Result<(), SimError> {
-        if bytes.len() != self.serialized_size() {
-            return Err(SimError::BadState("wrong size".into()));
+        let mut st = self.save_state();
+        let mut peak = self.peak_deflection;
+        let bad = SimError::BadState;
+        let mut r = ByteReader::new(bytes);
+        let magic = r.u64().map_err(bad)?;
+        if magic != STATE_MAGIC {
+            return Err(SimError::BadState("not a touchdown simulation state (bad magic)".into()));
         }
-        let f = |i: usize| f64::from_le_bytes(bytes[8 * i..8 * i + 8].try_into().unwrap());
-        self.st.t = f(0);
-        for i in 0..6 {
-            self.st.x[i] = f(i + 1);
+        let ver = r.u64().map_err(bad)?;
+        if ver != STATE_VERSION {
+            return Err(SimError::BadState(format!("state format version {ver}, this build reads {STATE_VERSION}")));
         }
+        let (n, m) = (r.u64().map_err(bad)?, r.u64().map_err(bad)?);
+        if n != st.ga.cur.q.len() as u64 || m != st.ga.cur.lam.len() as u64 {
+            return Err(SimError::BadState(format!("state of a model with {n} coordinates and {m} constraints, this one has {} and {}", st.ga.cur.q.len(), st.ga.cur.lam.len())));
+        }
+        let res: Result<(), String> = (|| {
+            st.ga.read(&mut r)?;
+            let l = &mut st.ledger;
+            for k in 0..LEGS {
+                l.impulse[k] = r.finite()?;
+                l.bottomed[k] = r.bool()?;
+                peak[k] = r.finite()?;
+            }
+            l.dissipated = r.finite()?;
+            l.work = r.finite()?;
+            l.tipped = r.bool()?;
+            l.initial_total = r.finite()?;
+            let d = &mut st.deck;
+            d.t_ref = r.finite()?;
+            for x in d.pos.iter_mut().chain(d.rot.iter_mut()).chain(d.vel.iter_mut()).chain(d.omega.iter_mut()) {
+                *x = r.finite()?;
+            }
+            let th = &mut st.thrust;
+            let mode = r.u64()?;
+            if mode > 2 {
+                return Err(format!("bad thrust mode {mode}"));
+            }
+            th.mode = mode as i32;
+            th.t0 = r.finite()?;
+            th.command = r.finite()?;
+            let has = r.bool()?;
+            let (tc, tv) = (r.finite()?, r.finite()?);
+            th.cutoff = if has { Some((tc, tv)) } else { None };
+            for x in st.wind_force.iter_mut() {
+                *x = r.finite()?;
+            }
+            let i = &mut st.inputs;
+            i.thrust_command = r.finite()?;
+            i.thrust_cutoff = r.bool()?;
+            for x in i.deck_pos.iter_mut().chain(i.deck_rpy.iter_mut()).chain(i.deck_vel.iter_mut()).chain(i.deck_omega.iter_mut()) {
+                *x = r.finite()?;
+            }
+            i.wind_speed = r.finite()?;
+            i.wind_direction_deg = r.finite()?;
+            if r.remaining() != 0 {
+                return Err(format!("{} trailing bytes", r.remaining()));
+            }
+            Ok(())
+        })();
+        res.map_err(SimError::BadState)?;
+        st.peak_deflection = peak;
+        self.restore_from(&st);
         self.update_outputs();
         Ok(())
     }
+
     fn update_outputs(&mut self) {
-        let x = self.st.x;
-        let o = &mut self.st.outputs;
-        o.time = self.st.t;
-        o.body_pos = [x[0], x[1], x[2]];
-        o.body_vel = [x[3], x[4], x[5]];
-        o.body_acc = [0.0, 0.0, -9.81];
+        let st = &self.ga.st.cur;
+        let t = st.t;
+        let lander = &mut self.lander;
+        lander.set_state(&st.q, &st.v);
+        let o = &mut self.outputs;
+        o.time = t;
+        let kc = *lander.kin(0);
+        o.body_pos = kc.r.into();
+        o.body_vel = kc.rd.into();
+        o.body_acc = [st.qdd[0], st.qdd[1], st.qdd[2]];
+        o.body_theta = kc.th.into();
+        let zb = kc.a * V3::z();
+        o.body_tilt_deg = zb.z.clamp(-1.0, 1.0).acos().to_degrees();
+        o.body_omega = kc.omega().into();
+        let mut fn_total = 0.0;
+        for k in 0..LEGS {
+            let sp = lander.spring_eval(k);
+            let ce = lander.contact_eval(k, t);
+            let (fb, fa, fc) = lander.joint_forces(k, &st.lam);
+            let lo = &mut o.legs[k];
+            lo.fn_ = ce.fn_;
+            lo.ft = ce.ft.norm();
+            lo.penetration = ce.delta.max(0.0);
+            lo.in_contact = ce.delta > 0.0;
+            lo.foot = ce.centre.into();
+            lo.stroke = sp.s;
+            lo.stroke_rate = sp.sdot;
+            lo.spring_force = sp.force;
+            lo.impulse = lander.ledger.impulse[k];
+            lo.main_joint_force = fb.norm();
+            lo.aux_joint_force = fa.norm();
+            lo.foot_joint_force = fc.norm();
+            lo.bottomed = lander.ledger.bottomed[k];
+            lo.peak_deflection = self.peak_deflection[k];
+            fn_total += ce.fn_;
+        }
+        o.fn_total = fn_total;
+        o.thrust = lander.thrust.thrust(&lander.profile, t);
+        o.stability_margin = lander.stability_margin(t);
+        o.tipped_over = lander.ledger.tipped || o.stability_margin < 0.0;
+        let (ke, pe, se) = lander.energies(t);
+        let l = &lander.ledger;
+        o.energy = Energy {
+            kinetic: ke,
+            potential: pe,
+            strain: se,
+            dissipated: l.dissipated,
+            work: l.work,
+            residual: l.initial_total + l.work - (ke + pe + se + l.dissipated),
+        };
+        o.solver_steps = self.ga.st.stats.steps;
     }
+}
+
+/// A cheap stand-in used only while a backup is swapped out.
+fn placeholder_state(ga: &GenAlpha) -> SimState {
+    let _ = ga;
+    SimState {
+        ga: GaState_placeholder(),
+        ledger: Ledger::default(),
+        deck: Deck::default(),
+        thrust: ThrustState { mode: 0, t0: 0.0, command: 0.0, cutoff: None },
+        wind_force: [0.0; 3],
+        inputs: Inputs::default(),
+        outputs: Outputs::default(),
+        peak_deflection: [0.0; LEGS],
+    }
+}
+
+#[allow(non_snake_case)]
+fn GaState_placeholder() -> GaState {
+    GaState::empty()
+}
+
+fn validate_inputs(i: &Inputs) -> Result<(), SimError> {
+    check_finite("thrust.command", i.thrust_command)?;
+    if i.thrust_command < 0.0 {
+        return Err(SimError::InvalidValue { name: "thrust.command".into(), reason: format!("{} N: thrust cannot be negative", i.thrust_command) });
+    }
+    let names = [["deck.x", "deck.y", "deck.z"], ["deck.roll", "deck.pitch", "deck.yaw"], ["deck.vx", "deck.vy", "deck.vz"], ["deck.wx", "deck.wy", "deck.wz"]];
+    for (vals, nm) in [i.deck_pos, i.deck_rpy, i.deck_vel, i.deck_omega].iter().zip(names) {
+        for (v, n) in vals.iter().zip(nm) {
+            check_finite(n, *v)?;
+        }
+    }
+    for (v, n) in i.deck_rpy[..2].iter().zip(["deck.roll", "deck.pitch"]) {
+        if v.abs() >= 1.0 {
+            return Err(SimError::InvalidValue { name: n.into(), reason: format!("{v} rad: a deck tilted by more than 1 rad (57 deg) is outside the model's range") });
+        }
+    }
+    check_finite("wind.speed", i.wind_speed)?;
+    if i.wind_speed < 0.0 || i.wind_speed > 100.0 {
+        return Err(SimError::InvalidValue { name: "wind.speed".into(), reason: format!("{} m/s is outside 0..100 m/s", i.wind_speed) });
+    }
+    check_finite("wind.direction", i.wind_direction_deg)?;
+    Ok(())
+}
+
+/// Deck pose/twist and wind force from the inputs, in force from time `t`.
+fn apply_environment(lander: &mut Lander, i: &Inputs, t: f64) {
+    lander.deck = Deck::from_inputs(t, i.deck_pos, i.deck_rpy, i.deck_vel, i.deck_omega);
+    let dir = i.wind_direction_deg.to_radians();
+    let f = lander.wind.force(i.wind_speed);
+    lander.wind_force = V3::new(dir.cos(), dir.sin(), 0.0) * f;
+    let _ = cardan_a;
 }

@@ -77,6 +77,11 @@ impl DenseLu {
         self.a[(i, j)] = v;
         self.factored = false;
     }
+    /// Entry (i, j) of the matrix (before factorization).
+    #[inline]
+    pub fn get(&self, i: usize, j: usize) -> f64 {
+        self.a[(i, j)]
+    }
     /// Fill the matrix with zeros.
     pub fn clear(&mut self) {
         self.a.fill(0.0);

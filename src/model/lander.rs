@@ -1,0 +1,1056 @@
+//! The rigid lander (13 bodies, 10 degrees of freedom) assembled from a [`Vehicle`]: bodies in
+//! reference-point coordinates, the leg joints with their redundant constraints, and the force
+//! elements (gravity, hydro-pneumatic spring with end stops, IMPACT contact with regularised
+//! Coulomb friction against a moving deck, thrust aftereffect, wind). It implements
+//! [`DaeModel`] for the generalized-alpha integrator and keeps the energy ledger.
+//!
+//! Invariants:
+//! - body 0 is the cabin; leg `k` owns bodies `1 + 3k` (main strut), `2 + 3k` (spring rod),
+//!   `3 + 3k` (auxiliary struts + footpad); each body's reference point is its centre of mass and
+//!   its frame is parallel to B in the reference configuration (upright, stroke 0);
+//! - the full constraint rows are stored leg by leg; the integrator sees only the independent
+//!   rows (`active`), found once by a rank-revealing QR at the reference configuration; the
+//!   dependent rows are implied (constant rank: all hinge axes of a leg stay parallel);
+//! - the Newton matrix is block-arrow: a leg couples only to itself and to the cabin.
+use crate::core::body::{BodyKin, RigidInertia};
+use crate::core::forces::{friction_force, impact, ContactParams, FrictionParams, ThrustProfile, WindParams};
+use crate::core::integrator::{DaeModel, StepState};
+use crate::core::joint::{Joint, Row, RowEval};
+use crate::core::linalg::{independent_rows, DenseLu, MinNormProjector};
+use crate::core::math::{cardan_a, cardan_from_matrix, rot_x, rot_y, rot_z, M3, V3};
+use crate::core::spline::Akima;
+use crate::model::vehicle::Vehicle;
+use nalgebra::{Matrix3x6, Matrix6, Vector6};
+
+/// Number of legs.
+pub const LEGS: usize = 4;
+/// Bodies: cabin + 3 per leg.
+pub const BODIES: usize = 1 + 3 * LEGS;
+
+/// Which joint set models each leg.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Topology {
+    /// The paper's joints: revolutes at A+, A-, B, C and a cylindrical joint (7 dependent rows per leg).
+    Redundant,
+    /// Hand-reduced: one revolute at A, revolutes at B and C, and the cylindrical joint reduced to its
+    /// two in-plane equations (17 independent rows per leg, no redundancy).
+    Reduced,
+}
+
+/// Thrust mode (interface.md `thrust.mode`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ThrustState {
+    pub mode: i32,
+    /// T0 of mode 1, N.
+    pub t0: f64,
+    /// Commanded thrust (mode 2 before cut-off), N.
+    pub command: f64,
+    /// Cut-off time and the thrust at that instant (mode 2), once the cut-off has risen.
+    pub cutoff: Option<(f64, f64)>,
+}
+
+impl ThrustState {
+    /// Thrust acting at time `t`, N.
+    pub fn thrust(&self, profile: &ThrustProfile, t: f64) -> f64 {
+        match self.mode {
+            1 => self.t0 * profile.f(t),
+            2 => match self.cutoff {
+                Some((tc, tv)) => tv * profile.f(t - tc),
+                None => self.command,
+            },
+            _ => 0.0,
+        }
+    }
+}
+
+/// The deck: pose at `t_ref` and its twist (first-order motion within a communication step).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Deck {
+    pub t_ref: f64,
+    pub pos: V3,
+    pub rot: M3,
+    pub vel: V3,
+    pub omega: V3,
+}
+
+impl Default for Deck {
+    fn default() -> Self {
+        Deck { t_ref: 0.0, pos: V3::zeros(), rot: M3::identity(), vel: V3::zeros(), omega: V3::zeros() }
+    }
+}
+
+impl Deck {
+    /// From interface.md inputs: position, (roll, pitch, yaw), velocity, angular velocity.
+    pub fn from_inputs(t_ref: f64, pos: [f64; 3], rpy: [f64; 3], vel: [f64; 3], omega: [f64; 3]) -> Deck {
+        Deck {
+            t_ref,
+            pos: V3::from(pos),
+            rot: rot_x(rpy[0]) * rot_y(rpy[1]) * rot_z(rpy[2]),
+            vel: V3::from(vel),
+            omega: V3::from(omega),
+        }
+    }
+    /// Origin and unit normal at time `t`.
+    #[inline]
+    pub fn plane(&self, t: f64) -> (V3, V3) {
+        let dt = t - self.t_ref;
+        let o = self.pos + self.vel * dt;
+        let n0 = self.rot * V3::z();
+        let w = self.omega.norm();
+        let n = if w * dt.abs() > 0.0 {
+            // Rodrigues rotation of the normal by angle w dt about omega.
+            let k = self.omega / w;
+            let (s, c) = (w * dt).sin_cos();
+            n0 * c + k.cross(&n0) * s + k * k.dot(&n0) * (1.0 - c)
+        } else {
+            n0
+        };
+        (o, n)
+    }
+    /// Velocity of the deck point at global position `x` at time `t`.
+    #[inline]
+    pub fn point_velocity(&self, t: f64, x: &V3) -> V3 {
+        let (o, _) = self.plane(t);
+        self.vel + self.omega.cross(&(x - o))
+    }
+}
+
+/// Spring of one leg, evaluated.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct SpringEval {
+    pub s: f64,
+    pub sdot: f64,
+    /// Total force pushing B and C apart, N.
+    pub force: f64,
+    pub df_ds: f64,
+    pub df_dsdot: f64,
+    /// Elastic energy (gas spring integral + stops), J.
+    pub stored: f64,
+    /// Gradient of `g = (Q - P) . u` w.r.t. main-strut then spring-rod coordinates.
+    pub grad: [f64; 12],
+}
+
+/// Contact of one footpad, evaluated.
+#[derive(Clone, Copy, Debug)]
+pub struct ContactEval {
+    pub delta: f64,
+    pub delta_dot: f64,
+    pub fn_: f64,
+    pub dfn_dd: f64,
+    pub dfn_ddot: f64,
+    pub ft: V3,
+    pub dft_dvt: M3,
+    pub dft_dfn: V3,
+    pub n: V3,
+    /// Total contact force on the footpad (normal + friction), N.
+    pub force: V3,
+    pub stored: f64,
+    /// Velocity of the footpad's contact point relative to the deck, and of the deck point.
+    pub v_rel: V3,
+    pub v_deck: V3,
+    /// Jacobians of the sphere centre and of the contact material point (3x6, footpad coordinates).
+    pub jc: Matrix3x6<f64>,
+    pub jp: Matrix3x6<f64>,
+    pub centre: V3,
+    /// Contact point (sphere's lowest point w.r.t. the deck).
+    pub point: V3,
+}
+
+/// Per-leg definitions.
+#[derive(Clone, Debug)]
+pub struct LegDef {
+    pub bodies: [usize; 3],
+    /// Spring: P on the main strut, Q on the spring rod, axis u on the main strut (body frames).
+    pub p_main: V3,
+    pub q_rod: V3,
+    pub u_main: V3,
+    pub g_ref: f64,
+    /// Sphere centre in the footpad body's frame.
+    pub c_aux: V3,
+    /// Indices into `Lander::joints`: for reporting [main (B), aux (A+, A- or A), foot (C)].
+    pub joint_b: usize,
+    pub joint_aux: Vec<usize>,
+    pub joint_c: usize,
+    /// Full rows of this leg: `full_rows[row_range]`.
+    pub row_range: std::ops::Range<usize>,
+    pub n_dependent: usize,
+}
+
+/// One scalar row of the full (redundant) constraint set.
+#[derive(Clone, Copy, Debug)]
+pub struct FullRow {
+    pub joint: usize,
+    pub bi: usize,
+    pub bj: usize,
+    pub row: Row,
+    pub leg: usize,
+}
+
+/// Accumulated quantities (part of the state).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Ledger {
+    pub impulse: [f64; LEGS],
+    pub dissipated: f64,
+    pub work: f64,
+    pub bottomed: [bool; LEGS],
+    pub tipped: bool,
+    pub initial_total: f64,
+}
+
+/// The lander model.
+#[derive(Clone, Debug)]
+pub struct Lander {
+    pub gravity: f64,
+    pub inertia: Vec<RigidInertia>,
+    pub joints: Vec<Joint>,
+    pub full_rows: Vec<FullRow>,
+    /// Independent rows (indices into `full_rows`), in leg order: the integrator's constraints.
+    pub active: Vec<usize>,
+    pub legs: Vec<LegDef>,
+    pub stiffness: Akima,
+    pub damping: Akima,
+    pub s_max: f64,
+    pub ext_stop: (f64, f64),
+    pub bot_stop: (f64, f64),
+    pub contact: ContactParams,
+    pub friction: FrictionParams,
+    pub profile: ThrustProfile,
+    pub wind: WindParams,
+    /// Cabin points relative to its CoM (body frame): thrust point (bottom centre), wind point.
+    pub thrust_point: V3,
+    pub wind_point: V3,
+    pub topology: Topology,
+    // Environment (set per step by the simulation; part of the state).
+    pub deck: Deck,
+    pub thrust: ThrustState,
+    pub wind_enable: bool,
+    pub wind_force: V3,
+    pub ledger: Ledger,
+    // Workspaces.
+    kin: Vec<BodyKin>,
+    projectors: Vec<MinNormProjector>,
+    jleg: Vec<f64>,
+    lam_leg: Vec<f64>,
+}
+
+/// Body-frame/part-frame helper: rotation whose columns are (x_p, y_p, z_p) with z along `axis`
+/// and y along `t`.
+fn part_frame(axis: V3, t: V3) -> M3 {
+    let z = axis.normalize();
+    let y = t.normalize();
+    let x = y.cross(&z);
+    M3::from_columns(&[x, y, z])
+}
+
+/// Leg-plane point (rho, t, z) of leg with azimuth `psi` in the body frame B.
+fn leg_point(p: [f64; 3], psi: f64) -> V3 {
+    let rho = V3::new(psi.cos(), psi.sin(), 0.0);
+    let t = V3::new(-psi.sin(), psi.cos(), 0.0);
+    rho * p[0] + t * p[1] + V3::z() * p[2]
+}
+
+impl Lander {
+    /// Build from a vehicle. Returns the model and the reference configuration `q_ref` (B frame,
+    /// cabin CoM at its B-frame position, all orientations zero, stroke 0).
+    pub fn new(veh: &Vehicle, topology: Topology) -> Result<(Lander, Vec<f64>), String> {
+        let g = &veh.geometry;
+        let cab_com = V3::from(veh.cabin.com);
+        let mut inertia = vec![RigidInertia::from_com(veh.cabin.mass, V3::zeros(), M3::from_diagonal(&V3::from(veh.cabin.inertia)))];
+        let mut q_ref = vec![0.0; 6 * BODIES];
+        q_ref[..3].copy_from_slice(cab_com.as_slice());
+        let mut joints = Vec::new();
+        let mut full_rows = Vec::new();
+        let mut legs = Vec::new();
+        let part = |pm: &crate::model::vehicle::PartMass, frame: M3| {
+            let j = frame * M3::from_diagonal(&V3::from(pm.inertia)) * frame.transpose();
+            RigidInertia::from_com(pm.mass, V3::zeros(), j)
+        };
+        for k in 0..LEGS {
+            let psi = g.azimuths_deg[k].to_radians();
+            let t = V3::new(-psi.sin(), psi.cos(), 0.0);
+            let a = leg_point(g.a, psi);
+            let b = leg_point(g.b, psi);
+            let c = leg_point(g.c, psi);
+            let ap = a + t * g.aux_half_spacing;
+            let am = a - t * g.aux_half_spacing;
+            let ubc = (c - b).normalize();
+            let bc = (c - b).norm();
+            let (im, ir, ia) = (1 + 3 * k, 2 + 3 * k, 3 + 3 * k);
+            let com_m = b + ubc * veh.legs.main_strut.com_distance;
+            let com_r = c - ubc * veh.legs.spring_rod.com_distance;
+            let uac = (c - a).normalize();
+            let com_a = a + uac * veh.legs.aux.com_distance;
+            inertia.push(part(&veh.legs.main_strut, part_frame(ubc, t)));
+            inertia.push(part(&veh.legs.spring_rod, part_frame(-ubc, t)));
+            inertia.push(part(&veh.legs.aux, part_frame(uac, t)));
+            for (i, com) in [(im, com_m), (ir, com_r), (ia, com_a)] {
+                q_ref[6 * i..6 * i + 3].copy_from_slice(com.as_slice());
+            }
+            let p_node = b + ubc * g.main_strut_length;
+            let q_node = c - ubc * g.spring_rod_length;
+            let first_joint = joints.len();
+            let jl = |name: &str| format!("leg[{}].{}", k + 1, name);
+            let (joint_aux, joint_b, joint_c);
+            match topology {
+                Topology::Redundant => {
+                    joints.push(Joint::revolute(&jl("A+"), 0, ia, ap, t, cab_com, com_a));
+                    joints.push(Joint::revolute(&jl("A-"), 0, ia, am, t, cab_com, com_a));
+                    joints.push(Joint::revolute(&jl("B"), 0, im, b, t, cab_com, com_m));
+                    joints.push(Joint::cylindrical(&jl("cyl"), im, ir, b, q_node, ubc, com_m, com_r));
+                    joints.push(Joint::revolute(&jl("C"), ir, ia, c, t, com_r, com_a));
+                    joint_aux = vec![first_joint, first_joint + 1];
+                    joint_b = first_joint + 2;
+                    joint_c = first_joint + 4;
+                }
+                Topology::Reduced => {
+                    joints.push(Joint::revolute(&jl("A"), 0, ia, a, t, cab_com, com_a));
+                    joints.push(Joint::revolute(&jl("B"), 0, im, b, t, cab_com, com_m));
+                    joints.push(Joint::planar_cylindrical(&jl("cyl"), im, ir, b, q_node, ubc, t, com_m, com_r));
+                    joints.push(Joint::revolute(&jl("C"), ir, ia, c, t, com_r, com_a));
+                    joint_aux = vec![first_joint];
+                    joint_b = first_joint + 1;
+                    joint_c = first_joint + 3;
+                }
+            }
+            let r0 = full_rows.len();
+            for (ji, jt) in joints.iter().enumerate().skip(first_joint) {
+                for row in &jt.rows {
+                    full_rows.push(FullRow { joint: ji, bi: jt.bi, bj: jt.bj, row: *row, leg: k });
+                }
+            }
+            legs.push(LegDef {
+                bodies: [im, ir, ia],
+                p_main: p_node - com_m,
+                q_rod: q_node - com_r,
+                u_main: ubc,
+                g_ref: (q_node - p_node).dot(&ubc),
+                c_aux: c - com_a,
+                joint_b,
+                joint_aux,
+                joint_c,
+                row_range: r0..full_rows.len(),
+                n_dependent: 0,
+            });
+            let _ = bc;
+        }
+        let stiffness = Akima::new(&veh.spring.stiffness.x, &veh.spring.stiffness.y).map_err(|e| format!("spring.stiffness: {e}"))?;
+        let damping = Akima::new(&veh.spring.damping.x, &veh.spring.damping.y).map_err(|e| format!("spring.damping: {e}"))?;
+        let mut lander = Lander {
+            gravity: veh.gravity,
+            inertia,
+            joints,
+            full_rows,
+            active: Vec::new(),
+            legs,
+            stiffness,
+            damping,
+            s_max: veh.spring.s_max,
+            ext_stop: (veh.spring.extension_stop.stiffness, veh.spring.extension_stop.damping),
+            bot_stop: (veh.spring.bottoming_stop.stiffness, veh.spring.bottoming_stop.damping),
+            contact: veh.contact,
+            friction: veh.friction,
+            profile: veh.thrust.profile,
+            wind: veh.wind.load,
+            thrust_point: -cab_com,
+            wind_point: V3::new(0.0, 0.0, veh.wind.load.height) - cab_com,
+            topology,
+            deck: Deck::default(),
+            thrust: ThrustState { mode: 0, t0: veh.thrust.t0, command: 0.0, cutoff: None },
+            wind_enable: false,
+            wind_force: V3::zeros(),
+            ledger: Ledger::default(),
+            kin: vec![BodyKin::new(&[0.0; 6], &[0.0; 6]); BODIES],
+            projectors: Vec::new(),
+            jleg: Vec::new(),
+            lam_leg: Vec::new(),
+        };
+        lander.detect_redundancy(&q_ref)?;
+        Ok((lander, q_ref))
+    }
+
+    /// Total number of dependent constraint rows found (28 for the paper's topology).
+    pub fn dependent_rows(&self) -> usize {
+        self.legs.iter().map(|l| l.n_dependent).sum()
+    }
+
+    /// Local column of body `b` in a leg's 24-column block [cabin, main, rod, aux].
+    fn leg_col(leg: &LegDef, b: usize) -> usize {
+        if b == 0 {
+            0
+        } else {
+            6 * (1 + leg.bodies.iter().position(|&x| x == b).expect("body of this leg"))
+        }
+    }
+
+    fn fill_leg_jacobian(&mut self, k: usize) {
+        let leg = &self.legs[k];
+        let nr = leg.row_range.len();
+        self.jleg.clear();
+        self.jleg.resize(nr * 24, 0.0);
+        for (li, fr) in self.full_rows[leg.row_range.clone()].iter().enumerate() {
+            let ev = fr.row.eval(&self.kin[fr.bi], &self.kin[fr.bj], false);
+            let (ci, cj) = (Self::leg_col(leg, fr.bi), Self::leg_col(leg, fr.bj));
+            for c in 0..6 {
+                self.jleg[li * 24 + ci + c] += ev.ji[c];
+                self.jleg[li * 24 + cj + c] += ev.jj[c];
+            }
+        }
+    }
+
+    fn detect_redundancy(&mut self, q_ref: &[f64]) -> Result<(), String> {
+        let v0 = vec![0.0; q_ref.len()];
+        self.update_kin(q_ref, &v0);
+        self.active.clear();
+        self.projectors.clear();
+        for k in 0..LEGS {
+            self.fill_leg_jacobian(k);
+            let nr = self.legs[k].row_range.len();
+            let (ind, dep) = independent_rows(&self.jleg, nr, 24, 1e-9);
+            if ind.len() != 17 {
+                return Err(format!("leg {}: the joints leave {} independent constraint equations, expected 17 (1 degree of freedom per leg)", k + 1, ind.len()));
+            }
+            let r0 = self.legs[k].row_range.start;
+            self.active.extend(ind.iter().map(|&i| r0 + i));
+            self.legs[k].n_dependent = dep.len();
+            self.projectors.push(MinNormProjector::new(nr, 24, ind, dep));
+        }
+        self.lam_leg = vec![0.0; self.full_rows.len()];
+        Ok(())
+    }
+
+    fn update_kin(&mut self, q: &[f64], v: &[f64]) {
+        for b in 0..BODIES {
+            self.kin[b] = BodyKin::new(&q[6 * b..6 * b + 6], &v[6 * b..6 * b + 6]);
+        }
+    }
+
+    /// Spring of leg `k` at the current kinematics.
+    pub fn spring_eval(&self, k: usize) -> SpringEval {
+        let leg = &self.legs[k];
+        let (km, kr) = (&self.kin[leg.bodies[0]], &self.kin[leg.bodies[1]]);
+        let p = km.point(&leg.p_main);
+        let q = kr.point(&leg.q_rod);
+        let u = km.a * leg.u_main;
+        let d = q - p;
+        let gval = d.dot(&u);
+        let mut grad = [0.0; 12];
+        let gm_th = -(u.transpose() * km.vector_jac(&leg.p_main)) + d.transpose() * km.vector_jac(&leg.u_main);
+        let gr_th = u.transpose() * kr.vector_jac(&leg.q_rod);
+        for c in 0..3 {
+            grad[c] = -u[c];
+            grad[3 + c] = gm_th[c];
+            grad[6 + c] = u[c];
+            grad[9 + c] = gr_th[c];
+        }
+        let mut gdot = 0.0;
+        for c in 0..3 {
+            gdot += grad[c] * km.rd[c] + grad[3 + c] * km.thd[c] + grad[6 + c] * kr.rd[c] + grad[9 + c] * kr.thd[c];
+        }
+        let s = leg.g_ref - gval;
+        let sdot = -gdot;
+        let (fk, dfk) = self.stiffness.eval(s);
+        let (fc, dfc) = self.damping.eval(sdot);
+        let mut force = fk + fc;
+        let (mut df_ds, mut df_dsdot) = (dfk, dfc);
+        let mut stored = self.stiffness.integral_from_start(s) - self.stiffness.integral_from_start(0.0);
+        if s < 0.0 {
+            let (ks, cs) = self.ext_stop;
+            let f = ks * s + cs * sdot;
+            if f < 0.0 {
+                force += f;
+                df_ds += ks;
+                df_dsdot += cs;
+            }
+            stored += 0.5 * ks * s * s;
+        } else if s > self.s_max {
+            let (ks, cs) = self.bot_stop;
+            let x = s - self.s_max;
+            let f = ks * x + cs * sdot;
+            if f > 0.0 {
+                force += f;
+                df_ds += ks;
+                df_dsdot += cs;
+            }
+            stored += 0.5 * ks * x * x;
+        }
+        SpringEval { s, sdot, force, df_ds, df_dsdot, stored, grad }
+    }
+
+    /// Contact of leg `k`'s footpad at time `t` at the current kinematics.
+    pub fn contact_eval(&self, k: usize, t: f64) -> ContactEval {
+        let leg = &self.legs[k];
+        let kf = &self.kin[leg.bodies[2]];
+        let (o, n) = self.deck.plane(t);
+        let centre = kf.point(&leg.c_aux);
+        let r = self.contact.radius;
+        let delta = r - (centre - o).dot(&n);
+        let point = centre - n * r;
+        let rho = point - kf.r;
+        let v_p = kf.rd + kf.omega().cross(&rho);
+        let v_deck = self.deck.vel + self.deck.omega.cross(&(point - o));
+        let v_rel = v_p - v_deck;
+        let delta_dot = -v_rel.dot(&n);
+        let imp = impact(delta, delta_dot, &self.contact);
+        let (ft, dft_dvt, dft_dfn) = if imp.force > 0.0 {
+            let vt = v_rel - n * v_rel.dot(&n);
+            let fr = friction_force(&vt, imp.force, &self.friction);
+            (fr.force, fr.d_dvt, fr.d_dfn)
+        } else {
+            (V3::zeros(), M3::zeros(), V3::zeros())
+        };
+        ContactEval {
+            delta,
+            delta_dot,
+            fn_: imp.force,
+            dfn_dd: imp.d_ddelta,
+            dfn_ddot: imp.d_ddot,
+            ft,
+            dft_dvt,
+            dft_dfn,
+            n,
+            force: n * imp.force + ft,
+            stored: imp.stored,
+            v_rel,
+            v_deck,
+            jc: kf.point_jac(&leg.c_aux),
+            jp: kf.offset_jac(&rho),
+            centre,
+            point,
+        }
+    }
+
+    fn thrust_force(&self, t: f64) -> V3 {
+        let kc = &self.kin[0];
+        kc.a * V3::z() * self.thrust.thrust(&self.profile, t)
+    }
+
+    /// Generalized applied forces `Q` (gravity, quadratic velocity, force elements) into `out`.
+    fn applied_forces(&self, t: f64, out: &mut [f64]) {
+        let gvec = V3::new(0.0, 0.0, -self.gravity);
+        for b in 0..BODIES {
+            let ine = &self.inertia[b];
+            let kin = &self.kin[b];
+            let mut qb = ine.quadratic_velocity(kin);
+            let jcom = kin.point_jac(&(ine.first_moment / ine.mass));
+            qb += jcom.transpose() * (gvec * ine.mass);
+            out[6 * b..6 * b + 6].copy_from_slice(qb.as_slice());
+        }
+        for k in 0..LEGS {
+            let sp = self.spring_eval(k);
+            let (im, ir) = (self.legs[k].bodies[0], self.legs[k].bodies[1]);
+            for c in 0..6 {
+                out[6 * im + c] += sp.force * sp.grad[c];
+                out[6 * ir + c] += sp.force * sp.grad[6 + c];
+            }
+            let ce = self.contact_eval(k, t);
+            if ce.fn_ > 0.0 {
+                let ia = self.legs[k].bodies[2];
+                let qf = ce.jp.transpose() * ce.force;
+                for c in 0..6 {
+                    out[6 * ia + c] += qf[c];
+                }
+            }
+        }
+        let kc = &self.kin[0];
+        let ft = self.thrust_force(t);
+        if ft.norm_squared() > 0.0 {
+            let q = kc.point_jac(&self.thrust_point).transpose() * ft;
+            for c in 0..6 {
+                out[c] += q[c];
+            }
+        }
+        if self.wind_enable {
+            let q = kc.point_jac(&self.wind_point).transpose() * self.wind_force;
+            for c in 0..6 {
+                out[c] += q[c];
+            }
+        }
+    }
+
+    fn active_row(&self, j: usize, with_gamma: bool) -> (FullRow, RowEval) {
+        let fr = self.full_rows[self.active[j]];
+        (fr, fr.row.eval(&self.kin[fr.bi], &self.kin[fr.bj], with_gamma))
+    }
+
+    /// Energy: kinetic, potential, stored (strain).
+    pub fn energies(&self, t: f64) -> (f64, f64, f64) {
+        let mut ke = 0.0;
+        let mut pe = 0.0;
+        for b in 0..BODIES {
+            ke += self.inertia[b].kinetic_energy(&self.kin[b]);
+            pe += self.inertia[b].mass * self.gravity * self.inertia[b].com(&self.kin[b]).z;
+        }
+        let mut se = 0.0;
+        for k in 0..LEGS {
+            se += self.spring_eval(k).stored + self.contact_eval(k, t).stored;
+        }
+        (ke, pe, se)
+    }
+
+    /// Rates for the ledger at the current kinematics: (dissipation-related power
+    /// `sum F s_dot - F_contact . v_rel`, external power).
+    fn powers(&self, t: f64) -> (f64, f64, [f64; LEGS]) {
+        let mut p_absorbed = 0.0;
+        let mut p_ext = 0.0;
+        let mut fns = [0.0; LEGS];
+        for k in 0..LEGS {
+            let sp = self.spring_eval(k);
+            p_absorbed += sp.force * sp.sdot;
+            let ce = self.contact_eval(k, t);
+            p_absorbed -= ce.force.dot(&ce.v_rel);
+            p_ext += ce.force.dot(&ce.v_deck);
+            fns[k] = ce.fn_;
+        }
+        let kc = &self.kin[0];
+        p_ext += self.thrust_force(t).dot(&kc.point_vel(&self.thrust_point));
+        if self.wind_enable {
+            p_ext += self.wind_force.dot(&kc.point_vel(&self.wind_point));
+        }
+        (p_absorbed, p_ext, fns)
+    }
+
+    /// Evaluate everything needed for the outputs at state `(t, q, v)`.
+    pub fn set_state(&mut self, q: &[f64], v: &[f64]) {
+        self.update_kin(q, v);
+    }
+
+    pub fn kin(&self, b: usize) -> &BodyKin {
+        &self.kin[b]
+    }
+
+    /// Whole-vehicle centre of mass.
+    pub fn vehicle_com(&self) -> V3 {
+        let mut s = V3::zeros();
+        let mut m = 0.0;
+        for b in 0..BODIES {
+            s += self.inertia[b].com(&self.kin[b]) * self.inertia[b].mass;
+            m += self.inertia[b].mass;
+        }
+        s / m
+    }
+
+    pub fn total_mass(&self) -> f64 {
+        self.inertia.iter().map(|i| i.mass).sum()
+    }
+
+    /// Stability margin (interface.md) at time `t`.
+    pub fn stability_margin(&self, t: f64) -> f64 {
+        let (o, n) = self.deck.plane(t);
+        let down = V3::new(0.0, 0.0, -1.0);
+        // Project x along gravity onto the deck plane, then express in 2-D deck coordinates.
+        let e1 = {
+            let h = if n.x.abs() < 0.9 { V3::x() } else { V3::y() };
+            (h - n * h.dot(&n)).normalize()
+        };
+        let e2 = n.cross(&e1);
+        let proj = |x: V3| {
+            let s = (o - x).dot(&n) / down.dot(&n);
+            let p = x + down * s - o;
+            (p.dot(&e1), p.dot(&e2))
+        };
+        let com = proj(self.vehicle_com());
+        let mut pts = [(0.0, 0.0); LEGS];
+        for (k, p) in pts.iter_mut().enumerate() {
+            let leg = &self.legs[k];
+            let centre = self.kin[leg.bodies[2]].point(&leg.c_aux);
+            *p = proj(centre - n * self.contact.radius);
+        }
+        signed_distance_to_hull(com, &mut pts)
+    }
+
+    /// Joint reaction forces of leg `k` from the integrator multipliers `lam` (independent rows),
+    /// using the minimum-norm multipliers of the full redundant set:
+    /// (main joint B on the main strut, A+ plus A- on the aux struts, C on the footpad).
+    pub fn joint_forces(&mut self, k: usize, lam: &[f64]) -> (V3, V3, V3) {
+        let range = self.legs[k].row_range.clone();
+        let nr = range.len();
+        self.lam_leg[..nr].fill(0.0);
+        for (j, &r) in self.active.iter().enumerate() {
+            if range.contains(&r) {
+                self.lam_leg[r - range.start] = lam[j];
+            }
+        }
+        self.fill_leg_jacobian(k);
+        let mut lam_leg = std::mem::take(&mut self.lam_leg);
+        let jleg = std::mem::take(&mut self.jleg);
+        let _ = self.projectors[k].project(&jleg, &mut lam_leg[..nr]);
+        self.jleg = jleg;
+        let leg = &self.legs[k];
+        let force_on = |joint: usize, body: usize, lam_leg: &[f64]| -> V3 {
+            let mut f = V3::zeros();
+            for (li, fr) in self.full_rows[range.clone()].iter().enumerate() {
+                if fr.joint != joint {
+                    continue;
+                }
+                let ev = fr.row.eval(&self.kin[fr.bi], &self.kin[fr.bj], false);
+                let jt = if fr.bj == body { ev.jj } else { ev.ji };
+                f -= V3::new(jt[0], jt[1], jt[2]) * lam_leg[li];
+            }
+            f
+        };
+        let fb = force_on(leg.joint_b, leg.bodies[0], &lam_leg);
+        let mut fa = V3::zeros();
+        for &j in &leg.joint_aux {
+            fa += force_on(j, leg.bodies[2], &lam_leg);
+        }
+        let fc = force_on(leg.joint_c, leg.bodies[2], &lam_leg);
+        self.lam_leg = lam_leg;
+        (fb, fa, fc)
+    }
+
+    /// Largest residual of the full (including dependent) constraint rows at the current state.
+    pub fn max_constraint_violation(&self) -> f64 {
+        self.full_rows
+            .iter()
+            .map(|fr| fr.row.eval(&self.kin[fr.bi], &self.kin[fr.bj], false).phi.abs())
+            .fold(0.0, f64::max)
+    }
+
+    /// Place the vehicle for the start of a run: each leg hanging in its own equilibrium, the
+    /// vehicle rotated by `r_gb`, its lowest footpad sphere `clearance` above the deck, moving
+    /// as a rigid body with CoM velocity `vel` and angular velocity `omega` (about the cabin CoM).
+    pub fn initial_state(&mut self, q_ref: &[f64], r_gb: &M3, clearance: f64, vel: V3, omega: V3, t0: f64) -> Result<(Vec<f64>, Vec<f64>), String> {
+        let n = q_ref.len();
+        let mut q = q_ref.to_vec();
+        let g_body = r_gb.transpose() * V3::new(0.0, 0.0, -self.gravity);
+        for k in 0..LEGS {
+            self.leg_equilibrium(k, &mut q, g_body)?;
+        }
+        // Rigid placement.
+        let cab_b = V3::new(q_ref[0], q_ref[1], q_ref[2]);
+        let mut qg = vec![0.0; n];
+        for b in 0..BODIES {
+            let rb = V3::new(q[6 * b], q[6 * b + 1], q[6 * b + 2]);
+            let rg = r_gb * (rb - cab_b);
+            let ab = cardan_a(&V3::new(q[6 * b + 3], q[6 * b + 4], q[6 * b + 5]));
+            let th = cardan_from_matrix(&(r_gb * ab));
+            qg[6 * b..6 * b + 3].copy_from_slice(rg.as_slice());
+            qg[6 * b + 3..6 * b + 6].copy_from_slice(th.as_slice());
+        }
+        // Height above the deck.
+        self.update_kin(&qg, &vec![0.0; n]);
+        let (o, nrm) = self.deck.plane(t0);
+        let mut dmin = f64::INFINITY;
+        for k in 0..LEGS {
+            let leg = &self.legs[k];
+            let c = self.kin[leg.bodies[2]].point(&leg.c_aux);
+            dmin = dmin.min((c - o).dot(&nrm) - self.contact.radius);
+        }
+        if nrm.z.abs() < 1e-6 {
+            return Err("the deck plane is vertical".into());
+        }
+        let dz = (clearance - dmin) / nrm.z;
+        for b in 0..BODIES {
+            qg[6 * b + 2] += dz;
+        }
+        // Rigid velocity field about the cabin CoM.
+        let c = V3::new(qg[0], qg[1], qg[2]);
+        let mut v = vec![0.0; n];
+        for b in 0..BODIES {
+            let r = V3::new(qg[6 * b], qg[6 * b + 1], qg[6 * b + 2]);
+            let vb = vel + omega.cross(&(r - c));
+            let th = V3::new(qg[6 * b + 3], qg[6 * b + 4], qg[6 * b + 5]);
+            let kmat = crate::core::math::cardan_k(&th);
+            let thd = kmat.try_inverse().ok_or("attitude at the Cardan singularity")? * omega;
+            v[6 * b..6 * b + 3].copy_from_slice(vb.as_slice());
+            v[6 * b + 3..6 * b + 6].copy_from_slice(thd.as_slice());
+        }
+        self.update_kin(&qg, &v);
+        Ok((qg, v))
+    }
+
+    /// Fill `lu` with the 18x18 Jacobian of leg `k`'s independent rows plus the stroke equation
+    /// w.r.t. the leg's coordinates (cabin fixed) at the current kinematics; `phi` gets the row
+    /// residuals (stroke row: `s - target`). Returns the spring evaluation.
+    fn leg_jacobian(&self, k: usize, target: f64, lu: &mut DenseLu, phi: &mut [f64; 18]) -> SpringEval {
+        let bodies = self.legs[k].bodies;
+        let col = |b: usize| bodies.iter().position(|&x| x == b);
+        lu.clear();
+        let mut i = 0;
+        for &r in self.active.iter().filter(|&&r| self.full_rows[r].leg == k) {
+            let fr = self.full_rows[r];
+            let ev = fr.row.eval(&self.kin[fr.bi], &self.kin[fr.bj], false);
+            phi[i] = ev.phi;
+            for (b, jr) in [(fr.bi, ev.ji), (fr.bj, ev.jj)] {
+                if let Some(c) = col(b) {
+                    for d in 0..6 {
+                        lu.set(i, 6 * c + d, lu.get(i, 6 * c + d) + jr[d]);
+                    }
+                }
+            }
+            i += 1;
+        }
+        let sp = self.spring_eval(k);
+        phi[i] = sp.s - target;
+        for d in 0..6 {
+            lu.set(i, d, -sp.grad[d]);
+            lu.set(i, 6 + d, -sp.grad[6 + d]);
+        }
+        sp
+    }
+
+    /// Solve leg `k`'s kinematics for stroke `s` (cabin fixed) by Newton on the independent rows
+    /// plus the stroke equation. Updates `q` (leg coordinates) and the kinematics.
+    fn leg_kinematics(&mut self, k: usize, s: f64, q: &mut [f64], lu: &mut DenseLu) -> Result<(), String> {
+        let v0 = vec![0.0; q.len()];
+        let bodies = self.legs[k].bodies;
+        let mut phi = [0.0; 18];
+        for _ in 0..50 {
+            self.update_kin(q, &v0);
+            self.leg_jacobian(k, s, lu, &mut phi);
+            if phi.iter().all(|x| x.abs() < 1e-13) {
+                return Ok(());
+            }
+            lu.factor().map_err(|e| format!("leg {} kinematics: {e}", k + 1))?;
+            for x in phi.iter_mut() {
+                *x = -*x;
+            }
+            lu.solve_in_place(&mut phi);
+            for (c, &b) in bodies.iter().enumerate() {
+                for d in 0..6 {
+                    q[6 * b + d] += phi[6 * c + d];
+                }
+            }
+        }
+        Err(format!("leg {}: kinematics did not converge for stroke {s} m", k + 1))
+    }
+
+    /// Virtual power of gravity (`g_body`, in the frame the leg is solved in) and the spring along
+    /// the leg's stroke motion (`s_dot = 1`, cabin fixed).
+    fn leg_virtual_power(&mut self, k: usize, q: &[f64], g_body: V3, lu: &mut DenseLu) -> Result<f64, String> {
+        self.update_kin(q, &vec![0.0; q.len()]);
+        let bodies = self.legs[k].bodies;
+        let mut rhs = [0.0; 18];
+        let sp = self.leg_jacobian(k, 0.0, lu, &mut rhs);
+        rhs.fill(0.0);
+        rhs[17] = 1.0;
+        lu.factor().map_err(|e| format!("leg {} velocity: {e}", k + 1))?;
+        lu.solve_in_place(&mut rhs);
+        let mut p = 0.0;
+        for (c, &b) in bodies.iter().enumerate() {
+            let ine = &self.inertia[b];
+            let jcom = self.kin[b].point_jac(&(ine.first_moment / ine.mass));
+            let qg = jcom.transpose() * (g_body * ine.mass);
+            for d in 0..6 {
+                p += qg[d] * rhs[6 * c + d];
+            }
+        }
+        // Spring: Q = F grad g, and grad g . q_dot = -s_dot = -1.
+        Ok(p - sp.force)
+    }
+
+    fn leg_equilibrium(&mut self, k: usize, q: &mut [f64], g_body: V3) -> Result<(), String> {
+        let mut lu = DenseLu::new(18, 1);
+        let mut s0 = -4e-4;
+        let mut s1 = -6e-4;
+        self.leg_kinematics(k, s0, q, &mut lu)?;
+        let mut p0 = self.leg_virtual_power(k, q, g_body, &mut lu)?;
+        for _ in 0..60 {
+            self.leg_kinematics(k, s1, q, &mut lu)?;
+            let p1 = self.leg_virtual_power(k, q, g_body, &mut lu)?;
+            if p1.abs() < 1e-7 || (s1 - s0).abs() < 1e-15 {
+                return Ok(());
+            }
+            let s2 = s1 - p1 * (s1 - s0) / (p1 - p0);
+            s0 = s1;
+            p0 = p1;
+            s1 = s2;
+        }
+        Err(format!("leg {}: hanging equilibrium not found", k + 1))
+    }
+
+    /// Update the ledger over an accepted step (trapezoidal rule on the powers).
+    fn ledger_step(&mut self, s0: &StepState, s1: &StepState) {
+        let h = s1.t - s0.t;
+        self.update_kin(&s0.q, &s0.v);
+        let (pa0, pe0, fn0) = self.powers(s0.t);
+        let (_, _, st0) = self.energies(s0.t);
+        self.update_kin(&s1.q, &s1.v);
+        let (pa1, pe1, fn1) = self.powers(s1.t);
+        let (_, _, st1) = self.energies(s1.t);
+        self.ledger.dissipated += 0.5 * h * (pa0 + pa1) - (st1 - st0);
+        self.ledger.work += 0.5 * h * (pe0 + pe1);
+        for k in 0..LEGS {
+            self.ledger.impulse[k] += 0.5 * h * (fn0[k] + fn1[k]);
+            if self.spring_eval(k).s > self.s_max {
+                self.ledger.bottomed[k] = true;
+            }
+        }
+        if self.stability_margin(s1.t) < 0.0 {
+            self.ledger.tipped = true;
+        }
+    }
+}
+
+/// Signed distance from `p` to the boundary of the convex hull of `pts` (positive inside).
+pub fn signed_distance_to_hull(p: (f64, f64), pts: &mut [(f64, f64)]) -> f64 {
+    // Sort by angle about the centroid (4 points: the hull of a leg pattern).
+    let n = pts.len() as f64;
+    let cx = pts.iter().map(|q| q.0).sum::<f64>() / n;
+    let cy = pts.iter().map(|q| q.1).sum::<f64>() / n;
+    pts.sort_by(|a, b| (a.1 - cy).atan2(a.0 - cx).total_cmp(&(b.1 - cy).atan2(b.0 - cx)));
+    // Drop points that are not hull vertices (reflex).
+    let m = pts.len();
+    let mut hull: [(f64, f64); LEGS] = [(0.0, 0.0); LEGS];
+    let mut hn = 0;
+    for i in 0..m {
+        let a = pts[(i + m - 1) % m];
+        let b = pts[i];
+        let c = pts[(i + 1) % m];
+        let cross = (b.0 - a.0) * (c.1 - b.1) - (b.1 - a.1) * (c.0 - b.0);
+        if cross > 0.0 && hn < LEGS {
+            hull[hn] = b;
+            hn += 1;
+        }
+    }
+    if hn < 3 {
+        return f64::NEG_INFINITY;
+    }
+    let mut dmin = f64::INFINITY;
+    let mut inside = true;
+    for i in 0..hn {
+        let a = hull[i];
+        let b = hull[(i + 1) % hn];
+        let (ex, ey) = (b.0 - a.0, b.1 - a.1);
+        let len = (ex * ex + ey * ey).sqrt();
+        // Signed distance to the edge's line, positive on the inner (left) side.
+        let d = (ex * (p.1 - a.1) - ey * (p.0 - a.0)) / len;
+        if d < 0.0 {
+            inside = false;
+        }
+        dmin = dmin.min(d.abs());
+    }
+    if inside {
+        dmin
+    } else {
+        // Outside: distance to the polygon (the nearest edge segment).
+        let mut best = f64::INFINITY;
+        for i in 0..hn {
+            let a = hull[i];
+            let b = hull[(i + 1) % hn];
+            let (ex, ey) = (b.0 - a.0, b.1 - a.1);
+            let t = (((p.0 - a.0) * ex + (p.1 - a.1) * ey) / (ex * ex + ey * ey)).clamp(0.0, 1.0);
+            let (dx, dy) = (p.0 - a.0 - t * ex, p.1 - a.1 - t * ey);
+            best = best.min((dx * dx + dy * dy).sqrt());
+        }
+        -best
+    }
+}
+
+impl DaeModel for Lander {
+    fn n(&self) -> usize {
+        6 * BODIES
+    }
+    fn m(&self) -> usize {
+        self.active.len()
+    }
+    fn partition(&self) -> (Vec<Vec<usize>>, Vec<usize>) {
+        let n = self.n();
+        let mut groups = vec![Vec::new(); LEGS];
+        for (k, leg) in self.legs.iter().enumerate() {
+            for &b in &leg.bodies {
+                groups[k].extend(6 * b..6 * b + 6);
+            }
+        }
+        for (j, &r) in self.active.iter().enumerate() {
+            groups[self.full_rows[r].leg].push(n + j);
+        }
+        (groups, (0..6).collect())
+    }
+    fn residual(&mut self, t: f64, q: &[f64], v: &[f64], qdd: &[f64], lam: &[f64], r: &mut [f64]) {
+        let n = self.n();
+        self.update_kin(q, v);
+        self.applied_forces(t, &mut r[..n]);
+        for x in r[..n].iter_mut() {
+            *x = -*x;
+        }
+        for b in 0..BODIES {
+            let m = self.inertia[b].mass_matrix(&self.kin[b]);
+            let a = Vector6::from_column_slice(&qdd[6 * b..6 * b + 6]);
+            let ma = m * a;
+            for c in 0..6 {
+                r[6 * b + c] += ma[c];
+            }
+        }
+        for j in 0..self.active.len() {
+            let (fr, ev) = self.active_row(j, false);
+            for c in 0..6 {
+                r[6 * fr.bi + c] += ev.ji[c] * lam[j];
+                r[6 * fr.bj + c] += ev.jj[c] * lam[j];
+            }
+            r[n + j] = ev.phi;
+        }
+    }
+    fn iteration_matrix(&mut self, t: f64, q: &[f64], v: &[f64], _qdd: &[f64], _lam: &[f64], cv: f64, ck: f64, mat: &mut [f64]) {
+        let n = self.n();
+        let nt = n + self.m();
+        mat.fill(0.0);
+        self.update_kin(q, v);
+        let add6 = |mat: &mut [f64], bi: usize, bj: usize, blk: &Matrix6<f64>, s: f64| {
+            for r in 0..6 {
+                for c in 0..6 {
+                    mat[(6 * bi + r) * nt + 6 * bj + c] += s * blk[(r, c)];
+                }
+            }
+        };
+        for b in 0..BODIES {
+            let m = self.inertia[b].mass_matrix(&self.kin[b]);
+            add6(mat, b, b, &m, 1.0);
+        }
+        if cv != 0.0 || ck != 0.0 {
+            for k in 0..LEGS {
+                let sp = self.spring_eval(k);
+                let (im, ir) = (self.legs[k].bodies[0], self.legs[k].bodies[1]);
+                let w = ck * sp.df_ds + cv * sp.df_dsdot;
+                let idx = |i: usize| if i < 6 { 6 * im + i } else { 6 * ir + i - 6 };
+                for a in 0..12 {
+                    for b in 0..12 {
+                        mat[idx(a) * nt + idx(b)] += w * sp.grad[a] * sp.grad[b];
+                    }
+                }
+                let ce = self.contact_eval(k, t);
+                if ce.fn_ > 0.0 || ce.dfn_dd != 0.0 || ce.dfn_ddot != 0.0 {
+                    let ia = self.legs[k].bodies[2];
+                    let ntc = ce.n.transpose() * ce.jc; // 1x6: d delta/dq = -ntc
+                    let jcn = ce.jc.transpose() * ce.n; // 6x1
+                    let jpd = ce.jp.transpose() * ce.dft_dfn; // 6x1
+                    let tproj = M3::identity() - ce.n * ce.n.transpose();
+                    let kmat: Matrix6<f64> = (jcn + jpd) * ntc * ce.dfn_dd;
+                    let cmat: Matrix6<f64> = (jcn + jpd) * ntc * ce.dfn_ddot - ce.jp.transpose() * ce.dft_dvt * tproj * ce.jp;
+                    let blk = kmat * ck + cmat * cv;
+                    add6(mat, ia, ia, &blk, 1.0);
+                }
+            }
+        }
+        for j in 0..self.active.len() {
+            let (fr, ev) = self.active_row(j, false);
+            for c in 0..6 {
+                mat[(n + j) * nt + 6 * fr.bi + c] += ev.ji[c];
+                mat[(n + j) * nt + 6 * fr.bj + c] += ev.jj[c];
+                mat[(6 * fr.bi + c) * nt + n + j] += ev.ji[c];
+                mat[(6 * fr.bj + c) * nt + n + j] += ev.jj[c];
+            }
+        }
+    }
+    fn gamma(&mut self, _t: f64, q: &[f64], v: &[f64], out: &mut [f64]) {
+        self.update_kin(q, v);
+        for j in 0..self.active.len() {
+            out[j] = self.active_row(j, true).1.gamma;
+        }
+    }
+    fn n_events(&self) -> usize {
+        LEGS
+    }
+    fn events(&mut self, t: f64, q: &[f64], v: &[f64], g: &mut [f64], gdot: &mut [f64]) {
+        self.update_kin(q, v);
+        for k in 0..LEGS {
+            let ce = self.contact_eval(k, t);
+            g[k] = ce.delta;
+            gdot[k] = ce.delta_dot;
+        }
+    }
+    fn accept(&mut self, s0: &StepState, s1: &StepState) {
+        self.ledger_step(s0, s1);
+    }
+}
+
