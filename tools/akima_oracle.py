@@ -22,10 +22,11 @@ from scipy.interpolate import Akima1DInterpolator
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 FIX = os.path.join(ROOT, "tests", "fixtures")
 
-# Non-uniform spacing, flat runs (m_{i-2} = m_{i-1} and m_i = m_{i+1} -> zero denominator),
-# a local extremum and a sign change of the slope.
+# Non-uniform spacing; flat runs and a straight run meeting at x = 3.1 (m_{i-2} = m_{i-1} = 0,
+# m_i = m_{i+1} = -2: zero Akima denominator in the interior) and at both ends;
+# local extrema and sign changes of the slope.
 SYNTH_X = [0.0, 0.5, 1.2, 2.0, 2.3, 3.1, 4.0, 5.5, 6.0, 7.2, 7.5, 9.0]
-SYNTH_Y = [1.0, 1.0, 1.0, 2.5, 2.5, 2.5, 0.7, 0.7, 3.0, 3.2, 3.2, 3.2]
+SYNTH_Y = [1.0, 1.0, 1.0, 2.5, 2.5, 2.5, 0.7, -2.3, 3.0, 3.2, 3.2, 3.2]
 
 
 def read_table(path):

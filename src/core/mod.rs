@@ -2,3 +2,5 @@
 //! fitting. No I/O, nothing of FMI.
 pub mod forces;
 pub mod linalg;
+pub mod spline;
+pub mod fit;
