@@ -25,7 +25,7 @@
 use std::cell::Cell;
 
 use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt, TerminationReason};
-use nalgebra::{storage::Owned, DMatrix, DVector, Dyn, OMatrix, OVector, SVector, U10};
+use nalgebra::{storage::Owned, Dyn, OMatrix, OVector, SVector, U10};
 use thiserror::Error;
 
 use super::forces::ThrustProfile;
@@ -327,25 +327,36 @@ fn change_times(t: &[f64], y: &[f64]) -> [f64; 3] {
     [taus[0], taus[1], taus[2]]
 }
 
-/// Solves the linear amplitudes `(p0, p1, p2, p3)` for fixed `alpha`, `tau` by least squares;
-/// returns them with the sum of squared residuals.
+/// Solves the linear amplitudes `(p0, p1, p2, p3)` for fixed `alpha`, `tau` by least squares
+/// (4x4 normal equations, pseudo-inverse via SVD so degenerate columns do no harm); returns them
+/// with the sum of squared residuals. Allocation-free in the data length.
 fn linear_amplitudes(t: &[f64], y: &[f64], alpha: &[f64; 3], tau: &[f64; 3]) -> ([f64; 4], f64) {
-    let n = t.len();
-    let a = DMatrix::from_fn(n, 4, |k, c| {
-        if c == 0 {
-            1.0
-        } else {
-            (alpha[c - 1] * (t[k] - tau[c - 1])).tanh()
-        }
-    });
-    let b = DVector::from_column_slice(y);
-    let sol = a
-        .clone()
+    let row = |tk: f64| {
+        nalgebra::Vector4::new(
+            1.0,
+            (alpha[0] * (tk - tau[0])).tanh(),
+            (alpha[1] * (tk - tau[1])).tanh(),
+            (alpha[2] * (tk - tau[2])).tanh(),
+        )
+    };
+    let mut ata = nalgebra::Matrix4::<f64>::zeros();
+    let mut aty = nalgebra::Vector4::<f64>::zeros();
+    for (&tk, &yk) in t.iter().zip(y) {
+        let a = row(tk);
+        ata += a * a.transpose();
+        aty += a * yk;
+    }
+    let tol = 1e-13 * ata.norm();
+    let sol = ata
         .svd(true, true)
-        .solve(&b, 1e-12)
-        .unwrap_or_else(|_| DVector::zeros(4));
-    let r = &a * &sol - &b;
-    ([sol[0], sol[1], sol[2], sol[3]], r.norm_squared())
+        .solve(&aty, tol)
+        .unwrap_or_else(|_| nalgebra::Vector4::zeros());
+    let sse = t
+        .iter()
+        .zip(y)
+        .map(|(&tk, &yk)| (row(tk).dot(&sol) - yk).powi(2))
+        .sum();
+    ([sol[0], sol[1], sol[2], sol[3]], sse)
 }
 
 /// Automatic starting values (module documentation).
@@ -511,6 +522,32 @@ mod tests {
         let max_dev = (0..=4000)
             .map(|k| 1e-3 * k as f64)
             .map(|tt| (fit.profile.f(tt) - truth.f(tt)).abs())
+            .fold(0.0, f64::max);
+        assert!(max_dev < 3.0 * sigma, "max dev {max_dev}");
+    }
+
+    #[test]
+    fn irregular_sampling_with_offset_start() {
+        // Jittered, non-uniform sample times that start late (0.12 s) and end early (2.4 s).
+        let truth = ThrustProfile::reference();
+        let sigma = 0.008;
+        let mut rng = Rng(99);
+        let mut t = Vec::new();
+        let mut tk = 0.12;
+        while tk < 2.4 {
+            t.push(tk);
+            tk += 0.004 + 0.012 * rng.uniform();
+        }
+        let y: Vec<f64> = t
+            .iter()
+            .map(|&tk| truth.f(tk) + sigma * rng.normal())
+            .collect();
+        let fit = fit_thrust(&t, &y).unwrap();
+        assert!(fit.converged);
+        assert!((fit.rms / sigma - 1.0).abs() < 0.1, "rms {}", fit.rms);
+        let max_dev = t
+            .iter()
+            .map(|&tt| (fit.profile.f(tt) - truth.f(tt)).abs())
             .fold(0.0, f64::max);
         assert!(max_dev < 3.0 * sigma, "max dev {max_dev}");
     }
