@@ -2,6 +2,7 @@
 //! fitting. No I/O, nothing of FMI.
 pub mod body;
 pub mod bytes;
+pub mod fit;
 pub mod forces;
 pub mod integrator;
 pub mod joint;
