@@ -1,3 +1,4 @@
 //! The lander model built from a vehicle description.
+pub mod cases;
 pub mod config;
 pub mod vehicle;

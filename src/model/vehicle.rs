@@ -79,7 +79,10 @@ fn fmt_pos(line: Option<usize>, column: Option<usize>) -> String {
 }
 
 fn invalid(field: impl Into<String>, reason: impl Into<String>) -> VehicleError {
-    VehicleError::Invalid { field: field.into(), reason: reason.into() }
+    VehicleError::Invalid {
+        field: field.into(),
+        reason: reason.into(),
+    }
 }
 
 /// The main body cabin (vehicle.md section 2, frame B).
@@ -347,8 +350,10 @@ impl Loader<'_> {
                     Some(b) if p.is_relative() => b.join(p),
                     _ => p.to_path_buf(),
                 };
-                let text = std::fs::read_to_string(&path)
-                    .map_err(|e| VehicleError::Io { path: path.clone(), reason: e.to_string() })?;
+                let text = std::fs::read_to_string(&path).map_err(|e| VehicleError::Io {
+                    path: path.clone(),
+                    reason: e.to_string(),
+                })?;
                 Ok((path, text))
             }
             Loader::Embedded => match name {
@@ -370,8 +375,14 @@ fn resolve_table(raw: RawTable, field: &str, loader: &Loader) -> Result<Table, V
             parse_csv_table(&text, &path)
         }
         (None, Some(x), Some(y)) => Ok(Table { x, y }),
-        (Some(_), _, _) => Err(invalid(field, "give either `file` or `x` and `y`, not both")),
-        (None, _, _) => Err(invalid(field, "needs `file = \"...csv\"` or both `x = [...]` and `y = [...]`")),
+        (Some(_), _, _) => Err(invalid(
+            field,
+            "give either `file` or `x` and `y`, not both",
+        )),
+        (None, _, _) => Err(invalid(
+            field,
+            "needs `file = \"...csv\"` or both `x = [...]` and `y = [...]`",
+        )),
     }
 }
 
@@ -382,7 +393,11 @@ pub fn parse_csv_table(text: &str, file: &Path) -> Result<Table, VehicleError> {
     let mut y = Vec::new();
     let mut seen_first = false;
     for (i, line) in text.lines().enumerate() {
-        let err = |reason: String| VehicleError::Csv { file: file.to_path_buf(), line: i + 1, reason };
+        let err = |reason: String| VehicleError::Csv {
+            file: file.to_path_buf(),
+            line: i + 1,
+            reason,
+        };
         let l = line.trim();
         if l.is_empty() || l.starts_with('#') {
             continue;
@@ -393,7 +408,10 @@ pub fn parse_csv_table(text: &str, file: &Path) -> Result<Table, VehicleError> {
         let parsed: Vec<Result<f64, _>> = fields.iter().map(|f| f.parse::<f64>()).collect();
         if first && parsed.iter().any(|p| p.is_err()) {
             if fields.len() != 2 {
-                return Err(err(format!("header has {} columns, expected 2", fields.len())));
+                return Err(err(format!(
+                    "header has {} columns, expected 2",
+                    fields.len()
+                )));
             }
             continue; // header
         }
@@ -402,16 +420,25 @@ pub fn parse_csv_table(text: &str, file: &Path) -> Result<Table, VehicleError> {
         }
         let mut v = [0.0; 2];
         for (k, p) in parsed.into_iter().enumerate() {
-            v[k] = p.map_err(|_| err(format!("column {}: `{}` is not a number", k + 1, fields[k])))?;
+            v[k] =
+                p.map_err(|_| err(format!("column {}: `{}` is not a number", k + 1, fields[k])))?;
             if !v[k].is_finite() {
-                return Err(err(format!("column {}: `{}` is not finite", k + 1, fields[k])));
+                return Err(err(format!(
+                    "column {}: `{}` is not finite",
+                    k + 1,
+                    fields[k]
+                )));
             }
         }
         x.push(v[0]);
         y.push(v[1]);
     }
     if x.is_empty() {
-        return Err(VehicleError::Csv { file: file.to_path_buf(), line: text.lines().count().max(1), reason: "no data rows".into() });
+        return Err(VehicleError::Csv {
+            file: file.to_path_buf(),
+            line: text.lines().count().max(1),
+            reason: "no data rows".into(),
+        });
     }
     Ok(Table { x, y })
 }
@@ -422,12 +449,22 @@ fn toml_error(e: &toml::de::Error, text: &str, file: Option<&Path>) -> VehicleEr
             let start = span.start.min(text.len());
             let before = &text[..start];
             let line = before.matches('\n').count() + 1;
-            let col = before.rsplit('\n').next().map(|s| s.chars().count()).unwrap_or(0) + 1;
+            let col = before
+                .rsplit('\n')
+                .next()
+                .map(|s| s.chars().count())
+                .unwrap_or(0)
+                + 1;
             (Some(line), Some(col))
         }
         None => (None, None),
     };
-    VehicleError::Toml { file: file.map(Path::to_path_buf), line, column, message: e.message().trim().to_string() }
+    VehicleError::Toml {
+        file: file.map(Path::to_path_buf),
+        line,
+        column,
+        message: e.message().trim().to_string(),
+    }
 }
 
 impl Vehicle {
@@ -435,7 +472,8 @@ impl Vehicle {
     /// and its two CSV tables (needs no files at run time).
     pub fn reference() -> Vehicle {
         // The embedded text is covered by tests; failing here would be a build defect.
-        Self::parse(REFERENCE_TOML, None, &Loader::Embedded).expect("the embedded reference vehicle is valid")
+        Self::parse(REFERENCE_TOML, None, &Loader::Embedded)
+            .expect("the embedded reference vehicle is valid")
     }
 
     /// Parse and validate a vehicle description. CSV tables named in it (`file = "..."`) are read
@@ -447,9 +485,14 @@ impl Vehicle {
     /// Read, parse and validate a vehicle description file; its CSV tables are read relative to
     /// the file's folder.
     pub fn from_file(path: &Path) -> Result<Vehicle, VehicleError> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| VehicleError::Io { path: path.to_path_buf(), reason: e.to_string() })?;
-        let base = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+        let text = std::fs::read_to_string(path).map_err(|e| VehicleError::Io {
+            path: path.to_path_buf(),
+            reason: e.to_string(),
+        })?;
+        let base = path
+            .parent()
+            .filter(|p| !p.as_os_str().is_empty())
+            .unwrap_or(Path::new("."));
         Self::parse(&text, Some(path), &Loader::Disk(Some(base)))
     }
 
@@ -497,7 +540,11 @@ impl Vehicle {
         pos("cabin.length", self.cabin.length)?;
         pos("cabin.diameter", self.cabin.diameter)?;
         // Leg parts.
-        for (name, p) in [("main_strut", &self.legs.main_strut), ("spring_rod", &self.legs.spring_rod), ("aux", &self.legs.aux)] {
+        for (name, p) in [
+            ("main_strut", &self.legs.main_strut),
+            ("spring_rod", &self.legs.spring_rod),
+            ("aux", &self.legs.aux),
+        ] {
             pos(&format!("legs.{name}.mass"), p.mass)?;
             inertia(&format!("legs.{name}.inertia"), &p.inertia)?;
             finite(&format!("legs.{name}.com_distance"), p.com_distance)?;
@@ -507,7 +554,10 @@ impl Vehicle {
         // Spring.
         table("spring.stiffness", &self.spring.stiffness)?;
         table("spring.damping", &self.spring.damping)?;
-        for (name, st) in [("extension_stop", &self.spring.extension_stop), ("bottoming_stop", &self.spring.bottoming_stop)] {
+        for (name, st) in [
+            ("extension_stop", &self.spring.extension_stop),
+            ("bottoming_stop", &self.spring.bottoming_stop),
+        ] {
             pos(&format!("spring.{name}.stiffness"), st.stiffness)?;
             nonneg(&format!("spring.{name}.damping"), st.damping)?;
         }
@@ -523,14 +573,27 @@ impl Vehicle {
         // Flexible bodies.
         let z = self.flex.damping_ratio;
         if !(z.is_finite() && (0.0..1.0).contains(&z)) {
-            return Err(invalid("flex.damping_ratio", format!("{z} is not in [0, 1)")));
+            return Err(invalid(
+                "flex.damping_ratio",
+                format!("{z} is not in [0, 1)"),
+            ));
         }
-        for (name, t) in [("main_strut", &self.flex.main_strut), ("spring_rod", &self.flex.spring_rod), ("aux_strut", &self.flex.aux_strut)] {
+        for (name, t) in [
+            ("main_strut", &self.flex.main_strut),
+            ("spring_rod", &self.flex.spring_rod),
+            ("aux_strut", &self.flex.aux_strut),
+        ] {
             let f = |k: &str| format!("flex.{name}.{k}");
             pos(&f("outer_diameter"), t.outer_diameter)?;
             pos(&f("wall"), t.wall)?;
             if t.wall > 0.5 * t.outer_diameter {
-                return Err(invalid(f("wall"), format!("{} m exceeds half the outer diameter {} m", t.wall, t.outer_diameter)));
+                return Err(invalid(
+                    f("wall"),
+                    format!(
+                        "{} m exceeds half the outer diameter {} m",
+                        t.wall, t.outer_diameter
+                    ),
+                ));
             }
             pos(&f("youngs_modulus"), t.youngs_modulus)?;
             pos(&f("shear_modulus"), t.shear_modulus)?;
@@ -545,7 +608,13 @@ impl Vehicle {
             let field = format!("geometry.{name}");
             finite3(&field, p)?;
             if p[1] != 0.0 {
-                return Err(invalid(field, format!("t = {} m: the leg is planar, its points must have t = 0", p[1])));
+                return Err(invalid(
+                    field,
+                    format!(
+                        "t = {} m: the leg is planar, its points must have t = 0",
+                        p[1]
+                    ),
+                ));
             }
         }
         pos("geometry.aux_half_spacing", g.aux_half_spacing)?;
@@ -560,7 +629,10 @@ impl Vehicle {
         }
         let cross = (g.b[0] - g.a[0]) * (g.c[2] - g.a[2]) - (g.b[2] - g.a[2]) * (g.c[0] - g.a[0]);
         if cross.abs() <= 1e-9 * ab * ac {
-            return Err(invalid("geometry.c", "A, B and C are collinear: the leg cannot stroke"));
+            return Err(invalid(
+                "geometry.c",
+                "A, B and C are collinear: the leg cannot stroke",
+            ));
         }
         let s_max = self.spring.s_max;
         let (lm, lr) = (g.main_strut_length, g.spring_rod_length);
@@ -572,10 +644,16 @@ impl Vehicle {
         }
         let bc_min = bc - s_max;
         if lm >= bc_min {
-            return Err(invalid("geometry.main_strut_length", format!("{lm} m is not shorter than |BC| at full stroke ({bc_min:.4} m)")));
+            return Err(invalid(
+                "geometry.main_strut_length",
+                format!("{lm} m is not shorter than |BC| at full stroke ({bc_min:.4} m)"),
+            ));
         }
         if lr >= bc_min {
-            return Err(invalid("geometry.spring_rod_length", format!("{lr} m is not shorter than |BC| at full stroke ({bc_min:.4} m)")));
+            return Err(invalid(
+                "geometry.spring_rod_length",
+                format!("{lr} m is not shorter than |BC| at full stroke ({bc_min:.4} m)"),
+            ));
         }
         // The triangle ABC must close over the whole stroke 0..s_max.
         if bc_min <= (ac - ab).abs() {
@@ -653,7 +731,10 @@ impl Vehicle {
         // Along AB from A, and perpendicular.
         let along = (r1 * r1 - r2 * r2 + dl * dl) / (2.0 * dl);
         let h = side * (r1 * r1 - along * along).sqrt();
-        let pos = (a[0] + along * e[0] + h * n[0], a[1] + along * e[1] + h * n[1]);
+        let pos = (
+            a[0] + along * e[0] + h * n[0],
+            a[1] + along * e[1] + h * n[1],
+        );
         let d_along = r2 / dl; // d(along)/ds, since d r2/ds = -1
         let d_h = -along / h * d_along;
         let rate = (d_along * e[0] + d_h * n[0], d_along * e[1] + d_h * n[1]);
@@ -691,7 +772,10 @@ fn nonneg(field: &str, v: f64) -> Result<(), VehicleError> {
 fn finite3(field: &str, v: &[f64; 3]) -> Result<(), VehicleError> {
     for (i, x) in v.iter().enumerate() {
         if !x.is_finite() {
-            return Err(invalid(field, format!("component {} = {x} is not finite", i + 1)));
+            return Err(invalid(
+                field,
+                format!("component {} = {x} is not finite", i + 1),
+            ));
         }
     }
     Ok(())
@@ -702,7 +786,14 @@ fn finite3(field: &str, v: &[f64; 3]) -> Result<(), VehicleError> {
 fn inertia(field: &str, i: &[f64; 3]) -> Result<(), VehicleError> {
     finite3(field, i)?;
     if let Some(k) = i.iter().position(|&x| x <= 0.0) {
-        return Err(invalid(field, format!("{} = {} kg m^2: the inertia tensor must be positive definite", ["Ixx", "Iyy", "Izz"][k], i[k])));
+        return Err(invalid(
+            field,
+            format!(
+                "{} = {} kg m^2: the inertia tensor must be positive definite",
+                ["Ixx", "Iyy", "Izz"][k],
+                i[k]
+            ),
+        ));
     }
     let sum: f64 = i.iter().sum();
     for k in 0..3 {
@@ -724,17 +815,37 @@ fn inertia(field: &str, i: &[f64; 3]) -> Result<(), VehicleError> {
 
 fn table(field: &str, t: &Table) -> Result<(), VehicleError> {
     if t.x.len() != t.y.len() {
-        return Err(invalid(field, format!("x has {} values but y has {}", t.x.len(), t.y.len())));
+        return Err(invalid(
+            field,
+            format!("x has {} values but y has {}", t.x.len(), t.y.len()),
+        ));
     }
     if t.x.len() < MIN_TABLE_POINTS {
-        return Err(invalid(field, format!("{} points: at least {MIN_TABLE_POINTS} are needed", t.x.len())));
+        return Err(invalid(
+            field,
+            format!(
+                "{} points: at least {MIN_TABLE_POINTS} are needed",
+                t.x.len()
+            ),
+        ));
     }
     for (i, (x, y)) in t.x.iter().zip(&t.y).enumerate() {
         if !x.is_finite() || !y.is_finite() {
-            return Err(invalid(field, format!("point {} ({x}, {y}) is not finite", i + 1)));
+            return Err(invalid(
+                field,
+                format!("point {} ({x}, {y}) is not finite", i + 1),
+            ));
         }
         if i > 0 && *x <= t.x[i - 1] {
-            return Err(invalid(field, format!("x is not strictly increasing: x[{}] = {x} after x[{}] = {}", i + 1, i, t.x[i - 1])));
+            return Err(invalid(
+                field,
+                format!(
+                    "x is not strictly increasing: x[{}] = {x} after x[{}] = {}",
+                    i + 1,
+                    i,
+                    t.x[i - 1]
+                ),
+            ));
         }
     }
     Ok(())
@@ -745,7 +856,10 @@ pub(crate) fn validate_contact(c: &ContactParams, prefix: &str) -> Result<(), Ve
     pos(&format!("{prefix}stiffness"), c.stiffness)?;
     finite(&format!("{prefix}exponent"), c.exponent)?;
     if c.exponent < 1.0 {
-        return Err(invalid(format!("{prefix}exponent"), format!("{} must be at least 1", c.exponent)));
+        return Err(invalid(
+            format!("{prefix}exponent"),
+            format!("{} must be at least 1", c.exponent),
+        ));
     }
     nonneg(&format!("{prefix}damping"), c.damping)?;
     pos(&format!("{prefix}dmax"), c.dmax)?;
@@ -761,7 +875,10 @@ pub(crate) fn validate_friction(f: &FrictionParams, prefix: &str) -> Result<(), 
     if f.v_friction <= f.v_stiction {
         return Err(invalid(
             format!("{prefix}v_friction"),
-            format!("{} m/s must exceed v_stiction = {} m/s", f.v_friction, f.v_stiction),
+            format!(
+                "{} m/s must exceed v_stiction = {} m/s",
+                f.v_friction, f.v_stiction
+            ),
         ));
     }
     Ok(())
@@ -810,7 +927,10 @@ mod tests {
 
     /// A scratch directory unique to one test (no shared state between parallel tests).
     fn scratch(name: &str) -> PathBuf {
-        let d = std::env::temp_dir().join(format!("touchdown-vehicle-test-{}-{name}", std::process::id()));
+        let d = std::env::temp_dir().join(format!(
+            "touchdown-vehicle-test-{}-{name}",
+            std::process::id()
+        ));
         std::fs::create_dir_all(&d).unwrap();
         d
     }
@@ -819,14 +939,20 @@ mod tests {
         match Vehicle::from_toml_str(text, Some(&res_dir())) {
             Err(VehicleError::Invalid { field: f, reason }) => {
                 assert_eq!(f, field, "reason: {reason}");
-                assert!(reason.contains(reason_part), "reason `{reason}` lacks `{reason_part}`");
+                assert!(
+                    reason.contains(reason_part),
+                    "reason `{reason}` lacks `{reason_part}`"
+                );
             }
             other => panic!("expected Invalid({field}), got {other:?}"),
         }
     }
 
     fn replace(from: &str, to: &str) -> String {
-        assert!(REFERENCE_TOML.contains(from), "reference TOML lacks `{from}`");
+        assert!(
+            REFERENCE_TOML.contains(from),
+            "reference TOML lacks `{from}`"
+        );
         REFERENCE_TOML.replacen(from, to, 1)
     }
 
@@ -847,15 +973,52 @@ mod tests {
         assert_eq!(v.spring.stiffness.y[0], 25000.0);
         assert_eq!(v.spring.damping.x[0], -1.5);
         assert_eq!(v.spring.s_max, 0.30);
-        assert_eq!(v.spring.extension_stop, EndStop { stiffness: 5e7, damping: 5e4 });
-        assert_eq!(v.spring.bottoming_stop, EndStop { stiffness: 1e8, damping: 1e5 });
-        assert_eq!(v.contact, ContactParams { stiffness: 1e8, exponent: 2.0, damping: 1e7, dmax: 1e-4, radius: 0.2 });
-        assert_eq!(v.friction, FrictionParams { mu_static: 0.6, mu_dynamic: 0.4, v_stiction: 0.1, v_friction: 1.0 });
+        assert_eq!(
+            v.spring.extension_stop,
+            EndStop {
+                stiffness: 5e7,
+                damping: 5e4
+            }
+        );
+        assert_eq!(
+            v.spring.bottoming_stop,
+            EndStop {
+                stiffness: 1e8,
+                damping: 1e5
+            }
+        );
+        assert_eq!(
+            v.contact,
+            ContactParams {
+                stiffness: 1e8,
+                exponent: 2.0,
+                damping: 1e7,
+                dmax: 1e-4,
+                radius: 0.2
+            }
+        );
+        assert_eq!(
+            v.friction,
+            FrictionParams {
+                mu_static: 0.6,
+                mu_dynamic: 0.4,
+                v_stiction: 0.1,
+                v_friction: 1.0
+            }
+        );
         assert_eq!(v.thrust.t0, 92020.0);
         assert_eq!(v.thrust.profile.p, [-0.25, -0.15, -0.10]);
         assert_eq!(v.wind.speed, 10.0);
         assert_eq!(v.wind.direction_deg, 180.0);
-        assert_eq!(v.wind.load, WindParams { density: 1.29, cw: 0.9, area: 45.3, height: 7.70 });
+        assert_eq!(
+            v.wind.load,
+            WindParams {
+                density: 1.29,
+                cw: 0.9,
+                area: 45.3,
+                height: 7.70
+            }
+        );
         assert_eq!(v.flex.damping_ratio, 0.02);
         assert_eq!(v.flex.aux_strut.outer_diameter, 0.110);
         assert_eq!(v.flex.spring_rod.wall, 0.008);
@@ -868,7 +1031,11 @@ mod tests {
         let f = 0.5 * w.density * v.wind.speed.powi(2) * w.cw * w.area;
         assert_relative_eq!(f, 2629.7, epsilon = 0.05);
         let p = v.thrust.profile;
-        let fp = |t: f64| p.p0 + (0..3).map(|i| p.p[i] * (p.alpha[i] * t + p.beta[i]).tanh()).sum::<f64>();
+        let fp = |t: f64| {
+            p.p0 + (0..3)
+                .map(|i| p.p[i] * (p.alpha[i] * t + p.beta[i]).tanh())
+                .sum::<f64>()
+        };
         assert_relative_eq!(fp(0.0), 1.0, epsilon = 5e-6);
         assert_relative_eq!(fp(0.3), 0.75, epsilon = 5e-6);
         assert_relative_eq!(fp(1.0), 0.20222, epsilon = 5e-6);
@@ -903,16 +1070,48 @@ mod tests {
     fn leg_points_in_body_frame() {
         let v = Vehicle::reference();
         let e = 1e-12;
-        assert_relative_eq!(v.leg_point_b(0, LegPoint::C), Vector3::new(3.4, 0.0, -1.0), epsilon = e);
-        assert_relative_eq!(v.leg_point_b(1, LegPoint::C), Vector3::new(0.0, 3.4, -1.0), epsilon = e);
-        assert_relative_eq!(v.leg_point_b(2, LegPoint::B), Vector3::new(-1.5, 0.0, 1.8), epsilon = e);
-        assert_relative_eq!(v.leg_point_b(3, LegPoint::A), Vector3::new(0.0, -1.5, 0.3), epsilon = e);
+        assert_relative_eq!(
+            v.leg_point_b(0, LegPoint::C),
+            Vector3::new(3.4, 0.0, -1.0),
+            epsilon = e
+        );
+        assert_relative_eq!(
+            v.leg_point_b(1, LegPoint::C),
+            Vector3::new(0.0, 3.4, -1.0),
+            epsilon = e
+        );
+        assert_relative_eq!(
+            v.leg_point_b(2, LegPoint::B),
+            Vector3::new(-1.5, 0.0, 1.8),
+            epsilon = e
+        );
+        assert_relative_eq!(
+            v.leg_point_b(3, LegPoint::A),
+            Vector3::new(0.0, -1.5, 0.3),
+            epsilon = e
+        );
         // t = z_B x rho_hat: for leg 1 that is +y_B, for leg 2 it is -x_B.
-        assert_relative_eq!(v.leg_point_b(0, LegPoint::APlus), Vector3::new(1.5, 0.4, 0.3), epsilon = e);
-        assert_relative_eq!(v.leg_point_b(0, LegPoint::AMinus), Vector3::new(1.5, -0.4, 0.3), epsilon = e);
-        assert_relative_eq!(v.leg_point_b(1, LegPoint::APlus), Vector3::new(-0.4, 1.5, 0.3), epsilon = e);
+        assert_relative_eq!(
+            v.leg_point_b(0, LegPoint::APlus),
+            Vector3::new(1.5, 0.4, 0.3),
+            epsilon = e
+        );
+        assert_relative_eq!(
+            v.leg_point_b(0, LegPoint::AMinus),
+            Vector3::new(1.5, -0.4, 0.3),
+            epsilon = e
+        );
+        assert_relative_eq!(
+            v.leg_point_b(1, LegPoint::APlus),
+            Vector3::new(-0.4, 1.5, 0.3),
+            epsilon = e
+        );
         // The lowest footpad point is 1.20 m below the cabin bottom.
-        assert_relative_eq!(v.leg_point_b(0, LegPoint::C).z - v.contact.radius, -1.2, epsilon = e);
+        assert_relative_eq!(
+            v.leg_point_b(0, LegPoint::C).z - v.contact.radius,
+            -1.2,
+            epsilon = e
+        );
     }
 
     #[test]
@@ -928,7 +1127,10 @@ mod tests {
             let bc = ((r - 1.5f64).powi(2) + (z - 1.8f64).powi(2)).sqrt();
             assert_relative_eq!(ac, v.ac_length(), epsilon = 1e-12);
             assert_relative_eq!(bc, v.bc_length() - s, epsilon = 1e-12);
-            assert!(r > 3.4 && z > -1.0, "C moves outwards and up as the spring compresses");
+            assert!(
+                r > 3.4 && z > -1.0,
+                "C moves outwards and up as the spring compresses"
+            );
         }
         // Derivatives at 0: analytic vs central differences vs vehicle.md's check values.
         let ((_, _), (dr, dz)) = v.planar_foot_with_rate(0.0);
@@ -962,64 +1164,154 @@ mod tests {
 
     #[test]
     fn paper_aux_inertia_rejected() {
-        expect_invalid(&replace("inertia = [65.8, 55.3, 10.5]", "inertia = [65.8, 55.3, 1.18]"), "legs.aux.inertia", "triangle");
+        expect_invalid(
+            &replace(
+                "inertia = [65.8, 55.3, 10.5]",
+                "inertia = [65.8, 55.3, 1.18]",
+            ),
+            "legs.aux.inertia",
+            "triangle",
+        );
     }
 
     #[test]
     fn non_positive_inertia_and_mass_rejected() {
-        expect_invalid(&replace("inertia = [7.47, 7.46, 0.16]", "inertia = [7.47, 7.46, -0.16]"), "legs.main_strut.inertia", "positive definite");
-        expect_invalid(&replace("mass = 28.38", "mass = 0.0"), "legs.spring_rod.mass", "positive");
-        expect_invalid(&replace("mass = 8325.38", "mass = nan"), "cabin.mass", "not finite");
-        expect_invalid(&replace("mass = 8325.38", "mass = inf"), "cabin.mass", "not finite");
+        expect_invalid(
+            &replace(
+                "inertia = [7.47, 7.46, 0.16]",
+                "inertia = [7.47, 7.46, -0.16]",
+            ),
+            "legs.main_strut.inertia",
+            "positive definite",
+        );
+        expect_invalid(
+            &replace("mass = 28.38", "mass = 0.0"),
+            "legs.spring_rod.mass",
+            "positive",
+        );
+        expect_invalid(
+            &replace("mass = 8325.38", "mass = nan"),
+            "cabin.mass",
+            "not finite",
+        );
+        expect_invalid(
+            &replace("mass = 8325.38", "mass = inf"),
+            "cabin.mass",
+            "not finite",
+        );
     }
 
     #[test]
     fn bad_geometry_rejected() {
-        expect_invalid(&replace("main_strut_length = 2.00", "main_strut_length = 1.70"), "geometry.spring_rod_length", "overlap");
-        expect_invalid(&replace("spring_rod_length = 1.60", "spring_rod_length = 3.2"), "geometry.spring_rod_length", "shorter");
-        expect_invalid(&replace("main_strut_length = 2.00", "main_strut_length = 3.1"), "geometry.main_strut_length", "shorter");
-        expect_invalid(&replace("c = [3.40, 0.0, -1.00]", "c = [1.50, 0.0, -1.00]"), "geometry.c", "collinear");
-        expect_invalid(&replace("c = [3.40, 0.0, -1.00]", "c = [3.40, 0.1, -1.00]"), "geometry.c", "planar");
-        expect_invalid(&replace("aux_half_spacing = 0.40", "aux_half_spacing = 0.0"), "geometry.aux_half_spacing", "positive");
+        expect_invalid(
+            &replace("main_strut_length = 2.00", "main_strut_length = 1.70"),
+            "geometry.spring_rod_length",
+            "overlap",
+        );
+        expect_invalid(
+            &replace("spring_rod_length = 1.60", "spring_rod_length = 3.2"),
+            "geometry.spring_rod_length",
+            "shorter",
+        );
+        expect_invalid(
+            &replace("main_strut_length = 2.00", "main_strut_length = 3.1"),
+            "geometry.main_strut_length",
+            "shorter",
+        );
+        expect_invalid(
+            &replace("c = [3.40, 0.0, -1.00]", "c = [1.50, 0.0, -1.00]"),
+            "geometry.c",
+            "collinear",
+        );
+        expect_invalid(
+            &replace("c = [3.40, 0.0, -1.00]", "c = [3.40, 0.1, -1.00]"),
+            "geometry.c",
+            "planar",
+        );
+        expect_invalid(
+            &replace("aux_half_spacing = 0.40", "aux_half_spacing = 0.0"),
+            "geometry.aux_half_spacing",
+            "positive",
+        );
     }
 
     #[test]
     fn bad_contact_friction_rejected() {
-        expect_invalid(&replace("stiffness = 1.0e8", "stiffness = -1.0e8"), "contact.stiffness", "positive");
-        expect_invalid(&replace("exponent = 2.0", "exponent = 0.5"), "contact.exponent", "at least 1");
-        expect_invalid(&replace("v_friction = 1.0", "v_friction = 0.05"), "friction.v_friction", "exceed");
-        expect_invalid(&replace("mu_static = 0.6", "mu_static = -0.6"), "friction.mu_static", "negative");
-        expect_invalid(&replace("damping_ratio = 0.02", "damping_ratio = 1.5"), "flex.damping_ratio", "[0, 1)");
-        expect_invalid(&replace("wall = 0.008", "wall = 0.08"), "flex.main_strut.wall", "half");
+        expect_invalid(
+            &replace("stiffness = 1.0e8", "stiffness = -1.0e8"),
+            "contact.stiffness",
+            "positive",
+        );
+        expect_invalid(
+            &replace("exponent = 2.0", "exponent = 0.5"),
+            "contact.exponent",
+            "at least 1",
+        );
+        expect_invalid(
+            &replace("v_friction = 1.0", "v_friction = 0.05"),
+            "friction.v_friction",
+            "exceed",
+        );
+        expect_invalid(
+            &replace("mu_static = 0.6", "mu_static = -0.6"),
+            "friction.mu_static",
+            "negative",
+        );
+        expect_invalid(
+            &replace("damping_ratio = 0.02", "damping_ratio = 1.5"),
+            "flex.damping_ratio",
+            "[0, 1)",
+        );
+        expect_invalid(
+            &replace("wall = 0.008", "wall = 0.08"),
+            "flex.main_strut.wall",
+            "half",
+        );
     }
 
     fn inline_tables(stiff: &str, damp: &str) -> String {
-        replace("stiffness = { file = \"data/spring_stiffness.csv\" }", stiff)
-            .replacen("damping = { file = \"data/spring_damping.csv\" }", damp, 1)
+        replace(
+            "stiffness = { file = \"data/spring_stiffness.csv\" }",
+            stiff,
+        )
+        .replacen("damping = { file = \"data/spring_damping.csv\" }", damp, 1)
     }
 
     #[test]
     fn inline_tables_accepted_and_checked() {
         let d = "damping = { x = [-1.0, 0.0, 1.0], y = [-1e5, 0.0, 1e5] }";
-        let text = inline_tables("stiffness = { x = [0.0, 0.1, 0.3], y = [25000, 38000, 256000] }", d);
+        let text = inline_tables(
+            "stiffness = { x = [0.0, 0.1, 0.3], y = [25000, 38000, 256000] }",
+            d,
+        );
         let v = Vehicle::from_toml_str(&text, None).unwrap();
         assert_eq!(v.spring.stiffness.y, vec![25000.0, 38000.0, 256000.0]);
         assert_eq!(v.spring.damping.x, vec![-1.0, 0.0, 1.0]);
-        let bad = |s: &str, reason: &str| {
-            match Vehicle::from_toml_str(&inline_tables(s, d), None) {
-                Err(VehicleError::Invalid { field, reason: r }) => {
-                    assert_eq!(field, "spring.stiffness");
-                    assert!(r.contains(reason), "{r}");
-                }
-                other => panic!("{other:?}"),
+        let bad = |s: &str, reason: &str| match Vehicle::from_toml_str(&inline_tables(s, d), None) {
+            Err(VehicleError::Invalid { field, reason: r }) => {
+                assert_eq!(field, "spring.stiffness");
+                assert!(r.contains(reason), "{r}");
             }
+            other => panic!("{other:?}"),
         };
-        bad("stiffness = { x = [0.0, 0.1, 0.1], y = [1, 2, 3] }", "strictly increasing");
-        bad("stiffness = { x = [0.0, 0.2, 0.1], y = [1, 2, 3] }", "strictly increasing");
+        bad(
+            "stiffness = { x = [0.0, 0.1, 0.1], y = [1, 2, 3] }",
+            "strictly increasing",
+        );
+        bad(
+            "stiffness = { x = [0.0, 0.2, 0.1], y = [1, 2, 3] }",
+            "strictly increasing",
+        );
         bad("stiffness = { x = [0.0, 0.1], y = [1, 2] }", "at least 3");
         bad("stiffness = { x = [0.0, 0.1, 0.2], y = [1, 2] }", "y has 2");
-        bad("stiffness = { x = [0.0, 0.1, 0.2], y = [1, nan, 3] }", "not finite");
-        bad("stiffness = { file = \"a.csv\", x = [0.0, 0.1, 0.2], y = [1, 2, 3] }", "not both");
+        bad(
+            "stiffness = { x = [0.0, 0.1, 0.2], y = [1, nan, 3] }",
+            "not finite",
+        );
+        bad(
+            "stiffness = { file = \"a.csv\", x = [0.0, 0.1, 0.2], y = [1, 2, 3] }",
+            "not both",
+        );
         bad("stiffness = { x = [0.0, 0.1, 0.2] }", "both");
     }
 
@@ -1038,7 +1330,12 @@ mod tests {
         let line_no = text.lines().position(|l| l.starts_with("lenght")).unwrap() + 1;
         match Vehicle::from_toml_str(&text, Some(&res_dir())) {
             Err(e @ VehicleError::Toml { .. }) => {
-                let VehicleError::Toml { line, ref message, .. } = e else { unreachable!() };
+                let VehicleError::Toml {
+                    line, ref message, ..
+                } = e
+                else {
+                    unreachable!()
+                };
                 assert_eq!(line, Some(line_no));
                 assert!(message.contains("lenght"), "{message}");
                 assert!(e.to_string().contains(&format!("line {line_no}")));
@@ -1047,7 +1344,10 @@ mod tests {
         }
         // Wrong type.
         let text = replace("gravity = 9.81", "gravity = \"9.81\"");
-        assert!(matches!(Vehicle::from_toml_str(&text, Some(&res_dir())), Err(VehicleError::Toml { line: Some(_), .. })));
+        assert!(matches!(
+            Vehicle::from_toml_str(&text, Some(&res_dir())),
+            Err(VehicleError::Toml { line: Some(_), .. })
+        ));
     }
 
     #[test]
@@ -1056,17 +1356,28 @@ mod tests {
         std::fs::create_dir_all(d.join("tables")).unwrap();
         std::fs::write(d.join("tables/k.csv"), "s,F\n0,1\n0.1,2\n\n0.2,3\n").unwrap();
         std::fs::write(d.join("tables/c.csv"), "# comment\n-1,-5\n0,0\n1,5\n").unwrap();
-        let text = inline_tables("stiffness = { file = \"tables/k.csv\" }", "damping = { file = \"tables/c.csv\" }");
+        let text = inline_tables(
+            "stiffness = { file = \"tables/k.csv\" }",
+            "damping = { file = \"tables/c.csv\" }",
+        );
         std::fs::write(d.join("v.toml"), &text).unwrap();
         let v = Vehicle::from_file(&d.join("v.toml")).unwrap();
-        assert_eq!(v.spring.stiffness, Table { x: vec![0.0, 0.1, 0.2], y: vec![1.0, 2.0, 3.0] });
+        assert_eq!(
+            v.spring.stiffness,
+            Table {
+                x: vec![0.0, 0.1, 0.2],
+                y: vec![1.0, 2.0, 3.0]
+            }
+        );
         assert_eq!(v.spring.damping.y, vec![-5.0, 0.0, 5.0]);
         // A bad row: file and line in the error.
         std::fs::write(d.join("tables/k.csv"), "s,F\n0,1\n0.1,x2\n0.2,3\n").unwrap();
         match Vehicle::from_file(&d.join("v.toml")) {
             Err(e @ VehicleError::Csv { .. }) => {
                 let msg = e.to_string();
-                let VehicleError::Csv { file, line, .. } = e else { unreachable!() };
+                let VehicleError::Csv { file, line, .. } = e else {
+                    unreachable!()
+                };
                 assert_eq!(line, 3);
                 assert!(file.ends_with("tables/k.csv"));
                 assert!(msg.contains("k.csv:3"), "{msg}");
@@ -1074,7 +1385,10 @@ mod tests {
             other => panic!("{other:?}"),
         }
         std::fs::write(d.join("tables/k.csv"), "0,1\n0.1,2,7\n").unwrap();
-        assert!(matches!(Vehicle::from_file(&d.join("v.toml")), Err(VehicleError::Csv { line: 2, .. })));
+        assert!(matches!(
+            Vehicle::from_file(&d.join("v.toml")),
+            Err(VehicleError::Csv { line: 2, .. })
+        ));
         // A missing table file.
         std::fs::remove_file(d.join("tables/k.csv")).unwrap();
         match Vehicle::from_file(&d.join("v.toml")) {
@@ -1082,25 +1396,51 @@ mod tests {
             other => panic!("{other:?}"),
         }
         // A missing vehicle file.
-        assert!(matches!(Vehicle::from_file(&d.join("nope.toml")), Err(VehicleError::Io { .. })));
+        assert!(matches!(
+            Vehicle::from_file(&d.join("nope.toml")),
+            Err(VehicleError::Io { .. })
+        ));
         std::fs::remove_dir_all(&d).ok();
     }
 
     #[test]
     fn csv_parser_edge_cases() {
         let p = Path::new("t.csv");
-        assert!(matches!(parse_csv_table("", p), Err(VehicleError::Csv { .. })));
-        assert!(matches!(parse_csv_table("a,b\n", p), Err(VehicleError::Csv { .. })));
-        assert!(matches!(parse_csv_table("1,2\n3,inf\n", p), Err(VehicleError::Csv { line: 2, .. })));
+        assert!(matches!(
+            parse_csv_table("", p),
+            Err(VehicleError::Csv { .. })
+        ));
+        assert!(matches!(
+            parse_csv_table("a,b\n", p),
+            Err(VehicleError::Csv { .. })
+        ));
+        assert!(matches!(
+            parse_csv_table("1,2\n3,inf\n", p),
+            Err(VehicleError::Csv { line: 2, .. })
+        ));
         let t = parse_csv_table(" 1 , 2 \r\n3,4\n", p).unwrap();
-        assert_eq!(t, Table { x: vec![1.0, 3.0], y: vec![2.0, 4.0] });
+        assert_eq!(
+            t,
+            Table {
+                x: vec![1.0, 3.0],
+                y: vec![2.0, 4.0]
+            }
+        );
     }
 
     #[test]
     fn tube_section_properties() {
         let t = Vehicle::reference().flex.main_strut;
         let (o, i) = (0.120f64, 0.104f64);
-        assert_relative_eq!(t.area(), std::f64::consts::PI / 4.0 * (o * o - i * i), epsilon = 1e-15);
-        assert_relative_eq!(t.second_moment(), std::f64::consts::PI / 64.0 * (o.powi(4) - i.powi(4)), epsilon = 1e-15);
+        assert_relative_eq!(
+            t.area(),
+            std::f64::consts::PI / 4.0 * (o * o - i * i),
+            epsilon = 1e-15
+        );
+        assert_relative_eq!(
+            t.second_moment(),
+            std::f64::consts::PI / 64.0 * (o.powi(4) - i.powi(4)),
+            epsilon = 1e-15
+        );
     }
 }
