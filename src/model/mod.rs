@@ -1,4 +1,5 @@
 //! The lander model built from a vehicle description.
+pub mod cases;
 pub mod config;
 pub mod lander;
 pub mod vehicle;
