@@ -68,13 +68,13 @@ pub struct GaSettings {
 impl Default for GaSettings {
     fn default() -> Self {
         GaSettings {
-            rho_inf: 0.9,
+            rho_inf: 0.6,
             tol: 1e-6,
             h_max: 1e-2,
             h_min: 1e-12,
             h_restart: 1e-6,
             constraint_tol: 1e-10,
-            max_newton: 8,
+            max_newton: 10,
             adaptive: true,
         }
     }
@@ -141,6 +141,15 @@ pub struct GaState {
 }
 
 impl GaState {
+    /// A zero-sized state (placeholder while a real one is swapped out).
+    pub fn empty() -> GaState {
+        GaState {
+            cur: StepState::new(0, 0),
+            h_next: 1.0,
+            stats: GaStats::default(),
+            lin: LinPoint { valid: false, t: 0.0, q: Vec::new(), v: Vec::new(), qdd: Vec::new(), lam: Vec::new(), cv: 0.0, ck: 0.0, h: 0.0 },
+        }
+    }
     /// Append a pointer-free image (see [`crate::core::bytes`]).
     pub fn write(&self, w: &mut crate::core::bytes::ByteWriter<'_>) {
         let c = &self.cur;
@@ -382,9 +391,9 @@ impl GenAlpha {
 
     /// Newton iteration for one step of size `h` from `cur` into `trial`.
     /// Returns Ok(true) when converged.
-    fn newton<M: DaeModel>(&mut self, model: &mut M, h: f64, sc_q: impl Fn(f64) -> f64) -> bool {
+    fn newton<M: DaeModel>(&mut self, model: &mut M, h: f64, sc: impl Fn(f64) -> f64) -> bool {
         let (n, m) = (self.n, self.m);
-        let (_, ck) = self.coeffs(h);
+        let (cv, ck) = self.coeffs(h);
         self.trial.t = self.st.cur.t + h;
         self.trial.qdd.copy_from_slice(&self.st.cur.qdd);
         self.trial.lam.copy_from_slice(&self.st.cur.lam);
@@ -398,27 +407,25 @@ impl GenAlpha {
         } else if !self.lu_generation_matches && self.rebuild_cached(model).is_err() {
             return false;
         }
+        // Convergence is measured on the position AND velocity updates in units of the error
+        // scales: in an index-3 formulation a loose position test leaves acceleration errors of
+        // order eps / (beta' h^2), which would swamp the velocity error estimate at small h.
         let mut prev = f64::INFINITY;
-        let mut last_dq = f64::INFINITY;
+        let mut last = f64::INFINITY;
         let mut it = 0;
         loop {
             self.update_trial(h);
             let tr = &self.trial;
             model.residual(tr.t, &tr.q, &tr.v, &tr.qdd, &tr.lam, &mut self.res);
-            let mut phimax = 0.0f64;
-            let mut finite = true;
-            for i in 0..n + m {
-                if !self.res[i].is_finite() {
-                    finite = false;
-                }
-            }
-            for i in n..n + m {
-                phimax = phimax.max(self.res[i].abs());
-            }
-            if !finite {
+            if self.res.iter().any(|x| !x.is_finite()) {
                 return false;
             }
-            if last_dq <= 1e-3 && phimax <= self.settings.constraint_tol {
+            let phimax = self.res[n..n + m].iter().fold(0.0f64, |a, x| a.max(x.abs()));
+            // Converged: tiny update, or stagnation at the round-off floor.
+            // (Below half the error tolerance, an update that no longer shrinks is round-off:
+            // constraint residuals of 1e-16 m become velocity noise of order 1e-16 / h.)
+            let stagnated = it > 1 && last <= 0.5 && last >= 0.5 * prev;
+            if (last <= 1e-4 || stagnated) && phimax <= self.settings.constraint_tol {
                 self.st.stats.newton_iterations += it as u64;
                 return true;
             }
@@ -426,13 +433,13 @@ impl GenAlpha {
                 if fresh {
                     return false;
                 }
-                // Retry once with a fresh matrix at the current iterate.
                 if self.refactor(model, h).is_err() {
                     return false;
                 }
                 fresh = true;
                 it = 0;
                 prev = f64::INFINITY;
+                last = f64::INFINITY;
             }
             for i in 0..n {
                 self.dx[i] = -self.res[i];
@@ -441,21 +448,21 @@ impl GenAlpha {
                 self.dx[i] = -self.res[i] / ck;
             }
             self.lu.solve_in_place(&mut self.dx);
-            let mut dq = 0.0f64;
+            let mut d = 0.0f64;
             for i in 0..n {
-                let d = self.dx[i];
-                if !d.is_finite() {
+                let dqdd = self.dx[i];
+                if !dqdd.is_finite() {
                     return false;
                 }
-                self.trial.qdd[i] += d;
-                dq = dq.max((ck * d).abs() / sc_q(self.trial.q[i]));
+                self.trial.qdd[i] += dqdd;
+                d = d.max((ck * dqdd).abs() / sc(self.trial.q[i])).max((cv * dqdd).abs() / sc(self.trial.v[i]));
             }
             for i in 0..m {
                 self.trial.lam[i] += self.dx[n + i];
             }
             it += 1;
-            let rate = dq / prev;
-            if it > 1 && rate > 0.9 && dq > 1e-3 {
+            if it > 2 && d > 0.5 && d > 0.9 * last {
+                // Diverging or too slow with this matrix.
                 if fresh {
                     return false;
                 }
@@ -465,11 +472,11 @@ impl GenAlpha {
                 fresh = true;
                 it = 0;
                 prev = f64::INFINITY;
-                last_dq = f64::INFINITY;
+                last = f64::INFINITY;
                 continue;
             }
-            prev = dq;
-            last_dq = dq;
+            prev = last;
+            last = d;
         }
     }
 
@@ -492,7 +499,7 @@ impl GenAlpha {
                 model.events(c.t, &c.q, &c.v, &mut self.g0, &mut self.gd0);
             }
             let mut event_step = false;
-            let mut err_acc = 0.0f64;
+            let mut err_acc;
             loop {
                 if h < self.settings.h_min {
                     return Err(IntegrationError::StepTooSmall { t: t0, h_min: self.settings.h_min, reason: "Newton failed to converge or error test failed repeatedly".into() });

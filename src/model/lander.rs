@@ -848,7 +848,9 @@ impl Lander {
         for _ in 0..60 {
             self.leg_kinematics(k, s1, q, &mut lu)?;
             let p1 = self.leg_virtual_power(k, q, g_body, &mut lu)?;
-            if p1.abs() < 1e-7 || (s1 - s0).abs() < 1e-15 {
+            // Converged to a relative 1e-9 of the spring force, or at the round-off floor.
+            let scale = self.spring_eval(k).force.abs().max(1.0);
+            if p1.abs() <= 1e-9 * scale || (s1 - s0).abs() < 1e-14 || p1 == p0 {
                 return Ok(());
             }
             let s2 = s1 - p1 * (s1 - s0) / (p1 - p0);

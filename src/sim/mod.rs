@@ -427,7 +427,7 @@ impl Simulation {
 fn placeholder_state(ga: &GenAlpha) -> SimState {
     let _ = ga;
     SimState {
-        ga: GaState_placeholder(),
+        ga: GaState::empty(),
         ledger: Ledger::default(),
         deck: Deck::default(),
         thrust: ThrustState { mode: 0, t0: 0.0, command: 0.0, cutoff: None },
@@ -436,11 +436,6 @@ fn placeholder_state(ga: &GenAlpha) -> SimState {
         outputs: Outputs::default(),
         peak_deflection: [0.0; LEGS],
     }
-}
-
-#[allow(non_snake_case)]
-fn GaState_placeholder() -> GaState {
-    GaState::empty()
 }
 
 fn validate_inputs(i: &Inputs) -> Result<(), SimError> {
