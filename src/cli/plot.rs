@@ -51,8 +51,12 @@ impl<'a> Series<'a> {
 /// Where a panel's legend goes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum Legend {
-    /// Inside the plot, upper right corner.
+    /// The inside corner that hides the fewest drawn points; when every corner would hide some,
+    /// the upper right one, with the y range extended upwards to make room for it (auto y range
+    /// only).
     #[default]
+    Auto,
+    /// Inside the plot, upper right corner.
     UpperRight,
     /// Inside the plot, upper left corner.
     UpperLeft,
@@ -191,6 +195,38 @@ fn register_fonts() -> Result<(), CliError> {
     plotters::style::register_font("sans-serif", FontStyle::Bold, dejavu::sans::bold())
         .map_err(err)?;
     Ok(())
+}
+
+/// A legend corner.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Corner {
+    UR,
+    UL,
+    LR,
+    LL,
+}
+
+impl Corner {
+    /// The legend's box in data coordinates, `(x_min, x_max, y_min, y_max)`, for a box of
+    /// fractions `fw`, `fh` of the plot area.
+    fn data_box(
+        self,
+        (x0, x1): (f64, f64),
+        (y0, y1): (f64, f64),
+        fw: f64,
+        fh: f64,
+    ) -> (f64, f64, f64, f64) {
+        let (w, h) = (fw * (x1 - x0), fh * (y1 - y0));
+        let (xa, xb) = match self {
+            Corner::UR | Corner::LR => (x1 - w, x1),
+            Corner::UL | Corner::LL => (x0, x0 + w),
+        };
+        let (ya, yb) = match self {
+            Corner::UR | Corner::UL => (y1 - h, y1),
+            Corner::LR | Corner::LL => (y0, y0 + h),
+        };
+        (xa, xb, ya, yb)
+    }
 }
 
 /// Validate the figure and compute the x range.
@@ -431,7 +467,7 @@ where
             .iter()
             .map(|s| clip_polyline(&s.x, &s.y, (x0, x1), wide_y))
             .collect();
-        let (y0, y1) = match panel.y_range {
+        let (mut y0, mut y1) = match panel.y_range {
             Some(r) => r,
             None => {
                 let mut r = (f64::INFINITY, f64::NEG_INFINITY);
@@ -443,6 +479,65 @@ where
                 (lo - m, hi + m)
             }
         };
+        // legend box as fractions of the plot area (estimated from the label lengths)
+        let plot_h = (fig.panel_height as f64
+            - if bottom { 70.0 } else { 40.0 }
+            - 16.0
+            - if panel.title.is_some() { 36.0 } else { 0.0 })
+        .max(50.0);
+        let chars = panel
+            .series
+            .iter()
+            .map(|s| s.label.chars().count())
+            .max()
+            .unwrap_or(0);
+        let fw = ((50.0 + 9.5 * chars as f64 + 12.0) / plot_px as f64).min(0.9);
+        let fh = ((20.0 + 26.0 * panel.series.len() as f64 + 12.0) / plot_h).min(0.9);
+        let corner = match panel.legend {
+            Legend::Auto if !panel.series.is_empty() => {
+                let hidden = |c: Corner| {
+                    let (xa, xb, ya, yb) = c.data_box((x0, x1), (y0, y1), fw, fh);
+                    clipped
+                        .iter()
+                        .flatten()
+                        .flatten()
+                        .filter(|p| p.0 >= xa && p.0 <= xb && p.1 >= ya && p.1 <= yb)
+                        .count()
+                };
+                let best = [Corner::UR, Corner::UL, Corner::LR, Corner::LL]
+                    .into_iter()
+                    .map(|c| (hidden(c), c))
+                    .min_by_key(|(n, _)| *n)
+                    .unwrap();
+                if best.0 > 0 && panel.y_range.is_none() && fh < 0.6 {
+                    // make room above the data in the right-hand columns the legend covers
+                    let xa = x1 - fw * (x1 - x0);
+                    let top = clipped
+                        .iter()
+                        .flatten()
+                        .flatten()
+                        .filter(|p| p.0 >= xa)
+                        .map(|p| p.1)
+                        .fold(f64::NEG_INFINITY, f64::max);
+                    if top.is_finite() {
+                        let m = 0.02 * (y1 - y0);
+                        y1 = y1.max((top + m - fh * y0) / (1.0 - fh));
+                    }
+                    Some(Corner::UR)
+                } else {
+                    Some(best.1)
+                }
+            }
+            Legend::Auto => None,
+            Legend::UpperRight => Some(Corner::UR),
+            Legend::UpperLeft => Some(Corner::UL),
+            Legend::LowerRight => Some(Corner::LR),
+            Legend::LowerLeft => Some(Corner::LL),
+            Legend::Hidden => None,
+        };
+        if y1 <= y0 {
+            (y0, y1) = widen((y0, y0), (0.0, 1.0));
+        }
         let mut cb = ChartBuilder::on(area);
         cb.margin(8)
             .margin_right(40)
@@ -515,13 +610,12 @@ where
                 }
             }
         }
-        let pos = match panel.legend {
-            Legend::UpperRight => Some(SeriesLabelPosition::UpperRight),
-            Legend::UpperLeft => Some(SeriesLabelPosition::UpperLeft),
-            Legend::LowerRight => Some(SeriesLabelPosition::LowerRight),
-            Legend::LowerLeft => Some(SeriesLabelPosition::LowerLeft),
-            Legend::Hidden => None,
-        };
+        let pos = corner.map(|c| match c {
+            Corner::UR => SeriesLabelPosition::UpperRight,
+            Corner::UL => SeriesLabelPosition::UpperLeft,
+            Corner::LR => SeriesLabelPosition::LowerRight,
+            Corner::LL => SeriesLabelPosition::LowerLeft,
+        });
         if let (Some(pos), false) = (pos, panel.series.is_empty()) {
             chart
                 .configure_series_labels()
@@ -687,6 +781,44 @@ mod tests {
         });
         assert!(lo >= 100.0 && hi <= 1200.0 - 30.0, "x from {lo} to {hi} px");
         assert!(hi > 1100.0, "the detail fills the width: {hi}");
+    }
+
+    /// The largest y tick value of an SVG (y ticks are the right-anchored texts).
+    fn max_y_tick(svg: &str) -> f64 {
+        let mut lines = svg.lines();
+        let mut best = f64::NEG_INFINITY;
+        while let Some(l) = lines.next() {
+            if l.starts_with("<text") && l.contains("text-anchor=\"end\"") {
+                if let Some(v) = lines.next().and_then(|v| v.trim().parse::<f64>().ok()) {
+                    best = best.max(v);
+                }
+            }
+        }
+        best
+    }
+
+    #[test]
+    fn auto_legend_makes_room_or_moves() {
+        let t = crate::cli::output_times(1.0, 1e-3).unwrap();
+        let busy: Vec<f64> = t.iter().map(|x| 100.0 * (20.0 * x).sin().abs()).collect();
+        let ramp: Vec<f64> = t.iter().map(|x| 100.0 * x).collect();
+        let fig = |y: &[f64], l: Legend| {
+            let y = y.to_vec();
+            let tt = t.clone();
+            render_svg(
+                &Figure::new("legend", "t").panel(Panel::new("y").legend(l).with(Series::with_y(
+                    "a long legend label",
+                    &tt,
+                    y,
+                ))),
+            )
+            .unwrap()
+        };
+        // data in every corner: the auto legend gets head room above the data
+        assert!(max_y_tick(&fig(&busy, Legend::Auto)) > 110.0);
+        assert!(max_y_tick(&fig(&busy, Legend::UpperRight)) <= 105.0);
+        // a free corner (upper left for a rising ramp): no head room needed
+        assert!(max_y_tick(&fig(&ramp, Legend::Auto)) <= 105.0);
     }
 
     #[test]
