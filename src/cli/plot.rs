@@ -167,7 +167,7 @@ pub fn axis_label(quantity: &str, unit: &str) -> String {
     }
 }
 
-const TITLE_BAND: u32 = 56;
+const TITLE_BAND: u32 = 64;
 const FONT: FontFamily<'static> = FontFamily::SansSerif;
 /// Tableau 10: distinguishable, colour-blind-friendly enough for 4 legs.
 const COLORS: [RGBColor; 10] = [
@@ -452,7 +452,8 @@ where
     let (x0, x1) = check(fig)?;
     root.fill(&WHITE).map_err(plot_err(what))?;
     let body = root
-        .titled(&fig.title, (FONT, 34).into_font().style(FontStyle::Bold))
+        .margin(8, 0, 0, 0)
+        .titled(&fig.title, FontDesc::new(FONT, 34.0, FontStyle::Bold))
         .map_err(plot_err(what))?;
     let areas = body.split_evenly((fig.panels.len(), 1));
     let n = fig.panels.len();
