@@ -23,6 +23,8 @@ pub struct Series<'a> {
     pub x: Cow<'a, [f64]>,
     /// Ordinates, in the panel's unit.
     pub y: Cow<'a, [f64]>,
+    /// Draw a marker at each point instead of a line (e.g. measured data under a fitted curve).
+    pub markers: bool,
 }
 
 impl<'a> Series<'a> {
@@ -32,6 +34,14 @@ impl<'a> Series<'a> {
             label: label.into(),
             x: Cow::Borrowed(x),
             y: Cow::Borrowed(y),
+            markers: false,
+        }
+    }
+    /// A series drawn as markers (one small circle per point), borrowing its data.
+    pub fn points(label: impl Into<String>, x: &'a [f64], y: &'a [f64]) -> Series<'a> {
+        Series {
+            markers: true,
+            ..Series::new(label, x, y)
         }
     }
     /// A series whose y values are computed (e.g. scaled to kN, or a difference of two runs).
@@ -40,6 +50,7 @@ impl<'a> Series<'a> {
             label: label.into(),
             x: Cow::Borrowed(x),
             y: Cow::Owned(y),
+            markers: false,
         }
     }
     /// A series with `y` multiplied by `factor` (e.g. `1e-3` for N -> kN).
@@ -466,7 +477,22 @@ where
         let clipped: Vec<Vec<Vec<(f64, f64)>>> = panel
             .series
             .iter()
-            .map(|s| clip_polyline(&s.x, &s.y, (x0, x1), wide_y))
+            .map(|s| {
+                if s.markers {
+                    let inside = |(x, y): &(f64, f64)| {
+                        *x >= x0 && *x <= x1 && *y >= wide_y.0 && *y <= wide_y.1
+                    };
+                    let p: Vec<(f64, f64)> =
+                        s.x.iter()
+                            .copied()
+                            .zip(s.y.iter().copied())
+                            .filter(inside)
+                            .collect();
+                    vec![p]
+                } else {
+                    clip_polyline(&s.x, &s.y, (x0, x1), wide_y)
+                }
+            })
             .collect();
         let (mut y0, mut y1) = match panel.y_range {
             Some(r) => r,
@@ -570,6 +596,26 @@ where
         for (is, (s, pieces)) in panel.series.iter().zip(clipped).enumerate() {
             let color = COLORS[is % COLORS.len()];
             let style = color.stroke_width(2);
+            if s.markers {
+                let mut last = None;
+                let pts: Vec<(f64, f64)> = pieces
+                    .into_iter()
+                    .flatten()
+                    .filter(|q| {
+                        let c = chart.backend_coord(q);
+                        let keep = last != Some(c);
+                        last = Some(c);
+                        keep
+                    })
+                    .collect();
+                let fill = color.filled();
+                chart
+                    .draw_series(pts.into_iter().map(|p| Circle::new(p, 3, fill)))
+                    .map_err(plot_err(what))?
+                    .label(s.label.as_str())
+                    .legend(move |(x, y)| Circle::new((x + 10, y), 4, fill));
+                continue;
+            }
             let mut first = true;
             // thin, then drop points that land on the previous point's pixel (the bitmap
             // backend's thick-line polygoniser breaks on zero-length segments)
@@ -820,6 +866,26 @@ mod tests {
         assert!(max_y_tick(&fig(&busy, Legend::UpperRight)) <= 105.0);
         // a free corner (upper left for a rising ramp): no head room needed
         assert!(max_y_tick(&fig(&ramp, Legend::Auto)) <= 105.0);
+    }
+
+    #[test]
+    fn markers_are_circles() {
+        let x = [0.0, 1.0, 2.0, 3.0];
+        let y = [1.0, 2.0, f64::NAN, 4.0];
+        let fit = [1.0, 2.0, 3.0, 4.0];
+        let f = Figure::new("fit", "t").panel(
+            Panel::new("thrust (kN)")
+                .with(Series::points("measured", &x, &y))
+                .with(Series::new("fit", &x, &fit)),
+        );
+        let svg = render_svg(&f).unwrap();
+        // 3 finite data points + 1 legend marker
+        assert_eq!(svg.matches("<circle").count(), 4, "{svg}");
+        assert!(svg.contains("measured") && svg.contains("fit"));
+        let f = Figure::new("fit", "t")
+            .x_range(0.5, 2.5)
+            .panel(Panel::new("y").with(Series::points("measured", &x, &y)));
+        assert_eq!(render_svg(&f).unwrap().matches("<circle").count(), 2);
     }
 
     #[test]

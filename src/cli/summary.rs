@@ -522,6 +522,34 @@ pub fn write_summary_md<W: Write>(
     out.flush().map_err(io)
 }
 
+/// Write the summaries of several runs as a JSON array of
+/// `{"run": label, "landing_mode": "1-2-1", "summary": {...every RunSummary field...}}`
+/// (SI units as the field docs say; non-finite numbers as `null`).
+pub fn write_summary_json<W: Write>(runs: &[(&str, &RunSummary)], out: W) -> Result<(), CliError> {
+    #[derive(serde::Serialize)]
+    struct Entry<'a> {
+        run: &'a str,
+        landing_mode: String,
+        summary: &'a RunSummary,
+    }
+    let entries: Vec<Entry> = runs
+        .iter()
+        .map(|(run, s)| Entry {
+            run,
+            landing_mode: s.landing_mode.code(),
+            summary: s,
+        })
+        .collect();
+    let mut out = std::io::BufWriter::new(out);
+    serde_json::to_writer_pretty(&mut out, &entries).map_err(|e| CliError::Json(e.to_string()))?;
+    out.write_all(b"\n")
+        .and_then(|_| out.flush())
+        .map_err(|e| CliError::Io {
+            what: "summary JSON".into(),
+            source: e,
+        })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
