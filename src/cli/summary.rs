@@ -131,6 +131,7 @@ pub struct RunSummary {
     pub final_lateral_offset: f64,
     /// Earliest time after which the cabin CoM speed stays below `settle_speed` and its angular
     /// rate below `settle_rate_deg` (see [`settle_time`]), s; `None`: not settled by the end.
+    /// Speeds are relative to G, so on a moving deck the vehicle does not settle.
     pub settle_time: Option<f64>,
     /// Smallest stability margin over the run, m (negative: the CoM left the footprint).
     pub min_stability_margin: f64,
