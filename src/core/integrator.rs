@@ -499,7 +499,7 @@ impl GenAlpha {
                 model.events(c.t, &c.q, &c.v, &mut self.g0, &mut self.gd0);
             }
             let mut event_step = false;
-            let mut err_acc;
+            let err_acc;
             loop {
                 if h < self.settings.h_min {
                     return Err(IntegrationError::StepTooSmall { t: t0, h_min: self.settings.h_min, reason: "Newton failed to converge or error test failed repeatedly".into() });
