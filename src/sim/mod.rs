@@ -10,13 +10,14 @@
 //!   matrix is rebuilt at the saved linearization point).
 pub mod io;
 
+pub use crate::model::lander::Topology;
 pub use io::{Energy, Inputs, LegOutputs, Outputs, RunParams};
 
 use crate::core::bytes::{ByteReader, ByteWriter};
 use crate::core::integrator::{GaSettings, GaState, GenAlpha};
 use crate::core::math::{cardan_a, rot_x, rot_y, rot_z, V3};
 use crate::model::config::Setup;
-use crate::model::lander::{Deck, Lander, Ledger, ThrustState, Topology, LEGS};
+use crate::model::lander::{Deck, Lander, Ledger, ThrustState, LEGS};
 
 /// Errors of the simulation API. Every message names the offending item.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -36,6 +37,23 @@ pub enum SimError {
     /// A serialized state is not one of ours, or is corrupt.
     #[error("bad serialized state: {0}")]
     BadState(String),
+}
+
+/// Expert options of a simulation (not part of the FMI interface): for studies and tests.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SimOptions {
+    /// Leg joint set (the paper's redundant one by default).
+    pub topology: Topology,
+    /// `Some(h)`: fixed step `h` without error control (for step-sequence comparisons).
+    pub fixed_step: Option<f64>,
+    /// Spectral radius at infinity of the generalized-alpha method (numerical damping).
+    pub rho_inf: f64,
+}
+
+impl Default for SimOptions {
+    fn default() -> Self {
+        SimOptions { topology: Topology::Redundant, fixed_step: None, rho_inf: GaSettings::default().rho_inf }
+    }
 }
 
 /// Complete restorable state of a [`Simulation`] (opaque). Reuse one with
@@ -84,12 +102,11 @@ impl Simulation {
     /// Build with the given inputs in force at t = 0 (e.g. a deck pose: the vehicle starts
     /// `init.clearance` above the deck).
     pub fn with_inputs(setup: &Setup, inputs: Inputs) -> Result<Simulation, SimError> {
-        Self::build(setup, inputs, Topology::Redundant, None)
+        Self::build(setup, inputs, &SimOptions::default())
     }
 
-    /// Build with a chosen leg topology and optionally a fixed step (`Some(h)`: no error control,
-    /// for the redundant-vs-reduced equivalence and convergence studies).
-    pub fn build(setup: &Setup, inputs: Inputs, topology: Topology, fixed_step: Option<f64>) -> Result<Simulation, SimError> {
+    /// Build with expert options (topology, fixed step, numerical damping).
+    pub fn build(setup: &Setup, inputs: Inputs, opts: &SimOptions) -> Result<Simulation, SimError> {
         validate_inputs(&inputs)?;
         let r = &setup.run;
         if r.modes != 0 {
@@ -104,7 +121,7 @@ impl Simulation {
                 return Err(SimError::InvalidValue { name: name.into(), reason: format!("{v} must be positive") });
             }
         }
-        let (mut lander, q_ref) = Lander::new(&setup.vehicle, topology).map_err(SimError::Build)?;
+        let (mut lander, q_ref) = Lander::new(&setup.vehicle, opts.topology).map_err(SimError::Build)?;
         lander.thrust = ThrustState { mode: r.thrust_mode, t0: r.thrust_t0, command: inputs.thrust_command, cutoff: None };
         lander.wind_enable = r.wind_enable;
         apply_environment(&mut lander, &inputs, 0.0);
@@ -113,8 +130,8 @@ impl Simulation {
         let (q0, v0) = lander
             .initial_state(&q_ref, &r_gb, r.init_clearance, V3::from(r.init_v), w, 0.0)
             .map_err(SimError::Build)?;
-        let mut settings = GaSettings { tol: r.solver_tolerance, h_max: r.solver_max_step, ..GaSettings::default() };
-        if let Some(h) = fixed_step {
+        let mut settings = GaSettings { tol: r.solver_tolerance, h_max: r.solver_max_step, rho_inf: opts.rho_inf, ..GaSettings::default() };
+        if let Some(h) = opts.fixed_step {
             settings.adaptive = false;
             settings.h_max = h;
         }
