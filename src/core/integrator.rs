@@ -16,7 +16,7 @@
 //!
 //! Error control: the Newmark indicator `e_q = h^2 |beta - 1/6| |q_ddot_{n+1} - q_ddot_n|` on
 //! positions and `e_v = h/12 |q_ddot_{n+1} - q_ddot_n|` on velocities, weighted by
-//! `tol (1 + |x|)`; the step is rejected when the weighted max-norm exceeds 1, and the next step is
+//! `tol (1 + |x|)`; the step is rejected when the weighted RMS norm exceeds 1, and the next step is
 //! `h * clamp(0.9 err^(-1/3), 0.2, 2)`.
 //! Events: sign changes of the model's event functions within a step are located on the cubic
 //! Hermite interpolant of (g, g_dot) and the step is retaken to end on the root.
@@ -515,13 +515,17 @@ impl GenAlpha {
                 // Error estimate.
                 let mut err = 0.0f64;
                 if self.settings.adaptive {
+                    // Weighted RMS norm over positions and velocities (as DASSL/IDA).
                     let cq = h * h * (self.beta - 1.0 / 6.0).abs();
                     let cvv = h / 12.0;
                     let c = &self.st.cur;
+                    let mut sum = 0.0;
                     for i in 0..self.n {
                         let d = (self.trial.qdd[i] - c.qdd[i]).abs();
-                        err = err.max(cq * d / sc(self.trial.q[i])).max(cvv * d / sc(self.trial.v[i]));
+                        let (eq, ev) = (cq * d / sc(self.trial.q[i]), cvv * d / sc(self.trial.v[i]));
+                        sum += eq * eq + ev * ev;
                     }
+                    err = (sum / (2 * self.n) as f64).sqrt();
                 }
                 if err > 1.0 {
                     self.st.stats.rejected += 1;
