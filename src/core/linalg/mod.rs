@@ -1,1 +1,2 @@
 //! The only module that touches faer (its API changes between minor versions).
+pub mod eigen;
