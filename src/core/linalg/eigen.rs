@@ -93,6 +93,14 @@ fn to_faer_sym(a: &DMatrix<f64>) -> Mat<f64> {
 /// M-orthonormal. Errors name the problem (shape, asymmetry, M not positive definite,
 /// non-convergence, non-finite output).
 pub fn sym_generalized_eigen(k: &DMatrix<f64>, m: &DMatrix<f64>) -> Result<GenEigen, EigenError> {
+    sym_generalized_eigen_blocked(k, m, 1)
+}
+
+/// As [`sym_generalized_eigen`], equilibrating `M` by the inverse square roots of its diagonal
+/// blocks of `block` DOF (e.g. 3 for the translation / rotation triples of FE nodes; falls back to
+/// the diagonal when `block` does not divide the size). Better accuracy when the mass of a block
+/// is strongly anisotropic in the chosen axes.
+pub fn sym_generalized_eigen_blocked(k: &DMatrix<f64>, m: &DMatrix<f64>, block: usize) -> Result<GenEigen, EigenError> {
     let n = k.nrows();
     if k.ncols() != n || m.nrows() != n || m.ncols() != n {
         return Err(EigenError::Shape {
@@ -107,6 +115,24 @@ pub fn sym_generalized_eigen(k: &DMatrix<f64>, m: &DMatrix<f64>) -> Result<GenEi
     }
     check_symmetric(k, "K")?;
     check_symmetric(m, "M")?;
+    // Equilibrate with D = blockdiag(M_pp^-1/2) (blocks of `block` DOF, or the diagonal):
+    // M' = D M D has identity diagonal blocks, K' = D K D, the same eigenvalues, eigenvectors
+    // x = D x'. Without it, small rotational masses in oblique axes inflate the rounding errors of
+    // L^-1 K L^-T (rigid-body modes of a free beam came out at ~1 Hz instead of ~0).
+    let bs = if block > 1 && n % block == 0 { block } else { 1 };
+    let mut dsc = DMatrix::zeros(n, n);
+    for b0 in (0..n).step_by(bs) {
+        let blk = m.view((b0, b0), (bs, bs)).into_owned();
+        let blk = 0.5 * (&blk + blk.transpose());
+        let e = blk.symmetric_eigen();
+        if let Some(i) = (0..bs).find(|&i| !(e.eigenvalues[i] > 0.0)) {
+            return Err(EigenError::MassNotPositiveDefinite { index: b0 + i });
+        }
+        let inv_sqrt = &e.eigenvectors * DMatrix::from_diagonal(&e.eigenvalues.map(|l| 1.0 / l.sqrt())) * e.eigenvectors.transpose();
+        dsc.view_mut((b0, b0), (bs, bs)).copy_from(&inv_sqrt);
+    }
+    let m = &(&dsc * m * &dsc);
+    let k = &(&dsc * k * &dsc);
     let mf = to_faer_sym(m);
     let llt = mf.llt(Side::Lower).map_err(|e| match e {
         faer::linalg::cholesky::llt::factor::LltError::NonPositivePivot { index } => {
@@ -133,7 +159,7 @@ pub fn sym_generalized_eigen(k: &DMatrix<f64>, m: &DMatrix<f64>) -> Result<GenEi
     }
     idx.sort_by(|&a, &b| vals[a].total_cmp(&vals[b]));
     let values = DVector::from_fn(n, |i, _| vals[idx[i]]);
-    let vectors = DMatrix::from_fn(n, n, |i, j| y[(i, idx[j])]);
+    let vectors = &dsc * DMatrix::from_fn(n, n, |i, j| y[(i, idx[j])]);
     if vectors.iter().any(|v| !v.is_finite()) {
         return Err(EigenError::NonFiniteResult);
     }

@@ -1,0 +1,255 @@
+//! Modal-body data for the floating frame of reference: rigid mass properties, modal mass,
+//! stiffness and damping, interface mode slices and Adams' nine inertia invariants, all in the
+//! body's reference frame.
+//!
+//! The invariants come from the **consistent** mass matrix `M` of the FE model (beam elements plus
+//! rigid point masses), not from a lumped approximation: with `S_t` the three unit rigid
+//! translations, `S_r` the three unit rigid rotations about the frame origin and `Phi` the mode
+//! shapes (all n_dof-vectors in body axes),
+//! `I1 E = S_t^T M S_t`, `-skew(I2) = S_t^T M S_r`, `I3 = S_t^T M Phi`, `I4 = S_r^T M Phi`,
+//! `I6 = Phi^T M Phi`, `I7 = S_r^T M S_r`. These reduce to the lumped sums of field-notes.md for a
+//! diagonal (lumped) M, and with M consistent they make `N = 0` exactly the rigid body whose
+//! mass, CoM and inertia the FE model has, and `I6 = E` exactly for the mass-normalised modes.
+//! The deformation-dependent invariants use `G_j`, the vector whose node translations are
+//! `-skew(phi_pj)` (rotations zero), i.e. the nodal interpolation of `omega x u_j`:
+//! `I5_j = G_j^T M Phi`, `I8_j = -S_r^T M G_j`, `I9_jk = -G_j^T M G_k`;
+//! for a lumped M they equal the field-notes sums; for the consistent M they converge with mesh
+//! refinement (they are second-order terms, which Adams' default partial coupling drops).
+use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
+
+use super::assembly::{mass_properties_of, FeModel};
+use super::modal::{reduce, Reduction};
+use super::{skew, FeError};
+
+/// Reference frame of a body in model coordinates.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BodyFrame {
+    /// Origin, model coordinates, m.
+    pub origin: Vector3<f64>,
+    /// Rotation model <- body: its columns are the body axes in model coordinates (orthonormal,
+    /// right-handed).
+    pub axes: Matrix3<f64>,
+}
+
+impl BodyFrame {
+    /// Checks the axes are a proper rotation (1e-9).
+    pub fn validate(&self) -> Result<(), FeError> {
+        let e = self.axes.transpose() * self.axes - Matrix3::identity();
+        if !(e.amax() < 1e-9 && (self.axes.determinant() - 1.0).abs() < 1e-9) || self.origin.iter().any(|x| !x.is_finite()) {
+            return Err(FeError::InvalidInput("body frame axes must be a rotation matrix and the origin finite".into()));
+        }
+        Ok(())
+    }
+}
+
+/// Adams' nine inertia invariants (field-notes.md), body frame, SI units (kg, kg m, kg m^2).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Invariants {
+    /// I1: mass, kg.
+    pub i1: f64,
+    /// I2: first moment of mass about the frame origin (= mass * CoM), kg m.
+    pub i2: Vector3<f64>,
+    /// I3 (3 x N): `sum m_p Phi_p`.
+    pub i3: DMatrix<f64>,
+    /// I4 (3 x N): `sum (m_p skew(s_p) Phi_p + I_p Psi_p)`.
+    pub i4: DMatrix<f64>,
+    /// I5_j (N matrices 3 x N): `sum m_p skew(phi_pj) Phi_p`.
+    pub i5: Vec<DMatrix<f64>>,
+    /// I6 (N x N): generalised mass, identity for mass-normalised modes.
+    pub i6: DMatrix<f64>,
+    /// I7: inertia tensor about the frame origin, kg m^2.
+    pub i7: Matrix3<f64>,
+    /// I8_j (N matrices 3x3): `sum m_p skew(s_p) skew(phi_pj)`.
+    pub i8: Vec<Matrix3<f64>>,
+    /// I9_jk (N x N matrices 3x3, row j then column k): `sum m_p skew(phi_pj) skew(phi_pk)`.
+    pub i9: Vec<Vec<Matrix3<f64>>>,
+}
+
+impl Invariants {
+    /// Number of modes N.
+    pub fn n_modes(&self) -> usize {
+        self.i6.nrows()
+    }
+}
+
+/// A joint/interface point of a flexible body.
+#[derive(Clone, Debug, PartialEq)]
+pub struct InterfacePoint {
+    /// FE node index.
+    pub node: usize,
+    /// Undeformed position in the body frame, m.
+    pub pos: Vector3<f64>,
+    /// Translational mode slice Phi (3 x N), m per unit modal coordinate, body axes.
+    pub phi: DMatrix<f64>,
+    /// Rotational mode slice Psi (3 x N), rad per unit modal coordinate, body axes.
+    pub psi: DMatrix<f64>,
+}
+
+/// Modal body data for the floating frame of reference.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ModalBody {
+    /// Total mass, kg.
+    pub mass: f64,
+    /// Centre of mass in the body frame, m.
+    pub com: Vector3<f64>,
+    /// Inertia tensor about the centre of mass, body axes, kg m^2.
+    pub inertia: Matrix3<f64>,
+    /// Natural frequencies of the kept modes, Hz (ascending).
+    pub freqs_hz: Vec<f64>,
+    /// Modal mass (1 for mass-normalised modes), kg (unit modal coordinate).
+    pub m_modal: DVector<f64>,
+    /// Modal stiffness `omega^2`, N/m per kg (unit modal coordinate).
+    pub k_modal: DVector<f64>,
+    /// Modal damping `2 zeta omega`, per unit modal coordinate.
+    pub c_modal: DVector<f64>,
+    /// Modal damping ratio zeta used for `c_modal`.
+    pub damping_ratio: f64,
+    /// Interface points.
+    pub interface: Vec<InterfacePoint>,
+    /// Inertia invariants.
+    pub inv: Invariants,
+}
+
+impl ModalBody {
+    /// Number of kept deformation modes N.
+    pub fn n_modes(&self) -> usize {
+        self.k_modal.len()
+    }
+}
+
+/// Block-diagonal rotation of nodal vectors into body axes: `v_body = A^T v_model` per 3-block.
+fn to_body(a: &Matrix3<f64>, v: &DMatrix<f64>) -> DMatrix<f64> {
+    let mut out = v.clone();
+    let at = a.transpose();
+    for b in 0..v.nrows() / 3 {
+        for c in 0..v.ncols() {
+            let x = Vector3::new(v[(3 * b, c)], v[(3 * b + 1, c)], v[(3 * b + 2, c)]);
+            let y = at * x;
+            for d in 0..3 {
+                out[(3 * b + d, c)] = y[d];
+            }
+        }
+    }
+    out
+}
+
+/// Computes the invariants from the mass matrix `m_body` (body axes), node positions in the body
+/// frame and mode shapes `phi` (body axes, n_dof x N). See the module documentation.
+pub fn invariants(m_body: &DMatrix<f64>, nodes_body: &[Vector3<f64>], phi: &DMatrix<f64>) -> Invariants {
+    let ndof = 6 * nodes_body.len();
+    let n = phi.ncols();
+    let mut st = DMatrix::zeros(ndof, 3);
+    let mut sr = DMatrix::zeros(ndof, 3);
+    for (p, s) in nodes_body.iter().enumerate() {
+        let ms = -skew(s);
+        for a in 0..3 {
+            st[(6 * p + a, a)] = 1.0;
+            sr[(6 * p + 3 + a, a)] = 1.0;
+            for b in 0..3 {
+                sr[(6 * p + a, b)] = ms[(a, b)];
+            }
+        }
+    }
+    // G_j: translations -skew(phi_pj), rotations 0 (ndof x 3 each)
+    let g: Vec<DMatrix<f64>> = (0..n)
+        .map(|j| {
+            let mut gj = DMatrix::zeros(ndof, 3);
+            for p in 0..nodes_body.len() {
+                let v = Vector3::new(phi[(6 * p, j)], phi[(6 * p + 1, j)], phi[(6 * p + 2, j)]);
+                let ms = -skew(&v);
+                for a in 0..3 {
+                    for b in 0..3 {
+                        gj[(6 * p + a, b)] = ms[(a, b)];
+                    }
+                }
+            }
+            gj
+        })
+        .collect();
+    let mst = m_body * &st;
+    let msr = m_body * &sr;
+    let tt = st.transpose() * &mst;
+    let tr = st.transpose() * &msr;
+    let i1 = tt.trace() / 3.0;
+    let i2 = Vector3::new(tr[(2, 1)] - tr[(1, 2)], tr[(0, 2)] - tr[(2, 0)], tr[(1, 0)] - tr[(0, 1)]) * -0.5;
+    let i3 = mst.transpose() * phi;
+    let i4 = msr.transpose() * phi;
+    let i6 = phi.transpose() * m_body * phi;
+    let i7m = sr.transpose() * &msr;
+    let i7 = Matrix3::from_fn(|a, b| 0.5 * (i7m[(a, b)] + i7m[(b, a)]));
+    let mphi = m_body * phi;
+    // lumped: G_j^T M Phi = sum (-skew(phi_j))^T m Phi = sum m skew(phi_j) Phi
+    let i5 = g.iter().map(|gj| gj.transpose() * &mphi).collect();
+    // lumped: S_r^T M G_j = sum skew(s) m (-skew(phi_j)) -> I8_j = -S_r^T M G_j
+    let i8 = g
+        .iter()
+        .map(|gj| {
+            let x = -(msr.transpose() * gj);
+            Matrix3::from_fn(|a, b| x[(a, b)])
+        })
+        .collect();
+    // lumped: G_j^T M G_k = sum skew(phi_j)^T... = -sum m skew(phi_j) skew(phi_k)
+    let mg: Vec<DMatrix<f64>> = g.iter().map(|gk| m_body * gk).collect();
+    let i9 = g
+        .iter()
+        .map(|gj| {
+            mg.iter()
+                .map(|mgk| {
+                    let x = -(gj.transpose() * mgk);
+                    Matrix3::from_fn(|a, b| x[(a, b)])
+                })
+                .collect()
+        })
+        .collect();
+    Invariants { i1, i2, i3, i4, i5, i6, i7, i8, i9 }
+}
+
+/// Builds the modal body of `model`: assembles K and M, reduces by `reduction` with the given
+/// interface nodes (also the points reported in `interface`), keeps `n_modes` deformation
+/// modes, expresses everything in `frame` and applies modal damping ratio `damping_ratio`
+/// (e.g. 0.02). `n_modes = 0` gives the rigid body.
+pub fn build_modal_body(
+    model: &FeModel,
+    frame: &BodyFrame,
+    interface_nodes: &[usize],
+    reduction: Reduction,
+    n_modes: usize,
+    damping_ratio: f64,
+) -> Result<ModalBody, FeError> {
+    frame.validate()?;
+    if !(damping_ratio.is_finite() && damping_ratio >= 0.0) {
+        return Err(FeError::InvalidInput(format!("damping ratio must be >= 0, got {damping_ratio}")));
+    }
+    let (k, m) = model.assemble()?;
+    let basis = reduce(model, &k, &m, interface_nodes, reduction, n_modes)?;
+    let m_body = {
+        // M_body = G^T M G with G = diag(A): rotate rows and columns
+        let half = to_body(&frame.axes, &m);
+        to_body(&frame.axes, &half.transpose())
+    };
+    let phi = to_body(&frame.axes, &basis.shapes);
+    let nodes_body: Vec<Vector3<f64>> =
+        model.nodes.iter().map(|p| frame.axes.transpose() * (Vector3::from(*p) - frame.origin)).collect();
+    let inv = invariants(&m_body, &nodes_body, &phi);
+    let (mass, com_model, inertia_model) = mass_properties_of(model, &m);
+    if !(mass > 0.0) {
+        return Err(FeError::InvalidInput("FE model has no mass".into()));
+    }
+    let com = frame.axes.transpose() * (com_model - frame.origin);
+    let inertia = frame.axes.transpose() * inertia_model * frame.axes;
+    let n = basis.omega2.len();
+    let k_modal = DVector::from_iterator(n, basis.omega2.iter().copied());
+    let c_modal = k_modal.map(|w2| 2.0 * damping_ratio * w2.max(0.0).sqrt());
+    let m_modal = DVector::from_iterator(n, (0..n).map(|j| inv.i6[(j, j)]));
+    let mut interface = Vec::with_capacity(interface_nodes.len());
+    for &nd in interface_nodes {
+        let pos = *nodes_body.get(nd).ok_or_else(|| FeError::InvalidInput(format!("interface node {nd} out of range")))?;
+        interface.push(InterfacePoint {
+            node: nd,
+            pos,
+            phi: phi.rows(6 * nd, 3).into_owned(),
+            psi: phi.rows(6 * nd + 3, 3).into_owned(),
+        });
+    }
+    Ok(ModalBody { mass, com, inertia, freqs_hz: basis.freqs_hz(), m_modal, k_modal, c_modal, damping_ratio, interface, inv })
+}

@@ -1,0 +1,212 @@
+//! Modal data file (docs/modal-file.md): TOML text of a [`ModalBody`]. No file access here:
+//! `to_toml_string` / `from_toml_str` only.
+use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
+use serde::{Deserialize, Serialize};
+
+use super::assembly::{arr3, mat3};
+use super::body::{InterfacePoint, Invariants, ModalBody};
+use super::FeError;
+
+/// Format tag written in every file.
+pub const FORMAT: &str = "touchdown-modal";
+/// Format version.
+pub const VERSION: u32 = 1;
+
+/// A 3 x N matrix stored as three rows of N values.
+type Rows3 = [Vec<f64>; 3];
+
+/// One interface point in the file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InterfaceRecord {
+    /// Node id (informative).
+    pub node: usize,
+    /// Position in the body frame, m.
+    pub pos: [f64; 3],
+    /// Phi, 3 rows of N, m.
+    pub phi: Rows3,
+    /// Psi, 3 rows of N, rad.
+    pub psi: Rows3,
+}
+
+/// The invariants in the file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InvariantsRecord {
+    /// I1, kg.
+    pub i1: f64,
+    /// I2, kg m.
+    pub i2: [f64; 3],
+    /// I3, 3 rows of N.
+    pub i3: Rows3,
+    /// I4, 3 rows of N.
+    pub i4: Rows3,
+    /// I5_j, N entries of 3 rows of N.
+    pub i5: Vec<Rows3>,
+    /// I6, N rows of N.
+    pub i6: Vec<Vec<f64>>,
+    /// I7, kg m^2.
+    pub i7: [[f64; 3]; 3],
+    /// I8_j, N 3x3.
+    pub i8: Vec<[[f64; 3]; 3]>,
+    /// I9_jk, N x N 3x3.
+    pub i9: Vec<Vec<[[f64; 3]; 3]>>,
+}
+
+/// The whole file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModalFile {
+    /// Must be "touchdown-modal".
+    pub format: String,
+    /// Must be 1.
+    pub version: u32,
+    /// Mass, kg.
+    pub mass: f64,
+    /// CoM in the body frame, m.
+    pub com: [f64; 3],
+    /// Inertia about the CoM, body axes, kg m^2.
+    pub inertia: [[f64; 3]; 3],
+    /// Modal damping ratio.
+    pub damping_ratio: f64,
+    /// Frequencies, Hz.
+    pub freqs_hz: Vec<f64>,
+    /// Modal masses.
+    pub m_modal: Vec<f64>,
+    /// Modal stiffnesses, omega^2 per unit modal mass.
+    pub k_modal: Vec<f64>,
+    /// Modal damping coefficients.
+    pub c_modal: Vec<f64>,
+    /// Interface points.
+    pub interface: Vec<InterfaceRecord>,
+    /// Invariants.
+    pub invariants: InvariantsRecord,
+}
+
+fn rows3(m: &DMatrix<f64>) -> Rows3 {
+    [0, 1, 2].map(|r| m.row(r).iter().copied().collect())
+}
+
+fn from_rows3(r: &Rows3, n: usize, what: &str) -> Result<DMatrix<f64>, FeError> {
+    if r.iter().any(|row| row.len() != n) {
+        return Err(FeError::File(format!("{what}: each of the 3 rows must have {n} values")));
+    }
+    Ok(DMatrix::from_fn(3, n, |i, j| r[i][j]))
+}
+
+fn check_finite<'a>(vals: impl IntoIterator<Item = &'a f64>, what: &str) -> Result<(), FeError> {
+    if vals.into_iter().any(|x| !x.is_finite()) {
+        return Err(FeError::File(format!("{what} has a non-finite value")));
+    }
+    Ok(())
+}
+
+/// Serialises a modal body to TOML text.
+pub fn to_toml_string(b: &ModalBody) -> Result<String, FeError> {
+    let inv = &b.inv;
+    let f = ModalFile {
+        format: FORMAT.into(),
+        version: VERSION,
+        mass: b.mass,
+        com: b.com.into(),
+        inertia: arr3(&b.inertia),
+        damping_ratio: b.damping_ratio,
+        freqs_hz: b.freqs_hz.clone(),
+        m_modal: b.m_modal.iter().copied().collect(),
+        k_modal: b.k_modal.iter().copied().collect(),
+        c_modal: b.c_modal.iter().copied().collect(),
+        interface: b
+            .interface
+            .iter()
+            .map(|p| InterfaceRecord { node: p.node, pos: p.pos.into(), phi: rows3(&p.phi), psi: rows3(&p.psi) })
+            .collect(),
+        invariants: InvariantsRecord {
+            i1: inv.i1,
+            i2: inv.i2.into(),
+            i3: rows3(&inv.i3),
+            i4: rows3(&inv.i4),
+            i5: inv.i5.iter().map(rows3).collect(),
+            i6: (0..inv.i6.nrows()).map(|r| inv.i6.row(r).iter().copied().collect()).collect(),
+            i7: arr3(&inv.i7),
+            i8: inv.i8.iter().map(arr3).collect(),
+            i9: inv.i9.iter().map(|row| row.iter().map(arr3).collect()).collect(),
+        },
+    };
+    toml::to_string(&f).map_err(|e| FeError::File(format!("cannot serialise: {e}")))
+}
+
+/// Parses and checks TOML text (format tag, version, consistent N, finite values, positive mass).
+pub fn from_toml_str(s: &str) -> Result<ModalBody, FeError> {
+    let f: ModalFile = toml::from_str(s).map_err(|e| FeError::File(format!("cannot parse: {e}")))?;
+    if f.format != FORMAT {
+        return Err(FeError::File(format!("format is '{}', expected '{FORMAT}'", f.format)));
+    }
+    if f.version != VERSION {
+        return Err(FeError::File(format!("version {} not supported (expected {VERSION})", f.version)));
+    }
+    let n = f.k_modal.len();
+    for (len, what) in [(f.freqs_hz.len(), "freqs_hz"), (f.m_modal.len(), "m_modal"), (f.c_modal.len(), "c_modal")] {
+        if len != n {
+            return Err(FeError::File(format!("{what} has {len} entries, k_modal has {n}")));
+        }
+    }
+    let iv = &f.invariants;
+    if iv.i5.len() != n || iv.i8.len() != n || iv.i9.len() != n || iv.i6.len() != n {
+        return Err(FeError::File(format!("invariants I5, I6, I8, I9 must have N = {n} entries")));
+    }
+    if iv.i6.iter().any(|r| r.len() != n) || iv.i9.iter().any(|r| r.len() != n) {
+        return Err(FeError::File(format!("invariants I6 and I9 must be {n} x {n}")));
+    }
+    check_finite([f.mass, f.damping_ratio, iv.i1].iter(), "mass/damping/I1")?;
+    check_finite(f.com.iter().chain(f.inertia.iter().flatten()).chain(iv.i2.iter()).chain(iv.i7.iter().flatten()), "com/inertia/I2/I7")?;
+    check_finite(f.freqs_hz.iter().chain(&f.m_modal).chain(&f.k_modal).chain(&f.c_modal), "modal data")?;
+    check_finite(
+        iv.i3.iter().chain(&iv.i4).flatten().chain(iv.i5.iter().flatten().flatten()).chain(iv.i6.iter().flatten())
+            .chain(iv.i8.iter().flatten().flatten()).chain(iv.i9.iter().flatten().flatten().flatten()),
+        "invariants",
+    )?;
+    if !(f.mass > 0.0) || !(iv.i1 > 0.0) {
+        return Err(FeError::File(format!("mass {} and I1 {} must be > 0", f.mass, iv.i1)));
+    }
+    if f.m_modal.iter().any(|&x| x <= 0.0) || f.k_modal.iter().any(|&x| x < 0.0) || f.c_modal.iter().any(|&x| x < 0.0) || f.damping_ratio < 0.0 {
+        return Err(FeError::File("modal masses must be > 0, stiffness and damping >= 0".into()));
+    }
+    let inertia = mat3(&f.inertia);
+    if !super::is_physical_inertia(&inertia, 1e-9) {
+        return Err(FeError::File("inertia is not a physical inertia tensor".into()));
+    }
+    let mut interface = Vec::with_capacity(f.interface.len());
+    for (k, p) in f.interface.iter().enumerate() {
+        check_finite(p.pos.iter().chain(p.phi.iter().flatten()).chain(p.psi.iter().flatten()), &format!("interface {k}"))?;
+        interface.push(InterfacePoint {
+            node: p.node,
+            pos: Vector3::from(p.pos),
+            phi: from_rows3(&p.phi, n, &format!("interface {k} phi"))?,
+            psi: from_rows3(&p.psi, n, &format!("interface {k} psi"))?,
+        });
+    }
+    let i5 = iv.i5.iter().enumerate().map(|(j, r)| from_rows3(r, n, &format!("I5[{j}]"))).collect::<Result<Vec<_>, _>>()?;
+    let inv = Invariants {
+        i1: iv.i1,
+        i2: Vector3::from(iv.i2),
+        i3: from_rows3(&iv.i3, n, "I3")?,
+        i4: from_rows3(&iv.i4, n, "I4")?,
+        i5,
+        i6: DMatrix::from_fn(n, n, |i, j| iv.i6[i][j]),
+        i7: mat3(&iv.i7),
+        i8: iv.i8.iter().map(mat3).collect(),
+        i9: iv.i9.iter().map(|r| r.iter().map(mat3).collect::<Vec<Matrix3<f64>>>()).collect(),
+    };
+    Ok(ModalBody {
+        mass: f.mass,
+        com: Vector3::from(f.com),
+        inertia,
+        freqs_hz: f.freqs_hz,
+        m_modal: DVector::from_vec(f.m_modal),
+        k_modal: DVector::from_vec(f.k_modal),
+        c_modal: DVector::from_vec(f.c_modal),
+        damping_ratio: f.damping_ratio,
+        interface,
+        inv,
+    })
+}
