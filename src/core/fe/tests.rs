@@ -139,6 +139,8 @@ struct Strut {
     model: FeModel,
     target: MassTarget,
     interface: Vec<usize>,
+    /// nodes for the tuning point masses (empty: nearest)
+    attach: Vec<usize>,
 }
 
 fn reference_struts(theory: BeamTheory) -> Vec<Strut> {
@@ -163,26 +165,44 @@ fn reference_struts(theory: BeamTheory) -> Vec<Strut> {
     let l1 = aux.add_line(ap, c, 20, s3, m3, None, None).unwrap();
     let l2 = aux.add_line(am, c, 20, s3, m3, None, Some(l1[20])).unwrap();
     let uac = (c - a).normalize();
+    // mirror-image node pair nearest to the (tubes-independent part of the) target CoM
+    let com_aux = a + uac * 1.45;
+    let pair = (0..=20)
+        .min_by(|&i, &j| {
+            let mi = (aux.node(l1[i]).unwrap() + aux.node(l2[i]).unwrap()) * 0.5 - com_aux;
+            let mj = (aux.node(l1[j]).unwrap() + aux.node(l2[j]).unwrap()) * 0.5 - com_aux;
+            mi.norm().total_cmp(&mj.norm())
+        })
+        .unwrap();
     vec![
         Strut {
             name: "main strut",
             model: main,
             target: target(43.64, b + u * 1.0, part_axes(u, t), 7.47, 7.46, 0.16),
             interface: vec![0, 20],
+            attach: vec![],
         },
         Strut {
             name: "spring rod",
             model: rod,
             target: target(28.38, c - u * 0.8, part_axes(-u, t), 2.55, 2.54, 0.075),
             interface: vec![0, 16],
+            attach: vec![],
         },
         Strut {
             name: "aux struts + footpad",
             model: aux,
             target: target(191.70, a + uac * 1.45, part_axes(uac, t), 65.8, 55.3, 10.5),
             interface: vec![l1[0], l2[0], l1[20]],
+            attach: vec![l1[pair], l2[pair]],
         },
     ]
+}
+
+impl Strut {
+    fn clone_for_report(&self) -> Strut {
+        Strut { name: self.name, model: self.model.clone(), target: self.target, interface: self.interface.clone(), attach: self.attach.clone() }
+    }
 }
 
 fn rel_err_mat(a: &Matrix3<f64>, b: &Matrix3<f64>) -> f64 {
@@ -193,13 +213,13 @@ fn rel_err_mat(a: &Matrix3<f64>, b: &Matrix3<f64>) -> f64 {
 fn mass_tuning_reproduces_targets_exactly() {
     for st in reference_struts(BeamTheory::Timoshenko) {
         for scale in [DensityScale::default(), DensityScale::FractionOfMax(0.05), DensityScale::FractionOfMax(0.95)] {
-            let (tuned, rep) = tune_mass(&st.model, &st.target, scale, None).unwrap();
+            let (tuned, rep) = tune_mass(&st.model, &st.target, scale, &st.attach).unwrap();
             assert!(rep.alpha >= 0.0 && rep.alpha <= rep.alpha_max && rep.alpha_max > 0.0, "{}", st.name);
             let (m, c, j) = tuned.mass_properties().unwrap();
             assert!((m - st.target.mass).abs() < 1e-9 * st.target.mass, "{}: mass {m}", st.name);
             assert!((c - st.target.com).norm() < 1e-9 * st.target.com.norm(), "{}: com {c}", st.name);
             assert!(rel_err_mat(&j, &st.target.inertia) < 1e-9, "{}: inertia {j}", st.name);
-            let jl = assembly::mat3(&rep.point_mass.inertia);
+            let jl = assembly::mat3(&rep.point_masses[0].inertia);
             assert!(jl.symmetric_eigenvalues().min() >= -1e-9 * jl.trace());
             assert_eq!(is_physical_inertia(&jl, 1e-9), rep.point_mass_realisability >= -1e-9 * jl.trace(), "{}", st.name);
             if st.name != "aux struts + footpad" {
@@ -207,13 +227,13 @@ fn mass_tuning_reproduces_targets_exactly() {
             }
         }
         // just past alpha_max the point mass would be unphysical
-        let (_, rep) = tune_mass(&st.model, &st.target, DensityScale::default(), None).unwrap();
-        let err = tune_mass(&st.model, &st.target, DensityScale::Fixed(rep.alpha_max * 1.01), None).unwrap_err();
+        let (_, rep) = tune_mass(&st.model, &st.target, DensityScale::default(), &st.attach).unwrap();
+        let err = tune_mass(&st.model, &st.target, DensityScale::Fixed(rep.alpha_max * 1.01), &st.attach).unwrap_err();
         assert!(matches!(err, FeError::Tuning(_)), "{}", st.name);
     }
     // main strut: steel tube alone (44.2 kg) is heavier than the 43.64 kg target
     let st = &reference_struts(BeamTheory::Timoshenko)[0];
-    match tune_mass(&st.model, &st.target, DensityScale::Fixed(1.0), None) {
+    match tune_mass(&st.model, &st.target, DensityScale::Fixed(1.0), &st.attach) {
         Err(FeError::Tuning(msg)) => assert!(msg.contains("exceed the target mass"), "{msg}"),
         other => panic!("expected a tuning error, got {other:?}"),
     }
@@ -222,7 +242,7 @@ fn mass_tuning_reproduces_targets_exactly() {
 #[test]
 fn invariants_match_rigid_properties_and_orthogonality() {
     let st = reference_struts(BeamTheory::Timoshenko).remove(2);
-    let (tuned, _) = tune_mass(&st.model, &st.target, DensityScale::default(), None).unwrap();
+    let (tuned, _) = tune_mass(&st.model, &st.target, DensityScale::default(), &st.attach).unwrap();
     // a rotated, offset body frame
     let axes = nalgebra::Rotation3::from_euler_angles(0.3, -0.2, 0.7).into_inner();
     let frame = BodyFrame { origin: Vector3::new(1.4, 0.1, 0.2), axes };
@@ -337,7 +357,7 @@ fn invariant_formulas_equal_lumped_sums_for_a_lumped_mass_matrix() {
 #[test]
 fn modal_file_round_trip_and_errors() {
     let st = reference_struts(BeamTheory::Timoshenko).remove(0);
-    let (tuned, _) = tune_mass(&st.model, &st.target, DensityScale::default(), None).unwrap();
+    let (tuned, _) = tune_mass(&st.model, &st.target, DensityScale::default(), &st.attach).unwrap();
     let frame = BodyFrame { origin: st.target.com, axes: Matrix3::identity() };
     let body = build_modal_body(&tuned, &frame, &st.interface, Reduction::default(), 3, 0.02).unwrap();
     let text = to_toml_string(&body).unwrap();
@@ -360,14 +380,15 @@ fn modal_file_round_trip_and_errors() {
 #[test]
 fn reference_strut_frequencies() {
     // The figures of the report (run with --nocapture to see them).
-    for st in reference_struts(BeamTheory::Timoshenko) {
-        let (tuned, rep) = tune_mass(&st.model, &st.target, DensityScale::default(), None).unwrap();
+    for (st, frac) in reference_struts(BeamTheory::Timoshenko).into_iter().flat_map(|s| [(s.clone_for_report(), 0.5), (s, 0.9)]) {
+        let (tuned, rep) = tune_mass(&st.model, &st.target, DensityScale::FractionOfMax(frac), &st.attach).unwrap();
+        print!("[fraction {frac}] ");
         let frame = BodyFrame { origin: st.target.com, axes: Matrix3::identity() };
         let cb = build_modal_body(&tuned, &frame, &st.interface, Reduction::default(), 5, 0.02).unwrap();
         let ff = build_modal_body(&tuned, &frame, &st.interface, Reduction::FreeFree, 5, 0.02).unwrap();
         println!(
-            "{}: alpha {:.4} (max {:.4}), beams {:.3} kg, point mass {:.3} kg at node {} offset {:?} J {:?} realisability {:.4}; CB f = {:?} Hz; free-free f = {:?} Hz",
-            st.name, rep.alpha, rep.alpha_max, rep.beam_mass, rep.point_mass.mass, rep.point_mass.node, rep.point_mass.offset, rep.point_mass.inertia, rep.point_mass_realisability,
+            "{}: alpha {:.4} (max {:.4}), beams {:.3} kg, point masses {:.3} kg at nodes {:?} offset {:?} J {:?} realisability {:.4}; CB f = {:?} Hz; free-free f = {:?} Hz",
+            st.name, rep.alpha, rep.alpha_max, rep.beam_mass, rep.point_masses.iter().map(|p| p.mass).sum::<f64>(), rep.point_masses.iter().map(|p| p.node).collect::<Vec<_>>(), rep.point_masses[0].offset, rep.point_masses[0].inertia, rep.point_mass_realisability,
             cb.freqs_hz.iter().map(|f| (f * 10.0).round() / 10.0).collect::<Vec<_>>(),
             ff.freqs_hz.iter().map(|f| (f * 10.0).round() / 10.0).collect::<Vec<_>>()
         );

@@ -14,8 +14,8 @@
 //! body in the plane of the two tubes), which tubes of finite wall thickness cannot match with a
 //! realisable point mass. The set of feasible `alpha` is an interval `[0, alpha_max]` (`J_L` is
 //! concave in alpha); `alpha_max` is found by bisection. The point mass is attached rigidly (with offset) to the node nearest to its
-//! centre (or a node given), so it adds no DOF. When the beams' CoM is at `c*` (main strut, spring
-//! rod) the point mass sits at `c*`.
+//! centre (or split over given nodes, see [`tune_mass`]), so it adds no DOF. When the beams' CoM
+//! is at `c*` (main strut, spring rod) the point mass sits at `c*`.
 use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 
@@ -58,11 +58,11 @@ pub struct TuneReport {
     pub alpha: f64,
     /// Largest feasible density scale.
     pub alpha_max: f64,
-    /// The point mass added (last entry of the model's `masses`).
-    pub point_mass: PointMass,
+    /// The point masses added (last entries of the model's `masses`).
+    pub point_masses: Vec<PointMass>,
     /// Mass of the beams after scaling, kg.
     pub beam_mass: f64,
-    /// Smallest eigenvalue of the point mass's second-moment tensor `tr(J_L)/2 E - J_L`, kg m^2:
+    /// Smallest eigenvalue of each added point mass's second-moment tensor `tr(J_L)/2 E - J_L`, kg m^2:
     /// `>= 0` when its inertia is physically realisable (triangle inequalities), negative by how
     /// much it is not (e.g. a flat target body that tubes of finite wall thickness cannot match).
     pub point_mass_realisability: f64,
@@ -79,20 +79,22 @@ fn moments(mass: f64, com: &Vector3<f64>, j: &Matrix3<f64>, about: &Vector3<f64>
     Moments { m: mass, h: d * mass, c: Matrix3::identity() * (0.5 * j.trace()) - j + d * d.transpose() * mass }
 }
 
-fn residual(alpha: f64, t: &Moments, f: &Moments, target: &Moments) -> Option<(f64, Vector3<f64>, Matrix3<f64>)> {
+/// Mass `m_L`, offset `d` from the target CoM and own second moment of the added masses (about
+/// their common centre, less the spread `m_L s_u` of a split over several nodes).
+fn residual(alpha: f64, t: &Moments, f: &Moments, target: &Moments, s_u: &Matrix3<f64>) -> Option<(f64, Vector3<f64>, Matrix3<f64>)> {
     let ml = target.m - alpha * t.m - f.m;
     if !(ml > 0.0) {
         return None;
     }
     let d = -(t.h * alpha + f.h) / ml;
-    let cl = target.c - t.c * alpha - f.c - d * d.transpose() * ml;
+    let cl = target.c - t.c * alpha - f.c - d * d.transpose() * ml - s_u * ml;
     Some((ml, d, 0.5 * (cl + cl.transpose())))
 }
 
 /// Feasible: mass left and the point mass's inertia `J_L = tr(C_L) E - C_L` positive
 /// semi-definite (what a positive definite FE mass matrix needs).
-fn feasible(alpha: f64, t: &Moments, f: &Moments, target: &Moments) -> bool {
-    match residual(alpha, t, f, target) {
+fn feasible(alpha: f64, t: &Moments, f: &Moments, target: &Moments, s_u: &Matrix3<f64>) -> bool {
+    match residual(alpha, t, f, target, s_u) {
         Some((_, _, cl)) => {
             let jl = Matrix3::identity() * cl.trace() - cl;
             jl.symmetric_eigenvalues().min() >= -1e-12 * target.c.trace().abs()
@@ -102,11 +104,26 @@ fn feasible(alpha: f64, t: &Moments, f: &Moments, target: &Moments) -> bool {
 }
 
 /// Tunes `model` (beam elements plus any fixed point masses) to `target` and returns the tuned
-/// model (densities scaled, one point mass appended) and a report. `attach` forces the node the
-/// point mass is attached to. Errors name why the target cannot be met (e.g. the fixed masses
-/// alone exceed the target mass or inertia, or a fixed `alpha` is too large).
-pub fn tune_mass(model: &FeModel, target: &MassTarget, scale: DensityScale, attach: Option<usize>) -> Result<(FeModel, TuneReport), FeError> {
+/// model (densities scaled, the added point masses appended) and a report.
+///
+/// `attach`: empty -> one point mass on the node nearest to its centre; one node -> one point
+/// mass on that node; `k >= 2` nodes (e.g. mirror-image nodes of two symmetric tubes) -> `k`
+/// equal point masses `m_L / k`, centred at `x_L + (p_i - p_mean)` (all with the same offset
+/// `x_L - p_mean` from their node), each with inertia `J(C_L - m_L S) / k` where `S` is the
+/// nodes' spread `mean (p_i - p_mean)(p_i - p_mean)^T`: the group has exactly the mass, centre and
+/// inertia of the single point mass. Errors name why the target cannot be met (e.g. the fixed
+/// masses alone exceed the target mass or inertia, or a fixed `alpha` is too large).
+pub fn tune_mass(model: &FeModel, target: &MassTarget, scale: DensityScale, attach: &[usize]) -> Result<(FeModel, TuneReport), FeError> {
     model.validate()?;
+    let mut p_mean = Vector3::zeros();
+    let mut s_u = Matrix3::zeros();
+    for &n in attach {
+        p_mean += model.node(n)? / attach.len() as f64;
+    }
+    for &n in attach {
+        let q = model.node(n)? - p_mean;
+        s_u += q * q.transpose() / attach.len() as f64;
+    }
     if !(target.mass.is_finite() && target.mass > 0.0) || target.com.iter().any(|x| !x.is_finite()) {
         return Err(FeError::Tuning(format!("target mass {} must be > 0 and the CoM finite", target.mass)));
     }
@@ -125,7 +142,7 @@ pub fn tune_mass(model: &FeModel, target: &MassTarget, scale: DensityScale, atta
     let t = moments(mt, &ct, &jt, &c0);
     let f = if mf > 0.0 { moments(mf, &cf, &jf, &c0) } else { Moments { m: 0.0, h: Vector3::zeros(), c: Matrix3::zeros() } };
     let tg = moments(target.mass, &c0, &target.inertia, &c0);
-    if !feasible(0.0, &t, &f, &tg) {
+    if !feasible(0.0, &t, &f, &tg, &s_u) {
         return Err(FeError::Tuning(
             "the fixed point masses alone exceed the target mass or inertia (no feasible density scale, even 0)".into(),
         ));
@@ -138,7 +155,7 @@ pub fn tune_mass(model: &FeModel, target: &MassTarget, scale: DensityScale, atta
     let (mut lo, mut hi) = (0.0, alpha_mass);
     for _ in 0..200 {
         let mid = 0.5 * (lo + hi);
-        if feasible(mid, &t, &f, &tg) {
+        if feasible(mid, &t, &f, &tg, &s_u) {
             lo = mid;
         } else {
             hi = mid;
@@ -160,7 +177,7 @@ pub fn tune_mass(model: &FeModel, target: &MassTarget, scale: DensityScale, atta
                     target.mass
                 )));
             }
-            if !feasible(a, &t, &f, &tg) {
+            if !feasible(a, &t, &f, &tg, &s_u) {
                 return Err(FeError::Tuning(format!(
                     "at density scale {a} the beams exceed the target inertia (largest feasible scale {alpha_max:.6})"
                 )));
@@ -174,23 +191,24 @@ pub fn tune_mass(model: &FeModel, target: &MassTarget, scale: DensityScale, atta
             fr * alpha_max
         }
     };
-    let (ml, d, cl) = residual(alpha, &t, &f, &tg).ok_or_else(|| FeError::Tuning("no mass left for the point mass".into()))?;
-    let jl = Matrix3::identity() * cl.trace() - cl;
+    let (ml, d, cl) = residual(alpha, &t, &f, &tg, &s_u).ok_or_else(|| FeError::Tuning("no mass left for the point mass".into()))?;
     let pos = c0 + d;
-    let node = match attach {
-        Some(n) => {
-            model.node(n)?;
-            n
-        }
-        None => model.nearest_node(&pos).ok_or_else(|| FeError::Tuning("model has no nodes".into()))?,
+    let nodes: Vec<usize> = if attach.is_empty() {
+        vec![model.nearest_node(&pos).ok_or_else(|| FeError::Tuning("model has no nodes".into()))?]
+    } else {
+        attach.to_vec()
     };
-    let off = pos - model.node(node)?;
-    let pm = PointMass { node, offset: [off.x, off.y, off.z], mass: ml, inertia: arr3(&jl) };
+    let k = nodes.len() as f64;
+    let centre = if attach.is_empty() { model.node(nodes[0])? } else { p_mean };
+    let off = pos - centre;
+    let jl = (Matrix3::identity() * cl.trace() - cl) / k;
+    let pms: Vec<PointMass> =
+        nodes.iter().map(|&n| PointMass { node: n, offset: [off.x, off.y, off.z], mass: ml / k, inertia: arr3(&jl) }).collect();
     let mut out = model.clone();
     for e in &mut out.elements {
         e.material.density *= alpha;
     }
-    out.masses.push(pm.clone());
-    let point_mass_realisability = cl.symmetric_eigenvalues().min();
-    Ok((out, TuneReport { alpha, alpha_max, point_mass: pm, beam_mass: alpha * mt, point_mass_realisability }))
+    out.masses.extend(pms.iter().cloned());
+    let point_mass_realisability = cl.symmetric_eigenvalues().min() / k;
+    Ok((out, TuneReport { alpha, alpha_max, point_masses: pms, beam_mass: alpha * mt, point_mass_realisability }))
 }
