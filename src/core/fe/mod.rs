@@ -10,12 +10,14 @@ pub mod beam;
 pub mod body;
 pub mod file;
 pub mod modal;
+pub mod parts;
 pub mod tuning;
 
 pub use assembly::{BeamElement, FeModel, Fixity, PointMass};
 pub use beam::{tube_section, BeamTheory, Material, Section};
 pub use body::{build_modal_body, BodyFrame, InterfacePoint, Invariants, ModalBody};
 pub use modal::{ModalBasis, Reduction};
+pub use parts::{aux_frame, tube_strut, tuned_modal_body, AuxNodes, Tube};
 pub use tuning::{tune_mass, DensityScale, MassTarget, TuneReport};
 
 use nalgebra::{Matrix3, Vector3};

@@ -49,6 +49,7 @@ fn euler_bernoulli_matches_analytic_bending_frequencies() {
             let f = hz(w2[n_rigid + i]);
             let fa = eb_freq(*b, l, &s, &mat);
             let rel = (f - fa).abs() / fa;
+            println!("EB {name} mode {}: FE {f:.3} Hz, analytic {fa:.3} Hz, rel {rel:.2e}", i + 1);
             assert!(rel < 0.005, "{name} mode {}: FE {f} Hz vs analytic {fa} Hz ({rel:e})", i + 1);
         }
     }
@@ -88,6 +89,7 @@ fn timoshenko_lowers_pinned_pinned_frequencies_as_exact_theory() {
         let f = hz(wt[n - 1]);
         let feb = hz(we[n - 1]);
         let rel = (f - exact).abs() / exact;
+        println!("Timoshenko pinned-pinned L=0.5 mode {n}: FE {f:.2} Hz, exact {exact:.2} Hz (rel {rel:.2e}), FE EB {feb:.2} Hz");
         assert!(rel < 0.01, "mode {n}: FE Timoshenko {f} vs exact {exact} ({rel:e})");
         // the effect is visible: more than 5 % below Euler-Bernoulli from mode 1 on
         assert!(f < 0.95 * feb, "mode {n}: Timoshenko {f} vs EB {feb}");
@@ -106,6 +108,7 @@ fn craig_bampton_matches_full_free_free_model() {
     let full = reduce(&model, &k, &m, &[], Reduction::FreeFree, n).unwrap();
     let cb = reduce(&model, &k, &m, &[0, 30], Reduction::CraigBampton { fixed_interface_modes: 40 }, n).unwrap();
     let (ff, fc) = (full.freqs_hz(), cb.freqs_hz());
+    println!("CB {fc:?}\nFF {ff:?}");
     for i in 0..n {
         let rel = (fc[i] - ff[i]) / ff[i];
         assert!((0.0..0.005).contains(&(rel + 1e-12)), "mode {i}: CB {} vs full {} ({rel:e})", fc[i], ff[i]);
@@ -156,24 +159,12 @@ fn reference_struts(theory: BeamTheory) -> Vec<Strut> {
         com,
         inertia: axes * Matrix3::from_diagonal(&Vector3::new(ixx, iyy, izz)) * axes.transpose(),
     };
-    let (s1, m1) = steel_tube(0.120, 0.008);
-    let main = FeModel::line(b, b + u * 2.0, 20, s1, m1, theory).unwrap();
-    let (s2, m2) = steel_tube(0.090, 0.008);
-    let rod = FeModel::line(c, c - u * 1.6, 16, s2, m2, theory).unwrap();
-    let (s3, m3) = steel_tube(0.110, 0.010);
-    let mut aux = FeModel { nodes: vec![], elements: vec![], masses: vec![], theory };
-    let l1 = aux.add_line(ap, c, 20, s3, m3, None, None).unwrap();
-    let l2 = aux.add_line(am, c, 20, s3, m3, None, Some(l1[20])).unwrap();
+    let tube = |od, wall| parts::Tube { outer_diameter: od, wall, material: Material::steel() };
+    let (main, _) = tube_strut(b, b + u * 2.0, 20, &tube(0.120, 0.008), theory).unwrap();
+    let (rod, _) = tube_strut(c, c - u * 1.6, 16, &tube(0.090, 0.008), theory).unwrap();
+    let (aux, an) = aux_frame(ap, am, c, 20, &tube(0.110, 0.010), theory).unwrap();
     let uac = (c - a).normalize();
-    // mirror-image node pair nearest to the (tubes-independent part of the) target CoM
-    let com_aux = a + uac * 1.45;
-    let pair = (0..=20)
-        .min_by(|&i, &j| {
-            let mi = (aux.node(l1[i]).unwrap() + aux.node(l2[i]).unwrap()) * 0.5 - com_aux;
-            let mj = (aux.node(l1[j]).unwrap() + aux.node(l2[j]).unwrap()) * 0.5 - com_aux;
-            mi.norm().total_cmp(&mj.norm())
-        })
-        .unwrap();
+    let pair = an.mirror_pair_nearest(&aux, &(a + uac * 1.45)).unwrap();
     vec![
         Strut {
             name: "main strut",
@@ -193,8 +184,8 @@ fn reference_struts(theory: BeamTheory) -> Vec<Strut> {
             name: "aux struts + footpad",
             model: aux,
             target: target(191.70, a + uac * 1.45, part_axes(uac, t), 65.8, 55.3, 10.5),
-            interface: vec![l1[0], l2[0], l1[20]],
-            attach: vec![l1[pair], l2[pair]],
+            interface: vec![an.a_plus, an.a_minus, an.c],
+            attach: pair.to_vec(),
         },
     ]
 }
@@ -384,7 +375,10 @@ fn reference_strut_frequencies() {
         let (tuned, rep) = tune_mass(&st.model, &st.target, DensityScale::FractionOfMax(frac), &st.attach).unwrap();
         print!("[fraction {frac}] ");
         let frame = BodyFrame { origin: st.target.com, axes: Matrix3::identity() };
-        let cb = build_modal_body(&tuned, &frame, &st.interface, Reduction::default(), 5, 0.02).unwrap();
+        let (cb, tuned2, _) =
+            tuned_modal_body(&st.model, &st.target, DensityScale::FractionOfMax(frac), &st.attach, &frame, &st.interface, Reduction::default(), 5, 0.02)
+                .unwrap();
+        assert_eq!(tuned2, tuned);
         let ff = build_modal_body(&tuned, &frame, &st.interface, Reduction::FreeFree, 5, 0.02).unwrap();
         println!(
             "{}: alpha {:.4} (max {:.4}), beams {:.3} kg, point masses {:.3} kg at nodes {:?} offset {:?} J {:?} realisability {:.4}; CB f = {:?} Hz; free-free f = {:?} Hz",
