@@ -35,8 +35,12 @@ impl BodyFrame {
     /// Checks the axes are a proper rotation (1e-9).
     pub fn validate(&self) -> Result<(), FeError> {
         let e = self.axes.transpose() * self.axes - Matrix3::identity();
-        if !(e.amax() < 1e-9 && (self.axes.determinant() - 1.0).abs() < 1e-9) || self.origin.iter().any(|x| !x.is_finite()) {
-            return Err(FeError::InvalidInput("body frame axes must be a rotation matrix and the origin finite".into()));
+        if !(e.amax() < 1e-9 && (self.axes.determinant() - 1.0).abs() < 1e-9)
+            || self.origin.iter().any(|x| !x.is_finite())
+        {
+            return Err(FeError::InvalidInput(
+                "body frame axes must be a rotation matrix and the origin finite".into(),
+            ));
         }
         Ok(())
     }
@@ -135,7 +139,11 @@ fn to_body(a: &Matrix3<f64>, v: &DMatrix<f64>) -> DMatrix<f64> {
 
 /// Computes the invariants from the mass matrix `m_body` (body axes), node positions in the body
 /// frame and mode shapes `phi` (body axes, n_dof x N). See the module documentation.
-pub fn invariants(m_body: &DMatrix<f64>, nodes_body: &[Vector3<f64>], phi: &DMatrix<f64>) -> Invariants {
+pub fn invariants(
+    m_body: &DMatrix<f64>,
+    nodes_body: &[Vector3<f64>],
+    phi: &DMatrix<f64>,
+) -> Invariants {
     let ndof = 6 * nodes_body.len();
     let n = phi.ncols();
     let mut st = DMatrix::zeros(ndof, 3);
@@ -171,7 +179,11 @@ pub fn invariants(m_body: &DMatrix<f64>, nodes_body: &[Vector3<f64>], phi: &DMat
     let tt = st.transpose() * &mst;
     let tr = st.transpose() * &msr;
     let i1 = tt.trace() / 3.0;
-    let i2 = Vector3::new(tr[(2, 1)] - tr[(1, 2)], tr[(0, 2)] - tr[(2, 0)], tr[(1, 0)] - tr[(0, 1)]) * -0.5;
+    let i2 = Vector3::new(
+        tr[(2, 1)] - tr[(1, 2)],
+        tr[(0, 2)] - tr[(2, 0)],
+        tr[(1, 0)] - tr[(0, 1)],
+    ) * -0.5;
     let i3 = mst.transpose() * phi;
     let i4 = msr.transpose() * phi;
     let i6 = phi.transpose() * m_body * phi;
@@ -201,7 +213,17 @@ pub fn invariants(m_body: &DMatrix<f64>, nodes_body: &[Vector3<f64>], phi: &DMat
                 .collect()
         })
         .collect();
-    Invariants { i1, i2, i3, i4, i5, i6, i7, i8, i9 }
+    Invariants {
+        i1,
+        i2,
+        i3,
+        i4,
+        i5,
+        i6,
+        i7,
+        i8,
+        i9,
+    }
 }
 
 /// Builds the modal body of `model`: assembles K and M, reduces by `reduction` with the given
@@ -218,7 +240,9 @@ pub fn build_modal_body(
 ) -> Result<ModalBody, FeError> {
     frame.validate()?;
     if !(damping_ratio.is_finite() && damping_ratio >= 0.0) {
-        return Err(FeError::InvalidInput(format!("damping ratio must be >= 0, got {damping_ratio}")));
+        return Err(FeError::InvalidInput(format!(
+            "damping ratio must be >= 0, got {damping_ratio}"
+        )));
     }
     let (k, m) = model.assemble()?;
     let basis = reduce(model, &k, &m, interface_nodes, reduction, n_modes)?;
@@ -228,8 +252,11 @@ pub fn build_modal_body(
         to_body(&frame.axes, &half.transpose())
     };
     let phi = to_body(&frame.axes, &basis.shapes);
-    let nodes_body: Vec<Vector3<f64>> =
-        model.nodes.iter().map(|p| frame.axes.transpose() * (Vector3::from(*p) - frame.origin)).collect();
+    let nodes_body: Vec<Vector3<f64>> = model
+        .nodes
+        .iter()
+        .map(|p| frame.axes.transpose() * (Vector3::from(*p) - frame.origin))
+        .collect();
     let inv = invariants(&m_body, &nodes_body, &phi);
     let (mass, com_model, inertia_model) = mass_properties_of(model, &m);
     if !(mass > 0.0) {
@@ -243,7 +270,9 @@ pub fn build_modal_body(
     let m_modal = DVector::from_iterator(n, (0..n).map(|j| inv.i6[(j, j)]));
     let mut interface = Vec::with_capacity(interface_nodes.len());
     for &nd in interface_nodes {
-        let pos = *nodes_body.get(nd).ok_or_else(|| FeError::InvalidInput(format!("interface node {nd} out of range")))?;
+        let pos = *nodes_body
+            .get(nd)
+            .ok_or_else(|| FeError::InvalidInput(format!("interface node {nd} out of range")))?;
         interface.push(InterfacePoint {
             node: nd,
             pos,
@@ -251,5 +280,16 @@ pub fn build_modal_body(
             psi: phi.rows(6 * nd + 3, 3).into_owned(),
         });
     }
-    Ok(ModalBody { mass, com, inertia, freqs_hz: basis.freqs_hz(), m_modal, k_modal, c_modal, damping_ratio, interface, inv })
+    Ok(ModalBody {
+        mass,
+        com,
+        inertia,
+        freqs_hz: basis.freqs_hz(),
+        m_modal,
+        k_modal,
+        c_modal,
+        damping_ratio,
+        interface,
+        inv,
+    })
 }

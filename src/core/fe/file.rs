@@ -89,7 +89,9 @@ fn rows3(m: &DMatrix<f64>) -> Rows3 {
 
 fn from_rows3(r: &Rows3, n: usize, what: &str) -> Result<DMatrix<f64>, FeError> {
     if r.iter().any(|row| row.len() != n) {
-        return Err(FeError::File(format!("{what}: each of the 3 rows must have {n} values")));
+        return Err(FeError::File(format!(
+            "{what}: each of the 3 rows must have {n} values"
+        )));
     }
     Ok(DMatrix::from_fn(3, n, |i, j| r[i][j]))
 }
@@ -118,7 +120,12 @@ pub fn to_toml_string(b: &ModalBody) -> Result<String, FeError> {
         interface: b
             .interface
             .iter()
-            .map(|p| InterfaceRecord { node: p.node, pos: p.pos.into(), phi: rows3(&p.phi), psi: rows3(&p.psi) })
+            .map(|p| InterfaceRecord {
+                node: p.node,
+                pos: p.pos.into(),
+                phi: rows3(&p.phi),
+                psi: rows3(&p.psi),
+            })
             .collect(),
         invariants: InvariantsRecord {
             i1: inv.i1,
@@ -126,10 +133,16 @@ pub fn to_toml_string(b: &ModalBody) -> Result<String, FeError> {
             i3: rows3(&inv.i3),
             i4: rows3(&inv.i4),
             i5: inv.i5.iter().map(rows3).collect(),
-            i6: (0..inv.i6.nrows()).map(|r| inv.i6.row(r).iter().copied().collect()).collect(),
+            i6: (0..inv.i6.nrows())
+                .map(|r| inv.i6.row(r).iter().copied().collect())
+                .collect(),
             i7: arr3(&inv.i7),
             i8: inv.i8.iter().map(arr3).collect(),
-            i9: inv.i9.iter().map(|row| row.iter().map(arr3).collect()).collect(),
+            i9: inv
+                .i9
+                .iter()
+                .map(|row| row.iter().map(arr3).collect())
+                .collect(),
         },
     };
     toml::to_string(&f).map_err(|e| FeError::File(format!("cannot serialise: {e}")))
@@ -137,47 +150,101 @@ pub fn to_toml_string(b: &ModalBody) -> Result<String, FeError> {
 
 /// Parses and checks TOML text (format tag, version, consistent N, finite values, positive mass).
 pub fn from_toml_str(s: &str) -> Result<ModalBody, FeError> {
-    let f: ModalFile = toml::from_str(s).map_err(|e| FeError::File(format!("cannot parse: {e}")))?;
+    let f: ModalFile =
+        toml::from_str(s).map_err(|e| FeError::File(format!("cannot parse: {e}")))?;
     if f.format != FORMAT {
-        return Err(FeError::File(format!("format is '{}', expected '{FORMAT}'", f.format)));
+        return Err(FeError::File(format!(
+            "format is '{}', expected '{FORMAT}'",
+            f.format
+        )));
     }
     if f.version != VERSION {
-        return Err(FeError::File(format!("version {} not supported (expected {VERSION})", f.version)));
+        return Err(FeError::File(format!(
+            "version {} not supported (expected {VERSION})",
+            f.version
+        )));
     }
     let n = f.k_modal.len();
-    for (len, what) in [(f.freqs_hz.len(), "freqs_hz"), (f.m_modal.len(), "m_modal"), (f.c_modal.len(), "c_modal")] {
+    for (len, what) in [
+        (f.freqs_hz.len(), "freqs_hz"),
+        (f.m_modal.len(), "m_modal"),
+        (f.c_modal.len(), "c_modal"),
+    ] {
         if len != n {
-            return Err(FeError::File(format!("{what} has {len} entries, k_modal has {n}")));
+            return Err(FeError::File(format!(
+                "{what} has {len} entries, k_modal has {n}"
+            )));
         }
     }
     let iv = &f.invariants;
     if iv.i5.len() != n || iv.i8.len() != n || iv.i9.len() != n || iv.i6.len() != n {
-        return Err(FeError::File(format!("invariants I5, I6, I8, I9 must have N = {n} entries")));
+        return Err(FeError::File(format!(
+            "invariants I5, I6, I8, I9 must have N = {n} entries"
+        )));
     }
     if iv.i6.iter().any(|r| r.len() != n) || iv.i9.iter().any(|r| r.len() != n) {
-        return Err(FeError::File(format!("invariants I6 and I9 must be {n} x {n}")));
+        return Err(FeError::File(format!(
+            "invariants I6 and I9 must be {n} x {n}"
+        )));
     }
     check_finite([f.mass, f.damping_ratio, iv.i1].iter(), "mass/damping/I1")?;
-    check_finite(f.com.iter().chain(f.inertia.iter().flatten()).chain(iv.i2.iter()).chain(iv.i7.iter().flatten()), "com/inertia/I2/I7")?;
-    check_finite(f.freqs_hz.iter().chain(&f.m_modal).chain(&f.k_modal).chain(&f.c_modal), "modal data")?;
     check_finite(
-        iv.i3.iter().chain(&iv.i4).flatten().chain(iv.i5.iter().flatten().flatten()).chain(iv.i6.iter().flatten())
-            .chain(iv.i8.iter().flatten().flatten()).chain(iv.i9.iter().flatten().flatten().flatten()),
+        f.com
+            .iter()
+            .chain(f.inertia.iter().flatten())
+            .chain(iv.i2.iter())
+            .chain(iv.i7.iter().flatten()),
+        "com/inertia/I2/I7",
+    )?;
+    check_finite(
+        f.freqs_hz
+            .iter()
+            .chain(&f.m_modal)
+            .chain(&f.k_modal)
+            .chain(&f.c_modal),
+        "modal data",
+    )?;
+    check_finite(
+        iv.i3
+            .iter()
+            .chain(&iv.i4)
+            .flatten()
+            .chain(iv.i5.iter().flatten().flatten())
+            .chain(iv.i6.iter().flatten())
+            .chain(iv.i8.iter().flatten().flatten())
+            .chain(iv.i9.iter().flatten().flatten().flatten()),
         "invariants",
     )?;
     if !(f.mass > 0.0) || !(iv.i1 > 0.0) {
-        return Err(FeError::File(format!("mass {} and I1 {} must be > 0", f.mass, iv.i1)));
+        return Err(FeError::File(format!(
+            "mass {} and I1 {} must be > 0",
+            f.mass, iv.i1
+        )));
     }
-    if f.m_modal.iter().any(|&x| x <= 0.0) || f.k_modal.iter().any(|&x| x < 0.0) || f.c_modal.iter().any(|&x| x < 0.0) || f.damping_ratio < 0.0 {
-        return Err(FeError::File("modal masses must be > 0, stiffness and damping >= 0".into()));
+    if f.m_modal.iter().any(|&x| x <= 0.0)
+        || f.k_modal.iter().any(|&x| x < 0.0)
+        || f.c_modal.iter().any(|&x| x < 0.0)
+        || f.damping_ratio < 0.0
+    {
+        return Err(FeError::File(
+            "modal masses must be > 0, stiffness and damping >= 0".into(),
+        ));
     }
     let inertia = mat3(&f.inertia);
     if !super::is_physical_inertia(&inertia, 1e-9) {
-        return Err(FeError::File("inertia is not a physical inertia tensor".into()));
+        return Err(FeError::File(
+            "inertia is not a physical inertia tensor".into(),
+        ));
     }
     let mut interface = Vec::with_capacity(f.interface.len());
     for (k, p) in f.interface.iter().enumerate() {
-        check_finite(p.pos.iter().chain(p.phi.iter().flatten()).chain(p.psi.iter().flatten()), &format!("interface {k}"))?;
+        check_finite(
+            p.pos
+                .iter()
+                .chain(p.phi.iter().flatten())
+                .chain(p.psi.iter().flatten()),
+            &format!("interface {k}"),
+        )?;
         interface.push(InterfacePoint {
             node: p.node,
             pos: Vector3::from(p.pos),
@@ -185,7 +252,12 @@ pub fn from_toml_str(s: &str) -> Result<ModalBody, FeError> {
             psi: from_rows3(&p.psi, n, &format!("interface {k} psi"))?,
         });
     }
-    let i5 = iv.i5.iter().enumerate().map(|(j, r)| from_rows3(r, n, &format!("I5[{j}]"))).collect::<Result<Vec<_>, _>>()?;
+    let i5 = iv
+        .i5
+        .iter()
+        .enumerate()
+        .map(|(j, r)| from_rows3(r, n, &format!("I5[{j}]")))
+        .collect::<Result<Vec<_>, _>>()?;
     let inv = Invariants {
         i1: iv.i1,
         i2: Vector3::from(iv.i2),
@@ -195,7 +267,11 @@ pub fn from_toml_str(s: &str) -> Result<ModalBody, FeError> {
         i6: DMatrix::from_fn(n, n, |i, j| iv.i6[i][j]),
         i7: mat3(&iv.i7),
         i8: iv.i8.iter().map(mat3).collect(),
-        i9: iv.i9.iter().map(|r| r.iter().map(mat3).collect::<Vec<Matrix3<f64>>>()).collect(),
+        i9: iv
+            .i9
+            .iter()
+            .map(|r| r.iter().map(mat3).collect::<Vec<Matrix3<f64>>>())
+            .collect(),
     };
     Ok(ModalBody {
         mass: f.mass,

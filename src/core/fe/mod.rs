@@ -5,6 +5,8 @@
 //! modal data file format ([`file`], docs/modal-file.md). See docs/flexible-bodies.md.
 //!
 //! Independent of the vehicle description: everything takes plain parameters.
+// `!(x > 0.0)` is deliberate throughout: it also rejects NaN.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
 pub mod assembly;
 pub mod beam;
 pub mod body;

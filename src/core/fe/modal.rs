@@ -24,7 +24,9 @@ pub enum Reduction {
 
 impl Default for Reduction {
     fn default() -> Self {
-        Reduction::CraigBampton { fixed_interface_modes: 20 }
+        Reduction::CraigBampton {
+            fixed_interface_modes: 20,
+        }
     }
 }
 
@@ -41,7 +43,10 @@ pub struct ModalBasis {
 impl ModalBasis {
     /// Natural frequencies in Hz.
     pub fn freqs_hz(&self) -> Vec<f64> {
-        self.omega2.iter().map(|w2| w2.max(0.0).sqrt() / (2.0 * std::f64::consts::PI)).collect()
+        self.omega2
+            .iter()
+            .map(|w2| w2.max(0.0).sqrt() / (2.0 * std::f64::consts::PI))
+            .collect()
     }
 }
 
@@ -50,11 +55,16 @@ const RIGID_RATIO: f64 = 1e-5;
 
 fn split_rigid(values: &[f64]) -> Result<(), FeError> {
     if values.len() < 7 {
-        return Err(FeError::RigidModes(format!("only {} modes in the basis, need more than 6", values.len())));
+        return Err(FeError::RigidModes(format!(
+            "only {} modes in the basis, need more than 6",
+            values.len()
+        )));
     }
     let l6 = values[6];
     if !(l6 > 0.0) {
-        return Err(FeError::RigidModes(format!("7th eigenvalue {l6:e} is not positive: mechanism or disconnected model")));
+        return Err(FeError::RigidModes(format!(
+            "7th eigenvalue {l6:e} is not positive: mechanism or disconnected model"
+        )));
     }
     if values[5].abs() > RIGID_RATIO * l6 {
         return Err(FeError::RigidModes(format!(
@@ -71,7 +81,10 @@ fn split_rigid(values: &[f64]) -> Result<(), FeError> {
 /// in a vector is weighted by the highest mesh frequencies).
 fn clean(shapes: &mut DMatrix<f64>, r: &DMatrix<f64>, m: &DMatrix<f64>) -> Result<(), FeError> {
     let mr = r.transpose() * m * r;
-    let chol = mr.clone().cholesky().ok_or_else(|| FeError::RigidModes("rigid-body mass matrix is singular".into()))?;
+    let chol = mr
+        .clone()
+        .cholesky()
+        .ok_or_else(|| FeError::RigidModes("rigid-body mass matrix is singular".into()))?;
     let proj = chol.solve(&(r.transpose() * m * &*shapes));
     *shapes -= r * proj;
     let n = shapes.ncols();
@@ -84,7 +97,9 @@ fn clean(shapes: &mut DMatrix<f64>, r: &DMatrix<f64>, m: &DMatrix<f64>) -> Resul
         }
         let nm = shapes.column(j).dot(&(m * shapes.column(j))).sqrt();
         if !(nm.is_finite() && nm > 0.0) {
-            return Err(FeError::RigidModes("a deformation mode vanished after removing rigid-body motion".into()));
+            return Err(FeError::RigidModes(
+                "a deformation mode vanished after removing rigid-body motion".into(),
+            ));
         }
         shapes.column_mut(j).scale_mut(1.0 / nm);
     }
@@ -92,7 +107,11 @@ fn clean(shapes: &mut DMatrix<f64>, r: &DMatrix<f64>, m: &DMatrix<f64>) -> Resul
 }
 
 /// Keeps eigenpairs 6..6+n of a free problem, checked.
-fn keep_elastic(values: &[f64], vectors: &DMatrix<f64>, n: usize) -> Result<(Vec<f64>, DMatrix<f64>), FeError> {
+fn keep_elastic(
+    values: &[f64],
+    vectors: &DMatrix<f64>,
+    n: usize,
+) -> Result<(Vec<f64>, DMatrix<f64>), FeError> {
     split_rigid(values)?;
     if 6 + n > values.len() {
         return Err(FeError::InvalidInput(format!(
@@ -100,7 +119,10 @@ fn keep_elastic(values: &[f64], vectors: &DMatrix<f64>, n: usize) -> Result<(Vec
             values.len() - 6
         )));
     }
-    Ok((values[6..6 + n].to_vec(), vectors.columns(6, n).into_owned()))
+    Ok((
+        values[6..6 + n].to_vec(),
+        vectors.columns(6, n).into_owned(),
+    ))
 }
 
 /// The `n_modes` lowest deformation modes of the free (unconstrained) model with stiffness `k`
@@ -116,25 +138,36 @@ pub fn reduce(
 ) -> Result<ModalBasis, FeError> {
     let ndof = model.n_dof();
     if k.nrows() != ndof || m.nrows() != ndof {
-        return Err(FeError::InvalidInput("K/M size does not match the model".into()));
+        return Err(FeError::InvalidInput(
+            "K/M size does not match the model".into(),
+        ));
     }
     let r = model.rigid_modes(&Vector3::zeros());
     if n_modes == 0 {
-        return Ok(ModalBasis { omega2: vec![], shapes: DMatrix::zeros(ndof, 0) });
+        return Ok(ModalBasis {
+            omega2: vec![],
+            shapes: DMatrix::zeros(ndof, 0),
+        });
     }
     let (omega2, mut shapes) = match reduction {
         Reduction::FreeFree => {
             let e = sym_generalized_eigen_blocked(k, m, 3)?;
             keep_elastic(e.values.as_slice(), &e.vectors, n_modes)?
         }
-        Reduction::CraigBampton { fixed_interface_modes } => {
+        Reduction::CraigBampton {
+            fixed_interface_modes,
+        } => {
             if interface_nodes.is_empty() {
-                return Err(FeError::InvalidInput("Craig-Bampton needs at least one interface node".into()));
+                return Err(FeError::InvalidInput(
+                    "Craig-Bampton needs at least one interface node".into(),
+                ));
             }
             let mut is_b = vec![false; ndof];
             for &nd in interface_nodes {
                 if nd >= model.nodes.len() {
-                    return Err(FeError::InvalidInput(format!("interface node {nd} out of range")));
+                    return Err(FeError::InvalidInput(format!(
+                        "interface node {nd} out of range"
+                    )));
                 }
                 for d in 0..6 {
                     is_b[6 * nd + d] = true;
@@ -185,7 +218,10 @@ pub fn reduce(
 
 /// Normal modes of the model with the boundary conditions `fixity` (all modes, ascending), as
 /// full-length shapes (fixed DOF zero). For checks against analytic cases.
-pub fn constrained_modes(model: &FeModel, fixity: &Fixity) -> Result<(Vec<f64>, DMatrix<f64>), FeError> {
+pub fn constrained_modes(
+    model: &FeModel,
+    fixity: &Fixity,
+) -> Result<(Vec<f64>, DMatrix<f64>), FeError> {
     let (k, m) = model.assemble()?;
     let free = fixity.free_dofs(model.nodes.len())?;
     if free.is_empty() {

@@ -5,7 +5,11 @@
 //! Inputs and outputs are nalgebra matrices so that faer stays inside `core::linalg`.
 //! `K` may be singular (free-free structures: rigid-body eigenvalues come out near zero, possibly
 //! slightly negative by rounding); `M` must be symmetric positive definite.
-use faer::linalg::triangular_solve::{solve_lower_triangular_in_place, solve_upper_triangular_in_place};
+// `!(x > 0.0)` is deliberate throughout: it also rejects NaN.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+use faer::linalg::triangular_solve::{
+    solve_lower_triangular_in_place, solve_upper_triangular_in_place,
+};
 use faer::{Mat, Par, Side};
 use nalgebra::{DMatrix, DVector};
 
@@ -100,7 +104,11 @@ pub fn sym_generalized_eigen(k: &DMatrix<f64>, m: &DMatrix<f64>) -> Result<GenEi
 /// blocks of `block` DOF (e.g. 3 for the translation / rotation triples of FE nodes; falls back to
 /// the diagonal when `block` does not divide the size). Better accuracy when the mass of a block
 /// is strongly anisotropic in the chosen axes.
-pub fn sym_generalized_eigen_blocked(k: &DMatrix<f64>, m: &DMatrix<f64>, block: usize) -> Result<GenEigen, EigenError> {
+pub fn sym_generalized_eigen_blocked(
+    k: &DMatrix<f64>,
+    m: &DMatrix<f64>,
+    block: usize,
+) -> Result<GenEigen, EigenError> {
     let n = k.nrows();
     if k.ncols() != n || m.nrows() != n || m.ncols() != n {
         return Err(EigenError::Shape {
@@ -119,7 +127,11 @@ pub fn sym_generalized_eigen_blocked(k: &DMatrix<f64>, m: &DMatrix<f64>, block: 
     // M' = D M D has identity diagonal blocks, K' = D K D, the same eigenvalues, eigenvectors
     // x = D x'. Without it, small rotational masses in oblique axes inflate the rounding errors of
     // L^-1 K L^-T (rigid-body modes of a free beam came out at ~1 Hz instead of ~0).
-    let bs = if block > 1 && n % block == 0 { block } else { 1 };
+    let bs = if block > 1 && n % block == 0 {
+        block
+    } else {
+        1
+    };
     let mut dsc = DMatrix::zeros(n, n);
     for b0 in (0..n).step_by(bs) {
         let blk = m.view((b0, b0), (bs, bs)).into_owned();
@@ -128,7 +140,9 @@ pub fn sym_generalized_eigen_blocked(k: &DMatrix<f64>, m: &DMatrix<f64>, block: 
         if let Some(i) = (0..bs).find(|&i| !(e.eigenvalues[i] > 0.0)) {
             return Err(EigenError::MassNotPositiveDefinite { index: b0 + i });
         }
-        let inv_sqrt = &e.eigenvectors * DMatrix::from_diagonal(&e.eigenvalues.map(|l| 1.0 / l.sqrt())) * e.eigenvectors.transpose();
+        let inv_sqrt = &e.eigenvectors
+            * DMatrix::from_diagonal(&e.eigenvalues.map(|l| 1.0 / l.sqrt()))
+            * e.eigenvectors.transpose();
         dsc.view_mut((b0, b0), (bs, bs)).copy_from(&inv_sqrt);
     }
     let m = &(&dsc * m * &dsc);
@@ -147,7 +161,9 @@ pub fn sym_generalized_eigen_blocked(k: &DMatrix<f64>, m: &DMatrix<f64>, block: 
     let mut c = x.transpose().to_owned();
     solve_lower_triangular_in_place(l, c.as_mut(), Par::Seq);
     let cs = Mat::from_fn(n, n, |i, j| 0.5 * (c[(i, j)] + c[(j, i)]));
-    let evd = cs.self_adjoint_eigen(Side::Lower).map_err(|_| EigenError::NoConvergence)?;
+    let evd = cs
+        .self_adjoint_eigen(Side::Lower)
+        .map_err(|_| EigenError::NoConvergence)?;
     let s = evd.S().column_vector();
     let mut y = evd.U().to_owned();
     // x = L^-T y
@@ -171,7 +187,12 @@ pub fn sym_generalized_eigen_blocked(k: &DMatrix<f64>, m: &DMatrix<f64>, block: 
 pub fn spd_solve(a: &DMatrix<f64>, b: &DMatrix<f64>) -> Result<DMatrix<f64>, EigenError> {
     let n = a.nrows();
     if a.ncols() != n || b.nrows() != n {
-        return Err(EigenError::Shape { k_rows: a.nrows(), k_cols: a.ncols(), m_rows: b.nrows(), m_cols: b.ncols() });
+        return Err(EigenError::Shape {
+            k_rows: a.nrows(),
+            k_cols: a.ncols(),
+            m_rows: b.nrows(),
+            m_cols: b.ncols(),
+        });
     }
     if n == 0 {
         return Err(EigenError::Empty);
@@ -231,13 +252,25 @@ mod tests {
     fn bad_inputs_are_errors() {
         let k = DMatrix::from_row_slice(2, 2, &[1.0, 0.5, 0.0, 1.0]);
         let m = DMatrix::identity(2, 2);
-        assert!(matches!(sym_generalized_eigen(&k, &m), Err(EigenError::NotSymmetric { which: "K", .. })));
+        assert!(matches!(
+            sym_generalized_eigen(&k, &m),
+            Err(EigenError::NotSymmetric { which: "K", .. })
+        ));
         let k = DMatrix::identity(2, 2);
         let m = DMatrix::from_row_slice(2, 2, &[1.0, 0.0, 0.0, -1.0]);
-        assert!(matches!(sym_generalized_eigen(&k, &m), Err(EigenError::MassNotPositiveDefinite { .. })));
+        assert!(matches!(
+            sym_generalized_eigen(&k, &m),
+            Err(EigenError::MassNotPositiveDefinite { .. })
+        ));
         let m = DMatrix::from_row_slice(2, 2, &[1.0, 0.0, 0.0, f64::NAN]);
-        assert!(matches!(sym_generalized_eigen(&k, &m), Err(EigenError::NonFiniteInput("M"))));
-        assert!(matches!(sym_generalized_eigen(&k, &DMatrix::identity(3, 3)), Err(EigenError::Shape { .. })));
+        assert!(matches!(
+            sym_generalized_eigen(&k, &m),
+            Err(EigenError::NonFiniteInput("M"))
+        ));
+        assert!(matches!(
+            sym_generalized_eigen(&k, &DMatrix::identity(3, 3)),
+            Err(EigenError::Shape { .. })
+        ));
     }
 
     #[test]
