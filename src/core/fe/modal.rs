@@ -119,9 +119,12 @@ fn keep_elastic(
             values.len() - 6
         )));
     }
+    // a few extra modes so that a degenerate cluster cut by the truncation is resolved
+    // deterministically (see `canonicalise`)
+    let n_ext = (n + 4).min(values.len() - 6);
     Ok((
-        values[6..6 + n].to_vec(),
-        vectors.columns(6, n).into_owned(),
+        values[6..6 + n_ext].to_vec(),
+        vectors.columns(6, n_ext).into_owned(),
     ))
 }
 
@@ -213,7 +216,79 @@ pub fn reduce(
         }
     };
     clean(&mut shapes, &r, m)?;
+    let (omega2, shapes) = canonicalise(omega2, shapes, n_modes);
     Ok(ModalBasis { omega2, shapes })
+}
+
+/// Relative eigenvalue gap below which modes count as one (degenerate) cluster.
+const CLUSTER_TOL: f64 = 1e-6;
+
+/// Makes the basis deterministic: within each cluster of (nearly) equal eigenvalues — e.g. the
+/// two bending planes of a tube — the eigenvectors are rotated to diagonalise
+/// `B = Phi_c^T W Phi_c`, with `W` weighting the x, y, z translations of every node by 1, 2, 3, so
+/// each mode of a pair bends in a definite plane (for a strut whose axis lies in a coordinate
+/// plane: in that plane and normal to it) instead of one chosen by rounding; then the sign is
+/// fixed (the first component above 10 % of the largest is positive). The rotation is orthogonal
+/// within the cluster, so M-orthonormality is kept; eigenvalues become the diagonal of the
+/// rotated `diag(omega2)`. Modes are computed beyond `n` so that a cluster cut by the truncation is
+/// resolved the same way; the first `n` are returned.
+fn canonicalise(omega2: Vec<f64>, mut shapes: DMatrix<f64>, n: usize) -> (Vec<f64>, DMatrix<f64>) {
+    let total = omega2.len();
+    let mut w2 = omega2.clone();
+    let mut start = 0;
+    while start < total {
+        let mut end = start + 1;
+        while end < total
+            && (omega2[end] - omega2[start]).abs() <= CLUSTER_TOL * omega2[start].abs().max(1e-300)
+        {
+            end += 1;
+        }
+        let k = end - start;
+        if k > 1 {
+            let pc = shapes.columns(start, k).into_owned();
+            let mut b = DMatrix::zeros(k, k);
+            for i in 0..k {
+                for j in 0..k {
+                    let mut acc = 0.0;
+                    for row in 0..pc.nrows() {
+                        let dof = row % 6;
+                        if dof < 3 {
+                            acc += (dof + 1) as f64 * pc[(row, i)] * pc[(row, j)];
+                        }
+                    }
+                    b[(i, j)] = acc;
+                }
+            }
+            let e = nalgebra::SymmetricEigen::new(b);
+            let mut order: Vec<usize> = (0..k).collect();
+            order.sort_by(|&a, &c| e.eigenvalues[a].total_cmp(&e.eigenvalues[c]));
+            let q = DMatrix::from_fn(k, k, |i, j| e.eigenvectors[(i, order[j])]);
+            let rotated = &pc * &q;
+            let lam =
+                DMatrix::from_diagonal(&nalgebra::DVector::from_column_slice(&omega2[start..end]));
+            let lr = q.transpose() * lam * &q;
+            shapes.columns_mut(start, k).copy_from(&rotated);
+            for i in 0..k {
+                w2[start + i] = lr[(i, i)];
+            }
+        }
+        start = end;
+    }
+    for j in 0..shapes.ncols() {
+        let amax = shapes.column(j).amax();
+        if let Some(v) = shapes
+            .column(j)
+            .iter()
+            .find(|v| v.abs() > 0.1 * amax)
+            .copied()
+        {
+            if v < 0.0 {
+                shapes.column_mut(j).neg_mut();
+            }
+        }
+    }
+    let n = n.min(total);
+    (w2[..n].to_vec(), shapes.columns(0, n).into_owned())
 }
 
 /// Normal modes of the model with the boundary conditions `fixity` (all modes, ascending), as

@@ -617,3 +617,36 @@ fn oblique_free_beam_rigid_modes_and_degenerate_pairs_are_accurate() {
         }
     }
 }
+
+#[test]
+fn degenerate_bending_pair_is_resolved_into_definite_planes() {
+    // main strut in the leg plane (x-z): of its first bending pair, one mode must move only
+    // in-plane (no y translation), the other only out of plane (y), for N = 1 and N = 2 alike
+    let st = reference_struts(BeamTheory::Timoshenko).remove(0);
+    let (tuned, _) = tune_mass(&st.model, &st.target, DensityScale::default(), &st.attach).unwrap();
+    let (k, m) = tuned.assemble().unwrap();
+    for red in [Reduction::FreeFree, Reduction::default()] {
+        let b2 = reduce(&tuned, &k, &m, &st.interface, red, 2).unwrap();
+        let b1 = reduce(&tuned, &k, &m, &st.interface, red, 1).unwrap();
+        let diff = (&b1.shapes.column(0) - &b2.shapes.column(0)).amax() / b2.shapes.amax();
+        println!("{red:?} diff {diff:e} w2 {:?} {:?}", b1.omega2, b2.omega2);
+        assert!(diff < 1e-9);
+        let y_content = |j: usize| -> f64 {
+            let c = b2.shapes.column(j);
+            let y: f64 = (0..tuned.nodes.len()).map(|p| c[6 * p + 1].powi(2)).sum();
+            let all: f64 = (0..tuned.nodes.len())
+                .map(|p| (0..3).map(|d| c[6 * p + d].powi(2)).sum::<f64>())
+                .sum();
+            y / all
+        };
+        let (y0, y1) = (y_content(0), y_content(1));
+        assert!(
+            y0 < 1e-9 && (y1 - 1.0).abs() < 1e-9,
+            "{red:?}: y content {y0} {y1}"
+        );
+        assert!((b2.omega2[0] - b2.omega2[1]).abs() < 1e-6 * b2.omega2[0]);
+        // still M-orthonormal
+        let i6 = b2.shapes.transpose() * &m * &b2.shapes;
+        assert!((i6 - DMatrix::identity(2, 2)).amax() < 1e-9);
+    }
+}
