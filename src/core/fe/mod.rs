@@ -55,6 +55,9 @@ pub fn skew(a: &Vector3<f64>) -> Matrix3<f64> {
 /// the triangle inequalities, i.e. the second-moment tensor `tr(j)/2 E - j` is positive
 /// semi-definite (within `rel_tol` of the trace).
 pub fn is_physical_inertia(j: &Matrix3<f64>, rel_tol: f64) -> bool {
+    if j.iter().any(|x| !x.is_finite()) {
+        return false; // (and never hand NaN to an iterative eigen solver)
+    }
     let js = 0.5 * (j + j.transpose());
     let c = Matrix3::identity() * (0.5 * js.trace()) - js;
     let ev = c.symmetric_eigenvalues();

@@ -628,7 +628,7 @@ fn degenerate_bending_pair_is_resolved_into_definite_planes() {
     for red in [Reduction::FreeFree, Reduction::default()] {
         let b2 = reduce(&tuned, &k, &m, &st.interface, red, 2).unwrap();
         let b1 = reduce(&tuned, &k, &m, &st.interface, red, 1).unwrap();
-        let diff = (&b1.shapes.column(0) - &b2.shapes.column(0)).amax() / b2.shapes.amax();
+        let diff = (b1.shapes.column(0) - b2.shapes.column(0)).amax() / b2.shapes.amax();
         println!("{red:?} diff {diff:e} w2 {:?} {:?}", b1.omega2, b2.omega2);
         assert!(diff < 1e-9);
         let y_content = |j: usize| -> f64 {
@@ -649,4 +649,45 @@ fn degenerate_bending_pair_is_resolved_into_definite_planes() {
         let i6 = b2.shapes.transpose() * &m * &b2.shapes;
         assert!((i6 - DMatrix::identity(2, 2)).amax() < 1e-9);
     }
+}
+
+#[test]
+fn tuning_rejects_bad_targets_with_errors() {
+    let st = reference_struts(BeamTheory::EulerBernoulli).remove(1);
+    let mut bad = st.target;
+    bad.inertia[(0, 0)] = f64::NAN;
+    assert!(matches!(
+        tune_mass(&st.model, &bad, DensityScale::default(), &[]),
+        Err(FeError::Tuning(_))
+    ));
+    assert!(!is_physical_inertia(&bad.inertia, 0.0));
+    // an unphysical target (triangle inequality violated)
+    let mut bad = st.target;
+    bad.inertia = Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, 3.0));
+    assert!(matches!(
+        tune_mass(&st.model, &bad, DensityScale::default(), &[]),
+        Err(FeError::Tuning(_))
+    ));
+    // fixed point masses alone heavier than the target
+    let mut heavy = st.model.clone();
+    heavy.masses.push(PointMass {
+        node: 3,
+        offset: [0.0; 3],
+        mass: 40.0,
+        inertia: [[0.1, 0.0, 0.0], [0.0, 0.1, 0.0], [0.0, 0.0, 0.1]],
+    });
+    match tune_mass(&heavy, &st.target, DensityScale::default(), &[]) {
+        Err(FeError::Tuning(msg)) => assert!(msg.contains("fixed point masses"), "{msg}"),
+        other => panic!("expected an error, got {other:?}"),
+    }
+    // fraction out of range
+    assert!(tune_mass(&st.model, &st.target, DensityScale::FractionOfMax(1.0), &[]).is_err());
+    // Euler-Bernoulli models tune exactly as well
+    let (tuned, _) = tune_mass(&st.model, &st.target, DensityScale::default(), &[]).unwrap();
+    let (m, c, j) = tuned.mass_properties().unwrap();
+    assert!(
+        (m - st.target.mass).abs() < 1e-9 * m
+            && (c - st.target.com).norm() < 1e-9
+            && rel_err_mat(&j, &st.target.inertia) < 1e-9
+    );
 }

@@ -146,7 +146,8 @@ pub fn tune_mass(
             target.mass
         )));
     }
-    if (target.inertia - target.inertia.transpose()).amax() > 1e-9 * target.inertia.amax()
+    if target.inertia.iter().any(|x| !x.is_finite())
+        || (target.inertia - target.inertia.transpose()).amax() > 1e-9 * target.inertia.amax()
         || !super::is_physical_inertia(&target.inertia, 0.0)
         || target.inertia.symmetric_eigenvalues().min() <= 0.0
     {
