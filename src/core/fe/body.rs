@@ -13,8 +13,12 @@
 //! The deformation-dependent invariants use `G_j`, the vector whose node translations are
 //! `-skew(phi_pj)` (rotations zero), i.e. the nodal interpolation of `omega x u_j`:
 //! `I5_j = G_j^T M Phi`, `I8_j = -S_r^T M G_j`, `I9_jk = -G_j^T M G_k`;
-//! for a lumped M they equal the field-notes sums; for the consistent M they converge with mesh
-//! refinement (they are second-order terms, which Adams' default partial coupling drops).
+//! for a lumped M they equal the field-notes sums; for the consistent beam mass they are an
+//! approximation converging with mesh refinement (they are second-order terms, which Adams'
+//! default partial coupling drops). In [`build_modal_body`] they are taken from the beams' M
+//! only, and each rigid point mass adds its exact lumped terms at its own centre
+//! `s = s_p + d` with its own displacement `phi_pm = phi_p + psi_p x d` (a rigid offset mass
+//! moves with its node's rotation, which `G_j` of the node would miss).
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 
 use super::assembly::{mass_properties_of, FeModel};
@@ -226,6 +230,26 @@ pub fn invariants(
     }
 }
 
+/// Adds the lumped I5, I8, I9 terms of a point mass `m` at `s` (body frame) with translational
+/// mode slice `ph` (3 x N).
+fn add_point_mass_deformation_terms(
+    inv: &mut Invariants,
+    m: f64,
+    s: &Vector3<f64>,
+    ph: &DMatrix<f64>,
+) {
+    let n = ph.ncols();
+    let col = |j: usize| Vector3::new(ph[(0, j)], ph[(1, j)], ph[(2, j)]);
+    for j in 0..n {
+        let sj = skew(&col(j));
+        inv.i5[j] += sj * ph * m;
+        inv.i8[j] += skew(s) * sj * m;
+        for k in 0..n {
+            inv.i9[j][k] += sj * skew(&col(k)) * m;
+        }
+    }
+}
+
 /// Builds the modal body of `model`: assembles K and M, reduces by `reduction` with the given
 /// interface nodes (also the points reported in `interface`), keeps `n_modes` deformation
 /// modes, expresses everything in `frame` and applies modal damping ratio `damping_ratio`
@@ -257,7 +281,28 @@ pub fn build_modal_body(
         .iter()
         .map(|p| frame.axes.transpose() * (Vector3::from(*p) - frame.origin))
         .collect();
-    let inv = invariants(&m_body, &nodes_body, &phi);
+    let mut inv = invariants(&m_body, &nodes_body, &phi);
+    if !model.masses.is_empty() && n_modes > 0 {
+        // deformation terms: beams by G_j with their own M, point masses exactly (lumped)
+        let beams = FeModel {
+            masses: vec![],
+            ..model.clone()
+        };
+        let (_, mb) = beams.assemble()?;
+        let mb_body = to_body(&frame.axes, &to_body(&frame.axes, &mb).transpose());
+        let inv_b = invariants(&mb_body, &nodes_body, &phi);
+        inv.i5 = inv_b.i5;
+        inv.i8 = inv_b.i8;
+        inv.i9 = inv_b.i9;
+        for pm in &model.masses {
+            let d = frame.axes.transpose() * Vector3::from(pm.offset);
+            let s = nodes_body[pm.node] + d;
+            let rot = skew(&d) * phi.rows(6 * pm.node + 3, 3);
+            let ph = phi.rows(6 * pm.node, 3).into_owned()
+                - DMatrix::from_iterator(3, phi.ncols(), rot.iter().copied());
+            add_point_mass_deformation_terms(&mut inv, pm.mass, &s, &ph);
+        }
+    }
     let (mass, com_model, inertia_model) = mass_properties_of(model, &m);
     if !(mass > 0.0) {
         return Err(FeError::InvalidInput("FE model has no mass".into()));

@@ -51,7 +51,7 @@ impl ModalBasis {
 }
 
 /// Relative gap below which the 6 lowest eigenvalues count as rigid-body modes.
-const RIGID_RATIO: f64 = 1e-5;
+const RIGID_RATIO: f64 = 1e-3;
 
 fn split_rigid(values: &[f64]) -> Result<(), FeError> {
     if values.len() < 7 {

@@ -691,3 +691,149 @@ fn tuning_rejects_bad_targets_with_errors() {
             && rel_err_mat(&j, &st.target.inertia) < 1e-9
     );
 }
+
+#[test]
+fn deformation_invariants_are_the_derivatives_of_the_rigid_ones() {
+    // Beams only, M fixed: moving every node by eps * phi_j (translations) changes the rigid
+    // invariants exactly as the floating-frame mass matrix expands (field-notes.md):
+    // I4 -> I4 + eps I5_j, I7 -> I7 - eps (I8_j + I8_j^T) - eps^2 I9_jj.
+    let st = reference_struts(BeamTheory::Timoshenko).remove(2);
+    let beams = st.model.clone();
+    let (k, m) = beams.assemble().unwrap();
+    for red in [Reduction::FreeFree, Reduction::default()] {
+        let basis = reduce(&beams, &k, &m, &st.interface, red, 3).unwrap();
+        let nodes: Vec<Vector3<f64>> = beams
+            .nodes
+            .iter()
+            .map(|p| Vector3::from(*p) - st.target.com)
+            .collect();
+        let inv = invariants(&m, &nodes, &basis.shapes);
+        let eps = 0.05;
+        for j in 0..3 {
+            let moved: Vec<Vector3<f64>> = nodes
+                .iter()
+                .enumerate()
+                .map(|(p, s)| {
+                    s + eps
+                        * Vector3::new(
+                            basis.shapes[(6 * p, j)],
+                            basis.shapes[(6 * p + 1, j)],
+                            basis.shapes[(6 * p + 2, j)],
+                        )
+                })
+                .collect();
+            let iv = invariants(&m, &moved, &basis.shapes);
+            assert!(
+                (&iv.i4 - (&inv.i4 + &inv.i5[j] * eps)).amax() < 1e-9 * inv.i5[j].amax().max(1.0),
+                "{red:?} I5[{j}]"
+            );
+            let pred =
+                inv.i7 - (inv.i8[j] + inv.i8[j].transpose()) * eps - inv.i9[j][j] * eps * eps;
+            assert!(
+                (iv.i7 - pred).amax() < 1e-9 * inv.i7.amax(),
+                "{red:?} I8/I9[{j}]"
+            );
+            // the first moment should move by eps I3_j (= 0): with the consistent beam mass this
+            // holds only approximately (translational mass not isotropic): report its size
+            let i3j = Vector3::new(inv.i3[(0, j)], inv.i3[(1, j)], inv.i3[(2, j)]);
+            let d2 = (iv.i2 - (inv.i2 + i3j * eps)).norm() / eps;
+            println!(
+                "{red:?} beams-only mode {j}: |dI2/dq - I3_j| = {d2:.3e} kg m (I1 = {:.1} kg)",
+                inv.i1
+            );
+            assert!(d2 < 0.01 * inv.i1.sqrt());
+            assert!(inv.i9[j][j].amax() > 1e-3 && inv.i5[j].amax() > 1e-3);
+        }
+    }
+}
+
+#[test]
+fn point_mass_deformation_invariants_follow_their_node_rotation() {
+    // beams of negligible density (1e-4 of steel, 0.01 kg against 90 kg) carrying offset point
+    // masses: I5, I8, I9 must equal (to the beams' share, < 0.5 %) the
+    // lumped sums over the point masses at their own centres, moving with u_p + psi_p x d.
+    let st = reference_struts(BeamTheory::Timoshenko).remove(2);
+    let mut model = st.model.clone();
+    for e in &mut model.elements {
+        e.material.density *= 1e-4;
+    }
+    let eye = [[0.3, 0.0, 0.0], [0.0, 0.2, 0.0], [0.0, 0.0, 0.25]];
+    model.masses.push(PointMass {
+        node: st.interface[2],
+        offset: [0.1, 0.05, -0.2],
+        mass: 40.0,
+        inertia: eye,
+    });
+    model.masses.push(PointMass {
+        node: 10,
+        offset: [-0.15, 0.0, 0.1],
+        mass: 25.0,
+        inertia: eye,
+    });
+    model.masses.push(PointMass {
+        node: 30,
+        offset: [0.0, 0.2, 0.0],
+        mass: 25.0,
+        inertia: eye,
+    });
+    let axes = nalgebra::Rotation3::from_euler_angles(-0.1, 0.4, 0.2).into_inner();
+    let frame = BodyFrame {
+        origin: Vector3::new(2.0, 0.0, -0.3),
+        axes,
+    };
+    let body =
+        build_modal_body(&model, &frame, &st.interface, Reduction::FreeFree, 3, 0.02).unwrap();
+    let (k, m) = model.assemble().unwrap();
+    let basis = reduce(&model, &k, &m, &st.interface, Reduction::FreeFree, 3).unwrap();
+    let n = 3;
+    let mut i5 = vec![DMatrix::zeros(3, n); n];
+    let mut i8 = vec![Matrix3::zeros(); n];
+    let mut i9 = vec![vec![Matrix3::zeros(); n]; n];
+    for pm in &model.masses {
+        let p = pm.node;
+        let d = Vector3::from(pm.offset);
+        let s = axes.transpose() * (model.node(p).unwrap() + d - frame.origin);
+        let ph = DMatrix::from_fn(3, n, |r, j| {
+            let u = Vector3::new(
+                basis.shapes[(6 * p, j)],
+                basis.shapes[(6 * p + 1, j)],
+                basis.shapes[(6 * p + 2, j)],
+            );
+            let th = Vector3::new(
+                basis.shapes[(6 * p + 3, j)],
+                basis.shapes[(6 * p + 4, j)],
+                basis.shapes[(6 * p + 5, j)],
+            );
+            (axes.transpose() * (u + th.cross(&d)))[r]
+        });
+        let c = |j: usize| Vector3::new(ph[(0, j)], ph[(1, j)], ph[(2, j)]);
+        for j in 0..n {
+            i5[j] += skew(&c(j)) * &ph * pm.mass;
+            i8[j] += skew(&s) * skew(&c(j)) * pm.mass;
+            for kk in 0..n {
+                i9[j][kk] += skew(&c(j)) * skew(&c(kk)) * pm.mass;
+            }
+        }
+    }
+    for j in 0..n {
+        let sc = i5[j].amax().max(1e-3);
+        assert!(
+            (&body.inv.i5[j] - &i5[j]).amax() < 5e-3 * sc,
+            "I5[{j}] {} vs {}",
+            body.inv.i5[j],
+            i5[j]
+        );
+        assert!(
+            (body.inv.i8[j] - i8[j]).amax() < 5e-3 * i8[j].amax(),
+            "I8[{j}]"
+        );
+        for kk in 0..n {
+            assert!(
+                (body.inv.i9[j][kk] - i9[j][kk]).amax() < 5e-3 * i9[j][j].amax(),
+                "I9[{j}][{kk}] {} vs {}",
+                body.inv.i9[j][kk],
+                i9[j][kk]
+            );
+        }
+    }
+}
