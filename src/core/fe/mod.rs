@@ -2,7 +2,7 @@
 //! 3-D beam elements ([`beam`]), assembly and boundary conditions ([`assembly`]), free-free and
 //! Craig-Bampton reduction ([`modal`]), inertia invariants and modal-body data for the floating
 //! frame of reference ([`body`]), mass tuning to the rigid-part properties ([`tuning`]) and the
-//! modal data file format ([`file`], docs/modal-file.md). See docs/flexible-bodies.md.
+//! modal data file format ([`mod@file`], docs/modal-file.md). See docs/flexible-bodies.md.
 //!
 //! Independent of the vehicle description: everything takes plain parameters.
 // `!(x > 0.0)` is deliberate throughout: it also rejects NaN.
