@@ -1,3 +1,4 @@
+<<<<<<< HEAD
 //! System-size linear algebra. This is the only module that touches faer (its API changes between
 //! minor versions); everything else sees plain slices and the types defined here.
 //!
@@ -514,3 +515,7 @@ mod tests {
         assert!((2.0 * lam[2] - lam[4]).abs() < 1e-12);
     }
 }
+=======
+//! The only module that touches faer (its API changes between minor versions).
+pub mod eigen;
+>>>>>>> fe
