@@ -1,4 +1,3 @@
-<<<<<<< HEAD
 //! System-size linear algebra. This is the only module that touches faer (its API changes between
 //! minor versions); everything else sees plain slices and the types defined here.
 //!
@@ -10,6 +9,8 @@
 //!   border, so the cost grows linearly with the number of legs.
 //! - [`independent_rows`]: rank-revealing selection of independent constraint rows (faer's
 //!   column-pivoted QR of `J^T`).
+pub mod eigen;
+
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::lu::partial_pivoting::{factor as lu_factor, solve as lu_solve};
 use faer::perm::PermRef;
@@ -515,7 +516,3 @@ mod tests {
         assert!((2.0 * lam[2] - lam[4]).abs() < 1e-12);
     }
 }
-=======
-//! The only module that touches faer (its API changes between minor versions).
-pub mod eigen;
->>>>>>> fe
