@@ -2,3 +2,6 @@
 pub mod core;
 pub mod model;
 pub mod sim;
+pub mod fmi;
+pub mod packaging;
+pub mod vars;
