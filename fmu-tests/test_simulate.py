@@ -1,0 +1,152 @@
+"""fmpy.simulate_fmu runs: every case, inputs, variable step sizes; physics checks (marker
+`physics`) that the real multibody model must satisfy."""
+import math
+
+import numpy as np
+import pytest
+from fmpy import simulate_fmu
+
+MASS = 9380.26      # total landing mass, kg (vehicle.md section 2)
+G = 9.81
+WEIGHT = MASS * G   # 92020 N
+P0, P = 0.5, (-0.25, -0.15, -0.10)
+ALPHA, BETA = (28.7, 24.5, 17.0), (-8.61, -22.05, -27.2)
+
+
+def f_aftereffect(t):
+    return P0 + sum(p * math.tanh(a * t + b) for p, a, b in zip(P, ALPHA, BETA))
+
+
+OUTS = ["body.z", "body.vz", "body.az", "FnTotal", "thrust.T", "tippedOver", "solver.steps",
+        "leg[1].penetration", "leg[1].stroke"]
+
+
+@pytest.mark.parametrize("case", [1, 2, 3, 4, 5, 6])
+def test_every_case_runs(fmu_path, case):
+    r = simulate_fmu(fmu_path, start_values={"case": case}, stop_time=10.0, output_interval=0.05, output=OUTS)
+    assert r["time"][0] == 0.0
+    assert r["time"][-1] == pytest.approx(10.0, abs=1e-9)
+    assert np.all(np.isfinite(r["body.z"])) and np.all(np.isfinite(r["body.vz"]))
+
+
+@pytest.mark.physics
+@pytest.mark.parametrize("case", [1, 2, 3, 4, 5, 6])
+def test_every_case_lands_stably(fmu_path, case):
+    r = simulate_fmu(fmu_path, start_values={"case": case}, stop_time=10.0, output_interval=0.01, output=OUTS)
+    assert not r["tippedOver"].any()
+    assert abs(r["body.vz"][-1]) < 0.01
+    assert r["FnTotal"][-1] == pytest.approx(WEIGHT, rel=0.05)
+    assert r["solver.steps"][-1] > 0
+
+
+def test_parameters_reach_the_model(fmu_path):
+    # init.vz is the initial CoM velocity; 10 ms of flight at most changes it by g * 0.01
+    r = simulate_fmu(fmu_path, start_values={"init.vz": -2.45, "init.clearance": 0.5}, stop_time=0.01,
+                     output_interval=0.01, output=["body.vz"])
+    assert r["body.vz"][0] == pytest.approx(-2.45, abs=1e-9)
+    assert r["body.vz"][-1] == pytest.approx(-2.45 - G * 0.01, abs=2e-3)
+
+
+def test_variable_and_noisy_step_sizes_land_on_the_grid(md, unzipdir):
+    from fmpy.fmi2 import FMU2Slave
+    s = FMU2Slave(guid=md.guid, unzipDirectory=unzipdir, modelIdentifier="touchdown", instanceName="noisy")
+    s.instantiate()
+    s.setupExperiment(startTime=0.0)
+    s.enterInitializationMode()
+    s.exitInitializationMode()
+    rng = np.random.default_rng(1)
+    t = 0.0
+    for _ in range(50):
+        h = float(rng.choice([1e-4, 1e-3, 3.7e-3])) * (1 + 1e-15 * rng.standard_normal())
+        s.doStep(t, h)
+        t += h
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    # the FMU's time is exactly the importer's
+    assert s.getRealStatus(2) == t
+    z_noisy = s.getReal([vr["body.z"]])[0]
+    s.freeInstance()
+    r = simulate_fmu(unzipdir, stop_time=t, output_interval=t / 10, output=["body.z"])
+    assert z_noisy == pytest.approx(r["body.z"][-1], abs=1e-4)
+
+
+@pytest.mark.physics
+def test_hover_with_thrust_command_equal_to_weight(fmu_path):
+    r = simulate_fmu(fmu_path, start_values={"thrust.mode": 2, "thrust.command": WEIGHT, "init.vz": 0.0,
+                                             "init.clearance": 1.0},
+                     stop_time=2.0, output_interval=0.01, output=["body.az", "thrust.T", "FnTotal"])
+    late = r["time"] > 0.1
+    assert np.max(np.abs(r["body.az"][late])) < 0.05
+    assert np.all(r["FnTotal"] == 0)
+    assert r["thrust.T"][-1] == pytest.approx(WEIGHT, rel=1e-9)
+
+
+@pytest.mark.physics
+def test_cutoff_at_first_contact_follows_the_aftereffect(md, unzipdir):
+    from fmpy.fmi2 import FMU2Slave
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    s = FMU2Slave(guid=md.guid, unzipDirectory=unzipdir, modelIdentifier="touchdown", instanceName="cutoff")
+    s.instantiate()
+    s.setInteger([vr["thrust.mode"]], [2])
+    s.setReal([vr["init.clearance"]], [0.05])
+    s.setupExperiment(startTime=0.0)
+    s.enterInitializationMode()
+    s.exitInitializationMode()
+    T_c = WEIGHT
+    s.setReal([vr["thrust.command"]], [T_c])
+    contacts = [vr[f"leg[{k}].inContact"] for k in range(1, 5)]
+    h, t, t_c = 1e-3, 0.0, None
+    worst = 0.0
+    while t < 3.0 - 1e-12:
+        if t_c is None and any(s.getBoolean(contacts)):
+            s.setBoolean([vr["thrust.cutoff"]], [True])
+            t_c = t
+        s.doStep(t, h)
+        t += h
+        if t_c is not None:
+            T = s.getReal([vr["thrust.T"]])[0]
+            want = T_c * f_aftereffect(t - t_c)
+            err = abs(T - want) / max(abs(want), 1e-3 * T_c)
+            worst = max(worst, err)
+    s.freeInstance()
+    assert t_c is not None and 0.02 < t_c < 0.04, t_c   # 0.05 m at 1.8 m/s
+    assert worst < 1e-6
+
+
+@pytest.mark.physics
+def test_heaving_deck(md, unzipdir):
+    """Deck heaving 0.3 m (amplitude) at 8 s period: the footpads stay on it and the final contact
+    force balances weight plus mass times deck acceleration."""
+    from fmpy.fmi2 import FMU2Slave
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    A, w = 0.3, 2 * math.pi / 8.0
+    s = FMU2Slave(guid=md.guid, unzipDirectory=unzipdir, modelIdentifier="touchdown", instanceName="deck")
+    s.instantiate()
+    s.setupExperiment(startTime=0.0)
+    s.enterInitializationMode()
+    s.exitInitializationMode()
+    pens = [vr[f"leg[{k}].penetration"] for k in range(1, 5)]
+    h, t, worst = 5e-3, 0.0, 0.0
+    n = int(round(10.0 / h))
+    for i in range(n):
+        t = i * h
+        s.setReal([vr["deck.z"], vr["deck.vz"]], [A * math.sin(w * t), A * w * math.cos(w * t)])
+        s.doStep(t, h)
+        worst = max(worst, max(s.getReal(pens)))
+    t_end = n * h
+    fn = s.getReal([vr["FnTotal"]])[0]
+    contact = s.getBoolean([vr[f"leg[{k}].inContact"] for k in range(1, 5)])
+    s.freeInstance()
+    assert worst < 0.05
+    assert all(contact)
+    a_deck = -A * w * w * math.sin(w * t_end)
+    assert fn == pytest.approx(MASS * (G + a_deck), rel=0.10)
+
+
+@pytest.mark.physics
+def test_wind_direction_and_speed_inputs(fmu_path):
+    # wind towards +y at 10 m/s pushes the parked vehicle to +y (footpads creep, vehicle.md 5)
+    r = simulate_fmu(fmu_path, start_values={"case": 1, "wind.enable": True, "wind.direction": 90.0,
+                                             "wind.speed": 10.0},
+                     stop_time=5.0, output_interval=0.01, output=["body.y", "tippedOver"])
+    assert r["body.y"][-1] > 0.0
+    assert not r["tippedOver"].any()

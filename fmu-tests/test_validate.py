@@ -1,0 +1,55 @@
+"""The FMU as a package: validation, model description, contents."""
+import zipfile
+
+from fmpy import validate_fmu
+
+
+def test_validate_fmu_reports_no_problems(fmu_path):
+    assert validate_fmu(fmu_path) == []
+
+
+def test_contents(fmu_path):
+    names = set(zipfile.ZipFile(fmu_path).namelist())
+    for n in ["modelDescription.xml", "binaries/linux64/touchdown.so", "documentation/index.html"]:
+        assert n in names
+    assert any(n.startswith("resources/data/") and n.endswith(".csv") for n in names)
+
+
+def test_model_description(md):
+    cs = md.coSimulation
+    assert md.fmiVersion == "2.0"
+    assert cs.modelIdentifier == "touchdown"
+    assert md.variableNamingConvention == "structured"
+    assert cs.canHandleVariableCommunicationStepSize
+    assert cs.canGetAndSetFMUstate and cs.canSerializeFMUstate
+    assert cs.canNotUseMemoryManagementFunctions
+    assert md.defaultExperiment.startTime == 0 and md.defaultExperiment.stopTime == 10
+    names = {v.name: v for v in md.modelVariables}
+    # interface.md names, spot checks of each group
+    for n in ["case", "modes", "init.vz", "thrust.p[3]", "vehicle", "thrust.command", "thrust.cutoff",
+              "deck.wz", "wind.direction", "body.theta[2]", "leg[4].impulse", "leg[1].peakDeflection",
+              "FnTotal", "stability.margin", "tippedOver", "energy.residual", "solver.steps"]:
+        assert n in names, n
+    for v in md.modelVariables:
+        if v.causality == "input":
+            assert v.initial is None, f"{v.name}: inputs must not have initial"
+            assert v.start is not None
+        if v.causality == "output":
+            assert v.start is None
+    outs = [i for i, v in enumerate(md.modelVariables) if v.causality == "output"]
+    assert [md.modelVariables.index(u.variable) for u in md.outputs] == outs
+    assert [md.modelVariables.index(u.variable) for u in md.initialUnknowns] == outs
+
+
+def test_log_categories(fmu_path):
+    import xml.etree.ElementTree as ET
+    root = ET.fromstring(zipfile.ZipFile(fmu_path).read("modelDescription.xml"))
+    cats = {c.get("name") for c in root.find("LogCategories")}
+    assert {"logEvents", "logStatusWarning", "logStatusDiscard", "logStatusError", "logStatusFatal",
+            "logAll", "logContact", "logSolver"} <= cats
+
+
+def test_documentation_states_glibc(fmu_path):
+    doc = zipfile.ZipFile(fmu_path).read("documentation/index.html").decode()
+    assert "glibc 2." in doc
+    assert "leg[1].Fn" in doc and "Assumptions" in doc
