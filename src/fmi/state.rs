@@ -199,6 +199,7 @@ pub fn encode(st: &FmuState, sim_bytes: &[u8], out: &mut Vec<u8>) {
 }
 
 /// A decoded image; `sim_bytes` borrows from the input.
+#[derive(Debug)]
 pub struct Decoded<'a> {
     pub phase: u32,
     pub has_sim: bool,
