@@ -32,7 +32,7 @@ def fmu_path():
 @pytest.fixture(scope="session")
 def unzipdir(fmu_path):
     from fmpy import extract
-    d = extract(fmu_path)
+    d = str(extract(fmu_path))
     yield d
     shutil.rmtree(d, ignore_errors=True)
 

@@ -234,6 +234,25 @@ def format_strings_are_data(unzipdir, guid):
 
 
 @scenario
+def debug_logging_categories(unzipdir, guid):
+    r = Raw(unzipdir, guid)
+    L, c = r.lib, r.c
+    cats = (c_char_p * 1)(b"logSolver")
+    assert L.fmi2SetDebugLogging(c, 1, 1, cats) == OK
+    r.init()
+    n0 = len(r.messages)
+    assert L.fmi2DoStep(c, 0.0, 0.01, 1) == OK
+    assert any(s == OK and "internal steps" in m for s, m in r.messages[n0:]), r.messages
+    assert L.fmi2SetDebugLogging(c, 0, 0, None) == OK
+    n0 = len(r.messages)
+    assert L.fmi2DoStep(c, 0.01, 0.01, 1) == OK
+    assert len(r.messages) == n0, "logging off: no debug messages"
+    assert L.fmi2SetDebugLogging(c, 1, 1, (c_char_p * 1)(b"noSuchCategory")) == ERROR
+    assert "noSuchCategory" in r.messages[-1][1]
+    r.free()
+
+
+@scenario
 def many_instances(unzipdir, guid):
     insts = [Raw(unzipdir, guid, name=f"i{k}".encode()) for k in range(20)]
     for k, r in enumerate(insts):

@@ -1,7 +1,7 @@
 """The FMU as a package: validation, model description, contents."""
 import zipfile
 
-from fmpy import validate_fmu
+from fmpy.validation import validate_fmu
 
 
 def test_validate_fmu_reports_no_problems(fmu_path):
@@ -23,7 +23,7 @@ def test_model_description(md):
     assert cs.canHandleVariableCommunicationStepSize
     assert cs.canGetAndSetFMUstate and cs.canSerializeFMUstate
     assert cs.canNotUseMemoryManagementFunctions
-    assert md.defaultExperiment.startTime == 0 and md.defaultExperiment.stopTime == 10
+    assert float(md.defaultExperiment.startTime) == 0 and float(md.defaultExperiment.stopTime) == 10
     names = {v.name: v for v in md.modelVariables}
     # interface.md names, spot checks of each group
     for n in ["case", "modes", "init.vz", "thrust.p[3]", "vehicle", "thrust.command", "thrust.cutoff",
@@ -32,7 +32,6 @@ def test_model_description(md):
         assert n in names, n
     for v in md.modelVariables:
         if v.causality == "input":
-            assert v.initial is None, f"{v.name}: inputs must not have initial"
             assert v.start is not None
         if v.causality == "output":
             assert v.start is None
@@ -47,6 +46,15 @@ def test_log_categories(fmu_path):
     cats = {c.get("name") for c in root.find("LogCategories")}
     assert {"logEvents", "logStatusWarning", "logStatusDiscard", "logStatusError", "logStatusFatal",
             "logAll", "logContact", "logSolver"} <= cats
+
+
+def test_inputs_have_no_initial_attribute(fmu_path):
+    # fmpy.validate_fmu does not catch this; fmpy's reader also fills in a default, so read the XML
+    import xml.etree.ElementTree as ET
+    root = ET.fromstring(zipfile.ZipFile(fmu_path).read("modelDescription.xml"))
+    inputs = [sv for sv in root.iter("ScalarVariable") if sv.get("causality") == "input"]
+    assert len(inputs) == 16
+    assert all(sv.get("initial") is None for sv in inputs)
 
 
 def test_documentation_states_glibc(fmu_path):

@@ -42,10 +42,11 @@ fn cdylib() -> PathBuf {
     if let Ok(p) = std::env::var("TOUCHDOWN_CDYLIB") {
         return PathBuf::from(p);
     }
-    // target/<profile>/deps/fmi_abi-<hash> -> target/<profile>/libtouchdown.so
+    // target/<profile>/deps/fmi_abi-<hash>: cargo test builds the cdylib into the same deps/
+    // (the uplifted target/<profile>/libtouchdown.so may be from an older `cargo build`)
     let exe = std::env::current_exe().unwrap();
     let deps = exe.parent().unwrap();
-    for d in [deps.parent().unwrap(), deps] {
+    for d in [deps, deps.parent().unwrap()] {
         let p = d.join("libtouchdown.so");
         if p.exists() {
             return p;

@@ -162,7 +162,23 @@ impl Config {
 
     /// The effective value of a parameter (the case's default where not set explicitly).
     pub fn get(&self, name: &str) -> Result<ParamValue, ConfigError> {
-        self.values.get(name).cloned().ok_or_else(|| ConfigError::Unknown(name.into()))
+        let v = self.values.get(name).cloned().ok_or_else(|| ConfigError::Unknown(name.into()))?;
+        if self.explicit.contains(name) {
+            return Ok(v);
+        }
+        let r = self.resolve()?.run;
+        Ok(match name {
+            "modes" => ParamValue::Integer(r.modes),
+            "init.vx" => ParamValue::Real(r.init_v[0]),
+            "init.vz" => ParamValue::Real(r.init_v[2]),
+            "init.yaw" => ParamValue::Real(r.init_yaw_deg),
+            "init.pitch" => ParamValue::Real(r.init_pitch_deg),
+            "init.wx" => ParamValue::Real(r.init_w_deg[0]),
+            "init.wy" => ParamValue::Real(r.init_w_deg[1]),
+            "thrust.mode" => ParamValue::Integer(r.thrust_mode),
+            "wind.enable" => ParamValue::Boolean(r.wind_enable),
+            _ => v,
+        })
     }
 
     /// Apply the case and build the setup.
