@@ -81,9 +81,9 @@ fn exports_match_the_official_fmi2_headers() {
     let text = std::fs::read_to_string(&header).unwrap();
     // exactly the 34 functions, each declared once
     for f in touchdown::vars::FMI2_FUNCTIONS {
-        assert_eq!(text.matches(&format!(" {f}(")).count(), 1, "{f} in\n{text}");
+        assert_eq!(text.matches(&format!("{f}(")).count(), 1, "{f} in\n{text}");
     }
-    assert_eq!(text.matches("fmi2").count() >= 34, true);
+    assert_eq!(text.matches(");").count(), 34, "only the 34 functions are declared");
     let out = gcc(&dir, &headers, &check_c());
     assert!(out.status.success(), "gcc:\n{}\nheader:\n{text}", String::from_utf8_lossy(&out.stderr));
 
