@@ -741,3 +741,88 @@ pub fn build_config(resources: Option<&Path>, p: &ParamSet, exp: &Experiment) ->
     apply_params(&mut config, p, exp).map_err(|e| e.to_string())?;
     Ok((config, warn))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::vars::vr;
+
+    fn inst() -> Instance {
+        let log = Logger { cb: None, env: std::ptr::null_mut(), name: CString::new("t").unwrap(), on: false, mask: 0 };
+        Instance::new(log, Some(crate::packaging::repo_resources())).unwrap()
+    }
+
+    fn real(i: &mut Instance, r: u32) -> f64 {
+        let mut x = [0.0];
+        i.get_real(&[r], &mut x).unwrap();
+        x[0]
+    }
+
+    #[test]
+    fn experiment_tolerance_replaces_the_default_but_not_an_explicit_setting() {
+        let mut a = inst();
+        a.setup_experiment(Some(1e-4), 0.0, None).unwrap();
+        a.enter_initialization_mode().unwrap();
+        assert_eq!(real(&mut a, vr::SOLVER_TOLERANCE), 1e-4);
+        let mut b = inst();
+        b.set_real(&[vr::SOLVER_TOLERANCE], &[1e-7]).unwrap();
+        b.setup_experiment(Some(1e-4), 0.0, None).unwrap();
+        b.enter_initialization_mode().unwrap();
+        assert_eq!(real(&mut b, vr::SOLVER_TOLERANCE), 1e-7);
+    }
+
+    #[test]
+    fn a_failing_parameter_call_changes_nothing() {
+        let mut a = inst();
+        let e = a.set_integer(&[vr::MODES, vr::CASE], &[1, 99]).unwrap_err();
+        assert!(e.contains("case"), "{e}");
+        a.enter_initialization_mode().unwrap();
+        let mut m = [0];
+        a.get_integer(&[vr::MODES], &mut m).unwrap();
+        assert_eq!(m[0], 3, "modes = 1 was rolled back");
+        let e = a.set_real(&[vr::INIT_VZ, vr::DECK_Z], &[-2.0, f64::INFINITY]).unwrap_err();
+        assert!(e.contains("deck.z"), "{e}");
+        assert_eq!(real(&mut a, vr::INIT_VZ), -1.8);
+    }
+
+    #[test]
+    fn vehicle_parameter_errors_name_it_and_keep_the_old_vehicle() {
+        let mut a = inst();
+        let e = a.set_string(&[vr::VEHICLE], &["/nonexistent/v.toml".into()]).unwrap_err();
+        assert!(e.contains("vehicle") && e.contains("/nonexistent/v.toml"), "{e}");
+        assert_eq!(a.params.vehicle, "");
+    }
+
+    #[test]
+    fn start_time_offsets_the_fmi_time() {
+        let mut a = inst();
+        a.setup_experiment(None, 5.0, Some(6.0)).unwrap();
+        a.enter_initialization_mode().unwrap();
+        a.exit_initialization_mode().unwrap();
+        assert!(a.do_step(0.0, 0.1).unwrap_err().contains("does not match"));
+        a.do_step(5.0, 0.1).unwrap();
+        assert_eq!(a.last_successful_time(), 5.1);
+        assert!(a.do_step(5.1, 1.0).unwrap_err().contains("stop time"));
+    }
+
+    #[test]
+    fn a_state_saved_before_init_restores_parameters() {
+        let mut a = inst();
+        a.set_real(&[vr::INIT_VZ], &[-2.0]).unwrap();
+        let mut st = FmuState::empty();
+        a.get_state(&mut st).unwrap();
+        a.set_real(&[vr::INIT_VZ], &[-3.0]).unwrap();
+        a.set_state(&st).unwrap();
+        a.enter_initialization_mode().unwrap();
+        assert_eq!(real(&mut a, vr::INIT_VZ), -2.0);
+        // and through the byte format, into another instance
+        a.serialize_state(&mut st).unwrap();
+        let bytes = st.cache.clone();
+        let mut b = inst();
+        let mut st2 = FmuState::empty();
+        b.deserialize_state(&bytes, &mut st2).unwrap();
+        b.set_state(&st2).unwrap();
+        b.enter_initialization_mode().unwrap();
+        assert_eq!(real(&mut b, vr::INIT_VZ), -2.0);
+    }
+}
