@@ -614,7 +614,7 @@ fn rust_code(vars: &[Var], guid: &str) -> String {
     let dispatch = |w: &mut String, ty: &str, rty: &str, caus: &str, conv: &dyn Fn(&str) -> String| {
         let arg = if caus == "input" { "u: &Inputs" } else { "o: &Outputs" };
         writeln!(w, "/// Value of the {ty} {caus} `vr`, or `None` if `vr` is not one.").unwrap();
-        writeln!(w, "#[allow(unused_variables)]").unwrap();
+        writeln!(w, "#[allow(unused_variables, clippy::match_single_binding)]").unwrap();
         writeln!(w, "pub fn get_{}_{caus}({arg}, vr: u32) -> Option<{rty}> {{", ty.to_lowercase()).unwrap();
         writeln!(w, "    match vr {{").unwrap();
         for v in vars.iter().filter(|v| v.ty == ty && v.causality == caus) {
@@ -630,7 +630,7 @@ fn rust_code(vars: &[Var], guid: &str) -> String {
     dispatch(w, "Boolean", "bool", "output", &|a| a.to_string());
     for (ty, rty) in [("Real", "f64"), ("Boolean", "bool"), ("Integer", "i32")] {
         writeln!(w, "/// Set the {ty} input `vr` in `u`; `false` if `vr` is not one.").unwrap();
-        writeln!(w, "#[allow(unused_variables)]").unwrap();
+        writeln!(w, "#[allow(unused_variables, clippy::match_single_binding)]").unwrap();
         writeln!(w, "pub fn set_{}_input(u: &mut Inputs, vr: u32, v: {rty}) -> bool {{", ty.to_lowercase()).unwrap();
         writeln!(w, "    match vr {{").unwrap();
         for v in vars.iter().filter(|v| v.ty == ty && v.causality == "input") {

@@ -150,7 +150,8 @@ mod tests {
     #[test]
     fn parameter_start_values_match_the_reference_config() {
         let c = Config::reference();
-        for v in VARIABLES.iter().filter(|v| v.causality == Causality::Parameter) {
+        // `vehicle` is handled by the FMI layer (it selects the file Config is read from)
+        for v in VARIABLES.iter().filter(|v| v.causality == Causality::Parameter && v.name != "vehicle") {
             let s = v.start.unwrap();
             let got = c.get(v.name).unwrap_or_else(|e| panic!("{}: {e}", v.name));
             match (v.ty, got) {

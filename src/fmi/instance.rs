@@ -90,7 +90,7 @@ impl Logger {
     /// category enabled.
     pub fn log(&self, status: fmi2Status, cat: u32, msg: &str) {
         let important = status != fmi2OK;
-        if !important && !(self.on && (self.mask & (cat | CAT_ALL)) != 0) {
+        if !(important || self.enabled(cat)) {
             return;
         }
         let Some(f) = self.cb else { return };
