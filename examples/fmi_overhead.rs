@@ -92,7 +92,7 @@ fn main() {
 
         println!("case 4, {n} steps of {h} s");
         println!("Simulation::advance_to  {:10.3} us/step", api * 1e6);
-        println!("fmi2DoStep              {:10.3} us/step  (overhead {:+.2} %)", fmi * 1e6, 100.0 * (fmi - api) / api);
+        println!("fmi2DoStep              {:10.3} us/step  (overhead {:.3} us/step, {:+.2} %)", fmi * 1e6, (fmi - api) * 1e6, 100.0 * (fmi - api) / api);
         println!("fmi2GetReal, {} outputs {:10.3} us", outs.len(), get * 1e6);
         println!("get + set FMU state     {:10.3} us", getset * 1e6);
         println!("get + serialize + deserialize + set ({size} bytes) {:10.3} us", serde * 1e6);
