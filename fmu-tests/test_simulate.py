@@ -150,3 +150,16 @@ def test_wind_direction_and_speed_inputs(fmu_path):
                      stop_time=5.0, output_interval=0.01, output=["body.y", "tippedOver"])
     assert r["body.y"][-1] > 0.0
     assert not r["tippedOver"].any()
+
+
+def test_fmpy_input_signals_with_events(fmu_path):
+    """fmpy applies inputs at step starts and inserts extra steps at input events (float-noisy
+    communication points): the run must complete on the importer's grid."""
+    sig = np.array([(0.0, 0.0, False, 0.0), (0.0123, 0.0, True, 0.01), (0.5, 0.1, True, 0.02)],
+                   dtype=[("time", np.float64), ("deck.z", np.float64), ("thrust.cutoff", np.bool_),
+                          ("thrust.command", np.float64)])
+    r = simulate_fmu(fmu_path, start_values={"thrust.mode": 2}, stop_time=0.3, step_size=1e-3 / 3,
+                     output_interval=1e-3 / 3, input=sig, output=["body.z", "thrust.T"])
+    assert r["time"][-1] == pytest.approx(0.3, abs=1e-9)
+    assert np.all(np.diff(r["time"]) >= 0)
+    assert np.all(np.isfinite(r["body.z"]))
