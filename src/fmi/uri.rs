@@ -1,9 +1,10 @@
 //! `fmuResourceLocation` (a `file:` URI) to a local path.
 use std::path::PathBuf;
 
-/// Convert a resource-location URI to a local directory path. Accepts `file:/p`, `file://p` with an
-/// empty or `localhost` authority, `file:///p`, `file:////p`, percent-encoding (`%20`, ...), and a
-/// trailing slash or none. Rejects other schemes, remote hosts and malformed escapes.
+/// Convert a resource-location URI to a local directory path. Accepts `file:/p`, `file://` with an
+/// empty or `localhost` authority, `file:///p`, `file:////p`, `file://p` where `/p` is an existing
+/// local directory, percent-encoding (`%20`, ...), and a trailing slash or none. Rejects other
+/// schemes, remote hosts and malformed escapes.
 pub fn resource_dir_from_uri(uri: &str) -> Result<PathBuf, String> {
     let bad = |why: &str| format!("fmuResourceLocation `{uri}`: {why}");
     let scheme_ok = uri.len() >= 5 && uri[..5].eq_ignore_ascii_case("file:");
@@ -23,6 +24,8 @@ pub fn resource_dir_from_uri(uri: &str) -> Result<PathBuf, String> {
             };
             if auth.is_empty() || auth.eq_ignore_ascii_case("localhost") {
                 p
+            } else if std::path::Path::new(&format!("/{after}")).is_dir() {
+                after // `file://` + a path without its leading slash, as some importers write it
             } else {
                 return Err(bad(&format!("remote host `{auth}` is not supported")));
             }
@@ -96,6 +99,13 @@ mod tests {
             let e = r(u).unwrap_err();
             assert!(e.contains("fmuResourceLocation"), "{u}: {e}");
         }
+    }
+
+    #[test]
+    fn file_double_slash_with_a_local_path() {
+        // `file://tmp` names the local /tmp when that exists (else it would be a host name)
+        assert_eq!(r("file://tmp").unwrap(), PathBuf::from("/tmp"));
+        assert_eq!(r("file://tmp/").unwrap(), PathBuf::from("/tmp"));
     }
 
     #[test]
