@@ -3,3 +3,6 @@ pub mod core;
 pub mod model;
 pub mod sim;
 pub mod cli;
+pub mod fmi;
+pub mod packaging;
+pub mod vars;
