@@ -87,6 +87,12 @@ impl BodyKin {
     pub fn vector_jac(&self, v: &V3) -> M3 {
         -self.a * skew(v) * self.b
     }
+    /// `n^T d(A u)/d theta` for a global vector `n` and body-frame `u`, as a row:
+    /// `n^T (-A skew(u) B) = -(B^T ((A^T n) x u))^T` (two mat-vecs instead of a 3x3 product).
+    #[inline]
+    pub fn rot_row(&self, n: &V3, u: &V3) -> V3 {
+        -(self.b.transpose() * (self.a.transpose() * n).cross(u))
+    }
     /// Time derivative of a body-fixed direction `A v`.
     #[inline]
     pub fn vector_rate(&self, v: &V3) -> V3 {

@@ -39,44 +39,33 @@ fn e(axis: usize) -> V3 {
     v
 }
 
-#[inline]
-fn rot_row(v: &V3, m: &crate::core::math::M3) -> [f64; 3] {
-    let r = v.transpose() * m;
-    [r[0], r[1], r[2]]
-}
-
 impl Row {
     /// Evaluate at the kinematic state of bodies i and j. `with_gamma` = false skips gamma.
     pub fn eval(&self, ki: &BodyKin, kj: &BodyKin, with_gamma: bool) -> RowEval {
+        let mut ji = RowVector6::zeros();
+        let mut jj = RowVector6::zeros();
+        let set_rot = |j: &mut RowVector6<f64>, r: V3, s: f64| {
+            j[3] += s * r.x;
+            j[4] += s * r.y;
+            j[5] += s * r.z;
+        };
         match *self {
             Row::Point { axis, ui, uj } => {
                 let n = e(axis);
                 let pi = ki.point(&ui);
                 let pj = kj.point(&uj);
-                let ri = rot_row(&n, &ki.vector_jac(&ui));
-                let rj = rot_row(&n, &kj.vector_jac(&uj));
-                let mut ji = RowVector6::zeros();
-                let mut jj = RowVector6::zeros();
                 ji[axis] = 1.0;
                 jj[axis] = -1.0;
-                for c in 0..3 {
-                    ji[3 + c] = ri[c];
-                    jj[3 + c] = -rj[c];
-                }
+                set_rot(&mut ji, ki.rot_row(&n, &ui), 1.0);
+                set_rot(&mut jj, kj.rot_row(&n, &uj), -1.0);
                 let gamma = if with_gamma { -(ki.zeta(&ui) - kj.zeta(&uj))[axis] } else { 0.0 };
                 RowEval { phi: (pi - pj)[axis], ji, jj, gamma }
             }
             Row::Perp { a, b } => {
                 let ag = ki.a * a;
                 let bg = kj.a * b;
-                let ri = rot_row(&bg, &ki.vector_jac(&a));
-                let rj = rot_row(&ag, &kj.vector_jac(&b));
-                let mut ji = RowVector6::zeros();
-                let mut jj = RowVector6::zeros();
-                for c in 0..3 {
-                    ji[3 + c] = ri[c];
-                    jj[3 + c] = rj[c];
-                }
+                set_rot(&mut ji, ki.rot_row(&bg, &a), 1.0);
+                set_rot(&mut jj, kj.rot_row(&ag, &b), 1.0);
                 let gamma = if with_gamma {
                     -(ki.zeta(&a).dot(&bg) + 2.0 * ki.vector_rate(&a).dot(&kj.vector_rate(&b)) + ag.dot(&kj.zeta(&b)))
                 } else {
@@ -87,14 +76,13 @@ impl Row {
             Row::Offset { f, ui, uj } => {
                 let fg = ki.a * f;
                 let d = kj.point(&uj) - ki.point(&ui);
-                let jpi = ki.point_jac(&ui);
-                let jpj = kj.point_jac(&uj);
-                let rf = rot_row(&d, &ki.vector_jac(&f));
-                let mut ji = -(fg.transpose() * jpi);
-                let jj = fg.transpose() * jpj;
                 for c in 0..3 {
-                    ji[3 + c] += rf[c];
+                    ji[c] = -fg[c];
+                    jj[c] = fg[c];
                 }
+                set_rot(&mut ji, ki.rot_row(&fg, &ui), -1.0);
+                set_rot(&mut ji, ki.rot_row(&d, &f), 1.0);
+                set_rot(&mut jj, kj.rot_row(&fg, &uj), 1.0);
                 let gamma = if with_gamma {
                     let dd = kj.point_vel(&uj) - ki.point_vel(&ui);
                     -(ki.zeta(&f).dot(&d) + 2.0 * ki.vector_rate(&f).dot(&dd) + fg.dot(&(kj.zeta(&uj) - ki.zeta(&ui))))
