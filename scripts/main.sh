@@ -1,0 +1,13 @@
+#!/usr/bin/env bash
+# The main job: build and package touchdown.fmu, then simulate the paper's reference cases with the
+# embedded default vehicle, writing CSVs, summary.md and the paper's figures to out/.
+# Usage: bash scripts/main.sh [OUT_DIR]
+set -euo pipefail
+root="$(cd "$(dirname "$0")/.." && pwd)"
+cd "$root"
+out="${1:-out}"
+cargo build --release --lib --bin touchdown
+cargo run --release --quiet --example package_fmu
+# Flexible struts are not in this build yet: the six cases run with the rigid model (modes = 0).
+./target/release/touchdown cases --modes 0 --out-dir "$out"
+echo "FMU: target/fmu/touchdown.fmu   results: $out/"
