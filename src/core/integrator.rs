@@ -40,7 +40,13 @@ pub trait DaeModel {
     /// Number of event functions.
     fn n_events(&self) -> usize;
     /// Event functions and their time derivatives.
+    ///
+    /// (`event_resolution`: magnitude below which an event function counts as zero.)
     fn events(&mut self, t: f64, q: &[f64], v: &[f64], g: &mut [f64], gdot: &mut [f64]);
+    /// Resolution of the event functions (in their units): values within it count as zero.
+    fn event_resolution(&self) -> f64 {
+        1e-9
+    }
     /// Called once per accepted step with the states at both ends.
     fn accept(&mut self, s0: &StepState, s1: &StepState);
     /// Called before a step attempt from `s0` (e.g. to set the deck or thrust for the step).
@@ -134,6 +140,11 @@ struct LinPoint {
 #[derive(Clone, Debug, PartialEq)]
 pub struct GaState {
     pub cur: StepState,
+    /// Accelerations and multipliers of the step before `cur`, and that step's size (0: none), for
+    /// the predictor.
+    qdd_prev: Vec<f64>,
+    lam_prev: Vec<f64>,
+    h_prev: f64,
     /// Preferred next step size.
     pub h_next: f64,
     pub stats: GaStats,
@@ -145,6 +156,9 @@ impl GaState {
     pub fn empty() -> GaState {
         GaState {
             cur: StepState::new(0, 0),
+            qdd_prev: Vec::new(),
+            lam_prev: Vec::new(),
+            h_prev: 0.0,
             h_next: 1.0,
             stats: GaStats::default(),
             lin: LinPoint { valid: false, t: 0.0, q: Vec::new(), v: Vec::new(), qdd: Vec::new(), lam: Vec::new(), cv: 0.0, ck: 0.0, h: 0.0 },
@@ -157,6 +171,9 @@ impl GaState {
         for v in [&c.q, &c.v, &c.a, &c.qdd, &c.lam] {
             w.f64s(v);
         }
+        w.f64s(&self.qdd_prev);
+        w.f64s(&self.lam_prev);
+        w.f64(self.h_prev);
         w.f64(self.h_next);
         let s = &self.stats;
         for x in [s.steps, s.rejected, s.newton_iterations, s.factorizations, s.events] {
@@ -179,8 +196,11 @@ impl GaState {
         for v in [&mut c.q, &mut c.v, &mut c.a, &mut c.qdd, &mut c.lam] {
             r.f64s_into(v)?;
         }
+        r.f64s_into(&mut self.qdd_prev)?;
+        r.f64s_into(&mut self.lam_prev)?;
+        self.h_prev = r.finite()?;
         self.h_next = r.finite()?;
-        if self.h_next <= 0.0 {
+        if self.h_next <= 0.0 || self.h_prev < 0.0 {
             return Err("non-positive step size".into());
         }
         let s = &mut self.stats;
@@ -290,7 +310,7 @@ impl GenAlpha {
             gamma,
             n,
             m,
-            st: GaState { cur: cur.clone(), h_next: settings.h_restart.min(settings.h_max), stats: GaStats::default(), lin },
+            st: GaState { cur: cur.clone(), qdd_prev: vec![0.0; n], lam_prev: vec![0.0; m], h_prev: 0.0, h_next: settings.h_restart.min(settings.h_max), stats: GaStats::default(), lin },
             lu: BlockArrowLu::new(nt, groups, border),
             lu_generation_matches: false,
             mat: vec![0.0; nt * nt],
@@ -395,10 +415,21 @@ impl GenAlpha {
         let (n, m) = (self.n, self.m);
         let (cv, ck) = self.coeffs(h);
         self.trial.t = self.st.cur.t + h;
-        self.trial.qdd.copy_from_slice(&self.st.cur.qdd);
-        self.trial.lam.copy_from_slice(&self.st.cur.lam);
+        // Predictor: linear extrapolation of q_ddot and lambda through the last two accepted steps
+        // (constant after a restart or an event).
+        let c = &self.st.cur;
+        let r = if self.st.h_prev > 0.0 { (h / self.st.h_prev).min(1.0) } else { 0.0 };
+        for i in 0..n {
+            self.trial.qdd[i] = c.qdd[i] + r * (c.qdd[i] - self.st.qdd_prev[i]);
+        }
+        for i in 0..m {
+            self.trial.lam[i] = c.lam[i] + r * (c.lam[i] - self.st.lam_prev[i]);
+        }
+        // The trial state must be a function of the saved state only (bit-identical restore):
+        // build it from the predictor before any matrix is formed at it.
+        self.update_trial(h);
         let mut fresh = false;
-        let lin_ok = self.st.lin.valid && (self.st.lin.h / h - 1.0).abs() <= 0.25;
+        let lin_ok = self.st.lin.valid && (self.st.lin.h / h).ln().abs() <= (1.0f64 + 0.5).ln();
         if !lin_ok {
             if self.refactor(model, h).is_err() {
                 return false;
@@ -425,8 +456,12 @@ impl GenAlpha {
             // (Below half the error tolerance, an update that no longer shrinks is round-off:
             // constraint residuals of 1e-16 m become velocity noise of order 1e-16 / h.)
             let stagnated = it > 1 && last <= 0.5 && last >= 0.5 * prev;
-            if (last <= 1e-4 || stagnated) && phimax <= self.settings.constraint_tol {
+            if (last <= 1e-3 || stagnated) && phimax <= self.settings.constraint_tol {
                 self.st.stats.newton_iterations += it as u64;
+                // Slow convergence on a stale matrix: refactorize at the next step.
+                if it > 3 && !fresh {
+                    self.st.lin.valid = false;
+                }
                 return true;
             }
             if it >= self.settings.max_newton {
@@ -455,7 +490,11 @@ impl GenAlpha {
                     return false;
                 }
                 self.trial.qdd[i] += dqdd;
-                d = d.max((ck * dqdd).abs() / sc(self.trial.q[i])).max((cv * dqdd).abs() / sc(self.trial.v[i]));
+                // Velocity updates are judged against the tolerance or, if larger, the accuracy an
+                // index-3 step can attain: a position round-off of 16 eps |q| becomes a velocity
+                // noise of (gamma'/beta') 16 eps |q| / h.
+                let v_floor = (cv / ck) * 16.0 * f64::EPSILON * (1.0 + self.trial.q[i].abs());
+                d = d.max((ck * dqdd).abs() / sc(self.trial.q[i])).max((cv * dqdd).abs() / (sc(self.trial.v[i]) + v_floor));
             }
             for i in 0..m {
                 self.trial.lam[i] += self.dx[n + i];
@@ -540,12 +579,17 @@ impl GenAlpha {
                     let mut tau_min = f64::INFINITY;
                     for k in 0..ne {
                         let (a, b) = (self.g0[k], self.g1[k]);
+                        // An event function within its resolution of zero at the step start has
+                        // already crossed (an event step may end a hair short of the root).
+                        if a.abs() <= model.event_resolution() {
+                            continue;
+                        }
                         if (a < 0.0 && b > 0.0) || (a > 0.0 && b < 0.0) {
                             let tau = hermite_root(a, self.gd0[k] * h, b, self.gd1[k] * h);
                             tau_min = tau_min.min(tau);
                         }
                     }
-                    if tau_min.is_finite() && tau_min * h > self.settings.h_min * 10.0 && tau_min < 1.0 - 1e-6 {
+                    if tau_min.is_finite() && tau_min * h > (self.settings.h_min * 10.0).max(1e-10) && tau_min < 1.0 - 1e-6 {
                         // Land just past the root so the event state is on the far side.
                         h *= (tau_min + 1e-9).min(1.0);
                         event_step = true;
@@ -561,6 +605,9 @@ impl GenAlpha {
                 let (s0, s1) = (&self.st.cur, &self.trial);
                 model.accept(s0, s1);
             }
+            self.st.qdd_prev.copy_from_slice(&self.st.cur.qdd);
+            self.st.lam_prev.copy_from_slice(&self.st.cur.lam);
+            self.st.h_prev = if event_step { 0.0 } else { h };
             self.st.cur.copy_from(&self.trial);
             if self.st.cur.q.iter().any(|x| !x.is_finite()) {
                 return Err(IntegrationError::NonFinite { t: self.st.cur.t });

@@ -30,6 +30,7 @@ pub enum LinalgError {
 /// A dense square matrix in column-major storage (faer's native layout), with its LU in place.
 pub struct DenseLu {
     n: usize,
+    max_rhs: usize,
     a: Mat<f64>,
     perm: Vec<usize>,
     perm_inv: Vec<usize>,
@@ -45,7 +46,7 @@ impl std::fmt::Debug for DenseLu {
 
 impl Clone for DenseLu {
     fn clone(&self) -> Self {
-        let mut c = DenseLu::new(self.n, 1);
+        let mut c = DenseLu::new(self.n, self.max_rhs);
         c.a.copy_from(&self.a);
         c.perm.copy_from_slice(&self.perm);
         c.perm_inv.copy_from_slice(&self.perm_inv);
@@ -63,6 +64,7 @@ impl DenseLu {
         ]);
         DenseLu {
             n,
+            max_rhs: max_rhs.max(1),
             a: Mat::zeros(n, n),
             perm: vec![0; n],
             perm_inv: vec![0; n],
