@@ -4,6 +4,7 @@
 //!
 //! Everything here works on plain column vectors, so it can be exercised on synthetic data and
 //! reused on results read back from a CSV file. The binary (`src/bin/touchdown.rs`) stays thin.
+pub mod commands;
 pub mod figures;
 pub mod plot;
 pub mod progress;
