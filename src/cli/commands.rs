@@ -521,7 +521,7 @@ pub fn cases(opts: &CasesOptions) -> Result<String, CmdError> {
     skipped.push("Fig. 9 (mode truncation): needs case 2 at several mode counts (run `touchdown run --case 2 --modes M`)".into());
     match (get(2), get(3)) {
         (Some((c2, r2)), Some((c3, r3))) => {
-            let (l2, l3) = (label(c2, " 1.8 m/s"), label(c3, " 2.45 m/s"));
+            let (l2, l3) = (label(c2, ", 1.8 m/s"), label(c3, ", 2.45 m/s"));
             let xr = Some((0.0, opts.t_end.min(0.5)));
             emit(
                 figures::speed_comparison(&[(&l2, &r2.table), (&l3, &r3.table)], 1, window, xr),

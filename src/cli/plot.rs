@@ -390,6 +390,28 @@ pub(crate) fn clip_polyline(
     out
 }
 
+/// Split a polyline (with its pixel coordinates `c`) at every vertex where it turns back by more
+/// than about 100 degrees, the two pieces sharing that vertex. Thick polylines are drawn with
+/// mitred joins, and the miter of a near-reversal (a spike: up one pixel column, down the next)
+/// reaches far outside the data, even outside the plot area, in plotters' bitmap polygoniser.
+/// Pieces without such corners have short miters only.
+fn split_at_sharp_turns(line: Vec<(f64, f64)>, c: &[(i32, i32)]) -> Vec<Vec<(f64, f64)>> {
+    let mut out = Vec::new();
+    let mut start = 0;
+    for k in 1..line.len().saturating_sub(1) {
+        let a = ((c[k].0 - c[k - 1].0) as f64, (c[k].1 - c[k - 1].1) as f64);
+        let b = ((c[k + 1].0 - c[k].0) as f64, (c[k + 1].1 - c[k].1) as f64);
+        let dot = a.0 * b.0 + a.1 * b.1;
+        let norm = (a.0.hypot(a.1)) * (b.0.hypot(b.1));
+        if norm > 0.0 && dot < -0.17 * norm {
+            out.push(line[start..=k].to_vec());
+            start = k;
+        }
+    }
+    out.push(line[start..].to_vec());
+    out
+}
+
 /// Thin a polyline to at most about 4 points per pixel column (first, min, max, last of each
 /// column, in order), so spikes survive.
 fn thin(line: Vec<(f64, f64)>, (x0, x1): (f64, f64), px: u32) -> Vec<(f64, f64)> {
@@ -634,6 +656,10 @@ where
                         .collect::<Vec<_>>()
                 })
                 .filter(|p| p.len() > 1)
+                .flat_map(|p| {
+                    let c: Vec<(i32, i32)> = p.iter().map(|q| chart.backend_coord(q)).collect();
+                    split_at_sharp_turns(p, &c)
+                })
                 .collect::<Vec<_>>()
                 .into_iter()
                 .peekable();
@@ -717,6 +743,18 @@ pub fn write_png(fig: &Figure, path: &Path) -> Result<(), CliError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn spikes_are_split_at_their_tips() {
+        // flat, up (spike tip at index 2), back down, flat: split at the tip only
+        let line = vec![(0.0, 0.0), (1.0, 0.0), (2.0, 10.0), (3.0, 0.0), (4.0, 0.0)];
+        let c = [(0, 100), (1, 100), (2, 0), (3, 100), (4, 100)];
+        let parts = split_at_sharp_turns(line.clone(), &c);
+        assert_eq!(parts, vec![line[..3].to_vec(), line[2..].to_vec()]);
+        // a right angle and gentle bends are kept in one piece
+        let c2 = [(0, 0), (10, 0), (10, 10), (20, 12), (30, 10)];
+        assert_eq!(split_at_sharp_turns(line.clone(), &c2).len(), 1);
+    }
 
     fn demo<'a>(t: &'a [f64], a: &'a [f64], b: &'a [f64]) -> Figure<'a> {
         Figure::new("Vertical motion & <case 1>", axis_label("time", "s"))
