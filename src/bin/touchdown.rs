@@ -113,10 +113,20 @@ struct RunArgs {
     #[arg(long, value_name = "M", allow_negative_numbers = true)]
     modes: Option<i32>,
     /// End time of the simulation, s.
-    #[arg(long = "t-end", value_name = "T", default_value_t = 10.0, allow_negative_numbers = true)]
+    #[arg(
+        long = "t-end",
+        value_name = "T",
+        default_value_t = 10.0,
+        allow_negative_numbers = true
+    )]
     t_end: f64,
     /// Output interval, s (the end time is always written too).
-    #[arg(long, value_name = "DT", default_value_t = 1e-3, allow_negative_numbers = true)]
+    #[arg(
+        long,
+        value_name = "DT",
+        default_value_t = 1e-3,
+        allow_negative_numbers = true
+    )]
     dt: f64,
     #[command(flatten)]
     model: ModelArgs,
@@ -137,10 +147,20 @@ struct CasesArgs {
     #[arg(long, value_name = "M", allow_negative_numbers = true)]
     modes: Option<i32>,
     /// End time of each run, s.
-    #[arg(long = "t-end", value_name = "T", default_value_t = 10.0, allow_negative_numbers = true)]
+    #[arg(
+        long = "t-end",
+        value_name = "T",
+        default_value_t = 10.0,
+        allow_negative_numbers = true
+    )]
     t_end: f64,
     /// Output interval, s.
-    #[arg(long, value_name = "DT", default_value_t = 1e-3, allow_negative_numbers = true)]
+    #[arg(
+        long,
+        value_name = "DT",
+        default_value_t = 1e-3,
+        allow_negative_numbers = true
+    )]
     dt: f64,
     /// No progress bar and no per-case lines (only the final report).
     #[arg(long)]
@@ -168,16 +188,31 @@ struct FitArgs {
 #[derive(Args, Debug)]
 struct BenchArgs {
     /// Cases to time, comma-separated.
-    #[arg(long, value_delimiter = ',', value_name = "N,...", default_value = "1,2,3,4,5,6")]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        value_name = "N,...",
+        default_value = "1,2,3,4,5,6"
+    )]
     cases: Vec<i32>,
     /// Repeats per case; the median is reported.
     #[arg(long, value_name = "N", default_value_t = 5)]
     repeat: usize,
     /// Deformation modes (0 = rigid).
-    #[arg(long, value_name = "M", default_value_t = 0, allow_negative_numbers = true)]
+    #[arg(
+        long,
+        value_name = "M",
+        default_value_t = 0,
+        allow_negative_numbers = true
+    )]
     modes: i32,
     /// Simulated time per run, s.
-    #[arg(long = "t-end", value_name = "T", default_value_t = 10.0, allow_negative_numbers = true)]
+    #[arg(
+        long = "t-end",
+        value_name = "T",
+        default_value_t = 10.0,
+        allow_negative_numbers = true
+    )]
     t_end: f64,
 }
 
@@ -192,7 +227,12 @@ fn dispatch(cmd: Command) -> Result<(), CmdError> {
     match cmd {
         Command::Run(a) => {
             let line = commands::run(&commands::RunOptions {
-                model: ModelSpec { case: a.case, modes: a.modes, sets: a.model.sets, vehicle: a.model.vehicle },
+                model: ModelSpec {
+                    case: a.case,
+                    modes: a.modes,
+                    sets: a.model.sets,
+                    vehicle: a.model.vehicle,
+                },
                 t_end: a.t_end,
                 dt: a.dt,
                 format: format_of(a.format),
@@ -215,7 +255,11 @@ fn dispatch(cmd: Command) -> Result<(), CmdError> {
         }
         Command::FitThrust(a) => {
             let to_stdout = a.out.is_none();
-            let r = commands::fit(&commands::FitOptions { input: a.input, out: a.out.clone(), plot: a.plot })?;
+            let r = commands::fit(&commands::FitOptions {
+                input: a.input,
+                out: a.out.clone(),
+                plot: a.plot,
+            })?;
             print!("{}", r.report);
             if to_stdout {
                 print!("\n{}", r.toml);
@@ -224,7 +268,12 @@ fn dispatch(cmd: Command) -> Result<(), CmdError> {
             }
         }
         Command::Bench(a) => {
-            let t = commands::bench(&commands::BenchOptions { cases: a.cases, repeat: a.repeat, modes: a.modes, t_end: a.t_end })?;
+            let t = commands::bench(&commands::BenchOptions {
+                cases: a.cases,
+                repeat: a.repeat,
+                modes: a.modes,
+                t_end: a.t_end,
+            })?;
             print!("{t}");
         }
         Command::Params => print!("{}", commands::params_table()),

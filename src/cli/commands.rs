@@ -82,11 +82,9 @@ pub enum Format {
 impl Format {
     /// The format named by `--format`, or inferred from the file name (`.json` -> JSON, else CSV).
     pub fn for_path(explicit: Option<Format>, path: &Path) -> Format {
-        explicit.unwrap_or_else(|| {
-            match path.extension().and_then(|e| e.to_str()) {
-                Some(e) if e.eq_ignore_ascii_case("json") => Format::Json,
-                _ => Format::Csv,
-            }
+        explicit.unwrap_or_else(|| match path.extension().and_then(|e| e.to_str()) {
+            Some(e) if e.eq_ignore_ascii_case("json") => Format::Json,
+            _ => Format::Csv,
         })
     }
 }
@@ -202,7 +200,11 @@ impl RunRecord {
         let max = res.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
         let ke0 = col("energy.kinetic").first().copied().unwrap_or(0.0);
         let rel = if ke0 > 0.0 {
-            format!(" = {:.2e} of the initial kinetic energy {:.0} J", max / ke0, ke0)
+            format!(
+                " = {:.2e} of the initial kinetic energy {:.0} J",
+                max / ke0,
+                ke0
+            )
         } else {
             String::new()
         };
@@ -278,12 +280,20 @@ pub struct RunOptions {
 }
 
 fn create(path: &Path) -> Result<BufWriter<File>, CmdError> {
-    File::create(path)
-        .map(BufWriter::new)
-        .map_err(|e| usage(format!("cannot create output file `{}`: {e}", path.display())))
+    File::create(path).map(BufWriter::new).map_err(|e| {
+        usage(format!(
+            "cannot create output file `{}`: {e}",
+            path.display()
+        ))
+    })
 }
 
-fn write_table(table: &Table, format: Format, w: BufWriter<File>, path: &Path) -> Result<(), CmdError> {
+fn write_table(
+    table: &Table,
+    format: Format,
+    w: BufWriter<File>,
+    path: &Path,
+) -> Result<(), CmdError> {
     match format {
         Format::Csv => write_csv(table, w),
         Format::Json => write_json(table, w),
@@ -299,7 +309,13 @@ pub fn run(opts: &RunOptions) -> Result<String, CmdError> {
     output_times(opts.t_end, opts.dt).map_err(|e| usage(format!("--t-end/--dt: {e}")))?;
     let format = Format::for_path(opts.format, &opts.out);
     let w = create(&opts.out)?; // before simulating: a bad path fails at once
-    let r = simulate(&setup, opts.t_end, opts.dt, opts.model.modes.is_some(), &mut || {})?;
+    let r = simulate(
+        &setup,
+        opts.t_end,
+        opts.dt,
+        opts.model.modes.is_some(),
+        &mut || {},
+    )?;
     write_table(&r.table, format, w, &opts.out)?;
     let head = format!(
         "case {}, {}: {}",
@@ -345,7 +361,12 @@ struct CaseRun {
     result: Result<RunRecord, String>,
 }
 
-fn figure_files(fig: &Figure, dir: &Path, stem: &str, written: &mut Vec<PathBuf>) -> Result<(), CliError> {
+fn figure_files(
+    fig: &Figure,
+    dir: &Path,
+    stem: &str,
+    written: &mut Vec<PathBuf>,
+) -> Result<(), CliError> {
     let svg = dir.join(format!("{stem}.svg"));
     write_svg(fig, &svg)?;
     written.push(svg);
@@ -366,7 +387,8 @@ pub fn cases(opts: &CasesOptions) -> Result<String, CmdError> {
             opts.jobs
         )));
     }
-    let times = output_times(opts.t_end, opts.dt).map_err(|e| usage(format!("--t-end/--dt: {e}")))?;
+    let times =
+        output_times(opts.t_end, opts.dt).map_err(|e| usage(format!("--t-end/--dt: {e}")))?;
     // Validate every case's setup before running anything.
     let mut setups = Vec::new();
     for c in &PAPER_CASES {
@@ -379,7 +401,10 @@ pub fn cases(opts: &CasesOptions) -> Result<String, CmdError> {
         setups.push(build_setup(&spec)?);
     }
     std::fs::create_dir_all(&opts.out_dir).map_err(|e| {
-        usage(format!("cannot create output folder `{}`: {e}", opts.out_dir.display()))
+        usage(format!(
+            "cannot create output folder `{}`: {e}",
+            opts.out_dir.display()
+        ))
     })?;
     let bar = progress_bar((times.len() * setups.len()) as u64, opts.quiet);
     let mut runs = Vec::new();
@@ -388,7 +413,13 @@ pub fn cases(opts: &CasesOptions) -> Result<String, CmdError> {
         let case = setup.run.case;
         bar.set_message(format!("case {case}, {}", model_label(setup.run.modes)));
         let before = bar.position();
-        let result = simulate(setup, opts.t_end, opts.dt, opts.modes.is_some(), &mut || bar.inc(1));
+        let result = simulate(
+            setup,
+            opts.t_end,
+            opts.dt,
+            opts.modes.is_some(),
+            &mut || bar.inc(1),
+        );
         bar.set_position(before + times.len() as u64);
         let result = match result {
             Ok(r) => {
@@ -403,14 +434,22 @@ pub fn cases(opts: &CasesOptions) -> Result<String, CmdError> {
         if !opts.quiet {
             let line = match &result {
                 Ok(r) => match &r.failure {
-                    None => format!("case {case}, {}: {}", model_label(r.modes), r.summary_line()),
+                    None => format!(
+                        "case {case}, {}: {}",
+                        model_label(r.modes),
+                        r.summary_line()
+                    ),
                     Some(f) => format!("case {case}: FAILED at t = {}: {f}", r.t_last()),
                 },
                 Err(m) => format!("case {case}: could not run: {m}"),
             };
             bar.suspend(|| eprintln!("{line}"));
         }
-        runs.push(CaseRun { case, modes: setup.run.modes, result });
+        runs.push(CaseRun {
+            case,
+            modes: setup.run.modes,
+            result,
+        });
     }
     bar.finish_and_clear();
 
@@ -426,7 +465,11 @@ pub fn cases(opts: &CasesOptions) -> Result<String, CmdError> {
         .iter()
         .filter_map(|c| match &c.result {
             Ok(r) => r.failure.as_ref().map(|f| {
-                format!("case {}: integration failed (samples up to t = {} s written): {f}", c.case, r.t_last())
+                format!(
+                    "case {}: integration failed (samples up to t = {} s written): {f}",
+                    c.case,
+                    r.t_last()
+                )
             }),
             Err(m) => Some(format!("case {}: could not run: {m}", c.case)),
         })
@@ -484,7 +527,8 @@ pub fn cases(opts: &CasesOptions) -> Result<String, CmdError> {
         let mut w = BufWriter::new(f);
         w.write_all(s.as_bytes())
             .map_err(|e| runtime(format!("writing `{}`: {e}", summary_path.display())))?;
-        let refs: Vec<(&str, &RunSummary)> = summaries.iter().map(|(l, s)| (l.as_str(), s)).collect();
+        let refs: Vec<(&str, &RunSummary)> =
+            summaries.iter().map(|(l, s)| (l.as_str(), s)).collect();
         if !refs.is_empty() {
             write_summary_md(&refs, &mut w).map_err(rt)?;
         }
@@ -494,8 +538,13 @@ pub fn cases(opts: &CasesOptions) -> Result<String, CmdError> {
     }
 
     // Figures.
-    let get = |n: i32| done.iter().find(|(c, _)| c.case == n).map(|(c, r)| (*c, *r));
-    let label = |c: &CaseRun, extra: &str| format!("case {}{extra}, {}", c.case, model_label(c.modes));
+    let get = |n: i32| {
+        done.iter()
+            .find(|(c, _)| c.case == n)
+            .map(|(c, r)| (*c, *r))
+    };
+    let label =
+        |c: &CaseRun, extra: &str| format!("case {}{extra}, {}", c.case, model_label(c.modes));
     let mut skipped: Vec<String> = Vec::new();
     let mut fig_errors: Vec<String> = Vec::new();
     let dir = &opts.out_dir;
@@ -513,10 +562,15 @@ pub fn cases(opts: &CasesOptions) -> Result<String, CmdError> {
                 (Vertical::Velocity, "fig07_vertical_velocity"),
                 (Vertical::Acceleration, "fig08_vertical_acceleration"),
             ] {
-                emit(figures::rigid_vs_flexible((&l1, &r1.table), (&l2, &r2.table), q), stem, &mut written);
+                emit(
+                    figures::rigid_vs_flexible((&l1, &r1.table), (&l2, &r2.table), q),
+                    stem,
+                    &mut written,
+                );
             }
         }
-        _ => skipped.push("Figs. 6-8 (rigid vs flexible): need case 1 rigid and case 2 flexible".into()),
+        _ => skipped
+            .push("Figs. 6-8 (rigid vs flexible): need case 1 rigid and case 2 flexible".into()),
     }
     skipped.push("Fig. 9 (mode truncation): needs case 2 at several mode counts (run `touchdown run --case 2 --modes M`)".into());
     match (get(2), get(3)) {
@@ -539,14 +593,30 @@ pub fn cases(opts: &CasesOptions) -> Result<String, CmdError> {
         skipped.push("Figs. 11-12 (lateral motion): need one of cases 4, 5, 6".into());
     } else {
         let refs: Vec<(&str, &Table)> = lat.iter().map(|(l, t)| (l.as_str(), *t)).collect();
-        emit(figures::lateral(&refs, Lateral::Displacement), "fig11_lateral_displacement", &mut written);
-        emit(figures::lateral(&refs, Lateral::Velocity), "fig12_lateral_velocity", &mut written);
+        emit(
+            figures::lateral(&refs, Lateral::Displacement),
+            "fig11_lateral_displacement",
+            &mut written,
+        );
+        emit(
+            figures::lateral(&refs, Lateral::Velocity),
+            "fig12_lateral_velocity",
+            &mut written,
+        );
     }
-    for (n, stem) in [(4, "fig13_case4_contact_forces"), (5, "fig15_case5_contact_forces"), (6, "fig16_case6_contact_forces")] {
+    for (n, stem) in [
+        (4, "fig13_case4_contact_forces"),
+        (5, "fig15_case5_contact_forces"),
+        (6, "fig16_case6_contact_forces"),
+    ] {
         match get(n) {
             Some((c, r)) => {
                 let l = label(c, "");
-                emit(figures::leg_contact_forces((&l, &r.table), window, None), stem, &mut written);
+                emit(
+                    figures::leg_contact_forces((&l, &r.table), window, None),
+                    stem,
+                    &mut written,
+                );
             }
             None => skipped.push(format!("{stem}: needs case {n}")),
         }
@@ -554,7 +624,11 @@ pub fn cases(opts: &CasesOptions) -> Result<String, CmdError> {
             match get(4) {
                 Some((c, r)) => {
                     let l = label(c, "");
-                    emit(figures::leg_forces((&l, &r.table), 1, window, None), "fig14_case4_leg1_forces", &mut written);
+                    emit(
+                        figures::leg_forces((&l, &r.table), 1, window, None),
+                        "fig14_case4_leg1_forces",
+                        &mut written,
+                    );
                 }
                 None => skipped.push("fig14_case4_leg1_forces: needs case 4".into()),
             }
@@ -562,7 +636,12 @@ pub fn cases(opts: &CasesOptions) -> Result<String, CmdError> {
     }
 
     let mut report = String::new();
-    let _ = writeln!(report, "wrote {} files to {}:", written.len(), opts.out_dir.display());
+    let _ = writeln!(
+        report,
+        "wrote {} files to {}:",
+        written.len(),
+        opts.out_dir.display()
+    );
     for p in &written {
         let _ = writeln!(report, "  {}", p.display());
     }
@@ -695,7 +774,14 @@ pub fn fit(opts: &FitOptions) -> Result<FitReport, CmdError> {
     let fit = fit_thrust(&t, &y).map_err(|e| usage(format!("`{}`: {e}", opts.input.display())))?;
     let p = &fit.profile;
     let mut r = String::new();
-    let _ = writeln!(r, "# fit-thrust: {} ({} points, t = {} .. {} s)", opts.input.display(), t.len(), t[0], t[t.len() - 1]);
+    let _ = writeln!(
+        r,
+        "# fit-thrust: {} ({} points, t = {} .. {} s)",
+        opts.input.display(),
+        t.len(),
+        t[0],
+        t[t.len() - 1]
+    );
     let _ = writeln!(r, "# f(t) = p0 + sum_i p_i tanh(alpha_i t + beta_i)");
     let _ = writeln!(r, "# p0 = {:.6}", p.p0);
     for i in 0..3 {
@@ -715,26 +801,47 @@ pub fn fit(opts: &FitOptions) -> Result<FitReport, CmdError> {
         r,
         "# {} Levenberg-Marquardt iterations, {}",
         fit.iterations,
-        if fit.converged { "converged" } else { "NOT converged (best parameters found)" }
+        if fit.converged {
+            "converged"
+        } else {
+            "NOT converged (best parameters found)"
+        }
     );
     let toml = profile_toml(&fit, &opts.input.display().to_string(), t.len());
     if let Some(out) = &opts.out {
-        std::fs::write(out, &toml).map_err(|e| runtime(format!("cannot write `{}`: {e}", out.display())))?;
+        std::fs::write(out, &toml)
+            .map_err(|e| runtime(format!("cannot write `{}`: {e}", out.display())))?;
     }
     if let Some(pp) = &opts.plot {
         let fig = fit_figure(&t, &y, &fit);
-        let res = if plot_kind(pp)? { write_png(&fig, pp) } else { write_svg(&fig, pp) };
+        let res = if plot_kind(pp)? {
+            write_png(&fig, pp)
+        } else {
+            write_svg(&fig, pp)
+        };
         res.map_err(rt)?;
     }
-    Ok(FitReport { fit, report: r, toml })
+    Ok(FitReport {
+        fit,
+        report: r,
+        toml,
+    })
 }
 
 /// `true` for `.png`, `false` for `.svg`; other names are a usage error.
 fn plot_kind(p: &Path) -> Result<bool, CmdError> {
-    match p.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
+    match p
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase)
+        .as_deref()
+    {
         Some("svg") => Ok(false),
         Some("png") => Ok(true),
-        _ => Err(usage(format!("--plot `{}`: the file name must end in .svg or .png", p.display()))),
+        _ => Err(usage(format!(
+            "--plot `{}`: the file name must end in .svg or .png",
+            p.display()
+        ))),
     }
 }
 
@@ -742,22 +849,34 @@ fn plot_kind(p: &Path) -> Result<bool, CmdError> {
 pub fn fit_figure<'a>(t: &'a [f64], y: &'a [f64], fit: &ThrustFit) -> Figure<'a> {
     let (t0, t1) = (t[0], t[t.len() - 1]);
     let n = 600;
-    let tf: Vec<f64> = (0..=n).map(|i| t0 + (t1 - t0) * i as f64 / n as f64).collect();
+    let tf: Vec<f64> = (0..=n)
+        .map(|i| t0 + (t1 - t0) * i as f64 / n as f64)
+        .collect();
     let yf: Vec<f64> = tf.iter().map(|&x| fit.profile.f(x)).collect();
-    let res: Vec<f64> = t.iter().zip(y).map(|(&x, &v)| v - fit.profile.f(x)).collect();
+    let res: Vec<f64> = t
+        .iter()
+        .zip(y)
+        .map(|(&x, &v)| v - fit.profile.f(x))
+        .collect();
     let fitted = Series {
         label: format!("fit, RMS {:.4}", fit.rms),
         x: tf.into(),
         y: yf.into(),
         markers: false,
     };
-    Figure::new("Thrust aftereffect: data and fitted profile", axis_label("time", "s"))
-        .panel(
-            Panel::new(axis_label("normalised thrust", ""))
-                .with(Series::points("data", t, y))
-                .with(fitted),
-        )
-        .panel(Panel::new(axis_label("residual (data - fit)", "")).with(Series::with_y("residual", t, res)))
+    Figure::new(
+        "Thrust aftereffect: data and fitted profile",
+        axis_label("time", "s"),
+    )
+    .panel(
+        Panel::new(axis_label("normalised thrust", ""))
+            .with(Series::points("data", t, y))
+            .with(fitted),
+    )
+    .panel(
+        Panel::new(axis_label("residual (data - fit)", ""))
+            .with(Series::with_y("residual", t, res)),
+    )
 }
 
 /// Options of `touchdown bench`.
@@ -780,7 +899,10 @@ pub fn bench(opts: &BenchOptions) -> Result<String, CmdError> {
         return Err(usage("--repeat must be at least 1"));
     }
     if !(opts.t_end.is_finite() && opts.t_end > 0.0) {
-        return Err(usage(format!("--t-end must be finite and > 0, got {}", opts.t_end)));
+        return Err(usage(format!(
+            "--t-end must be finite and > 0, got {}",
+            opts.t_end
+        )));
     }
     if opts.cases.is_empty() {
         return Err(usage("--cases: no case given"));
@@ -788,9 +910,15 @@ pub fn bench(opts: &BenchOptions) -> Result<String, CmdError> {
     let mut setups = Vec::new();
     for &c in &opts.cases {
         if !(1..=6).contains(&c) {
-            return Err(usage(format!("--cases: case {c} is not one of the paper's cases 1..6")));
+            return Err(usage(format!(
+                "--cases: case {c} is not one of the paper's cases 1..6"
+            )));
         }
-        setups.push(build_setup(&ModelSpec { case: c, modes: Some(opts.modes), ..Default::default() })?);
+        setups.push(build_setup(&ModelSpec {
+            case: c,
+            modes: Some(opts.modes),
+            ..Default::default()
+        })?);
     }
     let mut s = String::new();
     let _ = writeln!(
@@ -807,15 +935,26 @@ pub fn bench(opts: &BenchOptions) -> Result<String, CmdError> {
         let mut walls = Vec::with_capacity(opts.repeat);
         let mut stats = None;
         for _ in 0..opts.repeat {
-            let mut sim = Simulation::new(setup).map_err(|e| runtime(format!("case {}: {}", setup.run.case, sim_error_message(&e, setup, true))))?;
+            let mut sim = Simulation::new(setup).map_err(|e| {
+                runtime(format!(
+                    "case {}: {}",
+                    setup.run.case,
+                    sim_error_message(&e, setup, true)
+                ))
+            })?;
             let t0 = Instant::now();
-            sim.advance_to(opts.t_end).map_err(|e| runtime(format!("case {}: {e}", setup.run.case)))?;
+            sim.advance_to(opts.t_end)
+                .map_err(|e| runtime(format!("case {}: {e}", setup.run.case)))?;
             walls.push(t0.elapsed().as_secs_f64());
             stats = Some(sim.stats());
         }
         walls.sort_by(f64::total_cmp);
         let n = walls.len();
-        let median = if n % 2 == 1 { walls[n / 2] } else { 0.5 * (walls[n / 2 - 1] + walls[n / 2]) };
+        let median = if n % 2 == 1 {
+            walls[n / 2]
+        } else {
+            0.5 * (walls[n / 2 - 1] + walls[n / 2])
+        };
         let st = stats.unwrap_or_default();
         let _ = writeln!(
             s,
@@ -854,7 +993,11 @@ pub fn params_table() -> String {
             p.name,
             p.param_type,
             p.unit,
-            if p.default.is_empty() { "(empty)" } else { p.default },
+            if p.default.is_empty() {
+                "(empty)"
+            } else {
+                p.default
+            },
             md_escape(p.description)
         );
     }
@@ -879,12 +1022,23 @@ mod tests {
 
     #[test]
     fn set_errors_are_usage_and_name_the_parameter() {
-        let spec = |s: &str| ModelSpec { case: 1, modes: Some(0), sets: vec![s.into()], vehicle: None };
+        let spec = |s: &str| ModelSpec {
+            case: 1,
+            modes: Some(0),
+            sets: vec![s.into()],
+            vehicle: None,
+        };
         let e = build_setup(&spec("contact.stifness=1e8")).unwrap_err();
         assert_eq!(e.exit_code(), 2);
-        assert!(e.message().contains("contact.stifness") && e.message().contains("contact.stiffness"), "{e}");
+        assert!(
+            e.message().contains("contact.stifness") && e.message().contains("contact.stiffness"),
+            "{e}"
+        );
         let e = build_setup(&spec("contact.stiffness=abc")).unwrap_err();
-        assert!(e.message().contains("contact.stiffness") && e.message().contains("abc"), "{e}");
+        assert!(
+            e.message().contains("contact.stiffness") && e.message().contains("abc"),
+            "{e}"
+        );
         let e = build_setup(&spec("nonsense")).unwrap_err();
         assert!(e.message().contains("NAME=VALUE"), "{e}");
         let s = build_setup(&spec("init.vz=-2.45")).unwrap();
@@ -894,16 +1048,27 @@ mod tests {
 
     #[test]
     fn case_default_modes_failure_suggests_modes_0() {
-        let setup = build_setup(&ModelSpec { case: 3, ..Default::default() }).unwrap();
+        let setup = build_setup(&ModelSpec {
+            case: 3,
+            ..Default::default()
+        })
+        .unwrap();
         assert_eq!(setup.run.modes, 3);
         let e = simulate(&setup, 0.01, 0.01, false, &mut || {}).unwrap_err();
         assert_eq!(e.exit_code(), 1);
-        assert!(e.message().contains("--modes 0") && e.message().contains("case 3"), "{e}");
+        assert!(
+            e.message().contains("--modes 0") && e.message().contains("case 3"),
+            "{e}"
+        );
     }
 
     #[test]
     fn simulate_records_every_output_time() {
-        let setup = build_setup(&ModelSpec { case: 1, ..Default::default() }).unwrap();
+        let setup = build_setup(&ModelSpec {
+            case: 1,
+            ..Default::default()
+        })
+        .unwrap();
         let mut n = 0;
         let r = simulate(&setup, 0.02, 0.01, false, &mut || n += 1).unwrap();
         assert!(r.failure.is_none());
@@ -920,17 +1085,31 @@ mod tests {
         std::fs::create_dir_all(&dir).unwrap();
         let p = dir.join("a.csv");
         std::fs::write(&p, "t,y\n0,1\n\n# note\n0.5, 0.25\n").unwrap();
-        assert_eq!(read_two_columns(&p).unwrap(), (vec![0.0, 0.5], vec![1.0, 0.25]));
+        assert_eq!(
+            read_two_columns(&p).unwrap(),
+            (vec![0.0, 0.5], vec![1.0, 0.25])
+        );
         std::fs::write(&p, "0 1\n0.5 0.25\n").unwrap();
         assert_eq!(read_two_columns(&p).unwrap().1, vec![1.0, 0.25]);
         std::fs::write(&p, "t,y\n0,1\n0.5,x\n").unwrap();
         let e = read_two_columns(&p).unwrap_err();
         assert!(e.message().contains("line 3"), "{e}");
         std::fs::write(&p, "0,1,2\n").unwrap();
-        assert!(read_two_columns(&p).unwrap_err().message().contains("2 columns"));
+        assert!(read_two_columns(&p)
+            .unwrap_err()
+            .message()
+            .contains("2 columns"));
         std::fs::write(&p, "t,y\n").unwrap();
-        assert!(read_two_columns(&p).unwrap_err().message().contains("no data"));
-        assert_eq!(read_two_columns(&dir.join("missing.csv")).unwrap_err().exit_code(), 2);
+        assert!(read_two_columns(&p)
+            .unwrap_err()
+            .message()
+            .contains("no data"));
+        assert_eq!(
+            read_two_columns(&dir.join("missing.csv"))
+                .unwrap_err()
+                .exit_code(),
+            2
+        );
         std::fs::remove_dir_all(&dir).ok();
     }
 
@@ -948,6 +1127,9 @@ mod tests {
     fn format_from_name() {
         assert_eq!(Format::for_path(None, Path::new("a.JSON")), Format::Json);
         assert_eq!(Format::for_path(None, Path::new("a.csv")), Format::Csv);
-        assert_eq!(Format::for_path(Some(Format::Csv), Path::new("a.json")), Format::Csv);
+        assert_eq!(
+            Format::for_path(Some(Format::Csv), Path::new("a.json")),
+            Format::Csv
+        );
     }
 }
