@@ -1,0 +1,88 @@
+//! Energy evidence of the rigid model: with all damping and friction off the total energy
+//! (kinetic + potential + strain) is conserved through a landing; with everything on the energy
+//! ledger closes (`energy.residual`) in every case.
+//!
+//! Run: `cargo test --release --test rigid_energy -- --nocapture` (figures are printed).
+mod rigid_common;
+
+use rigid_common::*;
+use touchdown::sim::{SimOptions, Topology};
+
+/// Case 1 (rigid) with contact damping, spring damping table, stop dampings and friction all
+/// zero, over 2 s: returns (max |E - E0| / KE0, KE0, E drift / KE0 at the end, steps, the
+/// integration error if the run stopped early (with the time reached)).
+fn conservative_landing(rho_inf: f64) -> (f64, f64, f64, u64, Option<String>) {
+    let mut s = setup(1, &[("contact.damping", "0"), ("contact.muStatic", "0"), ("contact.muDynamic", "0")]);
+    let v = &mut s.vehicle;
+    v.spring.damping.y.iter_mut().for_each(|y| *y = 0.0);
+    v.spring.extension_stop.damping = 0.0;
+    v.spring.bottoming_stop.damping = 0.0;
+    assert_eq!(v.contact.damping, 0.0);
+    assert_eq!(v.friction.mu_static, 0.0);
+    let mut sim = sim_with(&s, &SimOptions { rho_inf, ..SimOptions::default() });
+    let e = sim.outputs().energy;
+    let (ke0, e0) = (e.kinetic, e.kinetic + e.potential + e.strain);
+    let mut worst: f64 = 0.0;
+    let mut last = 0.0;
+    let mut touched = false;
+    let mut failure = None;
+    for t in grid(0.001, 2.0) {
+        if let Err(e) = sim.advance_to(t) {
+            failure = Some(format!("stopped at t = {} s: {e}", sim.time()));
+            break;
+        }
+        let e = sim.outputs().energy;
+        let d = (e.kinetic + e.potential + e.strain - e0) / ke0;
+        worst = worst.max(d.abs());
+        last = d;
+        touched |= sim.outputs().legs.iter().any(|l| l.in_contact);
+    }
+    assert!(touched, "the vehicle must land");
+    (worst, ke0, last, sim.stats().steps, failure)
+}
+
+#[test]
+fn energy_conserved_without_damping_and_friction() {
+    let (w6, ke0, l6, st6, f6) = conservative_landing(0.6);
+    let (w1, _, l1, st1, f1) = conservative_landing(1.0);
+    println!("conservative landing, case 1 rigid, 2 s, KE0 = {ke0:.1} J:");
+    println!("  rho_inf 0.6: max |E - E0|/KE0 = {w6:.3e} (at the end: {l6:+.3e}), {st6} steps; {}", f6.as_deref().unwrap_or("completed 2 s"));
+    println!("  rho_inf 1.0: max |E - E0|/KE0 = {w1:.3e} (at the end: {l1:+.3e}), {st1} steps; {}", f1.as_deref().unwrap_or("completed 2 s"));
+    assert!(w6 < 5e-4, "rho_inf 0.6 (default): energy drift {w6:e} of KE0");
+    assert!(w1 < 5e-4, "rho_inf 1.0: energy drift {w1:e} of KE0");
+    assert!(f6.is_none(), "rho_inf 0.6 (default): the 2 s run must complete: {}", f6.unwrap());
+    assert!(f1.is_none(), "rho_inf 1.0: the 2 s run must complete: {}", f1.unwrap());
+}
+
+/// Max |energy.residual| / KE0 over 10 s at 10 ms samples, case `case` rigid, with everything on.
+fn ledger_residual(case: i32, topology: Topology) -> (f64, f64, f64) {
+    let s = setup(case, &[]);
+    let mut sim = sim_with(&s, &SimOptions { topology, ..SimOptions::default() });
+    let ke0 = sim.outputs().energy.kinetic;
+    let mut worst: f64 = 0.0;
+    let mut diss = 0.0;
+    run(&mut sim, &grid(0.01, 10.0), |s| {
+        let e = s.outputs().energy;
+        assert!(e.residual.is_finite());
+        worst = worst.max(e.residual.abs() / ke0);
+        diss = e.dissipated;
+    });
+    (worst, ke0, diss)
+}
+
+macro_rules! ledger_test {
+    ($name:ident, $case:expr) => {
+        #[test]
+        fn $name() {
+            let (w, ke0, diss) = ledger_residual($case, Topology::Redundant);
+            println!("case {} rigid: KE0 = {ke0:.1} J, dissipated at 10 s = {diss:.1} J, max |energy.residual|/KE0 = {w:.3e}", $case);
+            assert!(w < 1e-3, "case {}: energy residual {w:e} of KE0", $case);
+        }
+    };
+}
+ledger_test!(ledger_closes_case1, 1);
+ledger_test!(ledger_closes_case2, 2);
+ledger_test!(ledger_closes_case3, 3);
+ledger_test!(ledger_closes_case4, 4);
+ledger_test!(ledger_closes_case5, 5);
+ledger_test!(ledger_closes_case6, 6);
