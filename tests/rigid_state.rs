@@ -48,11 +48,22 @@ fn continue_from(sim: &mut Simulation) -> Vec<Outputs> {
 
 fn assert_bit_identical(a: &[Outputs], b: &[Outputs], what: &str) {
     assert_eq!(a.len(), b.len());
+    // Size of any departure, for the report: cabin position and leg-1 contact force.
+    let mut first = None;
+    let (mut dpos, mut dfn) = (0.0f64, 0.0f64);
     for (x, y) in a.iter().zip(b) {
         // Debug formatting of f64 is exact (shortest round-trip), so equal strings mean equal bits
         // (and NaN-safe, unlike ==).
-        assert_eq!(format!("{x:?}"), format!("{y:?}"), "{what}: outputs differ at t = {}", x.time);
+        if format!("{x:?}") != format!("{y:?}") && first.is_none() {
+            first = Some(x.time);
+        }
+        for i in 0..3 {
+            dpos = dpos.max((x.body_pos[i] - y.body_pos[i]).abs());
+        }
+        dfn = dfn.max((x.legs[0].fn_ - y.legs[0].fn_).abs());
     }
+    println!("{what}: first differing sample {first:?}; max |d body.pos| = {dpos:.3e} m, max |d leg[1].Fn| = {dfn:.3e} N over {} samples", a.len());
+    assert!(first.is_none(), "{what}: outputs differ from t = {} s (max |d body.pos| {dpos:e} m)", first.unwrap());
 }
 
 #[test]
