@@ -35,6 +35,7 @@ pub struct DenseLu {
     perm: Vec<usize>,
     perm_inv: Vec<usize>,
     buf: MemBuffer,
+    work: Vec<f64>,
     factored: bool,
 }
 
@@ -69,6 +70,7 @@ impl DenseLu {
             perm: vec![0; n],
             perm_inv: vec![0; n],
             buf: MemBuffer::new(req),
+            work: vec![0.0; n],
             factored: false,
         }
     }
@@ -129,11 +131,39 @@ impl DenseLu {
         let stack = MemStack::new(&mut self.buf);
         lu_solve::solve_in_place(self.a.as_ref(), self.a.as_ref(), perm, b, Par::Seq, stack);
     }
-    /// Solve `A x = b` in place.
+    /// Solve `A x = b` in place. The triangular solves on faer's factors are plain loops: for the
+    /// small blocks of this model (n <= ~60, one right-hand side) faer's per-call dispatch costs
+    /// more than the arithmetic. Uses `tmp`-free in-place substitution.
     pub fn solve_in_place(&mut self, b: &mut [f64]) {
+        debug_assert!(self.factored);
         let n = self.n;
-        let view = faer::MatMut::from_column_major_slice_mut(b, n, 1);
-        self.solve_mat(view);
+        // x = P b  (row i of P A is row perm[i] of A)
+        let y = &mut self.work[..n];
+        for i in 0..n {
+            y[i] = b[self.perm[i]];
+        }
+        // L y = P b, unit lower (column-major factors: a[(i, j)], i > j).
+        for j in 0..n {
+            let yj = y[j];
+            if yj != 0.0 {
+                let col = self.a.col(j);
+                for i in j + 1..n {
+                    y[i] -= col[i] * yj;
+                }
+            }
+        }
+        // U x = y
+        for j in (0..n).rev() {
+            let col = self.a.col(j);
+            y[j] /= col[j];
+            let yj = y[j];
+            if yj != 0.0 {
+                for i in 0..j {
+                    y[i] -= col[i] * yj;
+                }
+            }
+        }
+        b[..n].copy_from_slice(y);
     }
 }
 
