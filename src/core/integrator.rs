@@ -473,7 +473,6 @@ impl GenAlpha {
                 }
                 fresh = true;
                 it = 0;
-                prev = f64::INFINITY;
                 last = f64::INFINITY;
             }
             for i in 0..n {
