@@ -465,10 +465,8 @@ impl GenAlpha {
                 return true;
             }
             if it >= self.settings.max_newton {
-                if fresh {
-                    return false;
-                }
-                if self.refactor(model, h).is_err() {
+                // Too many iterations: once more with a fresh matrix at the current iterate.
+                if fresh || self.refactor(model, h).is_err() {
                     return false;
                 }
                 fresh = true;
@@ -500,15 +498,9 @@ impl GenAlpha {
             }
             it += 1;
             if it > 2 && d > 0.5 && d > 0.9 * last {
-                // Diverging or too slow with this matrix.
-                if fresh {
-                    return false;
-                }
-                if self.refactor(model, h).is_err() {
-                    return false;
-                }
-                fresh = true;
-                it = 0;
+                // Diverging or too slow with this matrix: let the next pass of the loop retry
+                // with a fresh one.
+                it = self.settings.max_newton;
                 prev = f64::INFINITY;
                 last = f64::INFINITY;
                 continue;
