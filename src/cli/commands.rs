@@ -178,6 +178,8 @@ pub struct RunRecord {
     pub wall: Duration,
     /// Mode count the model used.
     pub modes: i32,
+    /// Dependent (redundant) constraint equations the solver found and eliminated.
+    pub dependent_equations: usize,
     /// The integration error that stopped the run early, if any.
     pub failure: Option<String>,
 }
@@ -209,13 +211,14 @@ impl RunRecord {
             String::new()
         };
         format!(
-            "{} samples to t = {} s, {} steps ({} rejected, {} Newton iterations, {} factorizations), wall {:.3} s; energy residual {:.3e} J at the end, max |residual| {:.3e} J{}",
+            "{} samples to t = {} s, {} steps ({} rejected, {} Newton iterations, {} factorizations, {} dependent constraint equations eliminated), wall {:.3} s; energy residual {:.3e} J at the end, max |residual| {:.3e} J{}",
             self.table.len(),
             self.t_last(),
             self.stats.steps,
             self.stats.rejected,
             self.stats.newton_iterations,
             self.stats.factorizations,
+            self.dependent_equations,
             self.wall.as_secs_f64(),
             last,
             max,
@@ -260,6 +263,7 @@ pub fn simulate(
         stats: sim.stats(),
         wall: start.elapsed(),
         modes: setup.run.modes,
+        dependent_equations: sim.lander().dependent_rows(),
         failure,
     })
 }
