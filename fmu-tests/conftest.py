@@ -13,6 +13,8 @@ import tempfile
 
 import pytest
 
+from fmuharness import RIGID, rigid  # noqa: F401  (flexible struts are not in this build)
+
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 FMU = pathlib.Path(os.environ.get("TOUCHDOWN_FMU", ROOT / "target" / "fmu" / "touchdown.fmu"))
 
@@ -50,7 +52,7 @@ def vrs(md):
 
 def _real_physics(fmu_path):
     from fmpy import simulate_fmu
-    r = simulate_fmu(fmu_path, stop_time=0.01, step_size=0.005, output=["solver.steps"])
+    r = simulate_fmu(fmu_path, start_values=rigid(), stop_time=0.01, step_size=0.005, output=["solver.steps"])
     return int(r["solver.steps"][-1]) > 0
 
 
@@ -71,7 +73,7 @@ def _skip_without_physics(request):
 
 @pytest.fixture
 def slave(md, unzipdir):
-    """A fresh FMU2Slave instance (freed afterwards)."""
+    """A fresh FMU2Slave instance (freed afterwards); not initialised (set RIGID before)."""
     from fmpy.fmi2 import FMU2Slave
     s = FMU2Slave(guid=md.guid, unzipDirectory=unzipdir,
                   modelIdentifier=md.coSimulation.modelIdentifier, instanceName="pytest")

@@ -14,6 +14,30 @@ from fmpy.fmi2 import fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2Callbac
 
 OK, WARNING, DISCARD, ERROR, FATAL = 0, 1, 2, 3, 4
 
+# Flexible struts are not in this build: `Simulation::new` refuses `modes > 0`, and the FMU's
+# default is `modes = 3` (interface.md). Every test runs the rigid model explicitly by merging
+# RIGID into its start values (or setting it before initialisation), except the one that checks
+# that the default gives a clear error at fmi2ExitInitializationMode.
+RIGID = {"modes": 0}
+MODES_VR = 1  # `modes` (modelDescription/variables.toml)
+
+
+def rigid(start_values=None, **more):
+    """`start_values` and `more` with RIGID merged in (an explicit `modes` in them wins)."""
+    sv = dict(RIGID)
+    sv.update(start_values or {})
+    sv.update(more)
+    return sv
+
+
+def set_start_values(slave, md, start_values):
+    """Set `start_values` (name -> value) on an fmpy FMU2Slave by variable type."""
+    by_name = {v.name: v for v in md.modelVariables}
+    for k, v in start_values.items():
+        var = by_name[k]
+        {"Real": slave.setReal, "Integer": slave.setInteger, "Boolean": slave.setBoolean,
+         "String": slave.setString}[var.type]([var.valueReference], [v])
+
 SIGNATURES = {
     "fmi2GetTypesPlatform": (c_char_p, []),
     "fmi2GetVersion": (c_char_p, []),
@@ -87,8 +111,11 @@ class Raw:
         self.uri = (pathlib.Path(unzipdir) / "resources").as_uri().encode()
         self.c = self.lib.fmi2Instantiate(name, 1, self.guid, self.uri, byref(self.callbacks), 0, logging_on)
 
-    def init(self, stop=None):
+    def init(self, stop=None, rigid=True):
+        """Setup, enter and exit initialisation; `rigid`: set `modes = 0` first (see RIGID)."""
         L, c = self.lib, self.c
+        if rigid:
+            assert L.fmi2SetInteger(c, uints(MODES_VR), 1, (c_int * 1)(RIGID["modes"])) == OK, self.messages[-3:]
         assert L.fmi2SetupExperiment(c, 0, 0.0, 0.0, stop is not None, stop or 0.0) == OK
         assert L.fmi2EnterInitializationMode(c) == OK
         assert L.fmi2ExitInitializationMode(c) == OK

@@ -253,6 +253,60 @@ def debug_logging_categories(unzipdir, guid):
 
 
 @scenario
+def step_failure_is_discard(unzipdir, guid):
+    """A step the integrator cannot take returns fmi2Discard: the FMU stays at its last good state
+    (fmi2LastSuccessfulTime, outputs), refuses fmi2DoStep until fmi2SetFMUstate/fmi2Reset, and
+    goes on from a restored state. Provoked with contact.stiffness = 1e16 N/m^2 (1e8 nominal):
+    the contact mode gets so stiff that the step size falls below h_min = 1e-12 s."""
+    vrs = vrs_of(unzipdir)
+    r = Raw(unzipdir, guid)
+    L, c = r.lib, r.c
+    assert L.fmi2SetReal(c, uints(vrs["contact.stiffness"][0]), 1, reals(1e16)) == OK
+    r.init()
+    outs = [vrs[n][0] for n in ["body.z", "body.vz", "leg[1].penetration", "FnTotal"]]
+    h, t = 0.01, 0.0
+    s = c_void_p()
+    while True:
+        assert L.fmi2GetFMUstate(c, byref(s)) == OK
+        before = r.get_real(*outs)
+        n0 = len(r.messages)
+        st = L.fmi2DoStep(c, t, h, 1)
+        if st == DISCARD:
+            break
+        assert st == OK, (st, r.messages[-3:])
+        t += h
+        assert t < 1.0, "no step failure provoked"
+    assert any(status == DISCARD and "integration failed" in m and "fmi2LastSuccessfulTime" in m
+               for status, m in r.messages[n0:]), r.messages[n0:]
+    lst = c_double()
+    assert L.fmi2GetRealStatus(c, 2, byref(lst)) == OK
+    assert lst.value == t, (lst.value, t)
+    assert r.get_real(*outs) == before, "outputs of the last good state"
+    # stepFailed: no further step (an error), then SetFMUstate makes the instance usable again
+    assert L.fmi2DoStep(c, t, h, 1) == ERROR
+    assert L.fmi2SetFMUstate(c, s) == OK
+    assert r.get_real(*outs) == before
+    ok_steps, tt = 0, t
+    while tt < t + h - 1e-12:
+        st = L.fmi2DoStep(c, tt, h / 10, 1)
+        if st == DISCARD:
+            assert L.fmi2GetRealStatus(c, 2, byref(lst)) == OK and lst.value == tt
+            break
+        assert st == OK, (st, r.messages[-3:])
+        tt += h / 10
+        ok_steps += 1
+    assert ok_steps >= 1, "the restored instance steps on"
+    assert L.fmi2Terminate(c) == OK
+    # a reset instance with the nominal stiffness runs
+    assert L.fmi2Reset(c) == OK
+    r.init()
+    for k in range(5):
+        assert L.fmi2DoStep(c, k * h, h, 1) == OK
+    assert L.fmi2FreeFMUstate(c, byref(s)) == OK
+    r.free()
+
+
+@scenario
 def many_instances(unzipdir, guid):
     insts = [Raw(unzipdir, guid, name=f"i{k}".encode()) for k in range(20)]
     for k, r in enumerate(insts):

@@ -6,6 +6,8 @@ import numpy as np
 import pytest
 from fmpy import simulate_fmu
 
+from fmuharness import ERROR, RIGID, Raw, rigid, set_start_values
+
 MASS = 9380.26      # total landing mass, kg (vehicle.md section 2)
 G = 9.81
 WEIGHT = MASS * G   # 92020 N
@@ -23,7 +25,7 @@ OUTS = ["body.z", "body.vz", "body.az", "FnTotal", "thrust.T", "tippedOver", "so
 
 @pytest.mark.parametrize("case", [1, 2, 3, 4, 5, 6])
 def test_every_case_runs(fmu_path, case):
-    r = simulate_fmu(fmu_path, start_values={"case": case}, stop_time=10.0, output_interval=0.05, output=OUTS)
+    r = simulate_fmu(fmu_path, start_values=rigid(case=case), stop_time=10.0, output_interval=0.05, output=OUTS)
     assert r["time"][0] == 0.0
     assert r["time"][-1] == pytest.approx(10.0, abs=1e-9)
     assert np.all(np.isfinite(r["body.z"])) and np.all(np.isfinite(r["body.vz"]))
@@ -32,7 +34,7 @@ def test_every_case_runs(fmu_path, case):
 @pytest.mark.physics
 @pytest.mark.parametrize("case", [1, 2, 3, 4, 5, 6])
 def test_every_case_lands_stably(fmu_path, case):
-    r = simulate_fmu(fmu_path, start_values={"case": case}, stop_time=10.0, output_interval=0.01, output=OUTS)
+    r = simulate_fmu(fmu_path, start_values=rigid(case=case), stop_time=10.0, output_interval=0.01, output=OUTS)
     assert not r["tippedOver"].any()
     assert abs(r["body.vz"][-1]) < 0.01
     assert r["FnTotal"][-1] == pytest.approx(WEIGHT, rel=0.05)
@@ -41,7 +43,7 @@ def test_every_case_lands_stably(fmu_path, case):
 
 def test_parameters_reach_the_model(fmu_path):
     # init.vz is the initial CoM velocity; 10 ms of flight at most changes it by g * 0.01
-    r = simulate_fmu(fmu_path, start_values={"init.vz": -2.45, "init.clearance": 0.5}, stop_time=0.01,
+    r = simulate_fmu(fmu_path, start_values=rigid({"init.vz": -2.45, "init.clearance": 0.5}), stop_time=0.01,
                      output_interval=0.01, output=["body.vz"])
     assert r["body.vz"][0] == pytest.approx(-2.45, abs=1e-9)
     assert r["body.vz"][-1] == pytest.approx(-2.45 - G * 0.01, abs=2e-3)
@@ -51,6 +53,7 @@ def test_variable_and_noisy_step_sizes_land_on_the_grid(md, unzipdir):
     from fmpy.fmi2 import FMU2Slave
     s = FMU2Slave(guid=md.guid, unzipDirectory=unzipdir, modelIdentifier="touchdown", instanceName="noisy")
     s.instantiate()
+    set_start_values(s, md, RIGID)
     s.setupExperiment(startTime=0.0)
     s.enterInitializationMode()
     s.exitInitializationMode()
@@ -65,14 +68,14 @@ def test_variable_and_noisy_step_sizes_land_on_the_grid(md, unzipdir):
     assert s.getRealStatus(2) == t
     z_noisy = s.getReal([vr["body.z"]])[0]
     s.freeInstance()
-    r = simulate_fmu(unzipdir, stop_time=t, output_interval=t / 10, output=["body.z"])
+    r = simulate_fmu(unzipdir, start_values=rigid(), stop_time=t, output_interval=t / 10, output=["body.z"])
     assert z_noisy == pytest.approx(r["body.z"][-1], abs=1e-4)
 
 
 @pytest.mark.physics
 def test_hover_with_thrust_command_equal_to_weight(fmu_path):
-    r = simulate_fmu(fmu_path, start_values={"thrust.mode": 2, "thrust.command": WEIGHT, "init.vz": 0.0,
-                                             "init.clearance": 1.0},
+    r = simulate_fmu(fmu_path, start_values=rigid({"thrust.mode": 2, "thrust.command": WEIGHT, "init.vz": 0.0,
+                                                   "init.clearance": 1.0}),
                      stop_time=2.0, output_interval=0.01, output=["body.az", "thrust.T", "FnTotal"])
     late = r["time"] > 0.1
     assert np.max(np.abs(r["body.az"][late])) < 0.05
@@ -86,6 +89,7 @@ def test_cutoff_at_first_contact_follows_the_aftereffect(md, unzipdir):
     vr = {v.name: v.valueReference for v in md.modelVariables}
     s = FMU2Slave(guid=md.guid, unzipDirectory=unzipdir, modelIdentifier="touchdown", instanceName="cutoff")
     s.instantiate()
+    set_start_values(s, md, RIGID)
     s.setInteger([vr["thrust.mode"]], [2])
     s.setReal([vr["init.clearance"]], [0.05])
     s.setupExperiment(startTime=0.0)
@@ -121,6 +125,7 @@ def test_heaving_deck(md, unzipdir):
     A, w = 0.3, 2 * math.pi / 8.0
     s = FMU2Slave(guid=md.guid, unzipDirectory=unzipdir, modelIdentifier="touchdown", instanceName="deck")
     s.instantiate()
+    set_start_values(s, md, RIGID)
     s.setupExperiment(startTime=0.0)
     s.enterInitializationMode()
     s.exitInitializationMode()
@@ -145,8 +150,8 @@ def test_heaving_deck(md, unzipdir):
 @pytest.mark.physics
 def test_wind_direction_and_speed_inputs(fmu_path):
     # wind towards +y at 10 m/s pushes the parked vehicle to +y (footpads creep, vehicle.md 5)
-    r = simulate_fmu(fmu_path, start_values={"case": 1, "wind.enable": True, "wind.direction": 90.0,
-                                             "wind.speed": 10.0},
+    r = simulate_fmu(fmu_path, start_values=rigid({"case": 1, "wind.enable": True, "wind.direction": 90.0,
+                                                   "wind.speed": 10.0}),
                      stop_time=5.0, output_interval=0.01, output=["body.y", "tippedOver"])
     assert r["body.y"][-1] > 0.0
     assert not r["tippedOver"].any()
@@ -158,8 +163,26 @@ def test_fmpy_input_signals_with_events(fmu_path):
     sig = np.array([(0.0, 0.0, False, 0.0), (0.0123, 0.0, True, 0.01), (0.5, 0.1, True, 0.02)],
                    dtype=[("time", np.float64), ("deck.z", np.float64), ("thrust.cutoff", np.bool_),
                           ("thrust.command", np.float64)])
-    r = simulate_fmu(fmu_path, start_values={"thrust.mode": 2}, stop_time=0.3, step_size=1e-3 / 3,
+    r = simulate_fmu(fmu_path, start_values=rigid({"thrust.mode": 2}), stop_time=0.3, step_size=1e-3 / 3,
                      output_interval=1e-3 / 3, input=sig, output=["body.z", "thrust.T"])
     assert r["time"][-1] == pytest.approx(0.3, abs=1e-9)
     assert np.all(np.diff(r["time"]) >= 0)
     assert np.all(np.isfinite(r["body.z"]))
+
+
+def test_default_flexible_model_is_a_clear_error_at_exit_initialization(md, unzipdir):
+    """The default `modes = 3` (interface.md) needs the flexible struts, which are not in this
+    build: fmi2ExitInitializationMode says fmi2Error with a message naming `modes`, and the
+    instance can go on rigid after fmi2Reset."""
+    r = Raw(unzipdir, md.guid, name=b"flexible")
+    L, c = r.lib, r.c
+    assert L.fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0) == 0
+    assert L.fmi2EnterInitializationMode(c) == 0
+    n0 = len(r.messages)
+    assert L.fmi2ExitInitializationMode(c) == ERROR
+    errors = [m for s, m in r.messages[n0:] if s == ERROR]
+    assert errors and any("modes" in m for m in errors), r.messages[n0:]
+    assert L.fmi2Reset(c) == 0
+    r.init()  # rigid
+    assert L.fmi2DoStep(c, 0.0, 0.01, 1) == 0
+    r.free()

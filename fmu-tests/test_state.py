@@ -9,6 +9,8 @@ import numpy as np
 import pytest
 from fmpy.fmi2 import FMU2Slave
 
+from fmuharness import rigid, set_start_values
+
 HERE = pathlib.Path(__file__).resolve().parent
 
 
@@ -16,16 +18,16 @@ def real_outputs(md):
     return [v.valueReference for v in md.modelVariables if v.causality == "output" and v.type == "Real"]
 
 
-def start(md, unzipdir, name="s", **params):
+def start(md, unzipdir, name="s", init=True, **params):
+    """An instance with `params` set (rigid unless `modes` is given), initialised if `init`,
+    else left in initializationMode."""
     s = FMU2Slave(guid=md.guid, unzipDirectory=unzipdir, modelIdentifier="touchdown", instanceName=name)
     s.instantiate()
-    vr = {v.name: v for v in md.modelVariables}
-    for k, v in params.items():
-        var = vr[k]
-        {"Real": s.setReal, "Integer": s.setInteger, "Boolean": s.setBoolean}[var.type]([var.valueReference], [v])
+    set_start_values(s, md, rigid(params))
     s.setupExperiment(startTime=0.0)
     s.enterInitializationMode()
-    s.exitInitializationMode()
+    if init:
+        s.exitInitializationMode()
     return s
 
 
@@ -41,9 +43,13 @@ def bits(a):
     return np.asarray(a, dtype=np.float64).view(np.uint64)
 
 
-def test_get_set_state_round_trip_is_bit_identical(md, unzipdir):
+CASES = [1, 2, 3, 4, 5, 6]
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_get_set_state_round_trip_is_bit_identical(md, unzipdir, case):
     outs = real_outputs(md)
-    s = start(md, unzipdir, case=4)
+    s = start(md, unzipdir, case=case)
     run(s, outs, 0.0, 20)
     st = s.getFMUstate()
     a = run(s, outs, 0.02, 30)
@@ -57,9 +63,10 @@ def test_get_set_state_round_trip_is_bit_identical(md, unzipdir):
     s.freeInstance()
 
 
-def test_serialize_round_trip_is_bit_identical(md, unzipdir):
+@pytest.mark.parametrize("case", CASES)
+def test_serialize_round_trip_is_bit_identical(md, unzipdir, case):
     outs = real_outputs(md)
-    s = start(md, unzipdir, case=2)
+    s = start(md, unzipdir, case=case)
     run(s, outs, 0.0, 20)
     st = s.getFMUstate()
     data = s.serializeFMUstate(st)
@@ -138,6 +145,8 @@ def test_reset_equals_a_fresh_instance(md, unzipdir):
     s.enterInitializationMode()
     assert s.getReal([vr["init.vz"]])[0] == -1.8, "parameters back to their defaults"
     assert s.getInteger([vr["case"]])[0] == 0
+    assert s.getInteger([vr["modes"]])[0] == 3, "modes back to its default"
+    set_start_values(s, md, rigid())  # flexible struts are not in this build
     s.exitInitializationMode()
     again = run(s, outs, 0.0, 20)
     assert np.array_equal(bits(again), bits(ref))
@@ -145,10 +154,19 @@ def test_reset_equals_a_fresh_instance(md, unzipdir):
 
 
 def test_case_with_explicit_modes_keeps_the_explicit_value(md, unzipdir):
+    # read back in initializationMode: the parameters' values, without building a (flexible) model
     vr = {v.name: v.valueReference for v in md.modelVariables}
-    s = start(md, unzipdir, "c2m3", case=2, modes=3)
+    s = FMU2Slave(guid=md.guid, unzipDirectory=unzipdir, modelIdentifier="touchdown", instanceName="c2m3")
+    s.instantiate()
+    set_start_values(s, md, {"case": 2, "modes": 3})
+    s.setupExperiment(startTime=0.0)
+    s.enterInitializationMode()
     assert s.getInteger([vr["modes"]])[0] == 3
     s.freeInstance()
-    s = start(md, unzipdir, "c2", case=2)
+    s = FMU2Slave(guid=md.guid, unzipDirectory=unzipdir, modelIdentifier="touchdown", instanceName="c2")
+    s.instantiate()
+    set_start_values(s, md, {"case": 2})
+    s.setupExperiment(startTime=0.0)
+    s.enterInitializationMode()
     assert s.getInteger([vr["modes"]])[0] == 5
     s.freeInstance()

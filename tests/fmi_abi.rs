@@ -119,7 +119,11 @@ impl<'a> Inst<'a> {
         let s: libloading::Symbol<CompFn> = unsafe { self.fmu.lib.get(fname.as_bytes_with_nul()) }.unwrap();
         unsafe { s(self.c) }
     }
+    /// Set up and initialise the rigid model: flexible struts are not in this build
+    /// (`modes > 0` is refused at fmi2ExitInitializationMode), the default is `modes = 3`.
     fn init(&self) {
+        let seti = sym!(self.fmu, "fmi2SetInteger", SetIntFn);
+        assert_eq!(unsafe { seti(self.c, [vr::MODES].as_ptr(), 1, [0].as_ptr()) }, OK);
         let setup = sym!(self.fmu, "fmi2SetupExperiment", SetupFn);
         assert_eq!(unsafe { setup(self.c, 0, 0.0, 0.0, 1, 10.0) }, OK);
         assert_eq!(self.call("fmi2EnterInitializationMode"), OK);
@@ -250,7 +254,7 @@ fn state_round_trips_are_bit_identical_and_serialization_is_checked() {
     a.init();
     let mut modes = -1;
     assert_eq!(unsafe { geti(a.c, [vr::MODES].as_ptr(), 1, &mut modes) }, OK);
-    assert_eq!(modes, 3, "case 3 keeps 3 modes");
+    assert_eq!(modes, 0, "the explicit modes = 0 wins over case 3's default");
     let outs: Vec<u32> = touchdown::vars::VARIABLES
         .iter()
         .filter(|v| v.causality == touchdown::vars::Causality::Output && v.ty == touchdown::vars::VarType::Real)

@@ -132,8 +132,14 @@ impl Instance {
         let params = ParamSet::default();
         let exp = Experiment::default();
         let (config, warn) = build_config(resources.as_deref(), &params, &exp)?;
-        if let Some(w) = warn {
-            log.log(fmi2Warning, CAT_WARNING, &w);
+        match warn {
+            Some(w) => log.log(fmi2Warning, CAT_WARNING, &w),
+            None if log.enabled(CAT_EVENTS) => {
+                if let Some(f) = resources.as_deref().map(|r| r.join("vehicle.toml")) {
+                    log.log(fmi2OK, CAT_EVENTS, &format!("vehicle description read from {}", f.display()));
+                }
+            }
+            None => {}
         }
         Ok(Instance {
             magic: INSTANCE_MAGIC,
