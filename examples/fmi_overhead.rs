@@ -24,7 +24,9 @@ fn api_sim() -> Simulation {
 }
 
 /// Seconds per step of `Simulation::advance_to` and of `fmi2DoStep` over `n` steps of `h`,
-/// the two interleaved step by step (so that the machine's load drifts affect both alike).
+/// the two interleaved step by step (so that the machine's load drifts affect both alike), in
+/// alternating order (so that neither always runs on caches warmed by the other). Checks that
+/// both did the same work (same internal steps, bit-identical outputs).
 fn interleaved_run(n: usize, h: f64) -> (f64, f64) {
     let mut sim = api_sim();
     let (mut api, mut fmi) = (0.0, 0.0);
@@ -32,14 +34,32 @@ fn interleaved_run(n: usize, h: f64) -> (f64, f64) {
     unsafe {
         let c = instance(n as f64 * h);
         for i in 0..n {
-            let t0 = Instant::now();
-            sim.advance_to((i + 1) as f64 * h).unwrap();
-            let t1 = Instant::now();
-            assert_eq!(fmi2DoStep(c, i as f64 * h, h, 1), fmi2OK);
-            let t2 = Instant::now();
-            api += (t1 - t0).as_secs_f64();
-            fmi += (t2 - t1).as_secs_f64();
+            let api_step = |sim: &mut Simulation| {
+                let t0 = Instant::now();
+                // the target fmi2DoStep computes from (currentCommunicationPoint, step size)
+                sim.advance_to(i as f64 * h + h).unwrap();
+                t0.elapsed().as_secs_f64()
+            };
+            let fmi_step = || {
+                let t0 = Instant::now();
+                assert_eq!(fmi2DoStep(c, i as f64 * h, h, 1), fmi2OK);
+                t0.elapsed().as_secs_f64()
+            };
+            if i % 2 == 0 {
+                api += api_step(&mut sim);
+                fmi += fmi_step();
+            } else {
+                fmi += fmi_step();
+                api += api_step(&mut sim);
+            }
         }
+        let mut z = [0.0; 2];
+        assert_eq!(fmi2GetReal(c, [vr::BODY_Z, vr::BODY_VZ].as_ptr(), 2, z.as_mut_ptr()), fmi2OK);
+        let mut steps = 0;
+        assert_eq!(fmi2GetInteger(c, &vr::SOLVER_STEPS, 1, &mut steps), fmi2OK);
+        let o = sim.outputs();
+        assert_eq!(steps as u64, o.solver_steps, "same internal steps");
+        assert_eq!([z[0].to_bits(), z[1].to_bits()], [o.body_pos[2].to_bits(), o.body_vel[2].to_bits()], "same results");
         fmi2FreeInstance(c);
     }
     (api / n as f64, fmi / n as f64)
