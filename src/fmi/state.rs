@@ -123,18 +123,33 @@ impl FmuState {
 //   vehicle      u32 length + UTF-8
 //   explicit     u32 count, each: type u8, value reference u32, value (f64 | i32 | u8 | u32 len + UTF-8)
 //   simulation   u64 length + the bytes of Simulation::serialize_state
-//   checksum     u64 FNV-1a of everything before it
+//   checksum     u64 `checksum` (word-wise, see there) of everything before it
 
 const MAGIC: &[u8; 8] = b"TOUCHDWN";
 /// Version of the serialized-state layout.
-pub const FORMAT_VERSION: u32 = 1;
+pub const FORMAT_VERSION: u32 = 2; // 2: word-wise checksum (1: byte-wise FNV-1a)
 const MAX_STRING: usize = 1 << 16;
 
-fn fnv1a(bytes: &[u8]) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for &b in bytes {
-        h ^= b as u64;
-        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+/// Checksum of a state image: over 8-byte little-endian words (the tail zero-padded, the length
+/// mixed into the seed), `h = rotl((h ^ w) * K, 31)`. For a fixed word each step is a bijection
+/// of `h` (odd multiplier, rotation), so changing any one word, in particular flipping any single
+/// bit, always changes the sum. Word-wise: 8x fewer dependent multiplications than byte-wise FNV-1a
+/// (a 6.4 kB image: about 1 us instead of 8).
+fn checksum(bytes: &[u8]) -> u64 {
+    const K: u64 = 0x9e37_79b9_7f4a_7c15;
+    let step = |h: u64, w: u64| (h ^ w).wrapping_mul(K).rotate_left(31);
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325 ^ bytes.len() as u64;
+    let mut words = bytes.chunks_exact(8);
+    for c in &mut words {
+        let mut w = [0u8; 8];
+        w.copy_from_slice(c);
+        h = step(h, u64::from_le_bytes(w));
+    }
+    let rem = words.remainder();
+    if !rem.is_empty() {
+        let mut w = [0u8; 8];
+        w[..rem.len()].copy_from_slice(rem);
+        h = step(h, u64::from_le_bytes(w));
     }
     h
 }
@@ -194,7 +209,7 @@ pub fn encode(st: &FmuState, sim_bytes: &[u8], out: &mut Vec<u8>) {
     out.extend_from_slice(sim_bytes);
     let total = (out.len() + 8) as u64;
     out[size_at..size_at + 8].copy_from_slice(&total.to_le_bytes());
-    let sum = fnv1a(out);
+    let sum = checksum(out);
     out.extend_from_slice(&sum.to_le_bytes());
 }
 
@@ -270,7 +285,7 @@ pub fn decode(bytes: &[u8], valid_phase: impl Fn(u32) -> bool) -> Result<Decoded
     }
     let body = &bytes[..bytes.len() - 8];
     let sum = u64::from_le_bytes(bytes[bytes.len() - 8..].try_into().unwrap());
-    if fnv1a(body) != sum {
+    if checksum(body) != sum {
         return Err("checksum mismatch (corrupt state)".into());
     }
     let mut r = Reader { b: body, pos: r.pos };
