@@ -83,7 +83,7 @@ pub struct Simulation {
 }
 
 const STATE_MAGIC: u64 = 0x5344_4e57_4f44_4854; // "THDOWNDS" little-endian-ish tag
-const STATE_VERSION: u64 = 1;
+const STATE_VERSION: u64 = 2;
 
 fn check_finite(name: &str, v: f64) -> Result<(), SimError> {
     if v.is_finite() {
@@ -313,6 +313,9 @@ impl Simulation {
         }
         w.f64(i.wind_speed);
         w.f64(i.wind_direction_deg);
+        // The outputs are a function of the state; storing them makes deserialization as cheap
+        // as an in-memory restore (no recomputation of joint reactions etc.).
+        write_outputs(&self.outputs, &mut w);
     }
 
     /// Restore from bytes written by `serialize_state` of a simulation with the same setup.
@@ -373,6 +376,7 @@ impl Simulation {
             }
             i.wind_speed = r.finite()?;
             i.wind_direction_deg = r.finite()?;
+            read_outputs(&mut st.outputs, &mut r)?;
             if r.remaining() != 0 {
                 return Err(format!("{} trailing bytes", r.remaining()));
             }
@@ -380,8 +384,10 @@ impl Simulation {
         })();
         res.map_err(SimError::BadState)?;
         st.peak_deflection = peak;
+        if st.outputs.time != st.ga.cur.t {
+            return Err(SimError::BadState(format!("outputs at t = {} but state at t = {}", st.outputs.time, st.ga.cur.t)));
+        }
         self.restore_from(&st);
-        self.update_outputs();
         Ok(())
     }
 
@@ -438,6 +444,62 @@ impl Simulation {
         };
         o.solver_steps = self.ga.st.stats.steps;
     }
+}
+
+fn write_outputs(o: &Outputs, w: &mut ByteWriter<'_>) {
+    let mut f = |v: f64| w.f64(v);
+    f(o.time);
+    for a in [o.body_pos, o.body_vel, o.body_acc, o.body_theta, o.body_omega] {
+        a.iter().for_each(|&x| f(x));
+    }
+    f(o.body_tilt_deg);
+    for l in &o.legs {
+        for x in [l.fn_, l.ft, l.penetration, l.stroke, l.stroke_rate, l.spring_force, l.impulse, l.main_joint_force, l.aux_joint_force, l.foot_joint_force, l.peak_deflection] {
+            f(x);
+        }
+        l.foot.iter().for_each(|&x| f(x));
+    }
+    let e = &o.energy;
+    for x in [o.fn_total, o.thrust, o.stability_margin, e.kinetic, e.potential, e.strain, e.dissipated, e.work, e.residual] {
+        f(x);
+    }
+    for l in &o.legs {
+        w.bool(l.in_contact);
+        w.bool(l.bottomed);
+    }
+    w.bool(o.tipped_over);
+    w.u64(o.solver_steps);
+}
+
+/// Outputs are derived values and may be non-finite (e.g. the stability margin of a degenerate
+/// footprint); only the time must be finite. The state image itself is checked strictly.
+fn read_outputs(o: &mut Outputs, r: &mut ByteReader<'_>) -> Result<(), String> {
+    o.time = r.finite()?;
+    for a in [&mut o.body_pos, &mut o.body_vel, &mut o.body_acc, &mut o.body_theta, &mut o.body_omega] {
+        for x in a.iter_mut() {
+            *x = r.f64()?;
+        }
+    }
+    o.body_tilt_deg = r.f64()?;
+    for l in o.legs.iter_mut() {
+        for x in [&mut l.fn_, &mut l.ft, &mut l.penetration, &mut l.stroke, &mut l.stroke_rate, &mut l.spring_force, &mut l.impulse, &mut l.main_joint_force, &mut l.aux_joint_force, &mut l.foot_joint_force, &mut l.peak_deflection] {
+            *x = r.f64()?;
+        }
+        for x in l.foot.iter_mut() {
+            *x = r.f64()?;
+        }
+    }
+    let e = &mut o.energy;
+    for x in [&mut o.fn_total, &mut o.thrust, &mut o.stability_margin, &mut e.kinetic, &mut e.potential, &mut e.strain, &mut e.dissipated, &mut e.work, &mut e.residual] {
+        *x = r.f64()?;
+    }
+    for l in o.legs.iter_mut() {
+        l.in_contact = r.bool()?;
+        l.bottomed = r.bool()?;
+    }
+    o.tipped_over = r.bool()?;
+    o.solver_steps = r.u64()?;
+    Ok(())
 }
 
 /// A cheap stand-in used only while a backup is swapped out.
