@@ -212,11 +212,19 @@ impl Instance {
         self.phase = STEP_COMPLETE;
         self.last_successful_time = self.exp.start;
         if self.log.enabled(CAT_EVENTS) {
-            let r = &self.sim.as_ref().unwrap().setup().run;
+            let sim = self.sim.as_ref().unwrap();
+            let r = &sim.setup().run;
             self.log.log(
                 fmi2OK,
                 CAT_EVENTS,
-                &format!("initialized: case {}, modes {}, thrust.mode {}, wind {}", r.case, r.modes, r.thrust_mode, r.wind_enable),
+                &format!(
+                    "initialized: case {}, modes {}, thrust.mode {}, wind {}; {} dependent constraint equations found and eliminated",
+                    r.case,
+                    r.modes,
+                    r.thrust_mode,
+                    r.wind_enable,
+                    sim.lander().dependent_rows()
+                ),
             );
         }
         Ok(fmi2OK)
