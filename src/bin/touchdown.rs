@@ -104,12 +104,10 @@ struct ModelArgs {
     vehicle: Option<PathBuf>,
 }
 
+/// Model and time options shared by `run` and `cases`.
 #[derive(Args, Debug)]
-struct RunArgs {
-    /// Case: 0 = custom (interface.md defaults), 1..6 = the paper's cases (vehicle.md section 10).
-    #[arg(long, value_name = "N", allow_negative_numbers = true)]
-    case: i32,
-    /// Deformation modes per flexible body (0 = rigid). Default: the case's own.
+struct SimArgs {
+    /// Deformation modes per flexible body (0 = rigid). Default: each case's own.
     #[arg(long, value_name = "M", allow_negative_numbers = true)]
     modes: Option<i32>,
     /// End time of the simulation, s.
@@ -128,6 +126,15 @@ struct RunArgs {
         allow_negative_numbers = true
     )]
     dt: f64,
+}
+
+#[derive(Args, Debug)]
+struct RunArgs {
+    /// Case: 0 = custom (interface.md defaults), 1..6 = the paper's cases (vehicle.md section 10).
+    #[arg(long, value_name = "N", allow_negative_numbers = true)]
+    case: i32,
+    #[command(flatten)]
+    sim: SimArgs,
     #[command(flatten)]
     model: ModelArgs,
     /// Output format. Default: json when --out ends in .json, else csv.
@@ -143,25 +150,8 @@ struct CasesArgs {
     /// Output folder (created if missing).
     #[arg(long = "out-dir", value_name = "DIR", default_value = "out")]
     out_dir: PathBuf,
-    /// Deformation modes for every case (0 = rigid). Default: each case's own.
-    #[arg(long, value_name = "M", allow_negative_numbers = true)]
-    modes: Option<i32>,
-    /// End time of each run, s.
-    #[arg(
-        long = "t-end",
-        value_name = "T",
-        default_value_t = 10.0,
-        allow_negative_numbers = true
-    )]
-    t_end: f64,
-    /// Output interval, s.
-    #[arg(
-        long,
-        value_name = "DT",
-        default_value_t = 1e-3,
-        allow_negative_numbers = true
-    )]
-    dt: f64,
+    #[command(flatten)]
+    sim: SimArgs,
     /// No progress bar and no per-case lines (only the final report).
     #[arg(long)]
     quiet: bool,
@@ -229,12 +219,12 @@ fn dispatch(cmd: Command) -> Result<(), CmdError> {
             let line = commands::run(&commands::RunOptions {
                 model: ModelSpec {
                     case: a.case,
-                    modes: a.modes,
+                    modes: a.sim.modes,
                     sets: a.model.sets,
                     vehicle: a.model.vehicle,
                 },
-                t_end: a.t_end,
-                dt: a.dt,
+                t_end: a.sim.t_end,
+                dt: a.sim.dt,
                 format: format_of(a.format),
                 out: a.out,
             })?;
@@ -243,9 +233,9 @@ fn dispatch(cmd: Command) -> Result<(), CmdError> {
         Command::Cases(a) => {
             let report = commands::cases(&commands::CasesOptions {
                 out_dir: a.out_dir,
-                modes: a.modes,
-                t_end: a.t_end,
-                dt: a.dt,
+                modes: a.sim.modes,
+                t_end: a.sim.t_end,
+                dt: a.sim.dt,
                 quiet: a.quiet,
                 jobs: a.jobs,
                 sets: a.model.sets,
