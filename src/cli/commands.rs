@@ -380,6 +380,44 @@ fn figure_files(
     Ok(())
 }
 
+/// Run one case of `touchdown cases`, write `<stem>.csv`, print its line.
+fn run_case(
+    setup: &Setup,
+    opts: &CasesOptions,
+    n_times: usize,
+    bar: &indicatif::ProgressBar,
+    written: &mut Vec<PathBuf>,
+    stem: &str,
+    modes_given: bool,
+) -> Result<CaseRun, CmdError> {
+    let case = setup.run.case;
+    bar.set_message(format!("case {case}, {}", model_label(setup.run.modes)));
+    let before = bar.position();
+    let result = simulate(setup, opts.t_end, opts.dt, modes_given, &mut || bar.inc(1));
+    bar.set_position(before + n_times as u64);
+    let result = match result {
+        Ok(r) => {
+            let path = opts.out_dir.join(format!("{stem}.csv"));
+            let w = create(&path).map_err(|e| runtime(e.message()))?;
+            write_table(&r.table, Format::Csv, w, &path)?;
+            written.push(path);
+            Ok(r)
+        }
+        Err(e) => Err(e.message().to_string()),
+    };
+    if !opts.quiet {
+        let line = match &result {
+            Ok(r) => match &r.failure {
+                None => format!("case {case}, {}: {}", model_label(r.modes), r.summary_line()),
+                Some(f) => format!("case {case}: FAILED at t = {}: {f}", r.t_last()),
+            },
+            Err(m) => format!("case {case}: could not run: {m}"),
+        };
+        bar.suspend(|| eprintln!("{line}"));
+    }
+    Ok(CaseRun { case, modes: setup.run.modes, result })
+}
+
 /// `touchdown cases`: run the paper's six cases, write `case<N>.csv`, `summary.md` and the
 /// figures the available runs allow. Returns the report (files written, figures skipped and why);
 /// when a case could not run or failed, everything possible is still written and the error lists
@@ -410,56 +448,37 @@ pub fn cases(opts: &CasesOptions) -> Result<String, CmdError> {
             opts.out_dir.display()
         ))
     })?;
-    let bar = progress_bar((times.len() * setups.len()) as u64, opts.quiet);
-    let mut runs = Vec::new();
-    let mut written: Vec<PathBuf> = Vec::new();
-    for setup in &setups {
-        let case = setup.run.case;
-        bar.set_message(format!("case {case}, {}", model_label(setup.run.modes)));
-        let before = bar.position();
-        let result = simulate(
-            setup,
-            opts.t_end,
-            opts.dt,
-            opts.modes.is_some(),
-            &mut || bar.inc(1),
-        );
-        bar.set_position(before + times.len() as u64);
-        let result = match result {
-            Ok(r) => {
-                let path = opts.out_dir.join(format!("case{case}.csv"));
-                let w = create(&path).map_err(|e| runtime(e.message()))?;
-                write_table(&r.table, Format::Csv, w, &path)?;
-                written.push(path);
-                Ok(r)
-            }
-            Err(e) => Err(e.message().to_string()),
-        };
-        if !opts.quiet {
-            let line = match &result {
-                Ok(r) => match &r.failure {
-                    None => format!(
-                        "case {case}, {}: {}",
-                        model_label(r.modes),
-                        r.summary_line()
-                    ),
-                    Some(f) => format!("case {case}: FAILED at t = {}: {f}", r.t_last()),
-                },
-                Err(m) => format!("case {case}: could not run: {m}"),
-            };
-            bar.suspend(|| eprintln!("{line}"));
+    // The mode study of case 2 (paper Fig. 9): N = 1 and 3 beside case 2's own N = 5 (and the
+    // rigid case 1 as N = 0); only when each case runs its own model (no --modes).
+    let mut study_setups = Vec::new();
+    if opts.modes.is_none() {
+        for n in [1, 3] {
+            study_setups.push(build_setup(&ModelSpec {
+                case: 2,
+                modes: Some(n),
+                sets: opts.sets.clone(),
+                vehicle: opts.vehicle.clone(),
+            })?);
         }
-        runs.push(CaseRun {
-            case,
-            modes: setup.run.modes,
-            result,
-        });
+    }
+    let bar = progress_bar((times.len() * (setups.len() + study_setups.len())) as u64, opts.quiet);
+    let mut written: Vec<PathBuf> = Vec::new();
+    let mut runs = Vec::new();
+    for setup in &setups {
+        let stem = format!("case{}", setup.run.case);
+        runs.push(run_case(setup, opts, times.len(), &bar, &mut written, &stem, opts.modes.is_some())?);
+    }
+    let mut study = Vec::new();
+    for setup in &study_setups {
+        let stem = format!("case2_modes{}", setup.run.modes);
+        study.push(run_case(setup, opts, times.len(), &bar, &mut written, &stem, true)?);
     }
     bar.finish_and_clear();
 
     // Runs that completed feed the summary and the figures.
     let done: Vec<(&CaseRun, &RunRecord)> = runs
         .iter()
+        .chain(study.iter())
         .filter_map(|c| match &c.result {
             Ok(r) if r.failure.is_none() => Some((c, r)),
             _ => None,
@@ -467,6 +486,7 @@ pub fn cases(opts: &CasesOptions) -> Result<String, CmdError> {
         .collect();
     let failures: Vec<String> = runs
         .iter()
+        .chain(study.iter())
         .filter_map(|c| match &c.result {
             Ok(r) => r.failure.as_ref().map(|f| {
                 format!(
@@ -483,7 +503,9 @@ pub fn cases(opts: &CasesOptions) -> Result<String, CmdError> {
     for (c, r) in &done {
         let s = RunSummary::from_table(&r.table, &SummaryOptions::default())
             .map_err(|e| runtime(format!("summary of case {}: {e}", c.case)))?;
-        summaries.push((format!("case {}", c.case), s));
+        let is_study = study.iter().any(|x| std::ptr::eq(x, *c));
+        let l = if is_study { format!("case {}, N = {}", c.case, c.modes) } else { format!("case {}", c.case) };
+        summaries.push((l, s));
     }
     let summary_path = opts.out_dir.join("summary.md");
     {
@@ -513,6 +535,28 @@ pub fn cases(opts: &CasesOptions) -> Result<String, CmdError> {
                 "| {} | {} | {} | {} | {} | {} |",
                 c.case,
                 pc.description,
+                model_label(c.modes),
+                status,
+                steps,
+                wall
+            );
+        }
+        for c in &study {
+            let (status, steps, wall) = match &c.result {
+                Ok(r) => (
+                    match &r.failure {
+                        None => "ran".to_string(),
+                        Some(_) => format!("failed at t = {} s", r.t_last()),
+                    },
+                    r.stats.steps.to_string(),
+                    format!("{:.2}", r.wall.as_secs_f64()),
+                ),
+                Err(_) => ("could not run".to_string(), "-".into(), "-".into()),
+            };
+            let _ = writeln!(
+                s,
+                "| 2 (mode study) | case 2 with N = {} modes per flexible body | {} | {} | {} | {} |",
+                c.modes,
                 model_label(c.modes),
                 status,
                 steps,
@@ -576,7 +620,28 @@ pub fn cases(opts: &CasesOptions) -> Result<String, CmdError> {
         _ => skipped
             .push("Figs. 6-8 (rigid vs flexible): need case 1 rigid and case 2 flexible".into()),
     }
-    skipped.push("Fig. 9 (mode truncation): needs case 2 at several mode counts (run `touchdown run --case 2 --modes M`)".into());
+    {
+        // N = 0 (rigid case 1), the study runs, and case 2 itself; the reference is the largest N.
+        let mut ms: Vec<(i32, String, &Table)> = Vec::new();
+        if let Some((c1, r1)) = get(1) {
+            if c1.modes == 0 {
+                ms.push((0, "N = 0 (rigid)".to_string(), &r1.table));
+            }
+        }
+        for (c, r) in &done {
+            let is_study = study.iter().any(|x| std::ptr::eq(x, *c));
+            if is_study || (c.case == 2 && c.modes > 0 && !ms.iter().any(|m| m.0 == c.modes)) {
+                ms.push((c.modes, format!("N = {}", c.modes), &r.table));
+            }
+        }
+        ms.sort_by_key(|m| m.0);
+        if ms.iter().filter(|m| m.0 > 0).count() >= 2 {
+            let refs: Vec<(&str, &Table)> = ms.iter().map(|(_, l, t)| (l.as_str(), *t)).collect();
+            emit(figures::mode_study(&refs, refs.len() - 1), "fig09_mode_study", &mut written);
+        } else {
+            skipped.push("Fig. 9 (mode truncation): needs case 2 flexible at several mode counts (run `touchdown cases` without --modes)".into());
+        }
+    }
     match (get(2), get(3)) {
         (Some((c2, r2)), Some((c3, r3))) => {
             let (l2, l3) = (label(c2, ", 1.8 m/s"), label(c3, ", 2.45 m/s"));
@@ -619,6 +684,11 @@ pub fn cases(opts: &CasesOptions) -> Result<String, CmdError> {
                 emit(
                     figures::leg_contact_forces((&l, &r.table), window, None),
                     stem,
+                    &mut written,
+                );
+                emit(
+                    figures::leg_contact_forces((&l, &r.table), window, Some((0.0, opts.t_end.min(0.3)))),
+                    &format!("{stem}_detail"),
                     &mut written,
                 );
             }
