@@ -168,13 +168,11 @@ impl Row {
         table: &[ModalVec],
         with_gamma: bool,
     ) -> FlexRowEval {
-        let mut out = FlexRowEval { ev: self.eval(ki, kj, false), mi: [0.0; MAX_MODES], mj: [0.0; MAX_MODES] };
         if modes.is_rigid() {
-            if with_gamma {
-                out.ev = self.eval(ki, kj, true);
-            }
-            return out;
+            return FlexRowEval { ev: self.eval(ki, kj, with_gamma), mi: [0.0; MAX_MODES], mj: [0.0; MAX_MODES] };
         }
+        let zero = RowEval { phi: 0.0, ji: RowVector6::zeros(), jj: RowVector6::zeros(), gamma: 0.0 };
+        let mut out = FlexRowEval { ev: zero, mi: [0.0; MAX_MODES], mj: [0.0; MAX_MODES] };
         let mut ji = RowVector6::zeros();
         let mut jj = RowVector6::zeros();
         let set_rot = |j: &mut RowVector6<f64>, r: V3, s: f64| {

@@ -12,10 +12,11 @@
 //!   rows (`active`), found once by a rank-revealing QR at the reference configuration; the
 //!   dependent rows are implied (constant rank: all hinge axes of a leg stay parallel);
 //! - the Newton matrix is block-arrow: a leg couples only to itself and to the cabin.
-use crate::core::body::{BodyKin, RigidInertia};
+use crate::core::body::{BodyKin, FlexInertia, ModalCoords, ModalVec, RigidInertia, MAX_MODES};
+use crate::core::fe::{self, BeamTheory, BodyFrame, DensityScale, Material, MassTarget, ModalBody, Reduction, Tube};
 use crate::core::forces::{friction_force, impact, ContactParams, FrictionParams, ThrustProfile, WindParams};
 use crate::core::integrator::{DaeModel, StepState};
-use crate::core::joint::{Joint, Row, RowEval};
+use crate::core::joint::{FlexRowEval, Joint, Row, RowEval, RowModes, RIGID_SLOT};
 use crate::core::linalg::{independent_rows, DenseLu, MinNormProjector};
 use crate::core::math::{cardan_a, cardan_from_matrix, rot_x, rot_y, rot_z, M3, V3};
 use crate::core::spline::Akima;
@@ -116,7 +117,7 @@ impl Deck {
 }
 
 /// Spring of one leg, evaluated.
-#[derive(Clone, Copy, Debug, Default)]
+#[derive(Clone, Copy, Debug)]
 pub struct SpringEval {
     pub s: f64,
     pub sdot: f64,
@@ -128,6 +129,9 @@ pub struct SpringEval {
     pub stored: f64,
     /// Gradient of `g = (Q - P) . u` w.r.t. main-strut then spring-rod coordinates.
     pub grad: [f64; 12],
+    /// Gradient w.r.t. the main strut's and the spring rod's modal coordinates (flexible).
+    pub gm: [f64; MAX_MODES],
+    pub gr: [f64; MAX_MODES],
 }
 
 /// Contact of one footpad, evaluated.
@@ -154,6 +158,9 @@ pub struct ContactEval {
     pub centre: V3,
     /// Contact point (sphere's lowest point w.r.t. the deck).
     pub point: V3,
+    /// Modal columns of both Jacobians (global, first `nm` used): `A Phi_C`.
+    pub jm: [V3; MAX_MODES],
+    pub nm: usize,
 }
 
 /// Per-leg definitions.
@@ -174,6 +181,15 @@ pub struct LegDef {
     /// Full rows of this leg: `full_rows[row_range]`.
     pub row_range: std::ops::Range<usize>,
     pub n_dependent: usize,
+    /// Modal-vector slots (indices into `Lander::mvec`, `RIGID_SLOT` if rigid): spring point P and
+    /// axis u on the main strut's lower node, Q on the spring rod's upper node, sphere centre C.
+    pub p_slot: u16,
+    pub u_slot: u16,
+    pub q_slot: u16,
+    pub c_slot: u16,
+    /// Start columns of [cabin, main, rod, aux] in the leg's Jacobian block, and its width.
+    pub cols: [usize; 4],
+    pub ncols: usize,
 }
 
 /// One scalar row of the full (redundant) constraint set.
@@ -184,6 +200,8 @@ pub struct FullRow {
     pub bj: usize,
     pub row: Row,
     pub leg: usize,
+    /// Deforming vectors of the row (flexible bodies).
+    pub modes: RowModes,
 }
 
 /// Accumulated quantities (part of the state).
@@ -195,6 +213,8 @@ pub struct Ledger {
     pub bottomed: [bool; LEGS],
     pub tipped: bool,
     pub initial_total: f64,
+    /// Running maximum of the main strut's lower-node deflection `|Phi_P a|` per leg, m.
+    pub peak_deflection: [f64; LEGS],
 }
 
 /// The lander model.
@@ -206,6 +226,8 @@ pub struct Lander {
     pub full_rows: Vec<FullRow>,
     /// Independent rows (indices into `full_rows`), in leg order: the integrator's constraints.
     pub active: Vec<usize>,
+    /// Rows independent in the rigid coordinates (17 per leg; = `active` when rigid).
+    pub rigid_active: Vec<usize>,
     pub legs: Vec<LegDef>,
     pub stiffness: Akima,
     pub damping: Akima,
@@ -226,8 +248,20 @@ pub struct Lander {
     pub wind_enable: bool,
     pub wind_force: V3,
     pub ledger: Ledger,
+    /// Deformation modes per flexible body (0: the rigid model).
+    pub modes: usize,
+    /// Coordinate offsets: body `b` owns `q[off[b]..off[b + 1]]` (`[r, theta, a]`).
+    pub off: Vec<usize>,
+    /// Flexible-body data per body (`None`: rigid).
+    pub flex: Vec<Option<FlexInertia>>,
+    /// Modal vectors of the joint/force points (rows' and legs' slots index into it).
+    pub mvec: Vec<ModalVec>,
+    /// Modal data of the three flexible parts (leg 1 frame), when flexible: main, rod, aux.
+    pub modal_parts: Vec<ModalBody>,
     // Workspaces.
     kin: Vec<BodyKin>,
+    mc: Vec<ModalCoords>,
+    mbuf: Vec<f64>,
     projectors: Vec<MinNormProjector>,
     jleg: Vec<f64>,
     lam_leg: Vec<f64>,
@@ -249,18 +283,115 @@ fn leg_point(p: [f64; 3], psi: f64) -> V3 {
     rho * p[0] + t * p[1] + V3::z() * p[2]
 }
 
+/// The three flexible parts of a leg (vehicle.md section 9) in leg 1's frame (azimuth 0, B axes:
+/// rho along x, t along y): FE models (Timoshenko; main strut 20, spring rod 16, each auxiliary
+/// tube 20 elements), mass-tuned to section 2 (default density fraction), reduced by
+/// Craig-Bampton with interface nodes [B, lower end], [C, upper end], [A+, A-, C] to `modes`
+/// modes each; body frames at the parts' centres of mass, parallel to B.
+pub fn flexible_parts(veh: &Vehicle, modes: usize) -> Result<Vec<ModalBody>, String> {
+    let g = &veh.geometry;
+    let t = V3::y();
+    let (a, b, c) = (leg_point(g.a, 0.0), leg_point(g.b, 0.0), leg_point(g.c, 0.0));
+    let ap = a + t * g.aux_half_spacing;
+    let am = a - t * g.aux_half_spacing;
+    let u = (c - b).normalize();
+    let uac = (c - a).normalize();
+    let tube = |ts: &crate::model::vehicle::TubeSection| Tube {
+        outer_diameter: ts.outer_diameter,
+        wall: ts.wall,
+        material: Material { youngs: ts.youngs_modulus, shear: ts.shear_modulus, density: ts.density },
+    };
+    let target = |pm: &crate::model::vehicle::PartMass, com: V3, frame: M3| MassTarget {
+        mass: pm.mass,
+        com,
+        inertia: frame * M3::from_diagonal(&V3::from(pm.inertia)) * frame.transpose(),
+    };
+    let th = BeamTheory::Timoshenko;
+    let err = |what: &'static str| move |e: fe::FeError| format!("{what}: {e}");
+    let (main, _) = fe::tube_strut(b, b + u * g.main_strut_length, 20, &tube(&veh.flex.main_strut), th).map_err(err("flex.main_strut"))?;
+    let (rod, _) = fe::tube_strut(c, c - u * g.spring_rod_length, 16, &tube(&veh.flex.spring_rod), th).map_err(err("flex.spring_rod"))?;
+    let (aux, an) = fe::aux_frame(ap, am, c, 20, &tube(&veh.flex.aux_strut), th).map_err(err("flex.aux_strut"))?;
+    let com_m = b + u * veh.legs.main_strut.com_distance;
+    let com_r = c - u * veh.legs.spring_rod.com_distance;
+    let com_a = a + uac * veh.legs.aux.com_distance;
+    let pair = an.mirror_pair_nearest(&aux, &com_a).map_err(err("flex.aux_strut"))?;
+    let specs = [
+        ("main strut", main, target(&veh.legs.main_strut, com_m, part_frame(u, t)), vec![0, 20], vec![]),
+        ("spring rod", rod, target(&veh.legs.spring_rod, com_r, part_frame(-u, t)), vec![0, 16], vec![]),
+        ("auxiliary struts", aux, target(&veh.legs.aux, com_a, part_frame(uac, t)), vec![an.a_plus, an.a_minus, an.c], pair.to_vec()),
+    ];
+    let mut out = Vec::new();
+    for (name, model, tg, iface, attach) in specs {
+        let frame = BodyFrame { origin: tg.com, axes: M3::identity() };
+        let (body, _, _) = fe::tuned_modal_body(&model, &tg, DensityScale::default(), &attach, &frame, &iface, Reduction::default(), modes, veh.flex.damping_ratio)
+            .map_err(|e| format!("{name}: {e}"))?;
+        out.push(body);
+    }
+    Ok(out)
+}
+
+/// Floating-frame inertia of a modal body whose data are rotated by `rot` into the lander's body
+/// frame (B axes of the leg). `I9_jk` is symmetrised to `I9_kj = I9_jk^T` (rounding only).
+pub fn flex_inertia(p: &ModalBody, rot: &M3) -> FlexInertia {
+    let inv = &p.inv;
+    let n = p.n_modes();
+    let col = |m: &nalgebra::DMatrix<f64>, j: usize| rot * V3::new(m[(0, j)], m[(1, j)], m[(2, j)]);
+    let rr = |m: &M3| rot * m * rot.transpose();
+    let mut i9 = vec![M3::zeros(); n * n];
+    for j in 0..n {
+        for k in 0..n {
+            i9[j * n + k] = rr(&((inv.i9[j][k] + inv.i9[k][j].transpose()) * 0.5));
+        }
+    }
+    let rigid = RigidInertia { mass: inv.i1, first_moment: rot * inv.i2, inertia: rr(&((inv.i7 + inv.i7.transpose()) * 0.5)) };
+    FlexInertia {
+        rigid,
+        n,
+        i3: (0..n).map(|j| col(&inv.i3, j)).collect(),
+        i4: (0..n).map(|j| col(&inv.i4, j)).collect(),
+        i5: (0..n * n).map(|jk| col(&inv.i5[jk / n], jk % n)).collect(),
+        i6: (0..n * n).map(|jk| 0.5 * (inv.i6[(jk / n, jk % n)] + inv.i6[(jk % n, jk / n)])).collect(),
+        i8: (0..n).map(|j| rr(&inv.i8[j])).collect(),
+        i9,
+        k: p.k_modal.iter().copied().collect(),
+        c: p.c_modal.iter().copied().collect(),
+    }
+}
+
 impl Lander {
-    /// Build from a vehicle. Returns the model and the reference configuration `q_ref` (B frame,
-    /// cabin CoM at its B-frame position, all orientations zero, stroke 0).
+
+    /// Build the rigid model from a vehicle. Returns the model and the reference configuration
+    /// `q_ref` (B frame, cabin CoM at its B-frame position, all orientations zero, stroke 0).
     pub fn new(veh: &Vehicle, topology: Topology) -> Result<(Lander, Vec<f64>), String> {
+        Self::with_modes(veh, topology, 0)
+    }
+
+    /// Build with `modes` deformation modes per flexible body (main strut, spring rod, auxiliary
+    /// struts + footpad of every leg; vehicle.md section 9); `modes = 0` is exactly [`Lander::new`].
+    /// Flexible bodies need the paper's (redundant) joint set: their joints sit on FE nodes.
+    pub fn with_modes(veh: &Vehicle, topology: Topology, modes: usize) -> Result<(Lander, Vec<f64>), String> {
+        if modes > MAX_MODES {
+            return Err(format!("modes = {modes}: at most {MAX_MODES} modes per flexible body"));
+        }
+        if modes > 0 && topology != Topology::Redundant {
+            return Err("flexible bodies (modes > 0) need the paper's joint topology (Redundant): their joints sit on the FE interface nodes A+, A-, B, C".into());
+        }
+        let parts = if modes > 0 { flexible_parts(veh, modes)? } else { Vec::new() };
         let g = &veh.geometry;
         let cab_com = V3::from(veh.cabin.com);
         let mut inertia = vec![RigidInertia::from_com(veh.cabin.mass, V3::zeros(), M3::from_diagonal(&V3::from(veh.cabin.inertia)))];
-        let mut q_ref = vec![0.0; 6 * BODIES];
+        let mut flex: Vec<Option<FlexInertia>> = vec![None];
+        let mut off = vec![0usize; BODIES + 1];
+        for b in 0..BODIES {
+            let nb = if b == 0 { 6 } else { 6 + modes };
+            off[b + 1] = off[b] + nb;
+        }
+        let mut q_ref = vec![0.0; off[BODIES]];
         q_ref[..3].copy_from_slice(cab_com.as_slice());
         let mut joints = Vec::new();
         let mut full_rows = Vec::new();
         let mut legs = Vec::new();
+        let mut mvec: Vec<ModalVec> = Vec::new();
         let part = |pm: &crate::model::vehicle::PartMass, frame: M3| {
             let j = frame * M3::from_diagonal(&V3::from(pm.inertia)) * frame.transpose();
             RigidInertia::from_com(pm.mass, V3::zeros(), j)
@@ -274,17 +405,26 @@ impl Lander {
             let ap = a + t * g.aux_half_spacing;
             let am = a - t * g.aux_half_spacing;
             let ubc = (c - b).normalize();
-            let bc = (c - b).norm();
             let (im, ir, ia) = (1 + 3 * k, 2 + 3 * k, 3 + 3 * k);
             let com_m = b + ubc * veh.legs.main_strut.com_distance;
             let com_r = c - ubc * veh.legs.spring_rod.com_distance;
             let uac = (c - a).normalize();
             let com_a = a + uac * veh.legs.aux.com_distance;
-            inertia.push(part(&veh.legs.main_strut, part_frame(ubc, t)));
-            inertia.push(part(&veh.legs.spring_rod, part_frame(-ubc, t)));
-            inertia.push(part(&veh.legs.aux, part_frame(uac, t)));
+            let rot = rot_z(psi);
+            if modes > 0 {
+                for p in &parts {
+                    let fi = flex_inertia(p, &rot);
+                    inertia.push(fi.rigid);
+                    flex.push(Some(fi));
+                }
+            } else {
+                inertia.push(part(&veh.legs.main_strut, part_frame(ubc, t)));
+                inertia.push(part(&veh.legs.spring_rod, part_frame(-ubc, t)));
+                inertia.push(part(&veh.legs.aux, part_frame(uac, t)));
+                flex.extend([None, None, None]);
+            }
             for (i, com) in [(im, com_m), (ir, com_r), (ia, com_a)] {
-                q_ref[6 * i..6 * i + 3].copy_from_slice(com.as_slice());
+                q_ref[off[i]..off[i] + 3].copy_from_slice(com.as_slice());
             }
             let p_node = b + ubc * g.main_strut_length;
             let q_node = c - ubc * g.spring_rod_length;
@@ -296,7 +436,10 @@ impl Lander {
                     joints.push(Joint::revolute(&jl("A+"), 0, ia, ap, t, cab_com, com_a));
                     joints.push(Joint::revolute(&jl("A-"), 0, ia, am, t, cab_com, com_a));
                     joints.push(Joint::revolute(&jl("B"), 0, im, b, t, cab_com, com_m));
-                    joints.push(Joint::cylindrical(&jl("cyl"), im, ir, b, q_node, ubc, com_m, com_r));
+                    // Flexible: the line through the main strut's lower node (where the cylinder
+                    // guides the rod); rigid: the same line, through B (kept for N = 0 identity).
+                    let line_pt = if modes > 0 { p_node } else { b };
+                    joints.push(Joint::cylindrical(&jl("cyl"), im, ir, line_pt, q_node, ubc, com_m, com_r));
                     joints.push(Joint::revolute(&jl("C"), ir, ia, c, t, com_r, com_a));
                     joint_aux = vec![first_joint, first_joint + 1];
                     joint_b = first_joint + 2;
@@ -312,12 +455,73 @@ impl Lander {
                     joint_c = first_joint + 3;
                 }
             }
+            // Modal vectors: a point on interface `ip` of part `pi` (0 main, 1 rod, 2 aux), or a
+            // direction `v0` rotating with that node.
+            let push_pt = |pi: usize, ip: usize, mvec: &mut Vec<ModalVec>| -> u16 {
+                if modes == 0 {
+                    return RIGID_SLOT;
+                }
+                let f = &parts[pi].interface[ip];
+                let mut mv = ModalVec { n: modes, cols: [V3::zeros(); MAX_MODES] };
+                for j in 0..modes {
+                    mv.cols[j] = rot * V3::new(f.phi[(0, j)], f.phi[(1, j)], f.phi[(2, j)]);
+                }
+                mvec.push(mv);
+                (mvec.len() - 1) as u16
+            };
+            let mut slots = Vec::new();
             let r0 = full_rows.len();
             for (ji, jt) in joints.iter().enumerate().skip(first_joint) {
                 for row in &jt.rows {
-                    full_rows.push(FullRow { joint: ji, bi: jt.bi, bj: jt.bj, row: *row, leg: k });
+                    let role = ji - first_joint;
+                    // (part, interface) of body i and body j of this joint, if flexible.
+                    let (si, sj): (Option<(usize, usize)>, Option<(usize, usize)>) = match role {
+                        0 => (None, Some((2, 0))),
+                        1 => (None, Some((2, 1))),
+                        2 => (None, Some((0, 0))),
+                        3 => (Some((0, 1)), Some((1, 1))),
+                        _ => (Some((1, 0)), Some((2, 2))),
+                    };
+                    slots.push((full_rows.len(), *row, si, sj));
+                    full_rows.push(FullRow { joint: ji, bi: jt.bi, bj: jt.bj, row: *row, leg: k, modes: RowModes::RIGID });
                 }
             }
+            let (mut p_slot, mut u_slot, mut q_slot, mut c_slot) = (RIGID_SLOT, RIGID_SLOT, RIGID_SLOT, RIGID_SLOT);
+            if modes > 0 {
+                let push_dir = |pi: usize, ip: usize, v0: V3, mvec: &mut Vec<ModalVec>| -> u16 {
+                    let f = &parts[pi].interface[ip];
+                    let mut mv = ModalVec { n: modes, cols: [V3::zeros(); MAX_MODES] };
+                    for j in 0..modes {
+                        mv.cols[j] = (rot * V3::new(f.psi[(0, j)], f.psi[(1, j)], f.psi[(2, j)])).cross(&v0);
+                    }
+                    mvec.push(mv);
+                    (mvec.len() - 1) as u16
+                };
+                for (fi, row, si, sj) in slots {
+                    let m = match row {
+                        Row::Point { .. } => RowModes {
+                            i: [si.map_or(RIGID_SLOT, |(p, i)| push_pt(p, i, &mut mvec)), RIGID_SLOT],
+                            j: sj.map_or(RIGID_SLOT, |(p, i)| push_pt(p, i, &mut mvec)),
+                        },
+                        Row::Perp { a: va, b: vb } => RowModes {
+                            i: [si.map_or(RIGID_SLOT, |(p, i)| push_dir(p, i, va, &mut mvec)), RIGID_SLOT],
+                            j: sj.map_or(RIGID_SLOT, |(p, i)| push_dir(p, i, vb, &mut mvec)),
+                        },
+                        Row::Offset { f, .. } => {
+                            let (p, i) = si.expect("offset rows are on the main strut");
+                            let fs = push_dir(p, i, f, &mut mvec);
+                            let ps = push_pt(p, i, &mut mvec);
+                            RowModes { i: [fs, ps], j: sj.map_or(RIGID_SLOT, |(p, i)| push_pt(p, i, &mut mvec)) }
+                        }
+                    };
+                    full_rows[fi].modes = m;
+                }
+                p_slot = push_pt(0, 1, &mut mvec);
+                u_slot = push_dir(0, 1, ubc, &mut mvec);
+                q_slot = push_pt(1, 1, &mut mvec);
+                c_slot = push_pt(2, 2, &mut mvec);
+            }
+            let nb = 6 + modes;
             legs.push(LegDef {
                 bodies: [im, ir, ia],
                 p_main: p_node - com_m,
@@ -330,17 +534,24 @@ impl Lander {
                 joint_c,
                 row_range: r0..full_rows.len(),
                 n_dependent: 0,
+                p_slot,
+                u_slot,
+                q_slot,
+                c_slot,
+                cols: [0, 6, 6 + nb, 6 + 2 * nb],
+                ncols: 6 + 3 * nb,
             });
-            let _ = bc;
         }
         let stiffness = Akima::new(&veh.spring.stiffness.x, &veh.spring.stiffness.y).map_err(|e| format!("spring.stiffness: {e}"))?;
         let damping = Akima::new(&veh.spring.damping.x, &veh.spring.damping.y).map_err(|e| format!("spring.damping: {e}"))?;
+        let nbmax = 6 + modes;
         let mut lander = Lander {
             gravity: veh.gravity,
             inertia,
             joints,
             full_rows,
             active: Vec::new(),
+            rigid_active: Vec::new(),
             legs,
             stiffness,
             damping,
@@ -359,7 +570,14 @@ impl Lander {
             wind_enable: false,
             wind_force: V3::zeros(),
             ledger: Ledger::default(),
+            modes,
+            off,
+            flex,
+            mvec,
+            modal_parts: parts,
             kin: vec![BodyKin::new(&[0.0; 6], &[0.0; 6]); BODIES],
+            mc: vec![ModalCoords::none(); BODIES],
+            mbuf: vec![0.0; nbmax * nbmax],
             projectors: Vec::new(),
             jleg: Vec::new(),
             lam_leg: Vec::new(),
@@ -373,26 +591,40 @@ impl Lander {
         self.legs.iter().map(|l| l.n_dependent).sum()
     }
 
-    /// Local column of body `b` in a leg's 24-column block [cabin, main, rod, aux].
+    /// Local start column of body `b` in a leg's Jacobian block [cabin, main, rod, aux].
     fn leg_col(leg: &LegDef, b: usize) -> usize {
         if b == 0 {
             0
         } else {
-            6 * (1 + leg.bodies.iter().position(|&x| x == b).expect("body of this leg"))
+            leg.cols[1 + leg.bodies.iter().position(|&x| x == b).expect("body of this leg")]
         }
+    }
+
+    /// Evaluate a full row at the current kinematics (deformed vectors on flexible bodies).
+    #[inline]
+    pub fn row_eval(&self, fr: &FullRow, with_gamma: bool) -> FlexRowEval {
+        fr.row.eval_flex(&fr.modes, &self.kin[fr.bi], &self.mc[fr.bi], &self.kin[fr.bj], &self.mc[fr.bj], &self.mvec, with_gamma)
     }
 
     fn fill_leg_jacobian(&mut self, k: usize) {
         let leg = &self.legs[k];
         let nr = leg.row_range.len();
+        let w = leg.ncols;
         self.jleg.clear();
-        self.jleg.resize(nr * 24, 0.0);
+        self.jleg.resize(nr * w, 0.0);
         for (li, fr) in self.full_rows[leg.row_range.clone()].iter().enumerate() {
-            let ev = fr.row.eval(&self.kin[fr.bi], &self.kin[fr.bj], false);
+            let fe = self.row_eval(fr, false);
+            let ev = fe.ev;
             let (ci, cj) = (Self::leg_col(leg, fr.bi), Self::leg_col(leg, fr.bj));
             for c in 0..6 {
-                self.jleg[li * 24 + ci + c] += ev.ji[c];
-                self.jleg[li * 24 + cj + c] += ev.jj[c];
+                self.jleg[li * w + ci + c] += ev.ji[c];
+                self.jleg[li * w + cj + c] += ev.jj[c];
+            }
+            for c in 0..self.mc[fr.bi].n {
+                self.jleg[li * w + ci + 6 + c] += fe.mi[c];
+            }
+            for c in 0..self.mc[fr.bj].n {
+                self.jleg[li * w + cj + 6 + c] += fe.mj[c];
             }
         }
     }
@@ -401,18 +633,45 @@ impl Lander {
         let v0 = vec![0.0; q_ref.len()];
         self.update_kin(q_ref, &v0);
         self.active.clear();
+        self.rigid_active.clear();
         self.projectors.clear();
         for k in 0..LEGS {
             self.fill_leg_jacobian(k);
             let nr = self.legs[k].row_range.len();
-            let (ind, dep) = independent_rows(&self.jleg, nr, 24, 1e-9);
-            if ind.len() != 17 {
+            let w = self.legs[k].ncols;
+            // Relative pivot tolerance: the Jacobian's entries are O(1) (unit directions, lever
+            // arms of metres, mode slices of 0.01-1 m per unit modal coordinate).
+            let (ind, dep) = independent_rows(&self.jleg, nr, w, 1e-9);
+            if self.modes == 0 && ind.len() != 17 {
                 return Err(format!("leg {}: the joints leave {} independent constraint equations, expected 17 (1 degree of freedom per leg)", k + 1, ind.len()));
             }
+            if self.modes > 0 && (ind.len() < 17 || ind.len() >= w - 6) {
+                return Err(format!("leg {}: the joints leave {} independent constraint equations for {} leg coordinates", k + 1, ind.len(), w - 6));
+            }
             let r0 = self.legs[k].row_range.start;
+            if self.modes > 0 {
+                // Rows independent in the rigid coordinates alone (modal coordinates frozen): the
+                // 17 equations of the initial-state kinematics.
+                let cols = self.legs[k].cols;
+                let mut jr = vec![0.0; nr * 24];
+                for r in 0..nr {
+                    for (bi, &c0) in cols.iter().enumerate() {
+                        for c in 0..6 {
+                            jr[r * 24 + 6 * bi + c] = self.jleg[r * w + c0 + c];
+                        }
+                    }
+                }
+                let (ind_r, _) = independent_rows(&jr, nr, 24, 1e-9);
+                if ind_r.len() != 17 {
+                    return Err(format!("leg {}: {} independent rigid constraint equations, expected 17", k + 1, ind_r.len()));
+                }
+                self.rigid_active.extend(ind_r.iter().map(|&i| r0 + i));
+            } else {
+                self.rigid_active.extend(ind.iter().map(|&i| r0 + i));
+            }
             self.active.extend(ind.iter().map(|&i| r0 + i));
             self.legs[k].n_dependent = dep.len();
-            self.projectors.push(MinNormProjector::new(nr, 24, ind, dep));
+            self.projectors.push(MinNormProjector::new(nr, w, ind, dep));
         }
         self.lam_leg = vec![0.0; self.full_rows.len()];
         Ok(())
@@ -420,22 +679,70 @@ impl Lander {
 
     fn update_kin(&mut self, q: &[f64], v: &[f64]) {
         for b in 0..BODIES {
-            self.kin[b] = BodyKin::new(&q[6 * b..6 * b + 6], &v[6 * b..6 * b + 6]);
+            let o = self.off[b];
+            self.kin[b] = BodyKin::new(&q[o..o + 6], &v[o..o + 6]);
+            if self.flex[b].is_some() {
+                let e = self.off[b + 1];
+                self.mc[b] = ModalCoords::new(&q[o..e], &v[o..e]);
+            }
         }
+    }
+
+    /// Deformed body-frame vector `v0` (slot into `mvec`) of body `b` and its body-frame rate.
+    #[inline]
+    fn deformed(&self, b: usize, slot: u16, v0: &V3) -> (V3, V3) {
+        if slot == RIGID_SLOT {
+            (*v0, V3::zeros())
+        } else {
+            let (d, dd) = self.mvec[slot as usize].offset(&self.mc[b]);
+            (v0 + d, dd)
+        }
+    }
+
+    /// Main strut's lower-node deflection `|Phi_P a|` of leg `k` (0 when rigid), m.
+    pub fn tip_deflection(&self, k: usize) -> f64 {
+        let leg = &self.legs[k];
+        self.deformed(leg.bodies[0], leg.p_slot, &V3::zeros()).0.norm()
+    }
+
+    /// Modal coordinates of body `b` at the current state.
+    pub fn modal_coords(&self, b: usize) -> &ModalCoords {
+        &self.mc[b]
     }
 
     /// Spring of leg `k` at the current kinematics.
     pub fn spring_eval(&self, k: usize) -> SpringEval {
         let leg = &self.legs[k];
-        let (km, kr) = (&self.kin[leg.bodies[0]], &self.kin[leg.bodies[1]]);
-        let p = km.point(&leg.p_main);
-        let q = kr.point(&leg.q_rod);
-        let u = km.a * leg.u_main;
+        let (bm, br) = (leg.bodies[0], leg.bodies[1]);
+        let (km, kr) = (&self.kin[bm], &self.kin[br]);
+        let (pl, _) = self.deformed(bm, leg.p_slot, &leg.p_main);
+        let (ul, _) = self.deformed(bm, leg.u_slot, &leg.u_main);
+        let (ql, _) = self.deformed(br, leg.q_slot, &leg.q_rod);
+        let p = km.point(&pl);
+        let q = kr.point(&ql);
+        let u = km.a * ul;
         let d = q - p;
         let gval = d.dot(&u);
         let mut grad = [0.0; 12];
-        let gm_th = -(u.transpose() * km.vector_jac(&leg.p_main)) + d.transpose() * km.vector_jac(&leg.u_main);
-        let gr_th = u.transpose() * kr.vector_jac(&leg.q_rod);
+        let gm_th = -(u.transpose() * km.vector_jac(&pl)) + d.transpose() * km.vector_jac(&ul);
+        let gr_th = u.transpose() * kr.vector_jac(&ql);
+        let mut gm = [0.0; MAX_MODES];
+        let mut gr = [0.0; MAX_MODES];
+        let (mm, mr) = (&self.mc[bm], &self.mc[br]);
+        if leg.p_slot != RIGID_SLOT {
+            let (ub, db) = (km.a.transpose() * u, km.a.transpose() * d);
+            let (cp, cu) = (&self.mvec[leg.p_slot as usize], &self.mvec[leg.u_slot as usize]);
+            for j in 0..mm.n {
+                gm[j] = -ub.dot(&cp.cols[j]) + db.dot(&cu.cols[j]);
+            }
+        }
+        if leg.q_slot != RIGID_SLOT {
+            let ur = kr.a.transpose() * u;
+            let cq = &self.mvec[leg.q_slot as usize];
+            for j in 0..mr.n {
+                gr[j] = ur.dot(&cq.cols[j]);
+            }
+        }
         for c in 0..3 {
             grad[c] = -u[c];
             grad[3 + c] = gm_th[c];
@@ -445,6 +752,12 @@ impl Lander {
         let mut gdot = 0.0;
         for c in 0..3 {
             gdot += grad[c] * km.rd[c] + grad[3 + c] * km.thd[c] + grad[6 + c] * kr.rd[c] + grad[9 + c] * kr.thd[c];
+        }
+        for j in 0..mm.n {
+            gdot += gm[j] * mm.ad[j];
+        }
+        for j in 0..mr.n {
+            gdot += gr[j] * mr.ad[j];
         }
         let s = leg.g_ref - gval;
         let sdot = -gdot;
@@ -473,20 +786,34 @@ impl Lander {
             }
             stored += 0.5 * ks * x * x;
         }
-        SpringEval { s, sdot, force, df_ds, df_dsdot, stored, grad }
+        SpringEval { s, sdot, force, df_ds, df_dsdot, stored, grad, gm, gr }
     }
 
     /// Contact of leg `k`'s footpad at time `t` at the current kinematics.
     pub fn contact_eval(&self, k: usize, t: f64) -> ContactEval {
         let leg = &self.legs[k];
-        let kf = &self.kin[leg.bodies[2]];
+        let bf = leg.bodies[2];
+        let kf = &self.kin[bf];
         let (o, n) = self.deck.plane(t);
-        let centre = kf.point(&leg.c_aux);
+        let (cl, cld) = self.deformed(bf, leg.c_slot, &leg.c_aux);
+        let centre = kf.point(&cl);
         let r = self.contact.radius;
         let delta = r - (centre - o).dot(&n);
         let point = centre - n * r;
         let rho = point - kf.r;
-        let v_p = kf.rd + kf.omega().cross(&rho);
+        let mut v_p = kf.rd + kf.omega().cross(&rho);
+        let mut jm = [V3::zeros(); MAX_MODES];
+        let mut nm = 0;
+        if leg.c_slot != RIGID_SLOT {
+            // The footpad (rigid, on node C) moves with the node: its deformation velocity
+            // `A Phi_C a_dot`; the node's rotation rate is neglected in the lever (-n r).
+            v_p += kf.a * cld;
+            let cc = &self.mvec[leg.c_slot as usize];
+            nm = cc.n;
+            for j in 0..nm {
+                jm[j] = kf.a * cc.cols[j];
+            }
+        }
         let v_deck = self.deck.vel + self.deck.omega.cross(&(point - o));
         let v_rel = v_p - v_deck;
         let delta_dot = -v_rel.dot(&n);
@@ -512,10 +839,12 @@ impl Lander {
             stored: imp.stored,
             v_rel,
             v_deck,
-            jc: kf.point_jac(&leg.c_aux),
+            jc: kf.point_jac(&cl),
             jp: kf.offset_jac(&rho),
             centre,
             point,
+            jm,
+            nm,
         }
     }
 
@@ -528,26 +857,52 @@ impl Lander {
     fn applied_forces(&self, t: f64, out: &mut [f64]) {
         let gvec = V3::new(0.0, 0.0, -self.gravity);
         for b in 0..BODIES {
-            let ine = &self.inertia[b];
+            let o = self.off[b];
             let kin = &self.kin[b];
+            if let Some(fl) = &self.flex[b] {
+                let nb = 6 + fl.n;
+                let mc = &self.mc[b];
+                let mut qg = [0.0; 6 + MAX_MODES];
+                fl.quadratic_velocity(kin, mc, &mut out[o..o + nb]);
+                fl.gravity(kin, mc, &gvec, &mut qg);
+                for c in 0..nb {
+                    out[o + c] += qg[c];
+                }
+                for j in 0..fl.n {
+                    out[o + 6 + j] -= fl.k[j] * mc.a[j] + fl.c[j] * mc.ad[j];
+                }
+                continue;
+            }
+            let ine = &self.inertia[b];
             let mut qb = ine.quadratic_velocity(kin);
             let jcom = kin.point_jac(&(ine.first_moment / ine.mass));
             qb += jcom.transpose() * (gvec * ine.mass);
-            out[6 * b..6 * b + 6].copy_from_slice(qb.as_slice());
+            out[o..o + 6].copy_from_slice(qb.as_slice());
         }
         for k in 0..LEGS {
             let sp = self.spring_eval(k);
             let (im, ir) = (self.legs[k].bodies[0], self.legs[k].bodies[1]);
+            let (om, or) = (self.off[im], self.off[ir]);
             for c in 0..6 {
-                out[6 * im + c] += sp.force * sp.grad[c];
-                out[6 * ir + c] += sp.force * sp.grad[6 + c];
+                out[om + c] += sp.force * sp.grad[c];
+                out[or + c] += sp.force * sp.grad[6 + c];
+            }
+            for j in 0..self.mc[im].n {
+                out[om + 6 + j] += sp.force * sp.gm[j];
+            }
+            for j in 0..self.mc[ir].n {
+                out[or + 6 + j] += sp.force * sp.gr[j];
             }
             let ce = self.contact_eval(k, t);
             if ce.fn_ > 0.0 {
                 let ia = self.legs[k].bodies[2];
+                let oa = self.off[ia];
                 let qf = ce.jp.transpose() * ce.force;
                 for c in 0..6 {
-                    out[6 * ia + c] += qf[c];
+                    out[oa + c] += qf[c];
+                }
+                for j in 0..ce.nm {
+                    out[oa + 6 + j] += ce.jm[j].dot(&ce.force);
                 }
             }
         }
@@ -572,15 +927,37 @@ impl Lander {
         (fr, fr.row.eval(&self.kin[fr.bi], &self.kin[fr.bj], with_gamma))
     }
 
+    /// Body `b`'s kinetic energy, potential energy (gravity) and modal strain energy.
+    fn body_energies(&self, b: usize) -> (f64, f64, f64) {
+        let kin = &self.kin[b];
+        if let Some(fl) = &self.flex[b] {
+            let mc = &self.mc[b];
+            (fl.kinetic_energy(kin, mc), fl.rigid.mass * self.gravity * fl.com(kin, mc).z, fl.strain_energy(mc))
+        } else {
+            let ine = &self.inertia[b];
+            (ine.kinetic_energy(kin), ine.mass * self.gravity * ine.com(kin).z, 0.0)
+        }
+    }
+
+    /// Centre of mass of body `b` (global).
+    fn body_com(&self, b: usize) -> V3 {
+        match &self.flex[b] {
+            Some(fl) => fl.com(&self.kin[b], &self.mc[b]),
+            None => self.inertia[b].com(&self.kin[b]),
+        }
+    }
+
     /// Energy: kinetic, potential, stored (strain).
     pub fn energies(&self, t: f64) -> (f64, f64, f64) {
         let mut ke = 0.0;
         let mut pe = 0.0;
-        for b in 0..BODIES {
-            ke += self.inertia[b].kinetic_energy(&self.kin[b]);
-            pe += self.inertia[b].mass * self.gravity * self.inertia[b].com(&self.kin[b]).z;
-        }
         let mut se = 0.0;
+        for b in 0..BODIES {
+            let (k, p, s) = self.body_energies(b);
+            ke += k;
+            pe += p;
+            se += s;
+        }
         for k in 0..LEGS {
             se += self.spring_eval(k).stored + self.contact_eval(k, t).stored;
         }
@@ -600,6 +977,12 @@ impl Lander {
             p_absorbed -= ce.force.dot(&ce.v_rel);
             p_ext += ce.force.dot(&ce.v_deck);
             fns[k] = ce.fn_;
+        }
+        for b in 0..BODIES {
+            if let Some(fl) = &self.flex[b] {
+                let (pd, pe) = fl.modal_powers(&self.mc[b]);
+                p_absorbed += pd + pe;
+            }
         }
         let kc = &self.kin[0];
         p_ext += self.thrust_force(t).dot(&kc.point_vel(&self.thrust_point));
@@ -623,7 +1006,7 @@ impl Lander {
         let mut s = V3::zeros();
         let mut m = 0.0;
         for b in 0..BODIES {
-            s += self.inertia[b].com(&self.kin[b]) * self.inertia[b].mass;
+            s += self.body_com(b) * self.inertia[b].mass;
             m += self.inertia[b].mass;
         }
         s / m
@@ -652,7 +1035,7 @@ impl Lander {
         let mut pts = [(0.0, 0.0); LEGS];
         for (k, p) in pts.iter_mut().enumerate() {
             let leg = &self.legs[k];
-            let centre = self.kin[leg.bodies[2]].point(&leg.c_aux);
+            let centre = self.kin[leg.bodies[2]].point(&self.deformed(leg.bodies[2], leg.c_slot, &leg.c_aux).0);
             *p = proj(centre - n * self.contact.radius);
         }
         signed_distance_to_hull(com, &mut pts)
@@ -682,7 +1065,7 @@ impl Lander {
                 if fr.joint != joint {
                     continue;
                 }
-                let ev = fr.row.eval(&self.kin[fr.bi], &self.kin[fr.bj], false);
+                let ev = self.row_eval(fr, false).ev;
                 let jt = if fr.bj == body { ev.jj } else { ev.ji };
                 f -= V3::new(jt[0], jt[1], jt[2]) * lam_leg[li];
             }
@@ -702,7 +1085,7 @@ impl Lander {
     pub fn max_constraint_violation(&self) -> f64 {
         self.full_rows
             .iter()
-            .map(|fr| fr.row.eval(&self.kin[fr.bi], &self.kin[fr.bj], false).phi.abs())
+            .map(|fr| self.row_eval(fr, false).ev.phi.abs())
             .fold(0.0, f64::max)
     }
 
@@ -720,12 +1103,12 @@ impl Lander {
         let cab_b = V3::new(q_ref[0], q_ref[1], q_ref[2]);
         let mut qg = vec![0.0; n];
         for b in 0..BODIES {
-            let rb = V3::new(q[6 * b], q[6 * b + 1], q[6 * b + 2]);
+            let rb = V3::new(q[self.off[b]], q[self.off[b] + 1], q[self.off[b] + 2]);
             let rg = r_gb * (rb - cab_b);
-            let ab = cardan_a(&V3::new(q[6 * b + 3], q[6 * b + 4], q[6 * b + 5]));
+            let ab = cardan_a(&V3::new(q[self.off[b] + 3], q[self.off[b] + 4], q[self.off[b] + 5]));
             let th = cardan_from_matrix(&(r_gb * ab));
-            qg[6 * b..6 * b + 3].copy_from_slice(rg.as_slice());
-            qg[6 * b + 3..6 * b + 6].copy_from_slice(th.as_slice());
+            qg[self.off[b]..self.off[b] + 3].copy_from_slice(rg.as_slice());
+            qg[self.off[b] + 3..self.off[b] + 6].copy_from_slice(th.as_slice());
         }
         // Height above the deck.
         self.update_kin(&qg, &vec![0.0; n]);
@@ -741,19 +1124,19 @@ impl Lander {
         }
         let dz = (clearance - dmin) / nrm.z;
         for b in 0..BODIES {
-            qg[6 * b + 2] += dz;
+            qg[self.off[b] + 2] += dz;
         }
         // Rigid velocity field about the cabin CoM.
         let c = V3::new(qg[0], qg[1], qg[2]);
         let mut v = vec![0.0; n];
         for b in 0..BODIES {
-            let r = V3::new(qg[6 * b], qg[6 * b + 1], qg[6 * b + 2]);
+            let r = V3::new(qg[self.off[b]], qg[self.off[b] + 1], qg[self.off[b] + 2]);
             let vb = vel + omega.cross(&(r - c));
-            let th = V3::new(qg[6 * b + 3], qg[6 * b + 4], qg[6 * b + 5]);
+            let th = V3::new(qg[self.off[b] + 3], qg[self.off[b] + 4], qg[self.off[b] + 5]);
             let kmat = crate::core::math::cardan_k(&th);
             let thd = kmat.try_inverse().ok_or("attitude at the Cardan singularity")? * omega;
-            v[6 * b..6 * b + 3].copy_from_slice(vb.as_slice());
-            v[6 * b + 3..6 * b + 6].copy_from_slice(thd.as_slice());
+            v[self.off[b]..self.off[b] + 3].copy_from_slice(vb.as_slice());
+            v[self.off[b] + 3..self.off[b] + 6].copy_from_slice(thd.as_slice());
         }
         self.update_kin(&qg, &v);
         Ok((qg, v))
@@ -767,9 +1150,9 @@ impl Lander {
         let col = |b: usize| bodies.iter().position(|&x| x == b);
         lu.clear();
         let mut i = 0;
-        for &r in self.active.iter().filter(|&&r| self.full_rows[r].leg == k) {
+        for &r in self.rigid_active.iter().filter(|&&r| self.full_rows[r].leg == k) {
             let fr = self.full_rows[r];
-            let ev = fr.row.eval(&self.kin[fr.bi], &self.kin[fr.bj], false);
+            let ev = self.row_eval(&fr, false).ev;
             phi[i] = ev.phi;
             for (b, jr) in [(fr.bi, ev.ji), (fr.bj, ev.jj)] {
                 if let Some(c) = col(b) {
@@ -808,7 +1191,7 @@ impl Lander {
             lu.solve_in_place(&mut phi);
             for (c, &b) in bodies.iter().enumerate() {
                 for d in 0..6 {
-                    q[6 * b + d] += phi[6 * c + d];
+                    q[self.off[b] + d] += phi[6 * c + d];
                 }
             }
         }
@@ -877,6 +1260,10 @@ impl Lander {
             if self.spring_eval(k).s > self.s_max {
                 self.ledger.bottomed[k] = true;
             }
+            let d = self.tip_deflection(k);
+            if d > self.ledger.peak_deflection[k] {
+                self.ledger.peak_deflection[k] = d;
+            }
         }
         if self.stability_margin(s1.t) < 0.0 {
             self.ledger.tipped = true;
@@ -941,7 +1328,7 @@ pub fn signed_distance_to_hull(p: (f64, f64), pts: &mut [(f64, f64)]) -> f64 {
 
 impl DaeModel for Lander {
     fn n(&self) -> usize {
-        6 * BODIES
+        self.off[BODIES]
     }
     fn m(&self) -> usize {
         self.active.len()
@@ -951,7 +1338,7 @@ impl DaeModel for Lander {
         let mut groups = vec![Vec::new(); LEGS];
         for (k, leg) in self.legs.iter().enumerate() {
             for &b in &leg.bodies {
-                groups[k].extend(6 * b..6 * b + 6);
+                groups[k].extend(self.off[b]..self.off[b + 1]);
             }
         }
         for (j, &r) in self.active.iter().enumerate() {
@@ -966,21 +1353,53 @@ impl DaeModel for Lander {
         for x in r[..n].iter_mut() {
             *x = -*x;
         }
+        let mut mbuf = std::mem::take(&mut self.mbuf);
         for b in 0..BODIES {
+            let o = self.off[b];
+            if let Some(fl) = &self.flex[b] {
+                let nb = 6 + fl.n;
+                fl.mass_matrix(&self.kin[b], &self.mc[b], &mut mbuf);
+                for rr in 0..nb {
+                    let mut acc = 0.0;
+                    for c in 0..nb {
+                        acc += mbuf[rr * nb + c] * qdd[o + c];
+                    }
+                    r[o + rr] += acc;
+                }
+                continue;
+            }
             let m = self.inertia[b].mass_matrix(&self.kin[b]);
-            let a = Vector6::from_column_slice(&qdd[6 * b..6 * b + 6]);
+            let a = Vector6::from_column_slice(&qdd[o..o + 6]);
             let ma = m * a;
             for c in 0..6 {
-                r[6 * b + c] += ma[c];
+                r[o + c] += ma[c];
             }
         }
+        self.mbuf = mbuf;
         for j in 0..self.active.len() {
-            let (fr, ev) = self.active_row(j, false);
-            for c in 0..6 {
-                r[6 * fr.bi + c] += ev.ji[c] * lam[j];
-                r[6 * fr.bj + c] += ev.jj[c] * lam[j];
+            let fr = self.full_rows[self.active[j]];
+            let (oi, oj) = (self.off[fr.bi], self.off[fr.bj]);
+            if fr.modes.is_rigid() {
+                let ev = fr.row.eval(&self.kin[fr.bi], &self.kin[fr.bj], false);
+                for c in 0..6 {
+                    r[oi + c] += ev.ji[c] * lam[j];
+                    r[oj + c] += ev.jj[c] * lam[j];
+                }
+                r[n + j] = ev.phi;
+            } else {
+                let fe = self.row_eval(&fr, false);
+                for c in 0..6 {
+                    r[oi + c] += fe.ev.ji[c] * lam[j];
+                    r[oj + c] += fe.ev.jj[c] * lam[j];
+                }
+                for c in 0..self.mc[fr.bi].n {
+                    r[oi + 6 + c] += fe.mi[c] * lam[j];
+                }
+                for c in 0..self.mc[fr.bj].n {
+                    r[oj + 6 + c] += fe.mj[c] * lam[j];
+                }
+                r[n + j] = fe.ev.phi;
             }
-            r[n + j] = ev.phi;
         }
     }
     fn iteration_matrix(&mut self, t: f64, q: &[f64], v: &[f64], _qdd: &[f64], _lam: &[f64], cv: f64, ck: f64, mat: &mut [f64]) {
@@ -988,26 +1407,65 @@ impl DaeModel for Lander {
         let nt = n + self.m();
         mat.fill(0.0);
         self.update_kin(q, v);
+        let off = &self.off;
         let add6 = |mat: &mut [f64], bi: usize, bj: usize, blk: &Matrix6<f64>, s: f64| {
             for r in 0..6 {
                 for c in 0..6 {
-                    mat[(6 * bi + r) * nt + 6 * bj + c] += s * blk[(r, c)];
+                    mat[(off[bi] + r) * nt + off[bj] + c] += s * blk[(r, c)];
                 }
             }
         };
+        let mut mbuf = std::mem::take(&mut self.mbuf);
         for b in 0..BODIES {
+            if let Some(fl) = &self.flex[b] {
+                let nb = 6 + fl.n;
+                let o = off[b];
+                fl.mass_matrix(&self.kin[b], &self.mc[b], &mut mbuf);
+                for r in 0..nb {
+                    for c in 0..nb {
+                        mat[(o + r) * nt + o + c] += mbuf[r * nb + c];
+                    }
+                }
+                for j in 0..fl.n {
+                    mat[(o + 6 + j) * nt + o + 6 + j] += ck * fl.k[j] + cv * fl.c[j];
+                }
+                continue;
+            }
             let m = self.inertia[b].mass_matrix(&self.kin[b]);
             add6(mat, b, b, &m, 1.0);
         }
+        self.mbuf = mbuf;
         if cv != 0.0 || ck != 0.0 {
             for k in 0..LEGS {
                 let sp = self.spring_eval(k);
                 let (im, ir) = (self.legs[k].bodies[0], self.legs[k].bodies[1]);
                 let w = ck * sp.df_ds + cv * sp.df_dsdot;
-                let idx = |i: usize| if i < 6 { 6 * im + i } else { 6 * ir + i - 6 };
-                for a in 0..12 {
-                    for b in 0..12 {
-                        mat[idx(a) * nt + idx(b)] += w * sp.grad[a] * sp.grad[b];
+                let (nm, nr) = (self.mc[im].n, self.mc[ir].n);
+                // Gradient entries: 12 rigid (main, rod), then the modal ones.
+                let idx = |i: usize| {
+                    if i < 6 {
+                        off[im] + i
+                    } else if i < 12 {
+                        off[ir] + i - 6
+                    } else if i < 12 + nm {
+                        off[im] + 6 + i - 12
+                    } else {
+                        off[ir] + 6 + i - 12 - nm
+                    }
+                };
+                let gv = |i: usize| {
+                    if i < 12 {
+                        sp.grad[i]
+                    } else if i < 12 + nm {
+                        sp.gm[i - 12]
+                    } else {
+                        sp.gr[i - 12 - nm]
+                    }
+                };
+                let ng = 12 + nm + nr;
+                for a in 0..ng {
+                    for b in 0..ng {
+                        mat[idx(a) * nt + idx(b)] += w * gv(a) * gv(b);
                     }
                 }
                 let ce = self.contact_eval(k, t);
@@ -1021,23 +1479,63 @@ impl DaeModel for Lander {
                     let cmat: Matrix6<f64> = (jcn + jpd) * ntc * ce.dfn_ddot - ce.jp.transpose() * ce.dft_dvt * tproj * ce.jp;
                     let blk = kmat * ck + cmat * cv;
                     add6(mat, ia, ia, &blk, 1.0);
+                    if ce.nm > 0 {
+                        // Modal columns of the contact Jacobians (both A Phi_C): the pairs not in
+                        // the 6x6 block above.
+                        let oa = off[ia];
+                        let nb = 6 + ce.nm;
+                        let jcx = |x: usize| if x < 6 { V3::new(ce.jc[(0, x)], ce.jc[(1, x)], ce.jc[(2, x)]) } else { ce.jm[x - 6] };
+                        let jpx = |x: usize| if x < 6 { V3::new(ce.jp[(0, x)], ce.jp[(1, x)], ce.jp[(2, x)]) } else { ce.jm[x - 6] };
+                        let wn = ck * ce.dfn_dd + cv * ce.dfn_ddot;
+                        let dtp = ce.dft_dvt * tproj;
+                        for x in 0..nb {
+                            for y in 0..nb {
+                                if x < 6 && y < 6 {
+                                    continue;
+                                }
+                                let val = (ce.n.dot(&jcx(x)) + ce.dft_dfn.dot(&jpx(x))) * ce.n.dot(&jcx(y)) * wn - cv * jpx(x).dot(&(dtp * jpx(y)));
+                                mat[(oa + x) * nt + oa + y] += val;
+                            }
+                        }
+                    }
                 }
             }
         }
         for j in 0..self.active.len() {
-            let (fr, ev) = self.active_row(j, false);
-            for c in 0..6 {
-                mat[(n + j) * nt + 6 * fr.bi + c] += ev.ji[c];
-                mat[(n + j) * nt + 6 * fr.bj + c] += ev.jj[c];
-                mat[(6 * fr.bi + c) * nt + n + j] += ev.ji[c];
-                mat[(6 * fr.bj + c) * nt + n + j] += ev.jj[c];
+            let fr = self.full_rows[self.active[j]];
+            let (oi, oj) = (off[fr.bi], off[fr.bj]);
+            if fr.modes.is_rigid() {
+                let ev = fr.row.eval(&self.kin[fr.bi], &self.kin[fr.bj], false);
+                for c in 0..6 {
+                    mat[(n + j) * nt + oi + c] += ev.ji[c];
+                    mat[(n + j) * nt + oj + c] += ev.jj[c];
+                    mat[(oi + c) * nt + n + j] += ev.ji[c];
+                    mat[(oj + c) * nt + n + j] += ev.jj[c];
+                }
+            } else {
+                let fe = self.row_eval(&fr, false);
+                for c in 0..6 {
+                    mat[(n + j) * nt + oi + c] += fe.ev.ji[c];
+                    mat[(n + j) * nt + oj + c] += fe.ev.jj[c];
+                    mat[(oi + c) * nt + n + j] += fe.ev.ji[c];
+                    mat[(oj + c) * nt + n + j] += fe.ev.jj[c];
+                }
+                for c in 0..self.mc[fr.bi].n {
+                    mat[(n + j) * nt + oi + 6 + c] += fe.mi[c];
+                    mat[(oi + 6 + c) * nt + n + j] += fe.mi[c];
+                }
+                for c in 0..self.mc[fr.bj].n {
+                    mat[(n + j) * nt + oj + 6 + c] += fe.mj[c];
+                    mat[(oj + 6 + c) * nt + n + j] += fe.mj[c];
+                }
             }
         }
     }
     fn gamma(&mut self, _t: f64, q: &[f64], v: &[f64], out: &mut [f64]) {
         self.update_kin(q, v);
         for j in 0..self.active.len() {
-            out[j] = self.active_row(j, true).1.gamma;
+            let fr = self.full_rows[self.active[j]];
+            out[j] = if fr.modes.is_rigid() { self.active_row(j, true).1.gamma } else { self.row_eval(&fr, true).ev.gamma };
         }
     }
     fn n_events(&self) -> usize {

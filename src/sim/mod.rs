@@ -109,11 +109,8 @@ impl Simulation {
     pub fn build(setup: &Setup, inputs: Inputs, opts: &SimOptions) -> Result<Simulation, SimError> {
         validate_inputs(&inputs)?;
         let r = &setup.run;
-        if r.modes != 0 {
-            return Err(SimError::Build(format!(
-                "modes = {}: flexible struts are not available in this build yet; set modes = 0 for the rigid model",
-                r.modes
-            )));
+        if r.modes < 0 {
+            return Err(SimError::InvalidValue { name: "modes".into(), reason: format!("{} must be >= 0", r.modes) });
         }
         for (name, v) in [("solver.tolerance", r.solver_tolerance), ("solver.maxStep", r.solver_max_step)] {
             check_finite(name, v)?;
@@ -121,7 +118,7 @@ impl Simulation {
                 return Err(SimError::InvalidValue { name: name.into(), reason: format!("{v} must be positive") });
             }
         }
-        let (mut lander, q_ref) = Lander::new(&setup.vehicle, opts.topology).map_err(SimError::Build)?;
+        let (mut lander, q_ref) = Lander::with_modes(&setup.vehicle, opts.topology, r.modes as usize).map_err(SimError::Build)?;
         lander.thrust = ThrustState { mode: r.thrust_mode, t0: r.thrust_t0, command: inputs.thrust_command, cutoff: None };
         lander.wind_enable = r.wind_enable;
         apply_environment(&mut lander, &inputs, 0.0);
@@ -380,6 +377,7 @@ impl Simulation {
         })();
         res.map_err(SimError::BadState)?;
         st.peak_deflection = peak;
+        st.ledger.peak_deflection = peak;
         self.restore_from(&st);
         self.update_outputs();
         Ok(())
@@ -419,6 +417,7 @@ impl Simulation {
             lo.aux_joint_force = fa.norm();
             lo.foot_joint_force = fc.norm();
             lo.bottomed = lander.ledger.bottomed[k];
+            self.peak_deflection[k] = lander.ledger.peak_deflection[k].max(lander.tip_deflection(k));
             lo.peak_deflection = self.peak_deflection[k];
             fn_total += ce.fn_;
         }
