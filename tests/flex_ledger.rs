@@ -1,0 +1,97 @@
+//! Flexible lander evidence: the redundancy left by flexible auxiliary struts, the energy ledger
+//! (now with modal strain energy and modal damping) in cases 2-6 with their default modes, and
+//! the peak-deflection output.
+use touchdown::core::linalg::independent_rows;
+use touchdown::model::config::{Config, ParamValue};
+use touchdown::model::lander::{Lander, Topology, LEGS};
+use touchdown::model::vehicle::Vehicle;
+use touchdown::sim::{Inputs, SimOptions, Simulation};
+
+/// Dependent rows per leg for N = 1, 3, 5, and the rank decision's robustness: the same count at
+/// relative pivot tolerances 1e-6 .. 1e-12 (a clear gap in the pivots).
+#[test]
+fn flexible_aux_struts_remove_most_of_the_redundancy() {
+    let veh = Vehicle::reference();
+    for n in [1usize, 3, 5] {
+        let (mut l, q_ref) = Lander::with_modes(&veh, Topology::Redundant, n).expect("build");
+        l.set_state(&q_ref, &vec![0.0; q_ref.len()]);
+        let per_leg: Vec<usize> = l.legs.iter().map(|g| g.n_dependent).collect();
+        println!("N = {n}: dependent rows per leg {per_leg:?}, total {} (rigid: 7 per leg, 28)", l.dependent_rows());
+        for k in 0..LEGS {
+            let leg = l.legs[k].clone();
+            let nr = leg.row_range.len();
+            let w = leg.ncols;
+            let mut j = vec![0.0; nr * w];
+            for (li, fr) in l.full_rows[leg.row_range.clone()].iter().enumerate() {
+                let e = l.row_eval(fr, false);
+                let col = |b: usize| if b == 0 { 0 } else { leg.cols[1 + leg.bodies.iter().position(|&x| x == b).unwrap()] };
+                let (ci, cj) = (col(fr.bi), col(fr.bj));
+                for c in 0..6 {
+                    j[li * w + ci + c] += e.ev.ji[c];
+                    j[li * w + cj + c] += e.ev.jj[c];
+                }
+                for c in 0..n {
+                    j[li * w + ci + 6 + c] += if fr.bi == 0 { 0.0 } else { e.mi[c] };
+                    j[li * w + cj + 6 + c] += e.mj[c];
+                }
+            }
+            let counts: Vec<usize> = [1e-6, 1e-9, 1e-12].iter().map(|&tol| independent_rows(&j, nr, w, tol).1.len()).collect();
+            assert!(counts.iter().all(|&c| c == per_leg[k]), "N = {n} leg {}: dependent rows {counts:?} at tolerances 1e-6/1e-9/1e-12 vs {}", k + 1, per_leg[k]);
+            assert!(per_leg[k] < 7, "flexible aux struts must remove part of the A+/A- redundancy");
+        }
+    }
+}
+
+fn ledger(case: i32) {
+    let mut c = Config::reference();
+    c.set("case", ParamValue::Integer(case)).unwrap();
+    let s = c.resolve().unwrap();
+    let modes = s.run.modes;
+    let mut sim = Simulation::build(&s, Inputs::default(), &SimOptions::default()).expect("build");
+    let ke0 = sim.outputs().energy.kinetic;
+    let mut worst: f64 = 0.0;
+    let mut peak: f64 = 0.0;
+    for i in 1..=100 {
+        sim.advance_to(i as f64 * 0.1).expect("advance");
+        let o = sim.outputs();
+        worst = worst.max(o.energy.residual.abs());
+        for l in &o.legs {
+            assert!(l.peak_deflection >= peak * 0.0 && l.peak_deflection.is_finite());
+            peak = peak.max(l.peak_deflection);
+            assert!(l.main_joint_force.is_finite() && l.aux_joint_force.is_finite() && l.foot_joint_force.is_finite());
+        }
+    }
+    let o = sim.outputs();
+    println!(
+        "case {case} (N = {modes}): worst |ledger residual| {worst:.3e} J = {:.2e} of KE0 {ke0:.1} J; strain {:.3e} J, dissipated {:.1} J; peak deflection {:.3} mm; steps {}",
+        worst / ke0,
+        o.energy.strain,
+        o.energy.dissipated,
+        peak * 1e3,
+        o.solver_steps
+    );
+    assert!(modes > 0);
+    assert!(worst < 1e-3 * ke0, "case {case}: ledger residual {worst} J vs KE0 {ke0} J");
+    assert!(peak > 1e-5 && peak < 0.05, "case {case}: peak deflection {peak} m");
+}
+
+#[test]
+fn ledger_closes_case_2() {
+    ledger(2);
+}
+#[test]
+fn ledger_closes_case_3() {
+    ledger(3);
+}
+#[test]
+fn ledger_closes_case_4() {
+    ledger(4);
+}
+#[test]
+fn ledger_closes_case_5() {
+    ledger(5);
+}
+#[test]
+fn ledger_closes_case_6() {
+    ledger(6);
+}
