@@ -95,3 +95,49 @@ fn ledger_closes_case_5() {
 fn ledger_closes_case_6() {
     ledger(6);
 }
+
+/// The spring's stroke gradient (rigid and modal parts) and the footpad centre's modal Jacobian
+/// against finite differences at a deformed, rotated state.
+#[test]
+fn spring_and_contact_gradients_match_finite_differences() {
+    let veh = Vehicle::reference();
+    let n = 3;
+    let (mut l, q_ref) = Lander::with_modes(&veh, Topology::Redundant, n).expect("build");
+    let mut q = q_ref.clone();
+    for (i, x) in q.iter_mut().enumerate() {
+        *x += 1e-2 * (((i as f64) * 0.618).fract() - 0.5);
+    }
+    let v = vec![0.0; q.len()];
+    let k = 1;
+    let [im, ir, ia] = l.legs[k].bodies;
+    l.set_state(&q, &v);
+    let sp = l.spring_eval(k);
+    let ce = l.contact_eval(k, 0.0);
+    let h = 1e-7;
+    let s_at = |l: &mut Lander, q: &[f64]| {
+        l.set_state(q, &v);
+        (l.spring_eval(k).s, l.contact_eval(k, 0.0).centre)
+    };
+    // d s / d q = -grad (g = (Q - P).u, s = g_ref - g).
+    let cols: Vec<(usize, f64)> = (0..6)
+        .map(|c| (l.off[im] + c, sp.grad[c]))
+        .chain((0..6).map(|c| (l.off[ir] + c, sp.grad[6 + c])))
+        .chain((0..n).map(|j| (l.off[im] + 6 + j, sp.gm[j])))
+        .chain((0..n).map(|j| (l.off[ir] + 6 + j, sp.gr[j])))
+        .collect();
+    for (i, an) in cols {
+        let (mut qp, mut qm) = (q.clone(), q.clone());
+        qp[i] += h;
+        qm[i] -= h;
+        let d = (s_at(&mut l, &qp).0 - s_at(&mut l, &qm).0) / (2.0 * h);
+        assert!((d + an).abs() < 1e-6, "spring gradient at q[{i}]: {} vs {}", -an, d);
+    }
+    for j in 0..n {
+        let i = l.off[ia] + 6 + j;
+        let (mut qp, mut qm) = (q.clone(), q.clone());
+        qp[i] += h;
+        qm[i] -= h;
+        let d = (s_at(&mut l, &qp).1 - s_at(&mut l, &qm).1) / (2.0 * h);
+        assert!((d - ce.jm[j]).norm() < 1e-6, "contact modal column {j}: {} vs {d}", ce.jm[j]);
+    }
+}
