@@ -188,16 +188,15 @@ fn paper_aux_inertia_is_rejected_by_name() {
 }
 
 #[test]
-fn flexible_default_fails_clearly_and_suggests_modes_0() {
+fn flexible_default_runs() {
     let d = tmp("flex");
     let out = d.join("x.csv");
     let mut a = vec!["run", "--case", "2"];
     a.extend_from_slice(&SHORT);
     a.extend_from_slice(&["--out", s(&out)]);
     let o = td(&a);
-    assert_eq!(code(&o), 1);
-    let e = stderr(&o);
-    assert!(e.contains("modes = 5") && e.contains("--modes 0"), "{e}");
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    assert!(out.exists());
 }
 
 fn rms_of(report: &str) -> f64 {
@@ -323,23 +322,17 @@ fn cases_rigid_writes_everything() {
 }
 
 #[test]
-fn cases_report_the_ones_that_cannot_run() {
+fn cases_run_with_their_default_models() {
     let d = tmp("cases-default");
     let mut a = vec!["cases", "--quiet", "--out-dir", s(&d)];
     a.extend_from_slice(&SHORT);
     let o = td(&a);
-    assert_eq!(code(&o), 1);
-    let e = stderr(&o);
-    for n in 2..=6 {
-        assert!(e.contains(&format!("case {n}: could not run")), "{e}");
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    for n in 1..=6 {
+        assert!(d.join(format!("case{n}.csv")).exists(), "case {n}");
     }
-    assert!(d.join("case1.csv").exists());
-    assert!(!d.join("case2.csv").exists());
     let summary = std::fs::read_to_string(d.join("summary.md")).unwrap();
-    assert!(
-        summary.contains("could not run") && summary.contains("flexible (5 modes)"),
-        "{summary}"
-    );
+    assert!(summary.contains("flexible (5 modes)"), "{summary}");
     let o = td(&["cases", "--jobs", "2", "--out-dir", s(&d)]);
     assert_eq!(code(&o), 2);
     assert!(stderr(&o).contains("--jobs"));

@@ -1047,19 +1047,14 @@ mod tests {
     }
 
     #[test]
-    fn case_default_modes_failure_suggests_modes_0() {
+    fn case_default_modes_run_the_flexible_model() {
         let setup = build_setup(&ModelSpec {
             case: 3,
             ..Default::default()
         })
         .unwrap();
         assert_eq!(setup.run.modes, 3);
-        let e = simulate(&setup, 0.01, 0.01, false, &mut || {}).unwrap_err();
-        assert_eq!(e.exit_code(), 1);
-        assert!(
-            e.message().contains("--modes 0") && e.message().contains("case 3"),
-            "{e}"
-        );
+        assert!(simulate(&setup, 0.01, 0.01, false, &mut || {}).is_ok());
     }
 
     #[test]
