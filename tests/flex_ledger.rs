@@ -141,3 +141,27 @@ fn spring_and_contact_gradients_match_finite_differences() {
         assert!((d - ce.jm[j]).norm() < 1e-6, "contact modal column {j}: {} vs {d}", ce.jm[j]);
     }
 }
+
+/// A serialized flexible state restored into a fresh simulation continues bit-identically.
+#[test]
+fn flexible_state_round_trip_is_bit_identical() {
+    let mut c = Config::reference();
+    c.set("case", ParamValue::Integer(4)).unwrap();
+    let s = c.resolve().unwrap();
+    let mut a = Simulation::build(&s, Inputs::default(), &SimOptions::default()).expect("build");
+    a.advance_to(0.3).unwrap();
+    let mut bytes = Vec::new();
+    a.serialize_state(&mut bytes);
+    a.advance_to(0.35).unwrap();
+    let mut b = Simulation::build(&s, Inputs::default(), &SimOptions::default()).expect("build");
+    b.deserialize_state(&bytes).expect("restore");
+    b.advance_to(0.35).unwrap();
+    let (oa, ob) = (a.outputs(), b.outputs());
+    assert_eq!(oa.body_acc, ob.body_acc);
+    assert_eq!(oa.body_pos, ob.body_pos);
+    for k in 0..LEGS {
+        assert_eq!(oa.legs[k].peak_deflection, ob.legs[k].peak_deflection);
+        assert_eq!(oa.legs[k].main_joint_force, ob.legs[k].main_joint_force);
+    }
+    assert!(oa.legs.iter().any(|l| l.peak_deflection > 1e-4), "struts deflect during the impact");
+}
