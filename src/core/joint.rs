@@ -103,7 +103,9 @@ pub const RIGID_SLOT: u16 = u16::MAX;
 /// `Offset`: `i[0]` = f, `i[1]` = ui, `j` = uj.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct RowModes {
+    /// Slots of body i's vectors.
     pub i: [u16; 2],
+    /// Slot of body j's vector.
     pub j: u16,
 }
 
@@ -120,8 +122,11 @@ impl RowModes {
 /// modal coordinates of bodies i and j (first N_i, N_j entries).
 #[derive(Clone, Copy, Debug)]
 pub struct FlexRowEval {
+    /// Value, rigid-coordinate Jacobians and gamma.
     pub ev: RowEval,
+    /// Jacobian w.r.t. body i's modal coordinates.
     pub mi: [f64; MAX_MODES],
+    /// Jacobian w.r.t. body j's modal coordinates.
     pub mj: [f64; MAX_MODES],
 }
 

@@ -129,8 +129,9 @@ pub struct SpringEval {
     pub stored: f64,
     /// Gradient of `g = (Q - P) . u` w.r.t. main-strut then spring-rod coordinates.
     pub grad: [f64; 12],
-    /// Gradient w.r.t. the main strut's and the spring rod's modal coordinates (flexible).
+    /// Gradient of `g` w.r.t. the main strut's modal coordinates (flexible; first N used).
     pub gm: [f64; MAX_MODES],
+    /// Gradient of `g` w.r.t. the spring rod's modal coordinates.
     pub gr: [f64; MAX_MODES],
 }
 
@@ -158,8 +159,10 @@ pub struct ContactEval {
     pub centre: V3,
     /// Contact point (sphere's lowest point w.r.t. the deck).
     pub point: V3,
-    /// Modal columns of both Jacobians (global, first `nm` used): `A Phi_C`.
+    /// Modal columns of both Jacobians (global, first `nm` used): `A Phi_C`, m per unit modal
+    /// coordinate.
     pub jm: [V3; MAX_MODES],
+    /// Number of modal columns (0: rigid footpad body).
     pub nm: usize,
 }
 
@@ -184,8 +187,11 @@ pub struct LegDef {
     /// Modal-vector slots (indices into `Lander::mvec`, `RIGID_SLOT` if rigid): spring point P and
     /// axis u on the main strut's lower node, Q on the spring rod's upper node, sphere centre C.
     pub p_slot: u16,
+    /// Slot of the spring axis u at P.
     pub u_slot: u16,
+    /// Slot of the spring rod's node Q.
     pub q_slot: u16,
+    /// Slot of the footpad sphere centre (aux node C).
     pub c_slot: u16,
     /// Start columns of [cabin, main, rod, aux] in the leg's Jacobian block, and its width.
     pub cols: [usize; 4],
