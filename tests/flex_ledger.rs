@@ -165,3 +165,36 @@ fn flexible_state_round_trip_is_bit_identical() {
     }
     assert!(oa.legs.iter().any(|l| l.peak_deflection > 1e-4), "struts deflect during the impact");
 }
+
+/// The minimum-norm reactions of the full (redundant) row set carry the same force on the
+/// auxiliary-strut body as the integrator's independent rows, during the impact (N = 3).
+#[test]
+fn min_norm_reactions_reproduce_the_active_constraint_forces() {
+    use touchdown::core::integrator::{GaSettings, GenAlpha};
+    use touchdown::core::math::{M3, V3};
+    let veh = Vehicle::reference();
+    let (mut l, q_ref) = Lander::with_modes(&veh, Topology::Redundant, 3).expect("build");
+    let (q0, v0) = l.initial_state(&q_ref, &M3::identity(), 0.0, V3::new(0.0, 0.0, -1.8), V3::zeros(), 0.0).unwrap();
+    let mut ga = GenAlpha::new(&mut l, GaSettings::default(), 0.0, &q0, &v0).unwrap();
+    ga.advance_to(&mut l, 0.05).unwrap();
+    let (q, v, lam) = (ga.st.cur.q.clone(), ga.st.cur.v.clone(), ga.st.cur.lam.clone());
+    l.set_state(&q, &v);
+    for k in 0..LEGS {
+        let ia = l.legs[k].bodies[2];
+        // Translational force on the aux body from the independent rows: -sum J_t^T lambda.
+        let mut f_act = V3::zeros();
+        for (j, &r) in l.active.iter().enumerate() {
+            let fr = l.full_rows[r];
+            if fr.leg != k || (fr.bi != ia && fr.bj != ia) {
+                continue;
+            }
+            let e = l.row_eval(&fr, false).ev;
+            let jt = if fr.bj == ia { e.jj } else { e.ji };
+            f_act -= V3::new(jt[0], jt[1], jt[2]) * lam[j];
+        }
+        let (_, fa, fc) = l.joint_forces(k, &lam);
+        let f_full = fa + fc;
+        assert!(f_act.norm() > 1e3, "leg {}: the legs carry load at 0.05 s", k + 1);
+        assert!((f_full - f_act).norm() < 1e-6 * f_act.norm(), "leg {}: {f_full} vs {f_act}", k + 1);
+    }
+}
