@@ -67,7 +67,6 @@ pub struct SimState {
     wind_force: [f64; 3],
     inputs: Inputs,
     outputs: Outputs,
-    peak_deflection: [f64; LEGS],
 }
 
 /// A running lander simulation.
@@ -79,7 +78,6 @@ pub struct Simulation {
     inputs: Inputs,
     outputs: Outputs,
     backup: SimState,
-    peak_deflection: [f64; LEGS],
 }
 
 const STATE_MAGIC: u64 = 0x5344_4e57_4f44_4854; // "THDOWNDS" little-endian-ish tag
@@ -109,11 +107,8 @@ impl Simulation {
     pub fn build(setup: &Setup, inputs: Inputs, opts: &SimOptions) -> Result<Simulation, SimError> {
         validate_inputs(&inputs)?;
         let r = &setup.run;
-        if r.modes != 0 {
-            return Err(SimError::Build(format!(
-                "modes = {}: flexible struts are not available in this build yet; set modes = 0 for the rigid model",
-                r.modes
-            )));
+        if r.modes < 0 {
+            return Err(SimError::InvalidValue { name: "modes".into(), reason: format!("{} must be >= 0", r.modes) });
         }
         for (name, v) in [("solver.tolerance", r.solver_tolerance), ("solver.maxStep", r.solver_max_step)] {
             check_finite(name, v)?;
@@ -121,7 +116,7 @@ impl Simulation {
                 return Err(SimError::InvalidValue { name: name.into(), reason: format!("{v} must be positive") });
             }
         }
-        let (mut lander, q_ref) = Lander::new(&setup.vehicle, opts.topology).map_err(SimError::Build)?;
+        let (mut lander, q_ref) = Lander::with_modes(&setup.vehicle, opts.topology, r.modes as usize).map_err(SimError::Build)?;
         lander.thrust = ThrustState { mode: r.thrust_mode, t0: r.thrust_t0, command: inputs.thrust_command, cutoff: None };
         lander.wind_enable = r.wind_enable;
         apply_environment(&mut lander, &inputs, 0.0);
@@ -147,9 +142,8 @@ impl Simulation {
             wind_force: lander.wind_force.into(),
             inputs,
             outputs: Outputs::default(),
-            peak_deflection: [0.0; LEGS],
         };
-        let mut s = Simulation { setup: setup.clone(), lander, ga, inputs, outputs: Outputs::default(), backup, peak_deflection: [0.0; LEGS] };
+        let mut s = Simulation { setup: setup.clone(), lander, ga, inputs, outputs: Outputs::default(), backup };
         s.update_outputs();
         Ok(s)
     }
@@ -243,7 +237,6 @@ impl Simulation {
         dst.wind_force = self.lander.wind_force.into();
         dst.inputs = self.inputs;
         dst.outputs = self.outputs;
-        dst.peak_deflection = self.peak_deflection;
     }
     fn restore_from(&mut self, s: &SimState) {
         self.ga.restore(&s.ga);
@@ -253,7 +246,6 @@ impl Simulation {
         self.lander.wind_force = V3::from(s.wind_force);
         self.inputs = s.inputs;
         self.outputs = s.outputs;
-        self.peak_deflection = s.peak_deflection;
     }
     /// Restore a state saved from a simulation with the same setup.
     pub fn restore_state(&mut self, s: &SimState) -> Result<(), SimError> {
@@ -283,7 +275,7 @@ impl Simulation {
         for k in 0..LEGS {
             w.f64(l.impulse[k]);
             w.bool(l.bottomed[k]);
-            w.f64(self.peak_deflection[k]);
+            w.f64(l.peak_deflection[k]);
         }
         w.f64(l.dissipated);
         w.f64(l.work);
@@ -322,7 +314,6 @@ impl Simulation {
     /// On error nothing changes.
     pub fn deserialize_state(&mut self, bytes: &[u8]) -> Result<(), SimError> {
         let mut st = self.save_state();
-        let mut peak = self.peak_deflection;
         let bad = SimError::BadState;
         let mut r = ByteReader::new(bytes);
         let magic = r.u64().map_err(bad)?;
@@ -343,7 +334,7 @@ impl Simulation {
             for k in 0..LEGS {
                 l.impulse[k] = r.finite()?;
                 l.bottomed[k] = r.bool()?;
-                peak[k] = r.finite()?;
+                l.peak_deflection[k] = r.finite()?;
             }
             l.dissipated = r.finite()?;
             l.work = r.finite()?;
@@ -383,7 +374,6 @@ impl Simulation {
             Ok(())
         })();
         res.map_err(SimError::BadState)?;
-        st.peak_deflection = peak;
         if st.outputs.time != st.ga.cur.t {
             return Err(SimError::BadState(format!("outputs at t = {} but state at t = {}", st.outputs.time, st.ga.cur.t)));
         }
@@ -425,7 +415,7 @@ impl Simulation {
             lo.aux_joint_force = fa.norm();
             lo.foot_joint_force = fc.norm();
             lo.bottomed = lander.ledger.bottomed[k];
-            lo.peak_deflection = self.peak_deflection[k];
+            lo.peak_deflection = lander.ledger.peak_deflection[k].max(lander.tip_deflection(k));
             fn_total += ce.fn_;
         }
         o.fn_total = fn_total;
@@ -513,7 +503,6 @@ fn placeholder_state(ga: &GenAlpha) -> SimState {
         wind_force: [0.0; 3],
         inputs: Inputs::default(),
         outputs: Outputs::default(),
-        peak_deflection: [0.0; LEGS],
     }
 }
 
