@@ -14,10 +14,11 @@ from fmpy.fmi2 import fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2Callbac
 
 OK, WARNING, DISCARD, ERROR, FATAL = 0, 1, 2, 3, 4
 
-# Flexible struts are not in this build: `Simulation::new` refuses `modes > 0`, and the FMU's
-# default is `modes = 3` (interface.md). Every test runs the rigid model explicitly by merging
-# RIGID into its start values (or setting it before initialisation), except the one that checks
-# that the default gives a clear error at fmi2ExitInitializationMode.
+# The FMU's default is `modes = 3` (interface.md): flexible struts. They cost ~40x the rigid
+# model's internal steps (a lightly damped ~37 Hz leg mode that the error control resolves, see
+# docs/flexible-bodies.md), so the tests of FMI behaviour run the rigid model explicitly by merging
+# RIGID into their start values (or setting it before initialisation); the flexible model is
+# exercised by the tests that say so (test_simulate.py: default modes, cases with their own model).
 RIGID = {"modes": 0}
 MODES_VR = 1  # `modes` (modelDescription/variables.toml)
 

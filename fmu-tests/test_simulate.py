@@ -170,19 +170,35 @@ def test_fmpy_input_signals_with_events(fmu_path):
     assert np.all(np.isfinite(r["body.z"]))
 
 
-def test_default_flexible_model_is_a_clear_error_at_exit_initialization(md, unzipdir):
-    """The default `modes = 3` (interface.md) needs the flexible struts, which are not in this
-    build: fmi2ExitInitializationMode says fmi2Error with a message naming `modes`, and the
-    instance can go on rigid after fmi2Reset."""
+def test_default_modes_run_the_flexible_model(md, unzipdir):
+    """The default `modes = 3` (interface.md) initialises the flexible struts: a landing step
+    deforms the main struts (`leg[k].peakDeflection` > 0), which the rigid model never does."""
+    vrs = {v.name: v.valueReference for v in md.modelVariables}
     r = Raw(unzipdir, md.guid, name=b"flexible")
     L, c = r.lib, r.c
-    assert L.fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0) == 0
-    assert L.fmi2EnterInitializationMode(c) == 0
-    n0 = len(r.messages)
-    assert L.fmi2ExitInitializationMode(c) == ERROR
-    errors = [m for s, m in r.messages[n0:] if s == ERROR]
-    assert errors and any("modes" in m for m in errors), r.messages[n0:]
-    assert L.fmi2Reset(c) == 0
-    r.init()  # rigid
-    assert L.fmi2DoStep(c, 0.0, 0.01, 1) == 0
+    r.init(rigid=False)
+    for k in range(5):
+        assert L.fmi2DoStep(c, k * 0.01, 0.01, 1) == 0, r.messages[-3:]
+    steps, d1, fn = r.get_real(vrs["solver.steps"], vrs["leg[1].peakDeflection"], vrs["FnTotal"])
+    assert steps > 0 and fn > 0
+    assert 1e-5 < d1 < 0.05, d1
     r.free()
+    r = Raw(unzipdir, md.guid, name=b"rigid")
+    r.init()
+    for k in range(5):
+        assert r.lib.fmi2DoStep(r.c, k * 0.01, 0.01, 1) == 0
+    assert r.get_real(vrs["leg[1].peakDeflection"])[0] == 0.0
+    r.free()
+
+
+@pytest.mark.physics
+@pytest.mark.parametrize("case", [2, 4])
+def test_cases_run_with_their_own_flexible_model(fmu_path, case):
+    """Cases 2 (5 modes) and 4 (3 modes) with their own model over the impact (0.3 s): finite,
+    landing, the energy ledger closed (residual < 0.1 % of the initial kinetic energy)."""
+    outs = OUTS + ["energy.residual", "energy.kinetic", "leg[1].peakDeflection"]
+    r = simulate_fmu(fmu_path, start_values={"case": case}, stop_time=0.3, output_interval=0.01, output=outs)
+    assert np.all(np.isfinite(r["body.z"])) and r["FnTotal"][-1] > 0
+    assert r["leg[1].peakDeflection"][-1] > 1e-5
+    ke0 = r["energy.kinetic"][0]
+    assert np.max(np.abs(r["energy.residual"])) < 1e-3 * ke0

@@ -8,6 +8,6 @@ cd "$root"
 out="${1:-out}"
 cargo build --release --lib --bin touchdown
 cargo run --release --quiet --example package_fmu
-# Flexible struts are not in this build yet: the six cases run with the rigid model (modes = 0).
-./target/release/touchdown cases --modes 0 --out-dir "$out"
+# Each case with its own model (case 1 rigid, 2-6 flexible) plus the N = 1/3/5 mode study of case 2.
+./target/release/touchdown cases --out-dir "$out"
 echo "FMU: target/fmu/touchdown.fmu   results: $out/"
