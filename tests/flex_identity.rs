@@ -2,7 +2,8 @@
 //! same outputs as the rigid model did before the flexible bodies existed, to 1e-12 relative.
 //! The flex branch recorded its reference values at commit d5a67eb (pre-flex) and matched them
 //! bitwise; the values below were re-recorded after the merge because two numerical changes that
-//! landed meanwhile (plain-loop triangular solves, one Newton retry path) move the converged
+//! landed meanwhile (plain-loop triangular solves, one Newton retry path, no sliver steps before a
+//! target time) move the converged
 //! iterates at the Newton tolerance (~2e-8 relative here). A deliberate numerical change to the
 //! integrator or the linear algebra re-records them (`--nocapture` prints them); any other
 //! difference means the flexible generalisation changed the rigid model.
@@ -54,5 +55,5 @@ fn modes_zero_reproduces_the_rigid_model_fixed_step() {
     check("fixed", probe(&opts), FIXED);
 }
 
-const ADAPTIVE: [f64; 9] = [7.395359743394797e-2, 6.673165167398083e0, -6.698939470859915e-2, 1.7835087153018604e-2, 2.304419570527515e4, 3.48507963168191e4, 1.9595383874811052e1, 2.105162210146935e4, 8.76e2];
-const FIXED: [f64; 9] = [6.37071014905995e-2, 6.696121251276028e0, -7.272241632107335e-2, 1.6255246530297956e-2, 2.3040731644894735e4, 3.343981074341376e4, 2.311094256034932e1, 3.167495824441949e4, 6.38e2];
+const ADAPTIVE: [f64; 9] = [7.39535974684285e-2, 6.673165167298617e0, -6.698939237194083e-2, 1.783226385989972e-2, 2.3044190509775504e4, 3.485079677633446e4, 1.959538189263036e1, 2.1051622101738096e4, 8.76e2];
+const FIXED: [f64; 9] = [6.370710148987768e-2, 6.6961212512772255e0, -7.272241509770674e-2, 1.6257039029553166e-2, 2.3040740658296647e4, 3.343981069217825e4, 2.311094176936206e1, 3.167495824485413e4, 6.37e2];

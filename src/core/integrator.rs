@@ -519,10 +519,15 @@ impl GenAlpha {
             let t0 = self.st.cur.t;
             let remaining = t_end - t0;
             let mut h = if self.settings.adaptive { self.st.h_next.min(self.settings.h_max) } else { self.settings.h_max };
+            // Never leave a sliver before the target: stretch the step by up to 25 % to land on
+            // it, or split what remains into two equal steps. (A sliver of 1e-9 s is numerically
+            // hostile in an index-3 method: velocity noise grows like 1/h.)
             let mut clamped = false;
-            if h >= remaining * (1.0 - 1e-9) || remaining - h < 1e-12 * (1.0 + t_end.abs()) {
+            if h * 1.25 >= remaining || remaining - h < 1e-12 * (1.0 + t_end.abs()) {
                 h = remaining;
                 clamped = true;
+            } else if h * 2.0 > remaining {
+                h = 0.5 * remaining;
             }
             if ne > 0 {
                 let c = &self.st.cur;
