@@ -25,7 +25,8 @@ OUTS = ["body.z", "body.vz", "body.az", "FnTotal", "thrust.T", "tippedOver", "so
 
 @pytest.mark.parametrize("case", [1, 2, 3, 4, 5, 6])
 def test_every_case_runs(fmu_path, case):
-    r = simulate_fmu(fmu_path, start_values=rigid(case=case), stop_time=10.0, output_interval=0.05, output=OUTS)
+    """Each paper case with its own model (case 1 rigid, 2-6 flexible with 5 or 3 modes), 10 s."""
+    r = simulate_fmu(fmu_path, start_values={"case": case}, stop_time=10.0, output_interval=0.05, output=OUTS)
     assert r["time"][0] == 0.0
     assert r["time"][-1] == pytest.approx(10.0, abs=1e-9)
     assert np.all(np.isfinite(r["body.z"])) and np.all(np.isfinite(r["body.vz"]))
