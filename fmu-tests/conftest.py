@@ -2,9 +2,8 @@
 
 The FMU is target/fmu/touchdown.fmu (or $TOUCHDOWN_FMU); build it with fmu-tests/run.sh.
 
-Tests marked `physics` check behaviour of the real multibody model. While the Simulation API still
-has its placeholder body (detected: `solver.steps` stays 0 after a step) they are skipped with that
-reason; set TOUCHDOWN_PHYSICS=1 to force them, TOUCHDOWN_PHYSICS=0 to skip them.
+Tests marked `physics` check behaviour of the multibody model (select or deselect them with
+`-m physics` / `-m "not physics"`); they always run by default.
 """
 import os
 import pathlib
@@ -20,7 +19,7 @@ FMU = pathlib.Path(os.environ.get("TOUCHDOWN_FMU", ROOT / "target" / "fmu" / "to
 
 
 def pytest_configure(config):
-    config.addinivalue_line("markers", "physics: needs the real multibody model (skipped on the placeholder)")
+    config.addinivalue_line("markers", "physics: checks the behaviour of the multibody model")
 
 
 @pytest.fixture(scope="session")
@@ -48,27 +47,6 @@ def md(fmu_path):
 @pytest.fixture(scope="session")
 def vrs(md):
     return {v.name: v.valueReference for v in md.modelVariables}
-
-
-def _real_physics(fmu_path):
-    from fmpy import simulate_fmu
-    r = simulate_fmu(fmu_path, start_values=rigid(), stop_time=0.01, step_size=0.005, output=["solver.steps"])
-    return int(r["solver.steps"][-1]) > 0
-
-
-@pytest.fixture(scope="session")
-def physics_available(fmu_path):
-    flag = os.environ.get("TOUCHDOWN_PHYSICS")
-    if flag is not None:
-        return flag == "1"
-    return _real_physics(fmu_path)
-
-
-@pytest.fixture(autouse=True)
-def _skip_without_physics(request):
-    if request.node.get_closest_marker("physics") is not None:
-        if not request.getfixturevalue("physics_available"):
-            pytest.skip("needs the real multibody model (the Simulation placeholder is in place)")
 
 
 @pytest.fixture
