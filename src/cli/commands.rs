@@ -365,6 +365,23 @@ struct CaseRun {
     result: Result<RunRecord, String>,
 }
 
+impl CaseRun {
+    /// (status, internal steps, wall time) cells of the summary's run table.
+    fn status_cells(&self) -> (String, String, String) {
+        match &self.result {
+            Ok(r) => (
+                match &r.failure {
+                    None => "ran".to_string(),
+                    Some(_) => format!("failed at t = {} s", r.t_last()),
+                },
+                r.stats.steps.to_string(),
+                format!("{:.2}", r.wall.as_secs_f64()),
+            ),
+            Err(_) => ("could not run".to_string(), "-".into(), "-".into()),
+        }
+    }
+}
+
 fn figure_files(
     fig: &Figure,
     dir: &Path,
@@ -519,17 +536,7 @@ pub fn cases(opts: &CasesOptions) -> Result<String, CmdError> {
         s.push_str("| case | description | model | status | internal steps | wall time (s) |\n");
         s.push_str("|---|---|---|---|---|---|\n");
         for (c, pc) in runs.iter().zip(&PAPER_CASES) {
-            let (status, steps, wall) = match &c.result {
-                Ok(r) => (
-                    match &r.failure {
-                        None => "ran".to_string(),
-                        Some(_) => format!("failed at t = {} s", r.t_last()),
-                    },
-                    r.stats.steps.to_string(),
-                    format!("{:.2}", r.wall.as_secs_f64()),
-                ),
-                Err(_) => ("could not run".to_string(), "-".into(), "-".into()),
-            };
+            let (status, steps, wall) = c.status_cells();
             let _ = writeln!(
                 s,
                 "| {} | {} | {} | {} | {} | {} |",
@@ -542,17 +549,7 @@ pub fn cases(opts: &CasesOptions) -> Result<String, CmdError> {
             );
         }
         for c in &study {
-            let (status, steps, wall) = match &c.result {
-                Ok(r) => (
-                    match &r.failure {
-                        None => "ran".to_string(),
-                        Some(_) => format!("failed at t = {} s", r.t_last()),
-                    },
-                    r.stats.steps.to_string(),
-                    format!("{:.2}", r.wall.as_secs_f64()),
-                ),
-                Err(_) => ("could not run".to_string(), "-".into(), "-".into()),
-            };
+            let (status, steps, wall) = c.status_cells();
             let _ = writeln!(
                 s,
                 "| 2 (mode study) | case 2 with N = {} modes per flexible body | {} | {} | {} | {} |",
