@@ -210,6 +210,27 @@ pub struct FullRow {
     pub modes: RowModes,
 }
 
+/// Ledger inputs at one state (see `Lander::ledger_terms`).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+struct LedgerTerms {
+    stored: f64,
+    p_absorbed: f64,
+    p_ext: f64,
+    fns: [f64; LEGS],
+    strokes: [f64; LEGS],
+}
+
+/// The ledger terms of the last accepted step's end state (a memo, not state: it is used only
+/// when the next step starts from exactly that state).
+#[derive(Clone, Debug, Default)]
+struct LedgerMemo {
+    valid: bool,
+    t: f64,
+    q: Vec<f64>,
+    v: Vec<f64>,
+    terms: LedgerTerms,
+}
+
 /// Accumulated quantities (part of the state).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Ledger {
@@ -271,6 +292,7 @@ pub struct Lander {
     projectors: Vec<MinNormProjector>,
     jleg: Vec<f64>,
     lam_leg: Vec<f64>,
+    ledger_memo: LedgerMemo,
 }
 
 /// Body-frame/part-frame helper: rotation whose columns are (x_p, y_p, z_p) with z along `axis`
@@ -587,6 +609,7 @@ impl Lander {
             projectors: Vec::new(),
             jleg: Vec::new(),
             lam_leg: Vec::new(),
+            ledger_memo: LedgerMemo::default(),
         };
         lander.detect_redundancy(&q_ref)?;
         Ok((lander, q_ref))
@@ -680,6 +703,8 @@ impl Lander {
             self.projectors.push(MinNormProjector::new(nr, w, ind, dep));
         }
         self.lam_leg = vec![0.0; self.full_rows.len()];
+        let n = q_ref.len();
+        self.ledger_memo = LedgerMemo { q: vec![0.0; n], v: vec![0.0; n], ..LedgerMemo::default() };
         Ok(())
     }
 
@@ -970,12 +995,21 @@ impl Lander {
         (ke, pe, se)
     }
 
-    /// Rates for the ledger at the current kinematics: (dissipation-related power
-    /// `sum F s_dot - F_contact . v_rel`, external power).
-    fn powers(&self, t: f64) -> (f64, f64, [f64; LEGS]) {
+    /// What the ledger needs at the current kinematics, with each leg's spring and contact
+    /// evaluated once: stored energy (modal strain, springs and stops, contacts), the power the
+    /// force elements absorb (`sum F s_dot - F_contact . v_rel` + modal damping and stiffness), the
+    /// external power (thrust, wind, moving deck), contact forces and strokes.
+    fn ledger_terms(&self, t: f64) -> LedgerTerms {
+        let mut stored = 0.0;
+        for b in 0..BODIES {
+            if let Some(fl) = &self.flex[b] {
+                stored += fl.strain_energy(&self.mc[b]);
+            }
+        }
         let mut p_absorbed = 0.0;
         let mut p_ext = 0.0;
         let mut fns = [0.0; LEGS];
+        let mut strokes = [0.0; LEGS];
         for k in 0..LEGS {
             let sp = self.spring_eval(k);
             p_absorbed += sp.force * sp.sdot;
@@ -983,6 +1017,8 @@ impl Lander {
             p_absorbed -= ce.force.dot(&ce.v_rel);
             p_ext += ce.force.dot(&ce.v_deck);
             fns[k] = ce.fn_;
+            strokes[k] = sp.s;
+            stored += sp.stored + ce.stored;
         }
         for b in 0..BODIES {
             if let Some(fl) = &self.flex[b] {
@@ -995,7 +1031,7 @@ impl Lander {
         if self.wind_enable {
             p_ext += self.wind_force.dot(&kc.point_vel(&self.wind_point));
         }
-        (p_absorbed, p_ext, fns)
+        LedgerTerms { stored, p_absorbed, p_ext, fns, strokes }
     }
 
     /// Evaluate everything needed for the outputs at state `(t, q, v)`.
@@ -1253,17 +1289,28 @@ impl Lander {
     /// Update the ledger over an accepted step (trapezoidal rule on the powers).
     fn ledger_step(&mut self, s0: &StepState, s1: &StepState) {
         let h = s1.t - s0.t;
-        self.update_kin(&s0.q, &s0.v);
-        let (pa0, pe0, fn0) = self.powers(s0.t);
-        let (_, _, st0) = self.energies(s0.t);
+        // The start of this step is usually the end of the previous one: reuse its terms when the
+        // state is the same to the bit (a restore or a retaken step simply misses the memo).
+        let c = &self.ledger_memo;
+        let a = if c.valid && c.t == s0.t && c.q == s0.q && c.v == s0.v {
+            c.terms
+        } else {
+            self.update_kin(&s0.q, &s0.v);
+            self.ledger_terms(s0.t)
+        };
         self.update_kin(&s1.q, &s1.v);
-        let (pa1, pe1, fn1) = self.powers(s1.t);
-        let (_, _, st1) = self.energies(s1.t);
-        self.ledger.dissipated += 0.5 * h * (pa0 + pa1) - (st1 - st0);
-        self.ledger.work += 0.5 * h * (pe0 + pe1);
+        let b = self.ledger_terms(s1.t);
+        let memo = &mut self.ledger_memo;
+        memo.valid = true;
+        memo.t = s1.t;
+        memo.q.copy_from_slice(&s1.q);
+        memo.v.copy_from_slice(&s1.v);
+        memo.terms = b;
+        self.ledger.dissipated += 0.5 * h * (a.p_absorbed + b.p_absorbed) - (b.stored - a.stored);
+        self.ledger.work += 0.5 * h * (a.p_ext + b.p_ext);
         for k in 0..LEGS {
-            self.ledger.impulse[k] += 0.5 * h * (fn0[k] + fn1[k]);
-            if self.spring_eval(k).s > self.s_max {
+            self.ledger.impulse[k] += 0.5 * h * (a.fns[k] + b.fns[k]);
+            if b.strokes[k] > self.s_max {
                 self.ledger.bottomed[k] = true;
             }
             let d = self.tip_deflection(k);
