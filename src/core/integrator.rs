@@ -152,18 +152,6 @@ pub struct GaState {
 }
 
 impl GaState {
-    /// A zero-sized state (placeholder while a real one is swapped out).
-    pub fn empty() -> GaState {
-        GaState {
-            cur: StepState::new(0, 0),
-            qdd_prev: Vec::new(),
-            lam_prev: Vec::new(),
-            h_prev: 0.0,
-            h_next: 1.0,
-            stats: GaStats::default(),
-            lin: LinPoint { valid: false, t: 0.0, q: Vec::new(), v: Vec::new(), qdd: Vec::new(), lam: Vec::new(), cv: 0.0, ck: 0.0, h: 0.0 },
-        }
-    }
     /// Append a pointer-free image (see [`crate::core::bytes`]).
     pub fn write(&self, w: &mut crate::core::bytes::ByteWriter<'_>) {
         let c = &self.cur;

@@ -69,6 +69,29 @@ pub struct SimState {
     outputs: Outputs,
 }
 
+impl SimState {
+    /// Copy the simulation's state in (no allocation once sized by a previous capture).
+    fn capture(&mut self, ga: &GenAlpha, lander: &Lander, inputs: &Inputs, outputs: &Outputs) {
+        self.ga.clone_from(&ga.st);
+        self.ledger = lander.ledger;
+        self.deck = lander.deck;
+        self.thrust = lander.thrust;
+        self.wind_force = lander.wind_force.into();
+        self.inputs = *inputs;
+        self.outputs = *outputs;
+    }
+    /// Put this state back into the simulation's parts.
+    fn apply(&self, ga: &mut GenAlpha, lander: &mut Lander, inputs: &mut Inputs, outputs: &mut Outputs) {
+        ga.restore(&self.ga);
+        lander.ledger = self.ledger;
+        lander.deck = self.deck;
+        lander.thrust = self.thrust;
+        lander.wind_force = V3::from(self.wind_force);
+        *inputs = self.inputs;
+        *outputs = self.outputs;
+    }
+}
+
 /// A running lander simulation.
 #[derive(Clone, Debug)]
 pub struct Simulation {
@@ -205,18 +228,14 @@ impl Simulation {
             }
             Err(e) => {
                 let t_fail = self.time();
-                let b = std::mem::replace(&mut self.backup, placeholder_state(&self.ga));
-                self.restore_from(&b);
-                self.backup = b;
+                self.backup.apply(&mut self.ga, &mut self.lander, &mut self.inputs, &mut self.outputs);
                 Err(SimError::StepFailed { t_good: self.time(), t_fail, reason: e.to_string() })
             }
         }
     }
 
     fn save_into_backup(&mut self) {
-        let mut b = std::mem::replace(&mut self.backup, placeholder_state(&self.ga));
-        self.save_state_into(&mut b);
-        self.backup = b;
+        self.backup.capture(&self.ga, &self.lander, &self.inputs, &self.outputs);
     }
 
     pub fn outputs(&self) -> &Outputs {
@@ -230,22 +249,10 @@ impl Simulation {
     }
     /// Copy the state into `dst` (no allocation once `dst` has been sized by a previous save).
     pub fn save_state_into(&self, dst: &mut SimState) {
-        dst.ga.clone_from(&self.ga.st);
-        dst.ledger = self.lander.ledger;
-        dst.deck = self.lander.deck;
-        dst.thrust = self.lander.thrust;
-        dst.wind_force = self.lander.wind_force.into();
-        dst.inputs = self.inputs;
-        dst.outputs = self.outputs;
+        dst.capture(&self.ga, &self.lander, &self.inputs, &self.outputs);
     }
     fn restore_from(&mut self, s: &SimState) {
-        self.ga.restore(&s.ga);
-        self.lander.ledger = s.ledger;
-        self.lander.deck = s.deck;
-        self.lander.thrust = s.thrust;
-        self.lander.wind_force = V3::from(s.wind_force);
-        self.inputs = s.inputs;
-        self.outputs = s.outputs;
+        s.apply(&mut self.ga, &mut self.lander, &mut self.inputs, &mut self.outputs);
     }
     /// Restore a state saved from a simulation with the same setup.
     pub fn restore_state(&mut self, s: &SimState) -> Result<(), SimError> {
@@ -492,19 +499,6 @@ fn read_outputs(o: &mut Outputs, r: &mut ByteReader<'_>) -> Result<(), String> {
     Ok(())
 }
 
-/// A cheap stand-in used only while a backup is swapped out.
-fn placeholder_state(ga: &GenAlpha) -> SimState {
-    let _ = ga;
-    SimState {
-        ga: GaState::empty(),
-        ledger: Ledger::default(),
-        deck: Deck::default(),
-        thrust: ThrustState { mode: 0, t0: 0.0, command: 0.0, cutoff: None },
-        wind_force: [0.0; 3],
-        inputs: Inputs::default(),
-        outputs: Outputs::default(),
-    }
-}
 
 fn validate_inputs(i: &Inputs) -> Result<(), SimError> {
     check_finite("thrust.command", i.thrust_command)?;
