@@ -584,18 +584,15 @@ impl GenAlpha {
                 err_acc = err;
                 break;
             }
-            // Accept.
-            {
-                let (s0, s1) = (&self.st.cur, &self.trial);
-                model.accept(s0, s1);
+            // Accept (a non-finite trial is never booked into the model's ledger).
+            if self.trial.q.iter().chain(&self.trial.v).any(|x| !x.is_finite()) {
+                return Err(IntegrationError::NonFinite { t: self.trial.t });
             }
+            model.accept(&self.st.cur, &self.trial);
             self.st.qdd_prev.copy_from_slice(&self.st.cur.qdd);
             self.st.lam_prev.copy_from_slice(&self.st.cur.lam);
             self.st.h_prev = if event_step { 0.0 } else { h };
             self.st.cur.copy_from(&self.trial);
-            if self.st.cur.q.iter().any(|x| !x.is_finite()) {
-                return Err(IntegrationError::NonFinite { t: self.st.cur.t });
-            }
             if (t_end - self.st.cur.t).abs() < 1e-12 * (1.0 + t_end.abs()) {
                 self.st.cur.t = t_end;
             }
