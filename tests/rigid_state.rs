@@ -179,3 +179,20 @@ fn cloned_simulation_continues_like_the_original() {
     let out = continue_from(&mut c);
     assert_bit_identical(&reference, &out, "clone");
 }
+
+/// `serialized_size` (measured once at build) is the length of every later image, rigid and
+/// flexible.
+#[test]
+fn serialized_size_matches_the_image_mid_run() {
+    use touchdown::model::config::{Config, ParamValue};
+    for modes in [0, 3] {
+        let mut c = Config::reference();
+        c.set("case", ParamValue::Integer(4)).unwrap();
+        c.set("modes", ParamValue::Integer(modes)).unwrap();
+        let mut sim = touchdown::sim::Simulation::new(&c.resolve().unwrap()).unwrap();
+        sim.advance_to(0.02).unwrap();
+        let mut image = Vec::new();
+        sim.serialize_state(&mut image);
+        assert_eq!(sim.serialized_size(), image.len(), "modes = {modes}");
+    }
+}

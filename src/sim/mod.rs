@@ -101,6 +101,8 @@ pub struct Simulation {
     inputs: Inputs,
     outputs: Outputs,
     backup: SimState,
+    /// Length of `serialize_state`'s image: fixed by the model's dimensions, measured once.
+    serialized_len: usize,
 }
 
 const STATE_MAGIC: u64 = 0x5344_4e57_4f44_4854; // "THDOWNDS" little-endian-ish tag
@@ -166,8 +168,11 @@ impl Simulation {
             inputs,
             outputs: Outputs::default(),
         };
-        let mut s = Simulation { setup: setup.clone(), lander, ga, inputs, outputs: Outputs::default(), backup };
+        let mut s = Simulation { setup: setup.clone(), lander, ga, inputs, outputs: Outputs::default(), backup, serialized_len: 0 };
         s.update_outputs();
+        let mut image = Vec::new();
+        s.serialize_state(&mut image);
+        s.serialized_len = image.len();
         Ok(s)
     }
 
@@ -265,9 +270,7 @@ impl Simulation {
 
     /// Number of bytes `serialize_state` writes.
     pub fn serialized_size(&self) -> usize {
-        let mut v = Vec::new();
-        self.serialize_state(&mut v);
-        v.len()
+        self.serialized_len
     }
 
     /// Append a versioned, pointer-free image of the complete state to `out`.
