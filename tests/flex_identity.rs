@@ -4,7 +4,12 @@
 //! bitwise; the values below were re-recorded after the merge because two numerical changes that
 //! landed meanwhile (plain-loop triangular solves, one Newton retry path, no sliver steps before a
 //! target time) move the converged
-//! iterates at the Newton tolerance (~2e-8 relative here). A deliberate numerical change to the
+//! iterates at the Newton tolerance (~2e-8 relative here). Re-recorded again in session 2 for the
+//! position error test, the energy step test, the PI step control and the Newton stopping rule
+//! (adaptive values moved by ~1e-4; the fixed 1 ms steps are far too coarse for the contact's
+//! 20 us damping time, so
+//! that run amplifies any change of the iterates: it pins the code path, not physics). A
+//! deliberate numerical change to the
 //! integrator or the linear algebra re-records them (`--nocapture` prints them); any other
 //! difference means the flexible generalisation changed the rigid model.
 use touchdown::model::config::{Config, ParamValue, Setup};
@@ -55,5 +60,5 @@ fn modes_zero_reproduces_the_rigid_model_fixed_step() {
     check("fixed", probe(&opts), FIXED);
 }
 
-const ADAPTIVE: [f64; 9] = [7.39535974684285e-2, 6.673165167298617e0, -6.698939237194083e-2, 1.783226385989972e-2, 2.3044190509775504e4, 3.485079677633446e4, 1.959538189263036e1, 2.1051622101738096e4, 8.76e2];
-const FIXED: [f64; 9] = [6.370710148987768e-2, 6.6961212512772255e0, -7.272241509770674e-2, 1.6257039029553166e-2, 2.3040740658296647e4, 3.343981069217825e4, 2.311094176936206e1, 3.167495824485413e4, 6.37e2];
+const ADAPTIVE: [f64; 9] = [7.395598565125416e-2, 6.673160006081952e0, -6.698795307227857e-2, 1.783281852806816e-2, 2.30441916313653e4, 3.485113716198465e4, 1.9594536418006832e1, 2.105293170663659e4, 2.36e2];
+const FIXED: [f64; 9] = [6.547698955118697e-2, 6.692360650060842e0, -7.182433657242761e-2, 1.6610574203689457e-2, 2.3049334809044907e4, 3.367763720694051e4, 2.2541028685275297e1, 2.8977506292377486e4, 6.58e2];

@@ -71,6 +71,13 @@ impl DaeModel for Pendulum {
             r[nb + l] = e.ev.phi;
         }
     }
+    fn constraints(&mut self, _t: f64, q: &[f64], v: &[f64], out: &mut [f64]) {
+        let (k, m) = self.kin(q, v);
+        let none = ModalCoords::none();
+        for (l, row) in self.rows.iter().enumerate() {
+            out[l] = row.eval_flex(&self.modes(), &k, &m, &self.ground, &none, &self.table, false).ev.phi;
+        }
+    }
     fn iteration_matrix(&mut self, _t: f64, q: &[f64], v: &[f64], _qdd: &[f64], _lam: &[f64], _cv: f64, ck: f64, mat: &mut [f64]) {
         let (k, m) = self.kin(q, v);
         let nb = 6 + N;

@@ -14,13 +14,36 @@
 //! The matrix is reused across iterations and steps while convergence is fast (modified Newton);
 //! the linearization point is part of the state so a restored state continues bit-identically.
 //!
-//! Error control: the Newmark indicator `e_q = h^2 |beta - 1/6| |q_ddot_{n+1} - q_ddot_n|` on
-//! positions and `e_v = h/12 |q_ddot_{n+1} - q_ddot_n|` on velocities, weighted by
-//! `tol (1 + |x|)`; the step is rejected when the weighted RMS norm exceeds 1, and the next step is
-//! `h * clamp(0.9 err^(-1/3), 0.2, 2)`.
+//! Newton: converged when the update, or the error estimated to remain after it
+//! (`theta / (1 - theta) |dx|`, `theta` the contraction rate), is below 1 % of the error scales
+//! and the constraints hold to `constraint_tol` at the new iterate (evaluated alone); the matrix
+//! is refactorized at the next step when a stale matrix contracted slower than 0.1.
+//!
+//! Error control, on positions (as the HHT/Newmark integrators of Adams): the Newmark indicator
+//! `e_q = h^2 |beta - 1/6| |q_ddot_{n+1} - q_ddot_n|` per coordinate, weighted by
+//! `tol (1/w_i + |q_i|)` with the model's error weights `w_i` (m per unit coordinate); the step is
+//! rejected when the RMS norm exceeds 1. Velocities follow to one order lower: the velocity
+//! indicator `h/12 |q_ddot_{n+1} - q_ddot_n|` is `1 / (12 |beta - 1/6| h)` times `e_q`, so for a
+//! structural vibration the relative velocity error matches the relative position error.
+//! (Testing the velocities against the same absolute tolerance in m/s costs ~20 times the steps
+//! on the flexible model's 24 Hz strut ringing for no gain in the loads; see
+//! docs/flexible-bodies.md, "Step size and accuracy".) The next step comes from a PI controller,
+//! `h * clamp(0.97 err^(-0.7/3) err_prev^(0.4/3), 0.2, 2)`; a rejected step is retried with
+//! `h * clamp(0.9 err^(-1/3), 0.2, 0.9)`.
 //! Events: sign changes of the model's event functions within a step are located on the cubic
 //! Hermite interpolant of (g, g_dot) and the step is retaken to end on the root.
 use crate::core::linalg::{BlockArrowLu, LinalgError};
+
+/// Newton stops when the update, or the error estimated to remain after it, is below this
+/// fraction of the error scales (positions and velocities).
+const NEWTON_KAPPA: f64 = 1e-2;
+/// The Newton test's velocity scales are this many times the error test's: velocities need not
+/// converge further than the position test checks them (it admits velocity errors of order
+/// `tol / (2.7 h)`), while a fixed factor keeps them tight at the small steps after events.
+const NEWTON_VELOCITY_SLACK: f64 = 10.0;
+/// Safety factor of the step-size controller. With the PI controller's integral exponent 0.1,
+/// steady steps settle at an error estimate of `0.97^10 = 0.74`.
+const STEP_SAFETY: f64 = 0.97;
 
 /// The model side of the integrator.
 pub trait DaeModel {
@@ -35,6 +58,8 @@ pub trait DaeModel {
     /// Write `[M + cv C + ck K, Phi_q^T; Phi_q, 0]` row-major into `mat` (`(n+m)^2`, overwrite all).
     #[allow(clippy::too_many_arguments)]
     fn iteration_matrix(&mut self, t: f64, q: &[f64], v: &[f64], qdd: &[f64], lam: &[f64], cv: f64, ck: f64, mat: &mut [f64]);
+    /// The constraint values `Phi(q)` alone (the last `m` entries of [`residual`](Self::residual)).
+    fn constraints(&mut self, t: f64, q: &[f64], v: &[f64], out: &mut [f64]);
     /// `gamma` of the constraints: `Phi_q q_ddot = gamma`.
     fn gamma(&mut self, t: f64, q: &[f64], v: &[f64], out: &mut [f64]);
     /// Number of event functions.
@@ -46,6 +71,17 @@ pub trait DaeModel {
     /// Resolution of the event functions (in their units): values within it count as zero.
     fn event_resolution(&self) -> f64 {
         1e-9
+    }
+    /// Error weights `w_i`: length (m) per unit of coordinate `i`, so that the error tests judge
+    /// every coordinate by the displacement it causes (1 for metres and radians; a modal
+    /// coordinate's largest nodal displacement per unit). Default: all 1.
+    fn error_weights(&self, w: &mut [f64]) {
+        w.fill(1.0);
+    }
+    /// A model's own error measure of a converged trial step from `s0` to `s1` (1 = at the
+    /// tolerance `tol`), combined with the position test by the maximum. Default: none (0).
+    fn step_error(&mut self, _s0: &StepState, _s1: &StepState, _tol: f64) -> f64 {
+        0.0
     }
     /// Called once per accepted step with the states at both ends.
     fn accept(&mut self, s0: &StepState, s1: &StepState);
@@ -147,6 +183,9 @@ pub struct GaState {
     h_prev: f64,
     /// Preferred next step size.
     pub h_next: f64,
+    /// Error estimate of the last accepted step (0: none since the start or an event), for the
+    /// PI step-size controller.
+    pub err_prev: f64,
     pub stats: GaStats,
     lin: LinPoint,
 }
@@ -163,6 +202,7 @@ impl GaState {
         w.f64s(&self.lam_prev);
         w.f64(self.h_prev);
         w.f64(self.h_next);
+        w.f64(self.err_prev);
         let s = &self.stats;
         for x in [s.steps, s.rejected, s.newton_iterations, s.factorizations, s.events] {
             w.u64(x);
@@ -191,6 +231,10 @@ impl GaState {
         if self.h_next <= 0.0 || self.h_prev < 0.0 {
             return Err("non-positive step size".into());
         }
+        self.err_prev = r.finite()?;
+        if self.err_prev < 0.0 {
+            return Err("negative error estimate".into());
+        }
         let s = &mut self.stats;
         for x in [&mut s.steps, &mut s.rejected, &mut s.newton_iterations, &mut s.factorizations, &mut s.events] {
             *x = r.u64()?;
@@ -217,6 +261,8 @@ pub enum IntegrationError {
     NonFinite { t: f64 },
     #[error("consistent initial accelerations: {0}")]
     Initial(LinalgError),
+    #[error("model: {0}")]
+    Model(String),
 }
 
 /// Generalized-alpha integrator with all work arrays sized at construction.
@@ -235,6 +281,8 @@ pub struct GenAlpha {
     res: Vec<f64>,
     dx: Vec<f64>,
     trial: StepState,
+    /// `1 / w_i` of the model's error weights (fixed at construction).
+    inv_w: Vec<f64>,
     g0: Vec<f64>,
     gd0: Vec<f64>,
     g1: Vec<f64>,
@@ -264,6 +312,7 @@ impl Clone for GenAlpha {
             res: self.res.clone(),
             dx: self.dx.clone(),
             trial: self.trial.clone(),
+            inv_w: self.inv_w.clone(),
             g0: self.g0.clone(),
             gd0: self.gd0.clone(),
             g1: self.g1.clone(),
@@ -290,6 +339,12 @@ impl GenAlpha {
         cur.v.copy_from_slice(v0);
         let lin = LinPoint { valid: false, t: 0.0, q: vec![0.0; n], v: vec![0.0; n], qdd: vec![0.0; n], lam: vec![0.0; m], cv: 0.0, ck: 0.0, h: 0.0 };
         let ne = model.n_events();
+        let mut w = vec![1.0; n];
+        model.error_weights(&mut w);
+        if let Some(i) = w.iter().position(|x| !(x.is_finite() && *x > 0.0)) {
+            return Err(IntegrationError::Model(format!("error weight of coordinate {i} is {} (must be finite and positive)", w[i])));
+        }
+        let inv_w = w.iter().map(|x| 1.0 / x).collect();
         let mut ga = GenAlpha {
             settings,
             alpha_m,
@@ -298,13 +353,14 @@ impl GenAlpha {
             gamma,
             n,
             m,
-            st: GaState { cur: cur.clone(), qdd_prev: vec![0.0; n], lam_prev: vec![0.0; m], h_prev: 0.0, h_next: settings.h_restart.min(settings.h_max), stats: GaStats::default(), lin },
+            st: GaState { cur: cur.clone(), qdd_prev: vec![0.0; n], lam_prev: vec![0.0; m], h_prev: 0.0, err_prev: 0.0, h_next: settings.h_restart.min(settings.h_max), stats: GaStats::default(), lin },
             lu: BlockArrowLu::new(nt, groups, border),
             lu_generation_matches: false,
             mat: vec![0.0; nt * nt],
             res: vec![0.0; nt],
             dx: vec![0.0; nt],
             trial: cur,
+            inv_w,
             g0: vec![0.0; ne],
             gd0: vec![0.0; ne],
             g1: vec![0.0; ne],
@@ -399,7 +455,8 @@ impl GenAlpha {
 
     /// Newton iteration for one step of size `h` from `cur` into `trial`.
     /// Returns Ok(true) when converged.
-    fn newton<M: DaeModel>(&mut self, model: &mut M, h: f64, sc: impl Fn(f64) -> f64) -> bool {
+    fn newton<M: DaeModel>(&mut self, model: &mut M, h: f64) -> bool {
+        let tol = self.settings.tol;
         let (n, m) = (self.n, self.m);
         let (cv, ck) = self.coeffs(h);
         self.trial.t = self.st.cur.t + h;
@@ -428,29 +485,17 @@ impl GenAlpha {
         }
         // Convergence is measured on the position AND velocity updates in units of the error
         // scales: in an index-3 formulation a loose position test leaves acceleration errors of
-        // order eps / (beta' h^2), which would swamp the velocity error estimate at small h.
-        let mut prev = f64::INFINITY;
+        // order eps / (beta' h^2), i.e. velocity noise of order eps / h at small h.
         let mut last = f64::INFINITY;
         let mut it = 0;
+        // Largest contraction rate seen on this matrix (slow convergence: refactorize next step).
+        let mut max_rate = 0.0f64;
         loop {
             self.update_trial(h);
             let tr = &self.trial;
             model.residual(tr.t, &tr.q, &tr.v, &tr.qdd, &tr.lam, &mut self.res);
             if self.res.iter().any(|x| !x.is_finite()) {
                 return false;
-            }
-            let phimax = self.res[n..n + m].iter().fold(0.0f64, |a, x| a.max(x.abs()));
-            // Converged: tiny update, or stagnation at the round-off floor.
-            // (Below half the error tolerance, an update that no longer shrinks is round-off:
-            // constraint residuals of 1e-16 m become velocity noise of order 1e-16 / h.)
-            let stagnated = it > 1 && last <= 0.5 && last >= 0.5 * prev;
-            if (last <= 1e-3 || stagnated) && phimax <= self.settings.constraint_tol {
-                self.st.stats.newton_iterations += it as u64;
-                // Slow convergence on a stale matrix: refactorize at the next step.
-                if it > 3 && !fresh {
-                    self.st.lin.valid = false;
-                }
-                return true;
             }
             if it >= self.settings.max_newton {
                 // Too many iterations: once more with a fresh matrix at the current iterate.
@@ -477,9 +522,13 @@ impl GenAlpha {
                 self.trial.qdd[i] += dqdd;
                 // Velocity updates are judged against the tolerance or, if larger, the accuracy an
                 // index-3 step can attain: a position round-off of 16 eps |q| becomes a velocity
-                // noise of (gamma'/beta') 16 eps |q| / h.
+                // noise of (gamma'/beta') 16 eps |q| / h. (A fixed slack, not the velocity error
+                // that the position test admits, ~ sc(q) / (2.7 h): at the small steps after an
+                // event that would leave velocity errors of 1e-5 m/s.)
+                let iw = self.inv_w[i];
+                let sq = tol * (iw + self.trial.q[i].abs());
                 let v_floor = (cv / ck) * 16.0 * f64::EPSILON * (1.0 + self.trial.q[i].abs());
-                d = d.max((ck * dqdd).abs() / sc(self.trial.q[i])).max((cv * dqdd).abs() / (sc(self.trial.v[i]) + v_floor));
+                d = d.max((ck * dqdd).abs() / sq).max((cv * dqdd).abs() / (NEWTON_VELOCITY_SLACK * tol * (iw + self.trial.v[i].abs()) + v_floor));
             }
             for i in 0..m {
                 self.trial.lam[i] += self.dx[n + i];
@@ -489,19 +538,49 @@ impl GenAlpha {
                 // Diverging or too slow with this matrix: let the next pass of the loop retry
                 // with a fresh one.
                 it = self.settings.max_newton;
-                prev = f64::INFINITY;
                 last = f64::INFINITY;
                 continue;
             }
-            prev = last;
+            let prev = last;
             last = d;
+            if it >= 2 {
+                max_rate = max_rate.max(last / prev);
+            }
+            // Converged: tiny update, small estimated remaining error, or stagnation at the
+            // round-off floor. (Below half the error tolerance, an update that no longer shrinks
+            // is round-off: constraint residuals of 1e-16 m become velocity noise of order
+            // 1e-16 / h.) The error left after the update is estimated from the contraction rate
+            // `theta = |dx_k| / |dx_(k-1)|` as `theta / (1 - theta) |dx_k|` (Hairer & Wanner,
+            // section IV.8), in units of the error scales.
+            let stagnated = it > 1 && last <= 0.5 && last >= 0.5 * prev;
+            let rate = last / prev;
+            let remaining = if it >= 2 && rate < 0.9 { last * rate / (1.0 - rate) } else { f64::INFINITY };
+            if last <= NEWTON_KAPPA || remaining <= NEWTON_KAPPA || stagnated {
+                // The constraints must hold at the new iterate itself: evaluate them alone (the
+                // full residual is not needed to accept it).
+                self.update_trial(h);
+                let tr = &self.trial;
+                model.constraints(tr.t, &tr.q, &tr.v, &mut self.res[n..n + m]);
+                let phi = &self.res[n..n + m];
+                if phi.iter().any(|x| !x.is_finite()) {
+                    return false;
+                }
+                let phimax = phi.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+                if phimax <= self.settings.constraint_tol {
+                    self.st.stats.newton_iterations += it as u64;
+                    // Slow convergence on a stale matrix: refactorize at the next step.
+                    if max_rate > 0.1 && !fresh {
+                        self.st.lin.valid = false;
+                    }
+                    return true;
+                }
+            }
         }
     }
 
     /// Advance to exactly `t_end`. On error the state is left at the last accepted step.
     pub fn advance_to<M: DaeModel>(&mut self, model: &mut M, t_end: f64) -> Result<(), IntegrationError> {
         let tol = self.settings.tol;
-        let sc = move |x: f64| tol * (1.0 + x.abs());
         let ne = model.n_events();
         while self.st.cur.t < t_end {
             let t0 = self.st.cur.t;
@@ -528,7 +607,7 @@ impl GenAlpha {
                     return Err(IntegrationError::StepTooSmall { t: t0, h_min: self.settings.h_min, reason: "Newton failed to converge or error test failed repeatedly".into() });
                 }
                 model.begin_step(&self.st.cur);
-                let ok = self.newton(model, h, sc);
+                let ok = self.newton(model, h);
                 if !ok {
                     self.st.stats.rejected += 1;
                     h *= 0.25;
@@ -538,17 +617,16 @@ impl GenAlpha {
                 // Error estimate.
                 let mut err = 0.0f64;
                 if self.settings.adaptive {
-                    // Weighted RMS norm over positions and velocities (as DASSL/IDA).
+                    // Weighted RMS norm of the position error (as Adams' HHT and Newmark
+                    // integrators: velocities follow to one order lower, see the module docs).
                     let cq = h * h * (self.beta - 1.0 / 6.0).abs();
-                    let cvv = h / 12.0;
                     let c = &self.st.cur;
                     let mut sum = 0.0;
                     for i in 0..self.n {
-                        let d = (self.trial.qdd[i] - c.qdd[i]).abs();
-                        let (eq, ev) = (cq * d / sc(self.trial.q[i]), cvv * d / sc(self.trial.v[i]));
-                        sum += eq * eq + ev * ev;
+                        let eq = cq * (self.trial.qdd[i] - c.qdd[i]).abs() / (tol * (self.inv_w[i] + self.trial.q[i].abs()));
+                        sum += eq * eq;
                     }
-                    err = (sum / (2 * self.n) as f64).sqrt();
+                    err = (sum / self.n as f64).sqrt().max(model.step_error(&self.st.cur, &self.trial, tol));
                 }
                 if err > 1.0 {
                     self.st.stats.rejected += 1;
@@ -600,11 +678,17 @@ impl GenAlpha {
             if event_step {
                 self.st.stats.events += 1;
                 self.st.h_next = self.settings.h_restart;
+                // The restart's error history starts afresh (plain control for one step).
+                self.st.err_prev = 0.0;
             } else if self.settings.adaptive {
-                let err = err_acc;
-                let fac = if err > 0.0 { (0.9 * err.powf(-1.0 / 3.0)).clamp(0.2, 2.0) } else { 2.0 };
-                // Hysteresis: keep h (and the cached matrix) unless the change is worth it.
-                let fac = if (1.0..1.25).contains(&fac) { 1.0 } else { fac };
+                // PI step-size control (Gustafsson 1991; exponents 0.3/k and 0.4/k of the error
+                // and of its change, k = 3 for the h^3 position indicator): smooth steps on
+                // oscillating error estimates, where the plain controller grows h into rejections.
+                let e = err_acc.max(1e-10);
+                let ep = self.st.err_prev;
+                let fac = if ep > 0.0 { STEP_SAFETY * e.powf(-0.7 / 3.0) * ep.powf(0.4 / 3.0) } else { STEP_SAFETY * e.powf(-1.0 / 3.0) };
+                let fac = fac.clamp(0.2, 2.0);
+                self.st.err_prev = e;
                 let hn = (h * fac).min(self.settings.h_max);
                 self.st.h_next = if clamped { self.st.h_next.max(hn) } else { hn };
             }

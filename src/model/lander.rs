@@ -213,6 +213,8 @@ pub struct FullRow {
 /// Ledger inputs at one state (see `Lander::ledger_terms`).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 struct LedgerTerms {
+    /// Kinetic plus gravitational potential energy of the bodies.
+    mech: f64,
     stored: f64,
     p_absorbed: f64,
     p_ext: f64,
@@ -240,9 +242,17 @@ pub struct Ledger {
     pub bottomed: [bool; LEGS],
     pub tipped: bool,
     pub initial_total: f64,
+    /// Energy that the step error test relates the ledger's per-step residual to, J:
+    /// `max(KE0, m_total (1 m/s)^2 / 2)` (set by `Lander::initial_state`).
+    pub energy_scale: f64,
     /// Running maximum of the main strut's lower-node deflection `|Phi_P a|` per leg, m.
     pub peak_deflection: [f64; LEGS],
 }
+
+/// A step's energy residual may reach `STEP_ENERGY_FACTOR * tol * energy_scale` (measured
+/// choice: with 3 the ledger closes within 5e-4 of KE0 in every case at 1e-6, at 80 % of the
+/// cost of a factor 1 for the 5-mode model; docs/flexible-bodies.md, "Step size and accuracy").
+const STEP_ENERGY_FACTOR: f64 = 3.0;
 
 /// The lander model.
 #[derive(Clone, Debug)]
@@ -293,6 +303,8 @@ pub struct Lander {
     jleg: Vec<f64>,
     lam_leg: Vec<f64>,
     ledger_memo: LedgerMemo,
+    /// The ledger terms of the last trial state the step error test evaluated.
+    trial_memo: LedgerMemo,
 }
 
 /// Body-frame/part-frame helper: rotation whose columns are (x_p, y_p, z_p) with z along `axis`
@@ -610,6 +622,7 @@ impl Lander {
             jleg: Vec::new(),
             lam_leg: Vec::new(),
             ledger_memo: LedgerMemo::default(),
+            trial_memo: LedgerMemo::default(),
         };
         lander.detect_redundancy(&q_ref)?;
         Ok((lander, q_ref))
@@ -631,6 +644,16 @@ impl Lander {
 
     /// Evaluate a full row at the current kinematics (deformed vectors on flexible bodies).
     #[inline]
+    /// The modal data of body `b` (legs' bodies are main strut, spring rod, auxiliary part in
+    /// turn), `None` for the cabin and the rigid model.
+    pub fn flex_part_of(&self, b: usize) -> Option<&ModalBody> {
+        if b == 0 || self.modal_parts.is_empty() {
+            None
+        } else {
+            self.modal_parts.get((b - 1) % 3)
+        }
+    }
+
     pub fn row_eval(&self, fr: &FullRow, with_gamma: bool) -> FlexRowEval {
         fr.row.eval_flex(&fr.modes, &self.kin[fr.bi], &self.mc[fr.bi], &self.kin[fr.bj], &self.mc[fr.bj], &self.mvec, with_gamma)
     }
@@ -705,6 +728,7 @@ impl Lander {
         self.lam_leg = vec![0.0; self.full_rows.len()];
         let n = q_ref.len();
         self.ledger_memo = LedgerMemo { q: vec![0.0; n], v: vec![0.0; n], ..LedgerMemo::default() };
+        self.trial_memo = self.ledger_memo.clone();
         Ok(())
     }
 
@@ -1001,10 +1025,11 @@ impl Lander {
     /// external power (thrust, wind, moving deck), contact forces and strokes.
     fn ledger_terms(&self, t: f64) -> LedgerTerms {
         let mut stored = 0.0;
+        let mut mech = 0.0;
         for b in 0..BODIES {
-            if let Some(fl) = &self.flex[b] {
-                stored += fl.strain_energy(&self.mc[b]);
-            }
+            let (ke, pe, se) = self.body_energies(b);
+            mech += ke + pe;
+            stored += se;
         }
         let mut p_absorbed = 0.0;
         let mut p_ext = 0.0;
@@ -1031,7 +1056,7 @@ impl Lander {
         if self.wind_enable {
             p_ext += self.wind_force.dot(&kc.point_vel(&self.wind_point));
         }
-        LedgerTerms { stored, p_absorbed, p_ext, fns, strokes }
+        LedgerTerms { mech, stored, p_absorbed, p_ext, fns, strokes }
     }
 
     /// Evaluate everything needed for the outputs at state `(t, q, v)`.
@@ -1181,6 +1206,9 @@ impl Lander {
             v[self.off[b] + 3..self.off[b] + 6].copy_from_slice(thd.as_slice());
         }
         self.update_kin(&qg, &v);
+        // The energy the step error test measures the ledger's per-step residual against.
+        let ke0: f64 = (0..BODIES).map(|b| self.body_energies(b).0).sum();
+        self.ledger.energy_scale = ke0.max(0.5 * self.total_mass());
         Ok((qg, v))
     }
 
@@ -1287,25 +1315,44 @@ impl Lander {
     }
 
     /// Update the ledger over an accepted step (trapezoidal rule on the powers).
+    /// Ledger terms at `s`, from a memo when `s` is to the bit the state it holds (the end of the
+    /// last accepted step, or the last trial the error test saw), else evaluated. Leaves the
+    /// kinematics at `s` only when evaluated.
+    fn terms_at(&mut self, s: &StepState) -> LedgerTerms {
+        for c in [&self.ledger_memo, &self.trial_memo] {
+            if c.valid && c.t == s.t && c.q == s.q && c.v == s.v {
+                return c.terms;
+            }
+        }
+        self.update_kin(&s.q, &s.v);
+        self.ledger_terms(s.t)
+    }
+
+    fn remember(memo: &mut LedgerMemo, s: &StepState, terms: LedgerTerms) {
+        memo.valid = true;
+        memo.t = s.t;
+        memo.q.copy_from_slice(&s.q);
+        memo.v.copy_from_slice(&s.v);
+        memo.terms = terms;
+    }
+
+    /// The ledger's residual over one step, J: the external work minus the absorbed energy minus
+    /// the change of kinetic and potential energy (trapezoidal rule, as the ledger books it; the
+    /// stored energy cancels).
+    fn step_residual(a: &LedgerTerms, b: &LedgerTerms, h: f64) -> f64 {
+        0.5 * h * (a.p_ext + b.p_ext) - 0.5 * h * (a.p_absorbed + b.p_absorbed) - (b.mech - a.mech)
+    }
+
     fn ledger_step(&mut self, s0: &StepState, s1: &StepState) {
         let h = s1.t - s0.t;
-        // The start of this step is usually the end of the previous one: reuse its terms when the
-        // state is the same to the bit (a restore or a retaken step simply misses the memo).
-        let c = &self.ledger_memo;
-        let a = if c.valid && c.t == s0.t && c.q == s0.q && c.v == s0.v {
-            c.terms
-        } else {
-            self.update_kin(&s0.q, &s0.v);
-            self.ledger_terms(s0.t)
-        };
+        // The start of this step is usually the end of the previous one, and its end the trial
+        // the error test evaluated: reuse their terms when the states are the same to the bit
+        // (a restore or a retaken step simply misses the memo).
+        let a = self.terms_at(s0);
+        let b = self.terms_at(s1);
+        // Kinematics at the step's end (for the deflection and stability checks below).
         self.update_kin(&s1.q, &s1.v);
-        let b = self.ledger_terms(s1.t);
-        let memo = &mut self.ledger_memo;
-        memo.valid = true;
-        memo.t = s1.t;
-        memo.q.copy_from_slice(&s1.q);
-        memo.v.copy_from_slice(&s1.v);
-        memo.terms = b;
+        Self::remember(&mut self.ledger_memo, s1, b);
         self.ledger.dissipated += 0.5 * h * (a.p_absorbed + b.p_absorbed) - (b.stored - a.stored);
         self.ledger.work += 0.5 * h * (a.p_ext + b.p_ext);
         for k in 0..LEGS {
@@ -1455,6 +1502,13 @@ impl DaeModel for Lander {
             }
         }
     }
+    fn constraints(&mut self, _t: f64, q: &[f64], v: &[f64], out: &mut [f64]) {
+        self.update_kin(q, v);
+        for (j, o) in out.iter_mut().enumerate() {
+            let fr = &self.full_rows[self.active[j]];
+            *o = if fr.modes.is_rigid() { fr.row.eval(&self.kin[fr.bi], &self.kin[fr.bj], false).phi } else { self.row_eval(fr, false).ev.phi };
+        }
+    }
     fn iteration_matrix(&mut self, t: f64, q: &[f64], v: &[f64], _qdd: &[f64], _lam: &[f64], cv: f64, ck: f64, mat: &mut [f64]) {
         let n = self.n();
         let nt = n + self.m();
@@ -1591,6 +1645,22 @@ impl DaeModel for Lander {
             out[j] = if fr.modes.is_rigid() { self.active_row(j, true).1.gamma } else { self.row_eval(&fr, true).ev.gamma };
         }
     }
+    /// Rigid coordinates: 1 (m, rad). Modal coordinate `j` of a flexible body: the largest
+    /// displacement per unit coordinate of its interface nodes, `max_p |Phi_p e_j|` (m), so that
+    /// the tolerance is a deflection in metres at the joints, as it is a displacement for the
+    /// rigid coordinates (a mass-normalised coordinate is ~ 1/sqrt(m_part) m per unit).
+    fn error_weights(&self, w: &mut [f64]) {
+        w.fill(1.0);
+        for b in 0..BODIES {
+            if let Some(p) = self.flex_part_of(b) {
+                let o = self.off[b] + 6;
+                for j in 0..p.n_modes() {
+                    let m = p.interface.iter().map(|ip| ip.phi.column(j).norm()).fold(0.0f64, f64::max);
+                    w[o + j] = m;
+                }
+            }
+        }
+    }
     fn n_events(&self) -> usize {
         LEGS
     }
@@ -1601,6 +1671,19 @@ impl DaeModel for Lander {
             g[k] = ce.delta;
             gdot[k] = ce.delta_dot;
         }
+    }
+    /// The energy ledger's residual over the step, relative to `tol * energy_scale`: a step that
+    /// does not close the energy balance is retaken smaller. (This resolves the contacts' first
+    /// tens of microseconds, where the damping stops the footpad, which the position test
+    /// alone passes over; elsewhere the position test is the stricter.)
+    fn step_error(&mut self, s0: &StepState, s1: &StepState, tol: f64) -> f64 {
+        let a = self.terms_at(s0);
+        self.update_kin(&s1.q, &s1.v);
+        let b = self.ledger_terms(s1.t);
+        Self::remember(&mut self.trial_memo, s1, b);
+        // (A lander whose initial state was not made by `initial_state` has no scale yet.)
+        let scale = if self.ledger.energy_scale > 0.0 { self.ledger.energy_scale } else { 0.5 * self.total_mass() };
+        Self::step_residual(&a, &b, s1.t - s0.t).abs() / (STEP_ENERGY_FACTOR * tol * scale)
     }
     fn accept(&mut self, s0: &StepState, s1: &StepState) {
         self.ledger_step(s0, s1);

@@ -106,7 +106,7 @@ pub struct Simulation {
 }
 
 const STATE_MAGIC: u64 = 0x5344_4e57_4f44_4854; // "THDOWNDS" little-endian-ish tag
-const STATE_VERSION: u64 = 2;
+const STATE_VERSION: u64 = 3;
 
 fn check_finite(name: &str, v: f64) -> Result<(), SimError> {
     if v.is_finite() {
@@ -189,6 +189,10 @@ impl Simulation {
     /// The lander model (read-only: bodies, joints, the redundancy found).
     pub fn lander(&self) -> &Lander {
         &self.lander
+    }
+    /// The integrator's current state (coordinates, velocities, accelerations, multipliers).
+    pub fn step_state(&self) -> &crate::core::integrator::StepState {
+        &self.ga.st.cur
     }
     /// Integrator statistics.
     pub fn stats(&self) -> crate::core::integrator::GaStats {
@@ -291,6 +295,7 @@ impl Simulation {
         w.f64(l.work);
         w.bool(l.tipped);
         w.f64(l.initial_total);
+        w.f64(l.energy_scale);
         let d = &self.lander.deck;
         w.f64(d.t_ref);
         for x in d.pos.iter().chain(d.rot.iter()).chain(d.vel.iter()).chain(d.omega.iter()) {
@@ -350,6 +355,10 @@ impl Simulation {
             l.work = r.finite()?;
             l.tipped = r.bool()?;
             l.initial_total = r.finite()?;
+            l.energy_scale = r.finite()?;
+            if l.energy_scale <= 0.0 {
+                return Err("non-positive energy scale".into());
+            }
             let d = &mut st.deck;
             d.t_ref = r.finite()?;
             for x in d.pos.iter_mut().chain(d.rot.iter_mut()).chain(d.vel.iter_mut()).chain(d.omega.iter_mut()) {

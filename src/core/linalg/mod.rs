@@ -143,23 +143,24 @@ impl DenseLu {
             y[i] = b[self.perm[i]];
         }
         // L y = P b, unit lower (column-major factors: a[(i, j)], i > j).
+        // (Columns as slices: contiguous, bounds checked once, vectorised.)
         for j in 0..n {
             let yj = y[j];
             if yj != 0.0 {
-                let col = self.a.col(j);
-                for i in j + 1..n {
-                    y[i] -= col[i] * yj;
+                let col = &self.a.col_as_slice(j)[j + 1..n];
+                for (yi, c) in y[j + 1..n].iter_mut().zip(col) {
+                    *yi -= c * yj;
                 }
             }
         }
         // U x = y
         for j in (0..n).rev() {
-            let col = self.a.col(j);
+            let col = self.a.col_as_slice(j);
             y[j] /= col[j];
             let yj = y[j];
             if yj != 0.0 {
-                for i in 0..j {
-                    y[i] -= col[i] * yj;
+                for (yi, c) in y[..j].iter_mut().zip(&col[..j]) {
+                    *yi -= c * yj;
                 }
             }
         }
