@@ -256,14 +256,16 @@ def debug_logging_categories(unzipdir, guid):
 def step_failure_is_discard(unzipdir, guid):
     """A step the integrator cannot take returns fmi2Discard: the FMU stays at its last good state
     (fmi2LastSuccessfulTime, outputs), refuses fmi2DoStep until fmi2SetFMUstate/fmi2Reset, and
-    goes on from a restored state. Provoked with an unphysical contact (stiffness 1e20 N/m^2 and
-    damping 1e13 N s/m, nominal 1e8 and 1e7) after 0.05 m of free fall: at touchdown (t = 0.026 s)
-    the step size falls below h_min = 1e-12 s. (1e16 alone no longer fails: the integrator copes.)"""
+    goes on from a restored state. Provoked with an unphysical contact (damping 1e13 N s/m reached
+    over d_max = 1e-15 m, nominal 1e7 over 1e-4: a damping force that jumps from 0 to 1e13 v
+    within a femtometre) after 0.05 m of free fall: at touchdown (t = 0.026 s) the step size falls
+    below h_min = 1e-12 s. (Stiffness 1e20 N/m^2 with damping 1e13 no longer fails since the
+    session-2 integrator: it copes.)"""
     vrs = vrs_of(unzipdir)
     r = Raw(unzipdir, guid)
     L, c = r.lib, r.c
-    names = ["contact.stiffness", "contact.damping", "init.clearance"]
-    assert L.fmi2SetReal(c, uints(*[vrs[n][0] for n in names]), 3, reals(1e20, 1e13, 0.05)) == OK
+    names = ["contact.damping", "contact.dmax", "init.clearance"]
+    assert L.fmi2SetReal(c, uints(*[vrs[n][0] for n in names]), 3, reals(1e13, 1e-15, 0.05)) == OK
     r.init()
     outs = [vrs[n][0] for n in ["body.z", "body.vz", "leg[1].penetration", "FnTotal"]]
     h, t = 0.01, 0.0
