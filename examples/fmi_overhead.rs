@@ -1,5 +1,5 @@
 //! Measure the FMI layer's overhead: mean time per `fmi2DoStep` at 1 ms communication steps over
-//! 10 s of case 4 (rigid: flexible struts are not in this build), beside the `Simulation` API
+//! 10 s of case 4 (rigid, as the overhead is per call), beside the `Simulation` API
 //! advanced over the same grid; and the time of a state get/set round trip and of a
 //! serialize/deserialize round trip.
 //!
@@ -19,7 +19,7 @@ fn api_sim() -> Simulation {
     let mut cfg = Config::from_vehicle_file(&touchdown::packaging::repo_resources().join("vehicle.toml"))
         .expect("resources/vehicle.toml");
     cfg.set("case", ParamValue::Integer(4)).unwrap();
-    cfg.set("modes", ParamValue::Integer(0)).unwrap(); // rigid: flexible struts are not in this build
+    cfg.set("modes", ParamValue::Integer(0)).unwrap(); // rigid: the overhead is per call
     Simulation::new(&cfg.resolve().unwrap()).unwrap()
 }
 

@@ -12,7 +12,7 @@ import tempfile
 
 import pytest
 
-from fmuharness import RIGID, rigid  # noqa: F401  (flexible struts are not in this build)
+from fmuharness import RIGID, rigid  # noqa: F401  (FMI-behaviour tests run the rigid model: fast)
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 FMU = pathlib.Path(os.environ.get("TOUCHDOWN_FMU", ROOT / "target" / "fmu" / "touchdown.fmu"))

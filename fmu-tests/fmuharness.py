@@ -14,8 +14,8 @@ from fmpy.fmi2 import fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2Callbac
 
 OK, WARNING, DISCARD, ERROR, FATAL = 0, 1, 2, 3, 4
 
-# The FMU's default is `modes = 3` (interface.md): flexible struts. They cost ~40x the rigid
-# model's internal steps (a lightly damped ~37 Hz leg mode that the error control resolves, see
+# The FMU's default is `modes = 3` (interface.md): flexible struts. They cost ~10x the rigid
+# model's time (the struts' lightly damped 24 Hz bending ringing is resolved, see
 # docs/flexible-bodies.md), so the tests of FMI behaviour run the rigid model explicitly by merging
 # RIGID into their start values (or setting it before initialisation); the flexible model is
 # exercised by the tests that say so (test_simulate.py: default modes, cases with their own model).

@@ -146,7 +146,7 @@ def test_reset_equals_a_fresh_instance(md, unzipdir):
     assert s.getReal([vr["init.vz"]])[0] == -1.8, "parameters back to their defaults"
     assert s.getInteger([vr["case"]])[0] == 0
     assert s.getInteger([vr["modes"]])[0] == 3, "modes back to its default"
-    set_start_values(s, md, rigid())  # flexible struts are not in this build
+    set_start_values(s, md, rigid())  # the rigid model: the test is about the state, not physics
     s.exitInitializationMode()
     again = run(s, outs, 0.0, 20)
     assert np.array_equal(bits(again), bits(ref))

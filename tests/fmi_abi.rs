@@ -119,7 +119,7 @@ impl<'a> Inst<'a> {
         let s: libloading::Symbol<CompFn> = unsafe { self.fmu.lib.get(fname.as_bytes_with_nul()) }.unwrap();
         unsafe { s(self.c) }
     }
-    /// Set up and initialise the rigid model: flexible struts are not in this build
+    /// Set up and initialise the rigid model (fast: these tests are about the ABI)
     /// (`modes > 0` is refused at fmi2ExitInitializationMode), the default is `modes = 3`.
     fn init(&self) {
         let seti = sym!(self.fmu, "fmi2SetInteger", SetIntFn);

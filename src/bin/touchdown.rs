@@ -38,8 +38,8 @@ enum Command {
                       and the case's defaults; --modes and each --set override them. A one-line \
                       summary (samples, internal steps, wall time, energy residual) goes to \
                       standard error.\n\n\
-                      This build has only the rigid model: cases 2-6 default to flexible struts \
-                      and need `--modes 0`.",
+                      Cases 2-6 default to flexible struts (5 or 3 modes per flexible body); \
+                      `--modes 0` runs any case rigid.",
         after_help = "Examples:\n  touchdown run --case 1 --out case1.csv\n  touchdown run --case 4 --modes 0 --t-end 3 --dt 0.005 --set wind.enable=false --out c4.json\n  touchdown run --case 0 --modes 0 --set init.vz=-2.45 --set contact.muDynamic=0.3 --out custom.csv"
     )]
     Run(RunArgs),
@@ -49,8 +49,8 @@ enum Command {
                       progress bar, and write into the output folder: case<N>.csv for each run, \
                       summary.md (the model each run used, landing mode, peak loads, settling) and \
                       the paper's figures (SVG and PNG) that the runs allow. Each case uses its own \
-                      mode count unless --modes is given; this build has only the rigid model, so \
-                      use `--modes 0`. Cases that cannot run are reported (exit code 1) and the \
+                      mode count unless --modes is given (and case 2 also runs with N = 1, 3 for \
+                      the mode study). Cases that cannot run are reported (exit code 1) and the \
                       others are still written.",
         after_help = "Examples:\n  touchdown cases --modes 0\n  touchdown cases --modes 0 --t-end 2 --dt 0.002 --out-dir out/short --quiet"
     )]

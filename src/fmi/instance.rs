@@ -810,7 +810,7 @@ mod tests {
     #[test]
     fn start_time_offsets_the_fmi_time() {
         let mut a = inst();
-        a.set_integer(&[vr::MODES], &[0]).unwrap(); // rigid: flexible struts are not in this build
+        a.set_integer(&[vr::MODES], &[0]).unwrap(); // rigid: the test is about time, not physics
         a.setup_experiment(None, 5.0, Some(6.0)).unwrap();
         a.enter_initialization_mode().unwrap();
         a.exit_initialization_mode().unwrap();
