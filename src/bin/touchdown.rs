@@ -55,6 +55,19 @@ enum Command {
         after_help = "Examples:\n  touchdown cases --modes 0\n  touchdown cases --modes 0 --t-end 2 --dt 0.002 --out-dir out/short --quiet"
     )]
     Cases(CasesArgs),
+    /// Linearised vibration modes of the assembled vehicle at a time of a landing.
+    #[command(
+        name = "system-modes",
+        long_about = "Simulate a case up to --at, linearise the equations of motion there (mass, \
+                      stiffness and damping by central differences of the residual, restricted to \
+                      the constraints' null space) and list the vibration modes of the assembled \
+                      vehicle: undamped frequency, damping ratio, and the bodies that carry the \
+                      mode's kinetic energy. Read a spectrum of body.az or of a joint force against \
+                      it; use a settled time (the default 5 s) for the ringing after the landing. \
+                      Documentation: docs/flexible-bodies.md.",
+        after_help = "Examples:\n  touchdown system-modes --case 2\n  touchdown system-modes --case 4 --modes 3 --at 8 --max-freq 200\n  touchdown system-modes --case 1 --at 0 --set init.clearance=0.5"
+    )]
+    SystemModes(SystemModesArgs),
     /// Fit the thrust-aftereffect profile to measured data (paper eq. 1, Fig. 3).
     #[command(
         name = "fit-thrust",
@@ -163,6 +176,24 @@ struct CasesArgs {
 }
 
 #[derive(Args, Debug)]
+struct SystemModesArgs {
+    /// Case: 0 = custom (interface.md defaults), 1..6 = the paper's cases (vehicle.md section 10).
+    #[arg(long, value_name = "N", allow_negative_numbers = true)]
+    case: i32,
+    /// Deformation modes per flexible body (0 = rigid). Default: the case's own.
+    #[arg(long, value_name = "M", allow_negative_numbers = true)]
+    modes: Option<i32>,
+    /// Time of the linearisation, s (the landing is simulated up to it).
+    #[arg(long, value_name = "T", default_value_t = 5.0, allow_negative_numbers = true)]
+    at: f64,
+    /// List the modes up to this frequency, Hz.
+    #[arg(long = "max-freq", value_name = "F", default_value_t = 500.0, allow_negative_numbers = true)]
+    max_freq: f64,
+    #[command(flatten)]
+    model: ModelArgs,
+}
+
+#[derive(Args, Debug)]
 struct FitArgs {
     /// Two-column CSV: time (s), normalised thrust.
     #[arg(value_name = "FILE.csv")]
@@ -263,6 +294,14 @@ fn dispatch(cmd: Command) -> Result<(), CmdError> {
                 repeat: a.repeat,
                 modes: a.modes,
                 t_end: a.t_end,
+            })?;
+            print!("{t}");
+        }
+        Command::SystemModes(a) => {
+            let t = touchdown::cli::system_modes::run(&touchdown::cli::system_modes::SystemModesOptions {
+                spec: commands::ModelSpec { case: a.case, modes: a.modes, sets: a.model.sets, vehicle: a.model.vehicle },
+                at: a.at,
+                max_freq: a.max_freq,
             })?;
             print!("{t}");
         }

@@ -58,10 +58,10 @@ impl std::fmt::Display for CmdError {
 
 impl std::error::Error for CmdError {}
 
-fn usage(m: impl Into<String>) -> CmdError {
+pub(crate) fn usage(m: impl Into<String>) -> CmdError {
     CmdError::Usage(m.into())
 }
-fn runtime(m: impl Into<String>) -> CmdError {
+pub(crate) fn runtime(m: impl Into<String>) -> CmdError {
     CmdError::Runtime(m.into())
 }
 

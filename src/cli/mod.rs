@@ -10,6 +10,7 @@ pub mod plot;
 pub mod progress;
 pub mod series;
 pub mod summary;
+pub mod system_modes;
 pub mod writer;
 
 pub use series::{column_index, output_times, resample, Column, Recorder, Table, COLUMNS};

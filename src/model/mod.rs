@@ -2,4 +2,5 @@
 pub mod cases;
 pub mod config;
 pub mod lander;
+pub mod linear;
 pub mod vehicle;

@@ -10,6 +10,7 @@
 //! - [`independent_rows`]: rank-revealing selection of independent constraint rows (faer's
 //!   column-pivoted QR of `J^T`).
 pub mod eigen;
+pub mod general;
 
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::lu::partial_pivoting::{factor as lu_factor, solve as lu_solve};
