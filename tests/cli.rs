@@ -400,3 +400,32 @@ fn help_and_version() {
     let o = td(&[]);
     assert_eq!(code(&o), 2);
 }
+
+#[test]
+fn system_modes_lists_the_struts_bending_and_rejects_bad_input() {
+    // Case 2 with 1 mode per flexible body, linearised after 0.5 s: the assembled strut bending
+    // near 24 Hz is listed, carried by the main struts and spring rods.
+    let o = td(&["system-modes", "--case", "2", "--modes", "1", "--at", "0.5", "--max-freq", "100"]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let out = stdout(&o);
+    assert!(out.contains("| # | frequency (Hz) | damping ratio |"), "{out}");
+    let rows: Vec<Vec<String>> = out
+        .lines()
+        .filter(|l| l.starts_with("| ") && l.chars().nth(2).is_some_and(|c| c.is_ascii_digit()))
+        .map(|l| l.split('|').map(|c| c.trim().to_string()).collect())
+        .collect();
+    assert!(!rows.is_empty(), "{out}");
+    let bending = rows.iter().find(|r| {
+        let f: f64 = r[2].parse().unwrap();
+        (20.0..30.0).contains(&f)
+    });
+    let b = bending.unwrap_or_else(|| panic!("no mode between 20 and 30 Hz: {out}"));
+    // "cabin / main / rod / aux %": the struts carry most of it.
+    let shares: Vec<f64> = b[4].trim_end_matches('%').split('/').map(|x| x.trim().parse().unwrap()).collect();
+    assert!(shares[1] + shares[2] > 90.0, "{b:?}");
+    for bad in [["--at", "-1"], ["--max-freq", "0"]] {
+        let o = td(&["system-modes", "--case", "1", bad[0], bad[1]]);
+        assert_eq!(code(&o), 2, "{}", stderr(&o));
+        assert!(stderr(&o).contains(bad[0]), "{}", stderr(&o));
+    }
+}
