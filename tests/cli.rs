@@ -381,7 +381,7 @@ fn params_and_outputs_list_everything() {
 
 #[test]
 fn help_and_version() {
-    for sub in ["run", "cases", "fit-thrust", "bench", "params", "outputs"] {
+    for sub in ["run", "cases", "fit-thrust", "bench", "system-modes", "params", "outputs"] {
         let o = td(&[sub, "--help"]);
         assert_eq!(code(&o), 0, "{sub}");
         assert!(stdout(&o).contains("Usage: touchdown"), "{sub}");

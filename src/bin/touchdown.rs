@@ -82,7 +82,7 @@ enum Command {
     FitThrust(FitArgs),
     /// Time the simulation of each case (run with a release build).
     #[command(
-        long_about = "Benchmark: for each case, build the simulation (not timed) and time one \
+        long_about = "Benchmark: for each case (with its own model unless --modes is given), build the simulation (not timed) and time one \
                       advance_to(t-end) call; report the median, min and max wall time over the \
                       repeats and the integrator's counters (steps, rejected steps, Newton iterations, \
                       matrix factorizations) as a markdown table. Build with --release \
@@ -219,14 +219,10 @@ struct BenchArgs {
     /// Repeats per case; the median is reported.
     #[arg(long, value_name = "N", default_value_t = 5)]
     repeat: usize,
-    /// Deformation modes (0 = rigid).
-    #[arg(
-        long,
-        value_name = "M",
-        default_value_t = 0,
-        allow_negative_numbers = true
-    )]
-    modes: i32,
+    /// Deformation modes per flexible body for every case (0 = rigid). Default: each case's own
+    /// (case 1 rigid, case 2 five modes, cases 3-6 three).
+    #[arg(long, value_name = "M", allow_negative_numbers = true)]
+    modes: Option<i32>,
     /// Simulated time per run, s.
     #[arg(
         long = "t-end",

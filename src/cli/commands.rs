@@ -957,8 +957,8 @@ pub struct BenchOptions {
     pub cases: Vec<i32>,
     /// Repeats per case (the median is reported).
     pub repeat: usize,
-    /// Mode count (0: rigid).
-    pub modes: i32,
+    /// Mode count (0: rigid; `None`: each case's own).
+    pub modes: Option<i32>,
     /// Simulated time, s.
     pub t_end: f64,
 }
@@ -987,7 +987,7 @@ pub fn bench(opts: &BenchOptions) -> Result<String, CmdError> {
         }
         setups.push(build_setup(&ModelSpec {
             case: c,
-            modes: Some(opts.modes),
+            modes: opts.modes,
             ..Default::default()
         })?);
     }
