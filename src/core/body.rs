@@ -179,6 +179,18 @@ impl ModalCoords {
         m.ad[..n].copy_from_slice(&v[6..6 + n]);
         m
     }
+    /// Set from the modal parts of `q` and `v` in place (as [`new`](Self::new); the entries
+    /// beyond the new count are zeroed only if the count shrinks, so that they stay zero).
+    pub fn set(&mut self, q: &[f64], v: &[f64]) {
+        let n = q.len() - 6;
+        if n < self.n {
+            self.a[n..self.n].fill(0.0);
+            self.ad[n..self.n].fill(0.0);
+        }
+        self.n = n;
+        self.a[..n].copy_from_slice(&q[6..]);
+        self.ad[..n].copy_from_slice(&v[6..6 + n]);
+    }
     /// No modes (a rigid body).
     pub fn none() -> Self {
         ModalCoords { n: 0, a: [0.0; MAX_MODES], ad: [0.0; MAX_MODES] }

@@ -738,7 +738,7 @@ impl Lander {
             self.kin[b] = BodyKin::new(&q[o..o + 6], &v[o..o + 6]);
             if self.flex[b].is_some() {
                 let e = self.off[b + 1];
-                self.mc[b] = ModalCoords::new(&q[o..e], &v[o..e]);
+                self.mc[b].set(&q[o..e], &v[o..e]);
             }
         }
     }
