@@ -8,6 +8,7 @@ use std::process::ExitCode;
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use touchdown::cli::commands::{self, CmdError, Format, ModelSpec};
+use touchdown::cli::modal;
 
 /// Simulate the vertical landing of a four-legged reusable rocket (flexible-rigid multibody model
 /// of Li et al., Aerospace 2025, 12(4), 280).
@@ -77,6 +78,21 @@ enum Command {
         after_help = "Example:\n  cargo run --release -- bench --repeat 3\n  touchdown bench --cases 1,4 --repeat 5 --t-end 2"
     )]
     Bench(BenchArgs),
+    /// Write the flexible parts' modal data files (main strut, spring rod, auxiliary struts).
+    #[command(
+        long_about = "Write the modal data touchdown computes for the three flexible parts of a leg \
+                      (FE models of vehicle.md section 9, mass-tuned to the vehicle's legs.*, \
+                      Craig-Bampton reduction) as modal data files (docs/modal-file.md): \
+                      main_strut.toml, spring_rod.toml and aux_strut.toml in --out-dir. Each is in \
+                      the frame the lander uses (origin at the part's centre of mass, axes of B for \
+                      the leg at azimuth 0), so a vehicle file whose [flex.main_strut], \
+                      [flex.spring_rod] and [flex.aux_strut] tables set modal_file to them \
+                      reproduces the built-in model; a run with fewer modes uses the first ones. \
+                      Prints the parts' natural frequencies. modal_file keys of --vehicle are \
+                      ignored (the FE models are always used).",
+        after_help = "Examples:\n  touchdown modal --out-dir modal\n  touchdown modal --out-dir modal5 --modes 5 --vehicle my_vehicle.toml"
+    )]
+    Modal(ModalArgs),
     /// List the parameters accepted by `run --set NAME=VALUE` (type, unit, default, description).
     Params,
     /// List the output columns written by `run` (name and unit).
@@ -176,6 +192,20 @@ struct FitArgs {
 }
 
 #[derive(Args, Debug)]
+struct ModalArgs {
+    /// Output folder for main_strut.toml, spring_rod.toml, aux_strut.toml (created if missing).
+    #[arg(long = "out-dir", value_name = "DIR")]
+    out_dir: PathBuf,
+    /// Deformation modes per part, 1 to 20.
+    #[arg(long, value_name = "N", default_value_t = modal::DEFAULT_MODES as i32, allow_negative_numbers = true)]
+    modes: i32,
+    /// Vehicle description file (TOML, docs/vehicle-file.md) instead of the compiled-in
+    /// reference vehicle.
+    #[arg(long, value_name = "FILE")]
+    vehicle: Option<PathBuf>,
+}
+
+#[derive(Args, Debug)]
 struct BenchArgs {
     /// Cases to time, comma-separated.
     #[arg(
@@ -265,6 +295,17 @@ fn dispatch(cmd: Command) -> Result<(), CmdError> {
                 t_end: a.t_end,
             })?;
             print!("{t}");
+        }
+        Command::Modal(a) => {
+            let r = modal::modal(&modal::ModalOptions {
+                out_dir: a.out_dir,
+                modes: Some(a.modes),
+                vehicle: a.vehicle,
+            })?;
+            for line in &r.status {
+                eprintln!("{line}");
+            }
+            print!("{}", r.table);
         }
         Command::Params => print!("{}", commands::params_table()),
         Command::Outputs => print!("{}", commands::outputs_table()),

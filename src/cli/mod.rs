@@ -6,6 +6,7 @@
 //! reused on results read back from a CSV file. The binary (`src/bin/touchdown.rs`) stays thin.
 pub mod commands;
 pub mod figures;
+pub mod modal;
 pub mod plot;
 pub mod progress;
 pub mod series;

@@ -328,6 +328,11 @@ fn leg_point(p: [f64; 3], psi: f64) -> V3 {
 /// tube 20 elements), mass-tuned to section 2 (default density fraction), reduced by
 /// Craig-Bampton with interface nodes [B, lower end], [C, upper end], [A+, A-, C] to `modes`
 /// modes each; body frames at the parts' centres of mass, parallel to B.
+///
+/// A part whose `[flex.<part>]` names a `modal_file` takes that file's data instead (checked
+/// against the vehicle and reordered by [`Vehicle::file_modal_part`], its first `modes` modes;
+/// its `c_modal` as given, `flex.damping_ratio` does not apply); error when the file has fewer
+/// than `modes` modes.
 pub fn flexible_parts(veh: &Vehicle, modes: usize) -> Result<Vec<ModalBody>, String> {
     let g = &veh.geometry;
     let t = V3::y();
@@ -361,7 +366,16 @@ pub fn flexible_parts(veh: &Vehicle, modes: usize) -> Result<Vec<ModalBody>, Str
         ("auxiliary struts", aux, target(&veh.legs.aux, com_a, part_frame(uac, t)), vec![an.a_plus, an.a_minus, an.c], pair.to_vec()),
     ];
     let mut out = Vec::new();
-    for (name, model, tg, iface, attach) in specs {
+    for (part, (name, model, tg, iface, attach)) in crate::model::vehicle::FlexPart::ALL.into_iter().zip(specs) {
+        if let Some(body) = veh.file_modal_part(part).map_err(|e| e.to_string())? {
+            let have = body.n_modes();
+            if modes > have {
+                let file = veh.tube(part).modal_file.as_ref().map_or_else(|| "modal data".into(), |f| f.display().to_string());
+                return Err(format!("flex.{}.modal_file: {file}: modes = {modes} asks for {modes} modes per flexible body, the file has {have}", part.key()));
+            }
+            out.push(body.truncated(modes).map_err(|e| format!("{name}: {e}"))?);
+            continue;
+        }
         let frame = BodyFrame { origin: tg.com, axes: M3::identity() };
         let (body, _, _) = fe::tuned_modal_body(&model, &tg, DensityScale::default(), &attach, &frame, &iface, Reduction::default(), modes, veh.flex.damping_ratio)
             .map_err(|e| format!("{name}: {e}"))?;

@@ -8,9 +8,10 @@
 use std::fmt;
 use std::path::{Path, PathBuf};
 
-use nalgebra::Vector3;
+use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 
+use crate::core::fe::{file as modal_file, ModalBody};
 use crate::core::forces::{ContactParams, FrictionParams, ThrustProfile, WindParams};
 
 /// The reference vehicle description (TOML), compiled in.
@@ -219,6 +220,18 @@ pub struct TubeSection {
     pub shear_modulus: f64,
     /// Material density, kg/m^3.
     pub density: f64,
+    /// Modal data file (docs/modal-file.md) that replaces the built-in FE model of this part
+    /// when the struts are flexible; the tube values above are then unused (still required and
+    /// checked). In the TOML a relative path is relative to the vehicle file's folder; here it
+    /// is the path as resolved when the vehicle was read (absolute), so that
+    /// [`Vehicle::to_toml_string`] reads back from anywhere.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub modal_file: Option<PathBuf>,
+    /// The modal data read from `modal_file` (all of the file's modes, interface points in the
+    /// file's order); checked against the part by [`Vehicle::validate`] and used by the lander
+    /// through [`Vehicle::file_modal_part`]. Not serialised (the file is read again).
+    #[serde(skip)]
+    pub modal: Option<ModalBody>,
 }
 
 impl TubeSection {
@@ -518,6 +531,21 @@ impl Vehicle {
             wind: raw.wind,
             flex: raw.flex,
         };
+        let mut v = v;
+        for part in FlexPart::ALL {
+            let field = format!("flex.{}.modal_file", part.key());
+            let tube = v.tube_mut(part);
+            tube.modal = None;
+            if let Some(name) = tube.modal_file.take() {
+                let name = name.to_string_lossy().into_owned();
+                let (path, text) = loader.load(&name).map_err(|e| invalid(&field, e.to_string()))?;
+                let path = std::path::absolute(&path).unwrap_or(path);
+                let body = modal_file::from_toml_str(&text)
+                    .map_err(|e| invalid(&field, format!("{}: {e}", path.display())))?;
+                tube.modal_file = Some(path);
+                tube.modal = Some(body);
+            }
+        }
         v.validate()?;
         Ok(v)
     }
@@ -598,6 +626,9 @@ impl Vehicle {
             pos(&f("youngs_modulus"), t.youngs_modulus)?;
             pos(&f("shear_modulus"), t.shear_modulus)?;
             pos(&f("density"), t.density)?;
+        }
+        for part in FlexPart::ALL {
+            self.file_modal_part(part)?;
         }
         Ok(())
     }
@@ -739,6 +770,252 @@ impl Vehicle {
         let d_h = -along / h * d_along;
         let rate = (d_along * e[0] + d_h * n[0], d_along * e[1] + d_h * n[1]);
         (pos, rate)
+    }
+}
+
+/// Largest relative difference between a modal file's rigid data (`mass`, `inertia`, and the
+/// invariants `i1`, `i7`) and the part of section 2 (`legs.*`): the lander's rigid model of the
+/// part must be the body of the modal data.
+pub const MODAL_MASS_TOL: f64 = 1e-6;
+/// Largest distance of a modal file's CoM (`com`, and `i2 / i1`) from the body-frame origin, m.
+pub const MODAL_COM_TOL: f64 = 1e-6;
+/// Largest distance between an interface point the lander needs and the modal file's point, m.
+pub const MODAL_POINT_TOL: f64 = 1e-3;
+
+/// One of the three flexible parts of a leg (vehicle.md section 9), as the lander orders them.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FlexPart {
+    /// The main strut (with the spring cylinder).
+    MainStrut,
+    /// The spring rod.
+    SpringRod,
+    /// The two auxiliary struts and the footpad (one body).
+    AuxStruts,
+}
+
+impl FlexPart {
+    /// The parts in the lander's order.
+    pub const ALL: [FlexPart; 3] = [FlexPart::MainStrut, FlexPart::SpringRod, FlexPart::AuxStruts];
+
+    /// Its table under `[flex]`: `main_strut`, `spring_rod`, `aux_strut`.
+    pub fn key(self) -> &'static str {
+        match self {
+            FlexPart::MainStrut => "main_strut",
+            FlexPart::SpringRod => "spring_rod",
+            FlexPart::AuxStruts => "aux_strut",
+        }
+    }
+
+    /// Its table under `[legs]`: `main_strut`, `spring_rod`, `aux`.
+    pub fn legs_key(self) -> &'static str {
+        match self {
+            FlexPart::MainStrut => "main_strut",
+            FlexPart::SpringRod => "spring_rod",
+            FlexPart::AuxStruts => "aux",
+        }
+    }
+
+    /// A readable name.
+    pub fn name(self) -> &'static str {
+        match self {
+            FlexPart::MainStrut => "main strut",
+            FlexPart::SpringRod => "spring rod",
+            FlexPart::AuxStruts => "auxiliary struts",
+        }
+    }
+
+    /// Names of the interface points the lander uses, in its order: main strut `[B, P]` (P: the
+    /// lower end, `main_strut_length` from B along BC), spring rod `[C, Q]` (Q: the upper end,
+    /// `spring_rod_length` from C along CB), auxiliary struts `[A+, A-, C]`.
+    pub fn interface_names(self) -> &'static [&'static str] {
+        match self {
+            FlexPart::MainStrut => &["B", "P (main strut lower end)"],
+            FlexPart::SpringRod => &["C", "Q (spring rod upper end)"],
+            FlexPart::AuxStruts => &["A+", "A-", "C"],
+        }
+    }
+}
+
+/// A flexible part's rigid data and interface points in the frame of the lander's modal data
+/// (the leg at azimuth 0: rho along x_B, t along y_B), from sections 2 and 3.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PartReference {
+    /// Mass, kg.
+    pub mass: f64,
+    /// Centre of mass in B for the leg at azimuth 0 (the origin of the part's body frame), m.
+    pub com: Vector3<f64>,
+    /// Inertia tensor about the CoM in B axes, kg m^2.
+    pub inertia: Matrix3<f64>,
+    /// The interface points ([`FlexPart::interface_names`]) in the part's body frame (origin at
+    /// the CoM, axes of B, leg at azimuth 0), m.
+    pub interface: Vec<Vector3<f64>>,
+}
+
+impl Vehicle {
+    /// The tube section (and modal file) of `part`.
+    pub fn tube(&self, part: FlexPart) -> &TubeSection {
+        match part {
+            FlexPart::MainStrut => &self.flex.main_strut,
+            FlexPart::SpringRod => &self.flex.spring_rod,
+            FlexPart::AuxStruts => &self.flex.aux_strut,
+        }
+    }
+
+    fn tube_mut(&mut self, part: FlexPart) -> &mut TubeSection {
+        match part {
+            FlexPart::MainStrut => &mut self.flex.main_strut,
+            FlexPart::SpringRod => &mut self.flex.spring_rod,
+            FlexPart::AuxStruts => &mut self.flex.aux_strut,
+        }
+    }
+
+    /// The section-2 mass properties of `part`.
+    pub fn part_mass(&self, part: FlexPart) -> &PartMass {
+        match part {
+            FlexPart::MainStrut => &self.legs.main_strut,
+            FlexPart::SpringRod => &self.legs.spring_rod,
+            FlexPart::AuxStruts => &self.legs.aux,
+        }
+    }
+
+    /// Mass, CoM, inertia and interface points of `part` at stroke 0, in the frame of the
+    /// lander's modal data: the leg at azimuth 0 (leg 1 of the reference vehicle), i.e. B axes
+    /// with the leg plane's rho along x_B and t along y_B (the lander rotates the data about z_B
+    /// to each leg's azimuth).
+    pub fn part_reference(&self, part: FlexPart) -> PartReference {
+        let g = &self.geometry;
+        let p = |q: [f64; 3]| Vector3::new(q[0], q[1], q[2]);
+        let (a, b, c) = (p(g.a), p(g.b), p(g.c));
+        let t = Vector3::y();
+        let ap = a + t * g.aux_half_spacing;
+        let am = a - t * g.aux_half_spacing;
+        let u = (c - b).normalize();
+        let uac = (c - a).normalize();
+        let pm = self.part_mass(part);
+        let (axis, com, points) = match part {
+            FlexPart::MainStrut => {
+                let com = b + u * pm.com_distance;
+                (u, com, vec![b, b + u * g.main_strut_length])
+            }
+            FlexPart::SpringRod => {
+                let com = c - u * pm.com_distance;
+                (-u, com, vec![c, c - u * g.spring_rod_length])
+            }
+            FlexPart::AuxStruts => (uac, a + uac * pm.com_distance, vec![ap, am, c]),
+        };
+        // Part frame: z along the part axis, y along t (section 2).
+        let z = axis.normalize();
+        let x = t.cross(&z);
+        let frame = Matrix3::from_columns(&[x, t, z]);
+        PartReference {
+            mass: pm.mass,
+            com,
+            inertia: frame * Matrix3::from_diagonal(&p(pm.inertia)) * frame.transpose(),
+            interface: points.into_iter().map(|q| q - com).collect(),
+        }
+    }
+
+    /// The modal data of `part` from its `modal_file`, checked against the vehicle and with its
+    /// interface points in the lander's order ([`FlexPart::interface_names`]; the file's other
+    /// points dropped); all of the file's modes. `None` when the part has no modal file (the
+    /// lander builds its FE model). Checks (docs/modal-file.md): mass, `inertia`, `i1` and `i7`
+    /// equal section 2's within [`MODAL_MASS_TOL`] (relative), `com` and `i2 / i1` at the
+    /// body-frame origin within [`MODAL_COM_TOL`], each interface point found within
+    /// [`MODAL_POINT_TOL`] (exactly one file point). Errors name
+    /// `flex.<part>.modal_file`, the file and the mismatch.
+    pub fn file_modal_part(&self, part: FlexPart) -> Result<Option<ModalBody>, VehicleError> {
+        let field = format!("flex.{}.modal_file", part.key());
+        let tube = self.tube(part);
+        let body = match (&tube.modal, &tube.modal_file) {
+            (None, None) => return Ok(None),
+            (None, Some(f)) => {
+                return Err(invalid(
+                    field,
+                    format!("{}: set but not read (build the vehicle with Vehicle::from_file or from_toml_str)", f.display()),
+                ))
+            }
+            (Some(b), _) => b,
+        };
+        let label = tube
+            .modal_file
+            .as_ref()
+            .map_or_else(|| "modal data".to_string(), |f| f.display().to_string());
+        let fail = |reason: String| invalid(&field, format!("{label}: {reason}"));
+        let r = self.part_reference(part);
+        let legs = format!("legs.{}", part.legs_key());
+        let rel = |a: f64, b: f64| (a - b).abs() / b.abs();
+        for (what, m) in [("mass", body.mass), ("invariants.i1", body.inv.i1)] {
+            if !(rel(m, r.mass) <= MODAL_MASS_TOL) {
+                return Err(fail(format!(
+                    "{what} = {m} kg differs from {legs}.mass = {} kg (relative difference {:.3e}, tolerance {MODAL_MASS_TOL:e}): the modal data must describe the part of section 2",
+                    r.mass,
+                    rel(m, r.mass)
+                )));
+            }
+        }
+        for (what, c) in [("com", body.com), ("invariants.i2 / i1", body.inv.i2 / body.inv.i1)] {
+            if !(c.norm() <= MODAL_COM_TOL) {
+                return Err(fail(format!(
+                    "{what} = [{}, {}, {}] m is not at the body-frame origin, the part's centre of mass ({legs}.com_distance) (distance {:.3e} m, tolerance {MODAL_COM_TOL:e} m)",
+                    c.x, c.y, c.z, c.norm()
+                )));
+            }
+        }
+        let scale = r.inertia.amax();
+        for (what, j) in [("inertia", body.inertia), ("invariants.i7", body.inv.i7)] {
+            let d = (j - r.inertia).amax() / scale;
+            if !(d <= MODAL_MASS_TOL) {
+                let row = |m: &Matrix3<f64>, i: usize| format!("[{:.6}, {:.6}, {:.6}]", m[(i, 0)], m[(i, 1)], m[(i, 2)]);
+                let show = |m: &Matrix3<f64>| format!("[{}, {}, {}]", row(m, 0), row(m, 1), row(m, 2));
+                return Err(fail(format!(
+                    "{what} = {} kg m^2 differs from {legs}.inertia in B axes (leg at azimuth 0) = {} kg m^2 (largest difference {d:.3e} of the largest entry, tolerance {MODAL_MASS_TOL:e})",
+                    show(&j),
+                    show(&r.inertia)
+                )));
+            }
+        }
+        let mut interface = Vec::with_capacity(r.interface.len());
+        let mut used = vec![false; body.interface.len()];
+        for (name, want) in part.interface_names().iter().zip(&r.interface) {
+            let near: Vec<usize> = (0..body.interface.len())
+                .filter(|&i| (body.interface[i].pos - want).norm() <= MODAL_POINT_TOL)
+                .collect();
+            let pos = format!("[{:.4}, {:.4}, {:.4}] m", want.x, want.y, want.z);
+            match near.as_slice() {
+                [i] if !used[*i] => {
+                    used[*i] = true;
+                    interface.push(body.interface[*i].clone());
+                }
+                [i] => {
+                    return Err(fail(format!(
+                        "interface point {i} of the file is within {MODAL_POINT_TOL} m of two of the part's interface points"
+                    )))
+                }
+                [] => {
+                    let nearest = body
+                        .interface
+                        .iter()
+                        .map(|p| (p.pos - want).norm())
+                        .fold(f64::INFINITY, f64::min);
+                    let hint = if nearest.is_finite() {
+                        format!("the nearest of the file's {} interface points is {:.4} m away", body.interface.len(), nearest)
+                    } else {
+                        "the file has no interface points".to_string()
+                    };
+                    return Err(fail(format!(
+                        "interface point {name} of the {} at {pos} in the body frame (origin at the CoM, B axes, leg at azimuth 0) not found within {MODAL_POINT_TOL} m: {hint}",
+                        part.name()
+                    )));
+                }
+                many => {
+                    return Err(fail(format!(
+                        "interface point {name} at {pos}: {} of the file's points lie within {MODAL_POINT_TOL} m (indices {many:?}); it must be exactly one",
+                        many.len()
+                    )))
+                }
+            }
+        }
+        Ok(Some(ModalBody { interface, ..body.clone() }))
     }
 }
 

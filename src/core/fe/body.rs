@@ -123,6 +123,56 @@ impl ModalBody {
     pub fn n_modes(&self) -> usize {
         self.k_modal.len()
     }
+
+    /// The same body with only its first `n` modes (`n <= N`): frequencies, modal mass, stiffness
+    /// and damping, the first `n` columns of every interface's Phi and Psi, and the invariants
+    /// restricted to those modes (I3, I4 columns; I5_j for j < n with n columns; the leading
+    /// n x n block of I6; I8_j and I9_jk for j, k < n). The rigid data (mass, CoM, inertia, I1,
+    /// I2, I7) do not depend on the modes and are kept. Every kept number is copied, not
+    /// recomputed, so a body truncated from N modes is bitwise the body a reduction to `n`
+    /// modes gives whenever that reduction's first `n` modes are bitwise those of the N-mode
+    /// one. Error when `n > N`, naming both counts.
+    pub fn truncated(&self, n: usize) -> Result<ModalBody, FeError> {
+        let have = self.n_modes();
+        if n > have {
+            return Err(FeError::InvalidInput(format!(
+                "{n} modes requested, the modal data have only {have}"
+            )));
+        }
+        let cols = |m: &DMatrix<f64>| m.columns(0, n).into_owned();
+        let inv = &self.inv;
+        Ok(ModalBody {
+            mass: self.mass,
+            com: self.com,
+            inertia: self.inertia,
+            freqs_hz: self.freqs_hz[..n].to_vec(),
+            m_modal: self.m_modal.rows(0, n).into_owned(),
+            k_modal: self.k_modal.rows(0, n).into_owned(),
+            c_modal: self.c_modal.rows(0, n).into_owned(),
+            damping_ratio: self.damping_ratio,
+            interface: self
+                .interface
+                .iter()
+                .map(|p| InterfacePoint {
+                    node: p.node,
+                    pos: p.pos,
+                    phi: cols(&p.phi),
+                    psi: cols(&p.psi),
+                })
+                .collect(),
+            inv: Invariants {
+                i1: inv.i1,
+                i2: inv.i2,
+                i3: cols(&inv.i3),
+                i4: cols(&inv.i4),
+                i5: inv.i5[..n].iter().map(cols).collect(),
+                i6: inv.i6.view((0, 0), (n, n)).into_owned(),
+                i7: inv.i7,
+                i8: inv.i8[..n].to_vec(),
+                i9: inv.i9[..n].iter().map(|row| row[..n].to_vec()).collect(),
+            },
+        })
+    }
 }
 
 /// Block-diagonal rotation of nodal vectors into body axes: `v_body = A^T v_model` per 3-block.
@@ -337,4 +387,88 @@ pub fn build_modal_body(
         interface,
         inv,
     })
+}
+
+#[cfg(test)]
+mod truncation_tests {
+    use super::*;
+    use crate::core::fe::{aux_frame, tube_strut, BeamTheory, Material, Tube};
+
+    fn tube() -> Tube {
+        Tube { outer_diameter: 0.11, wall: 0.01, material: Material::steel() }
+    }
+
+    /// An asymmetric two-tube frame (like the auxiliary struts, with unequal tubes' lengths) in an
+    /// oblique body frame, so every invariant is populated.
+    fn frame_body(n: usize) -> ModalBody {
+        let (model, an) = aux_frame(
+            Vector3::new(1.5, 0.4, 0.3),
+            Vector3::new(1.4, -0.5, 0.2),
+            Vector3::new(3.4, 0.0, -1.0),
+            8,
+            &tube(),
+            BeamTheory::Timoshenko,
+        )
+        .unwrap();
+        let c = std::f64::consts::FRAC_1_SQRT_2;
+        let frame = BodyFrame {
+            origin: Vector3::new(2.0, 0.1, -0.2),
+            axes: Matrix3::new(c, -c, 0.0, c, c, 0.0, 0.0, 0.0, 1.0),
+        };
+        let iface = [an.a_plus, an.a_minus, an.c];
+        build_modal_body(&model, &frame, &iface, Reduction::default(), n, 0.02).unwrap()
+    }
+
+    #[test]
+    fn truncation_keeps_the_leading_modes_of_every_quantity() {
+        let full = frame_body(8);
+        let t = full.truncated(3).unwrap();
+        assert_eq!(t.n_modes(), 3);
+        // Every kept number is the full body's, bitwise.
+        assert_eq!(t.freqs_hz, full.freqs_hz[..3]);
+        for j in 0..3 {
+            assert_eq!(t.k_modal[j], full.k_modal[j]);
+            assert_eq!(t.c_modal[j], full.c_modal[j]);
+            assert_eq!(t.m_modal[j], full.m_modal[j]);
+            assert_eq!(t.inv.i8[j], full.inv.i8[j]);
+            for r in 0..3 {
+                assert_eq!(t.inv.i3[(r, j)], full.inv.i3[(r, j)]);
+                assert_eq!(t.inv.i4[(r, j)], full.inv.i4[(r, j)]);
+                for (a, b) in t.interface.iter().zip(&full.interface) {
+                    assert_eq!(a.phi[(r, j)], b.phi[(r, j)]);
+                    assert_eq!(a.psi[(r, j)], b.psi[(r, j)]);
+                }
+            }
+            for k in 0..3 {
+                assert_eq!(t.inv.i6[(j, k)], full.inv.i6[(j, k)]);
+                assert_eq!(t.inv.i9[j][k], full.inv.i9[j][k]);
+                assert_eq!(t.inv.i5[j].column(k), full.inv.i5[j].column(k));
+            }
+        }
+        assert_eq!(t.inv.i5.len(), 3);
+        assert!(t.inv.i5.iter().all(|m| m.shape() == (3, 3)));
+        assert!(t.inv.i9.iter().all(|r| r.len() == 3));
+        assert_eq!((t.inv.i1, t.inv.i2, t.inv.i7), (full.inv.i1, full.inv.i2, full.inv.i7));
+        assert_eq!((t.mass, t.com, t.inertia), (full.mass, full.com, full.inertia));
+        // The body is populated: a test on zeros would prove nothing.
+        assert!(t.inv.i3.amax() > 0.0 && t.inv.i4.amax() > 0.0 && t.inv.i8[0].amax() > 0.0);
+        // Keeping all modes is the identity; more than N is an error naming both counts.
+        assert_eq!(full.truncated(8).unwrap(), full);
+        let e = full.truncated(9).unwrap_err().to_string();
+        assert!(e.contains("9 modes requested") && e.contains("only 8"), "{e}");
+    }
+
+    #[test]
+    fn truncating_the_reduction_equals_reducing_to_fewer_modes() {
+        // The reduction computes its modes independently of how many are kept (the cluster
+        // canonicalisation looks 4 modes ahead), so truncating 8 modes to n gives the n-mode body.
+        let full = frame_body(8);
+        for n in [0, 1, 3, 5] {
+            assert_eq!(full.truncated(n).unwrap(), frame_body(n), "n = {n}");
+        }
+        let (strut, ends) = tube_strut(Vector3::zeros(), Vector3::new(0.6, 0.0, -1.9), 12, &tube(), BeamTheory::EulerBernoulli).unwrap();
+        let frame = BodyFrame { origin: Vector3::new(0.3, 0.0, -0.95), axes: Matrix3::identity() };
+        let b = |n| build_modal_body(&strut, &frame, &ends, Reduction::FreeFree, n, 0.05).unwrap();
+        assert_eq!(b(10).truncated(3).unwrap(), b(3));
+    }
 }

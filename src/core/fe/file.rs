@@ -12,6 +12,12 @@ pub const FORMAT: &str = "touchdown-modal";
 /// Format version.
 pub const VERSION: u32 = 1;
 
+/// Relative decrease of `freqs_hz` tolerated between consecutive modes (the members of a
+/// degenerate pair, e.g. the two bending planes of a tube, may be ordered either way by rounding).
+pub const FREQ_ORDER_TOL: f64 = 1e-6;
+/// Largest asymmetry of I6 accepted, relative to its largest entry.
+pub const SYM_TOL: f64 = 1e-9;
+
 /// A 3 x N matrix stored as three rows of N values.
 type Rows3 = [Vec<f64>; 3];
 
@@ -148,7 +154,8 @@ pub fn to_toml_string(b: &ModalBody) -> Result<String, FeError> {
     toml::to_string(&f).map_err(|e| FeError::File(format!("cannot serialise: {e}")))
 }
 
-/// Parses and checks TOML text (format tag, version, consistent N, finite values, positive mass).
+/// Parses and checks TOML text (format tag, version, consistent N, finite values, positive mass,
+/// physical inertia, ascending frequencies, symmetric positive definite I6; docs/modal-file.md).
 pub fn from_toml_str(s: &str) -> Result<ModalBody, FeError> {
     let f: ModalFile =
         toml::from_str(s).map_err(|e| FeError::File(format!("cannot parse: {e}")))?;
@@ -230,6 +237,29 @@ pub fn from_toml_str(s: &str) -> Result<ModalBody, FeError> {
             "modal masses must be > 0, stiffness and damping >= 0".into(),
         ));
     }
+    if let Some(j) = (1..n).find(|&j| f.freqs_hz[j] < f.freqs_hz[j - 1] * (1.0 - FREQ_ORDER_TOL)) {
+        return Err(FeError::File(format!(
+            "freqs_hz must be ascending (the first N modes are the lowest): freqs_hz[{j}] = {} Hz after freqs_hz[{}] = {} Hz",
+            f.freqs_hz[j],
+            j - 1,
+            f.freqs_hz[j - 1]
+        )));
+    }
+    let i6 = DMatrix::from_fn(n, n, |i, j| iv.i6[i][j]);
+    if n > 0 {
+        let asym = (&i6 - i6.transpose()).amax();
+        if asym > SYM_TOL * i6.amax() {
+            return Err(FeError::File(format!(
+                "invariants I6 (generalised mass) is not symmetric: largest |I6 - I6^T| = {asym:e} against max |I6| = {:e}",
+                i6.amax()
+            )));
+        }
+        if (0.5 * (&i6 + i6.transpose())).cholesky().is_none() {
+            return Err(FeError::File(
+                "invariants I6 (generalised mass) is not positive definite".into(),
+            ));
+        }
+    }
     let inertia = mat3(&f.inertia);
     if !super::is_physical_inertia(&inertia, 1e-9) {
         return Err(FeError::File(
@@ -264,7 +294,7 @@ pub fn from_toml_str(s: &str) -> Result<ModalBody, FeError> {
         i3: from_rows3(&iv.i3, n, "I3")?,
         i4: from_rows3(&iv.i4, n, "I4")?,
         i5,
-        i6: DMatrix::from_fn(n, n, |i, j| iv.i6[i][j]),
+        i6,
         i7: mat3(&iv.i7),
         i8: iv.i8.iter().map(mat3).collect(),
         i9: iv
