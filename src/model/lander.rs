@@ -326,8 +326,9 @@ fn leg_point(p: [f64; 3], psi: f64) -> V3 {
 /// The three flexible parts of a leg (vehicle.md section 9) in leg 1's frame (azimuth 0, B axes:
 /// rho along x, t along y): FE models (Timoshenko; main strut 20, spring rod 16, each auxiliary
 /// tube 20 elements), mass-tuned to section 2 (default density fraction), reduced by
-/// Craig-Bampton with interface nodes [B, lower end], [C, upper end], [A+, A-, C] to `modes`
-/// modes each; body frames at the parts' centres of mass, parallel to B.
+/// Craig-Bampton with interface nodes [B, lower end], [C, upper end], [A+, A-, C] to
+/// [`MAX_MODES`] modes each, of which the first `modes` are kept ([`ModalBody::truncated`]);
+/// body frames at the parts' centres of mass, parallel to B.
 ///
 /// A part whose `[flex.<part>]` names a `modal_file` takes that file's data instead (checked
 /// against the vehicle and reordered by [`Vehicle::file_modal_part`], its first `modes` modes;
@@ -377,9 +378,13 @@ pub fn flexible_parts(veh: &Vehicle, modes: usize) -> Result<Vec<ModalBody>, Str
             continue;
         }
         let frame = BodyFrame { origin: tg.com, axes: M3::identity() };
-        let (body, _, _) = fe::tuned_modal_body(&model, &tg, DensityScale::default(), &attach, &frame, &iface, Reduction::default(), modes, veh.flex.damping_ratio)
+        // Always the MAX_MODES-mode reduction, truncated: the products that clean and
+        // canonicalise the mode shapes and form the invariants round differently for different
+        // column counts (1e-16 relative), so reducing to `modes` directly would not be bitwise
+        // the first `modes` modes of a MAX_MODES-mode modal file (tests/modal_file.rs).
+        let (body, _, _) = fe::tuned_modal_body(&model, &tg, DensityScale::default(), &attach, &frame, &iface, Reduction::default(), MAX_MODES.max(modes), veh.flex.damping_ratio)
             .map_err(|e| format!("{name}: {e}"))?;
-        out.push(body);
+        out.push(body.truncated(modes).map_err(|e| format!("{name}: {e}"))?);
     }
     Ok(out)
 }

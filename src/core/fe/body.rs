@@ -392,7 +392,7 @@ pub fn build_modal_body(
 #[cfg(test)]
 mod truncation_tests {
     use super::*;
-    use crate::core::fe::{aux_frame, tube_strut, BeamTheory, Material, Tube};
+    use crate::core::fe::{aux_frame, BeamTheory, Material, Tube};
 
     fn tube() -> Tube {
         Tube { outer_diameter: 0.11, wall: 0.01, material: Material::steel() }
@@ -450,25 +450,59 @@ mod truncation_tests {
         assert!(t.inv.i9.iter().all(|r| r.len() == 3));
         assert_eq!((t.inv.i1, t.inv.i2, t.inv.i7), (full.inv.i1, full.inv.i2, full.inv.i7));
         assert_eq!((t.mass, t.com, t.inertia), (full.mass, full.com, full.inertia));
-        // The body is populated: a test on zeros would prove nothing.
-        assert!(t.inv.i3.amax() > 0.0 && t.inv.i4.amax() > 0.0 && t.inv.i8[0].amax() > 0.0);
+        // The body is populated: a test on zeros would prove nothing (I3, I4 are rounding-level:
+        // the modes are M-orthogonal to the rigid-body modes).
+        assert!(t.inv.i5[1].amax() > 1e-3 && t.inv.i8[0].amax() > 1e-3 && t.inv.i9[0][2].amax() > 1e-3);
+        assert!(t.interface[2].phi.amax() > 1e-3 && t.interface[0].psi.amax() > 1e-3);
         // Keeping all modes is the identity; more than N is an error naming both counts.
         assert_eq!(full.truncated(8).unwrap(), full);
         let e = full.truncated(9).unwrap_err().to_string();
         assert!(e.contains("9 modes requested") && e.contains("only 8"), "{e}");
     }
 
-    #[test]
-    fn truncating_the_reduction_equals_reducing_to_fewer_modes() {
-        // The reduction computes its modes independently of how many are kept (the cluster
-        // canonicalisation looks 4 modes ahead), so truncating 8 modes to n gives the n-mode body.
-        let full = frame_body(8);
-        for n in [0, 1, 3, 5] {
-            assert_eq!(full.truncated(n).unwrap(), frame_body(n), "n = {n}");
+    /// Largest difference of two bodies' arrays, each relative to the array's largest entry.
+    fn max_rel_diff(a: &ModalBody, b: &ModalBody) -> f64 {
+        let dd = |x: &[f64], y: &[f64], floor: f64| {
+            assert_eq!(x.len(), y.len());
+            let s = x.iter().fold(floor, |m: f64, v| m.max(v.abs()));
+            x.iter().zip(y).map(|(p, q)| (p - q).abs() / s).fold(0.0, f64::max)
+        };
+        let d = |x: &[f64], y: &[f64]| dd(x, y, 1e-300);
+        // I3, I4 vanish for modes M-orthogonal to the rigid-body modes (they are rounding
+        // noise): measured against the size of `M Phi` for mass-normalised modes, sqrt(mass).
+        let sm = a.mass.sqrt();
+        let mut w = d(&a.freqs_hz, &b.freqs_hz)
+            .max(d(a.k_modal.as_slice(), b.k_modal.as_slice()))
+            .max(d(a.c_modal.as_slice(), b.c_modal.as_slice()))
+            .max(d(a.m_modal.as_slice(), b.m_modal.as_slice()))
+            .max(dd(a.inv.i3.as_slice(), b.inv.i3.as_slice(), sm))
+            .max(dd(a.inv.i4.as_slice(), b.inv.i4.as_slice(), sm))
+            .max(d(a.inv.i6.as_slice(), b.inv.i6.as_slice()));
+        for (p, q) in a.interface.iter().zip(&b.interface) {
+            w = w.max(d(p.phi.as_slice(), q.phi.as_slice())).max(d(p.psi.as_slice(), q.psi.as_slice()));
         }
-        let (strut, ends) = tube_strut(Vector3::zeros(), Vector3::new(0.6, 0.0, -1.9), 12, &tube(), BeamTheory::EulerBernoulli).unwrap();
-        let frame = BodyFrame { origin: Vector3::new(0.3, 0.0, -0.95), axes: Matrix3::identity() };
-        let b = |n| build_modal_body(&strut, &frame, &ends, Reduction::FreeFree, n, 0.05).unwrap();
-        assert_eq!(b(10).truncated(3).unwrap(), b(3));
+        for j in 0..a.n_modes() {
+            w = w.max(d(a.inv.i5[j].as_slice(), b.inv.i5[j].as_slice())).max(d(a.inv.i8[j].as_slice(), b.inv.i8[j].as_slice()));
+            for k in 0..a.n_modes() {
+                w = w.max(d(a.inv.i9[j][k].as_slice(), b.inv.i9[j][k].as_slice()));
+            }
+        }
+        w
+    }
+
+    #[test]
+    fn truncating_the_reduction_equals_reducing_to_fewer_modes_to_rounding() {
+        // The reduction computes the same modes however many are kept (the cluster
+        // canonicalisation looks 4 modes ahead), but the products that clean the shapes and form
+        // the invariants round differently for different column counts: equal to 1e-12, not
+        // bitwise (measured 1.4e-15). Hence the lander always reduces to MAX_MODES and truncates.
+        let full = frame_body(8);
+        for n in [1, 3, 5] {
+            let (t, direct) = (full.truncated(n).unwrap(), frame_body(n));
+            assert_eq!(t.inv.i5.len(), direct.inv.i5.len());
+            let e = max_rel_diff(&t, &direct);
+            assert!(e < 1e-12, "n = {n}: {e:e}");
+        }
+        assert_eq!(full.truncated(0).unwrap(), frame_body(0), "the rigid body is the same bitwise");
     }
 }
