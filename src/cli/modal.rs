@@ -51,7 +51,11 @@ pub fn file_name(part: FlexPart) -> String {
 /// order.
 pub fn computed_parts(veh: &Vehicle, modes: usize) -> Result<Vec<(FlexPart, ModalBody)>, String> {
     let mut own = veh.clone();
-    for t in [&mut own.flex.main_strut, &mut own.flex.spring_rod, &mut own.flex.aux_strut] {
+    for t in [
+        &mut own.flex.main_strut,
+        &mut own.flex.spring_rod,
+        &mut own.flex.aux_strut,
+    ] {
         t.modal_file = None;
         t.modal = None;
     }

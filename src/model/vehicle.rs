@@ -538,7 +538,9 @@ impl Vehicle {
             tube.modal = None;
             if let Some(name) = tube.modal_file.take() {
                 let name = name.to_string_lossy().into_owned();
-                let (path, text) = loader.load(&name).map_err(|e| invalid(&field, e.to_string()))?;
+                let (path, text) = loader
+                    .load(&name)
+                    .map_err(|e| invalid(&field, e.to_string()))?;
                 let path = std::path::absolute(&path).unwrap_or(path);
                 let body = modal_file::from_toml_str(&text)
                     .map_err(|e| invalid(&field, format!("{}: {e}", path.display())))?;
@@ -795,7 +797,11 @@ pub enum FlexPart {
 
 impl FlexPart {
     /// The parts in the lander's order.
-    pub const ALL: [FlexPart; 3] = [FlexPart::MainStrut, FlexPart::SpringRod, FlexPart::AuxStruts];
+    pub const ALL: [FlexPart; 3] = [
+        FlexPart::MainStrut,
+        FlexPart::SpringRod,
+        FlexPart::AuxStruts,
+    ];
 
     /// Its table under `[flex]`: `main_strut`, `spring_rod`, `aux_strut`.
     pub fn key(self) -> &'static str {
@@ -944,8 +950,10 @@ impl Vehicle {
         let r = self.part_reference(part);
         let legs = format!("legs.{}", part.legs_key());
         let rel = |a: f64, b: f64| (a - b).abs() / b.abs();
+        // NaN (never accepted) counts as outside.
+        let outside = |x: f64, tol: f64| x.is_nan() || x > tol;
         for (what, m) in [("mass", body.mass), ("invariants.i1", body.inv.i1)] {
-            if !(rel(m, r.mass) <= MODAL_MASS_TOL) {
+            if outside(rel(m, r.mass), MODAL_MASS_TOL) {
                 return Err(fail(format!(
                     "{what} = {m} kg differs from {legs}.mass = {} kg (relative difference {:.3e}, tolerance {MODAL_MASS_TOL:e}): the modal data must describe the part of section 2",
                     r.mass,
@@ -953,8 +961,11 @@ impl Vehicle {
                 )));
             }
         }
-        for (what, c) in [("com", body.com), ("invariants.i2 / i1", body.inv.i2 / body.inv.i1)] {
-            if !(c.norm() <= MODAL_COM_TOL) {
+        for (what, c) in [
+            ("com", body.com),
+            ("invariants.i2 / i1", body.inv.i2 / body.inv.i1),
+        ] {
+            if outside(c.norm(), MODAL_COM_TOL) {
                 return Err(fail(format!(
                     "{what} = [{}, {}, {}] m is not at the body-frame origin, the part's centre of mass ({legs}.com_distance) (distance {:.3e} m, tolerance {MODAL_COM_TOL:e} m)",
                     c.x, c.y, c.z, c.norm()
@@ -964,9 +975,12 @@ impl Vehicle {
         let scale = r.inertia.amax();
         for (what, j) in [("inertia", body.inertia), ("invariants.i7", body.inv.i7)] {
             let d = (j - r.inertia).amax() / scale;
-            if !(d <= MODAL_MASS_TOL) {
-                let row = |m: &Matrix3<f64>, i: usize| format!("[{:.6}, {:.6}, {:.6}]", m[(i, 0)], m[(i, 1)], m[(i, 2)]);
-                let show = |m: &Matrix3<f64>| format!("[{}, {}, {}]", row(m, 0), row(m, 1), row(m, 2));
+            if outside(d, MODAL_MASS_TOL) {
+                let row = |m: &Matrix3<f64>, i: usize| {
+                    format!("[{:.6}, {:.6}, {:.6}]", m[(i, 0)], m[(i, 1)], m[(i, 2)])
+                };
+                let show =
+                    |m: &Matrix3<f64>| format!("[{}, {}, {}]", row(m, 0), row(m, 1), row(m, 2));
                 return Err(fail(format!(
                     "{what} = {} kg m^2 differs from {legs}.inertia in B axes (leg at azimuth 0) = {} kg m^2 (largest difference {d:.3e} of the largest entry, tolerance {MODAL_MASS_TOL:e})",
                     show(&j),
@@ -1015,7 +1029,10 @@ impl Vehicle {
                 }
             }
         }
-        Ok(Some(ModalBody { interface, ..body.clone() }))
+        Ok(Some(ModalBody {
+            interface,
+            ..body.clone()
+        }))
     }
 }
 

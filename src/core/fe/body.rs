@@ -395,7 +395,11 @@ mod truncation_tests {
     use crate::core::fe::{aux_frame, BeamTheory, Material, Tube};
 
     fn tube() -> Tube {
-        Tube { outer_diameter: 0.11, wall: 0.01, material: Material::steel() }
+        Tube {
+            outer_diameter: 0.11,
+            wall: 0.01,
+            material: Material::steel(),
+        }
     }
 
     /// An asymmetric two-tube frame (like the auxiliary struts, with unequal tubes' lengths) in an
@@ -448,16 +452,27 @@ mod truncation_tests {
         assert_eq!(t.inv.i5.len(), 3);
         assert!(t.inv.i5.iter().all(|m| m.shape() == (3, 3)));
         assert!(t.inv.i9.iter().all(|r| r.len() == 3));
-        assert_eq!((t.inv.i1, t.inv.i2, t.inv.i7), (full.inv.i1, full.inv.i2, full.inv.i7));
-        assert_eq!((t.mass, t.com, t.inertia), (full.mass, full.com, full.inertia));
+        assert_eq!(
+            (t.inv.i1, t.inv.i2, t.inv.i7),
+            (full.inv.i1, full.inv.i2, full.inv.i7)
+        );
+        assert_eq!(
+            (t.mass, t.com, t.inertia),
+            (full.mass, full.com, full.inertia)
+        );
         // The body is populated: a test on zeros would prove nothing (I3, I4 are rounding-level:
         // the modes are M-orthogonal to the rigid-body modes).
-        assert!(t.inv.i5[1].amax() > 1e-3 && t.inv.i8[0].amax() > 1e-3 && t.inv.i9[0][2].amax() > 1e-3);
+        assert!(
+            t.inv.i5[1].amax() > 1e-3 && t.inv.i8[0].amax() > 1e-3 && t.inv.i9[0][2].amax() > 1e-3
+        );
         assert!(t.interface[2].phi.amax() > 1e-3 && t.interface[0].psi.amax() > 1e-3);
         // Keeping all modes is the identity; more than N is an error naming both counts.
         assert_eq!(full.truncated(8).unwrap(), full);
         let e = full.truncated(9).unwrap_err().to_string();
-        assert!(e.contains("9 modes requested") && e.contains("only 8"), "{e}");
+        assert!(
+            e.contains("9 modes requested") && e.contains("only 8"),
+            "{e}"
+        );
     }
 
     /// Largest difference of two bodies' arrays, each relative to the array's largest entry.
@@ -465,7 +480,10 @@ mod truncation_tests {
         let dd = |x: &[f64], y: &[f64], floor: f64| {
             assert_eq!(x.len(), y.len());
             let s = x.iter().fold(floor, |m: f64, v| m.max(v.abs()));
-            x.iter().zip(y).map(|(p, q)| (p - q).abs() / s).fold(0.0, f64::max)
+            x.iter()
+                .zip(y)
+                .map(|(p, q)| (p - q).abs() / s)
+                .fold(0.0, f64::max)
         };
         let d = |x: &[f64], y: &[f64]| dd(x, y, 1e-300);
         // I3, I4 vanish for modes M-orthogonal to the rigid-body modes (they are rounding
@@ -479,10 +497,14 @@ mod truncation_tests {
             .max(dd(a.inv.i4.as_slice(), b.inv.i4.as_slice(), sm))
             .max(d(a.inv.i6.as_slice(), b.inv.i6.as_slice()));
         for (p, q) in a.interface.iter().zip(&b.interface) {
-            w = w.max(d(p.phi.as_slice(), q.phi.as_slice())).max(d(p.psi.as_slice(), q.psi.as_slice()));
+            w = w
+                .max(d(p.phi.as_slice(), q.phi.as_slice()))
+                .max(d(p.psi.as_slice(), q.psi.as_slice()));
         }
         for j in 0..a.n_modes() {
-            w = w.max(d(a.inv.i5[j].as_slice(), b.inv.i5[j].as_slice())).max(d(a.inv.i8[j].as_slice(), b.inv.i8[j].as_slice()));
+            w = w
+                .max(d(a.inv.i5[j].as_slice(), b.inv.i5[j].as_slice()))
+                .max(d(a.inv.i8[j].as_slice(), b.inv.i8[j].as_slice()));
             for k in 0..a.n_modes() {
                 w = w.max(d(a.inv.i9[j][k].as_slice(), b.inv.i9[j][k].as_slice()));
             }
@@ -503,6 +525,10 @@ mod truncation_tests {
             let e = max_rel_diff(&t, &direct);
             assert!(e < 1e-12, "n = {n}: {e:e}");
         }
-        assert_eq!(full.truncated(0).unwrap(), frame_body(0), "the rigid body is the same bitwise");
+        assert_eq!(
+            full.truncated(0).unwrap(),
+            frame_body(0),
+            "the rigid body is the same bitwise"
+        );
     }
 }

@@ -320,33 +320,71 @@ pub fn from_toml_str(s: &str) -> Result<ModalBody, FeError> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::core::fe::{aux_frame, build_modal_body, BeamTheory, BodyFrame, Material, Reduction, Tube};
+    use crate::core::fe::{
+        aux_frame, build_modal_body, BeamTheory, BodyFrame, Material, Reduction, Tube,
+    };
 
     fn body() -> ModalBody {
-        let tube = Tube { outer_diameter: 0.11, wall: 0.01, material: Material::steel() };
-        let (model, an) = aux_frame(Vector3::new(1.5, 0.4, 0.3), Vector3::new(1.5, -0.4, 0.3), Vector3::new(3.4, 0.0, -1.0), 6, &tube, BeamTheory::Timoshenko).unwrap();
-        let frame = BodyFrame { origin: Vector3::new(2.0, 0.0, -0.2), axes: Matrix3::identity() };
-        build_modal_body(&model, &frame, &[an.a_plus, an.a_minus, an.c], Reduction::default(), 4, 0.02).unwrap()
+        let tube = Tube {
+            outer_diameter: 0.11,
+            wall: 0.01,
+            material: Material::steel(),
+        };
+        let (model, an) = aux_frame(
+            Vector3::new(1.5, 0.4, 0.3),
+            Vector3::new(1.5, -0.4, 0.3),
+            Vector3::new(3.4, 0.0, -1.0),
+            6,
+            &tube,
+            BeamTheory::Timoshenko,
+        )
+        .unwrap();
+        let frame = BodyFrame {
+            origin: Vector3::new(2.0, 0.0, -0.2),
+            axes: Matrix3::identity(),
+        };
+        build_modal_body(
+            &model,
+            &frame,
+            &[an.a_plus, an.a_minus, an.c],
+            Reduction::default(),
+            4,
+            0.02,
+        )
+        .unwrap()
     }
 
     fn err(b: &ModalBody) -> String {
-        from_toml_str(&to_toml_string(b).unwrap()).unwrap_err().to_string()
+        from_toml_str(&to_toml_string(b).unwrap())
+            .unwrap_err()
+            .to_string()
     }
 
     #[test]
     fn reader_checks_mode_order_and_generalised_mass() {
         let good = body();
-        assert_eq!(from_toml_str(&to_toml_string(&good).unwrap()).unwrap(), good);
+        assert_eq!(
+            from_toml_str(&to_toml_string(&good).unwrap()).unwrap(),
+            good
+        );
         let mut b = good.clone();
         b.freqs_hz.swap(0, 3);
-        assert!(err(&b).contains("freqs_hz must be ascending"), "{}", err(&b));
+        assert!(
+            err(&b).contains("freqs_hz must be ascending"),
+            "{}",
+            err(&b)
+        );
         // a decrease within the tolerance (a degenerate pair's rounding) is accepted
         let mut b = good.clone();
         b.freqs_hz[1] = b.freqs_hz[0] * (1.0 - 0.5 * FREQ_ORDER_TOL);
         assert!(from_toml_str(&to_toml_string(&b).unwrap()).is_ok());
         let mut b = good.clone();
         b.inv.i6[(0, 1)] = 0.1;
-        assert!(err(&b).contains("I6 (generalised mass) is not symmetric"), "{}", err(&b));
+        assert!(
+            err(&b).contains("I6 (generalised mass) is not symmetric"),
+            "{}",
+            err(&b)
+        );
         let mut b = good.clone();
         b.inv.i6[(2, 2)] = -1.0;
         assert!(err(&b).contains("not positive definite"), "{}", err(&b));
