@@ -117,7 +117,7 @@ fn modal_writes_files_that_run_reproduces_bitwise() {
     assert!(
         stderr(&o).contains("touchdown: error:")
             && stderr(&o).contains("modes = 5")
-            && stderr(&o).contains("the file has 3"),
+            && stderr(&o).contains("the file has only 3"),
         "{}",
         stderr(&o)
     );

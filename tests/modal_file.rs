@@ -331,7 +331,7 @@ fn bad_modal_files_are_clear_errors() {
             "flex.main_strut.modal_file",
             &path("main_strut.toml"),
             "modes = 5",
-            "the file has 3",
+            "the file has only 3",
         ],
     );
     let mut c = Config::with_vehicle(veh.clone());
@@ -341,7 +341,7 @@ fn bad_modal_files_are_clear_errors() {
         Ok(_) => panic!("5 modes from 3-mode files must fail"),
         Err(e) => e.to_string(),
     };
-    assert_has(&e, &["flex.main_strut.modal_file", "the file has 3"]);
+    assert_has(&e, &["flex.main_strut.modal_file", "the file has only 3"]);
     // the rigid model does not use the modal data
     let mut c = Config::with_vehicle(veh);
     c.set("case", ParamValue::Integer(2)).unwrap();

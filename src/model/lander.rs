@@ -372,7 +372,7 @@ pub fn flexible_parts(veh: &Vehicle, modes: usize) -> Result<Vec<ModalBody>, Str
             let have = body.n_modes();
             if modes > have {
                 let file = veh.tube(part).modal_file.as_ref().map_or_else(|| "modal data".into(), |f| f.display().to_string());
-                return Err(format!("flex.{}.modal_file: {file}: modes = {modes} asks for {modes} modes per flexible body, the file has {have}", part.key()));
+                return Err(format!("flex.{}.modal_file: {file}: modes = {modes}, but the file has only {have} modes (use modes <= {have}, or a file with more modes)", part.key()));
             }
             out.push(body.truncated(modes).map_err(|e| format!("{name}: {e}"))?);
             continue;
