@@ -12,6 +12,12 @@ pub const FORMAT: &str = "touchdown-modal";
 /// Format version.
 pub const VERSION: u32 = 1;
 
+/// Relative decrease of `freqs_hz` tolerated between consecutive modes (the members of a
+/// degenerate pair, e.g. the two bending planes of a tube, may be ordered either way by rounding).
+pub const FREQ_ORDER_TOL: f64 = 1e-6;
+/// Largest asymmetry of I6 accepted, relative to its largest entry.
+pub const SYM_TOL: f64 = 1e-9;
+
 /// A 3 x N matrix stored as three rows of N values.
 type Rows3 = [Vec<f64>; 3];
 
@@ -148,7 +154,8 @@ pub fn to_toml_string(b: &ModalBody) -> Result<String, FeError> {
     toml::to_string(&f).map_err(|e| FeError::File(format!("cannot serialise: {e}")))
 }
 
-/// Parses and checks TOML text (format tag, version, consistent N, finite values, positive mass).
+/// Parses and checks TOML text (format tag, version, consistent N, finite values, positive mass,
+/// physical inertia, ascending frequencies, symmetric positive definite I6; docs/modal-file.md).
 pub fn from_toml_str(s: &str) -> Result<ModalBody, FeError> {
     let f: ModalFile =
         toml::from_str(s).map_err(|e| FeError::File(format!("cannot parse: {e}")))?;
@@ -230,6 +237,29 @@ pub fn from_toml_str(s: &str) -> Result<ModalBody, FeError> {
             "modal masses must be > 0, stiffness and damping >= 0".into(),
         ));
     }
+    if let Some(j) = (1..n).find(|&j| f.freqs_hz[j] < f.freqs_hz[j - 1] * (1.0 - FREQ_ORDER_TOL)) {
+        return Err(FeError::File(format!(
+            "freqs_hz must be ascending (the first N modes are the lowest): freqs_hz[{j}] = {} Hz after freqs_hz[{}] = {} Hz",
+            f.freqs_hz[j],
+            j - 1,
+            f.freqs_hz[j - 1]
+        )));
+    }
+    let i6 = DMatrix::from_fn(n, n, |i, j| iv.i6[i][j]);
+    if n > 0 {
+        let asym = (&i6 - i6.transpose()).amax();
+        if asym > SYM_TOL * i6.amax() {
+            return Err(FeError::File(format!(
+                "invariants I6 (generalised mass) is not symmetric: largest |I6 - I6^T| = {asym:e} against max |I6| = {:e}",
+                i6.amax()
+            )));
+        }
+        if (0.5 * (&i6 + i6.transpose())).cholesky().is_none() {
+            return Err(FeError::File(
+                "invariants I6 (generalised mass) is not positive definite".into(),
+            ));
+        }
+    }
     let inertia = mat3(&f.inertia);
     if !super::is_physical_inertia(&inertia, 1e-9) {
         return Err(FeError::File(
@@ -264,7 +294,7 @@ pub fn from_toml_str(s: &str) -> Result<ModalBody, FeError> {
         i3: from_rows3(&iv.i3, n, "I3")?,
         i4: from_rows3(&iv.i4, n, "I4")?,
         i5,
-        i6: DMatrix::from_fn(n, n, |i, j| iv.i6[i][j]),
+        i6,
         i7: mat3(&iv.i7),
         i8: iv.i8.iter().map(mat3).collect(),
         i9: iv
@@ -285,4 +315,78 @@ pub fn from_toml_str(s: &str) -> Result<ModalBody, FeError> {
         interface,
         inv,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::core::fe::{
+        aux_frame, build_modal_body, BeamTheory, BodyFrame, Material, Reduction, Tube,
+    };
+
+    fn body() -> ModalBody {
+        let tube = Tube {
+            outer_diameter: 0.11,
+            wall: 0.01,
+            material: Material::steel(),
+        };
+        let (model, an) = aux_frame(
+            Vector3::new(1.5, 0.4, 0.3),
+            Vector3::new(1.5, -0.4, 0.3),
+            Vector3::new(3.4, 0.0, -1.0),
+            6,
+            &tube,
+            BeamTheory::Timoshenko,
+        )
+        .unwrap();
+        let frame = BodyFrame {
+            origin: Vector3::new(2.0, 0.0, -0.2),
+            axes: Matrix3::identity(),
+        };
+        build_modal_body(
+            &model,
+            &frame,
+            &[an.a_plus, an.a_minus, an.c],
+            Reduction::default(),
+            4,
+            0.02,
+        )
+        .unwrap()
+    }
+
+    fn err(b: &ModalBody) -> String {
+        from_toml_str(&to_toml_string(b).unwrap())
+            .unwrap_err()
+            .to_string()
+    }
+
+    #[test]
+    fn reader_checks_mode_order_and_generalised_mass() {
+        let good = body();
+        assert_eq!(
+            from_toml_str(&to_toml_string(&good).unwrap()).unwrap(),
+            good
+        );
+        let mut b = good.clone();
+        b.freqs_hz.swap(0, 3);
+        assert!(
+            err(&b).contains("freqs_hz must be ascending"),
+            "{}",
+            err(&b)
+        );
+        // a decrease within the tolerance (a degenerate pair's rounding) is accepted
+        let mut b = good.clone();
+        b.freqs_hz[1] = b.freqs_hz[0] * (1.0 - 0.5 * FREQ_ORDER_TOL);
+        assert!(from_toml_str(&to_toml_string(&b).unwrap()).is_ok());
+        let mut b = good.clone();
+        b.inv.i6[(0, 1)] = 0.1;
+        assert!(
+            err(&b).contains("I6 (generalised mass) is not symmetric"),
+            "{}",
+            err(&b)
+        );
+        let mut b = good.clone();
+        b.inv.i6[(2, 2)] = -1.0;
+        assert!(err(&b).contains("not positive definite"), "{}", err(&b));
+    }
 }
