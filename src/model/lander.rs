@@ -297,6 +297,10 @@ pub struct Lander {
     pub modal_parts: Vec<ModalBody>,
     // Workspaces.
     kin: Vec<BodyKin>,
+    /// The `(q, v)` that `kin` and `mc` were computed from (bit patterns), so that repeated
+    /// updates at the same state (Newton's constraint check, the step and energy tests, events,
+    /// the ledger) skip the recomputation.
+    kin_at: (Vec<u64>, Vec<u64>),
     mc: Vec<ModalCoords>,
     mbuf: Vec<f64>,
     projectors: Vec<MinNormProjector>,
@@ -635,6 +639,7 @@ impl Lander {
             mvec,
             modal_parts: parts,
             kin: vec![BodyKin::new(&[0.0; 6], &[0.0; 6]); BODIES],
+            kin_at: (Vec::new(), Vec::new()),
             mc: vec![ModalCoords::none(); BODIES],
             mbuf: vec![0.0; nbmax * nbmax],
             projectors: Vec::new(),
@@ -752,6 +757,14 @@ impl Lander {
     }
 
     fn update_kin(&mut self, q: &[f64], v: &[f64]) {
+        let same = |a: &[u64], x: &[f64]| a.len() == x.len() && a.iter().zip(x).all(|(b, y)| *b == y.to_bits());
+        if same(&self.kin_at.0, q) && same(&self.kin_at.1, v) {
+            return;
+        }
+        self.kin_at.0.clear();
+        self.kin_at.0.extend(q.iter().map(|x| x.to_bits()));
+        self.kin_at.1.clear();
+        self.kin_at.1.extend(v.iter().map(|x| x.to_bits()));
         for b in 0..BODIES {
             let o = self.off[b];
             self.kin[b] = BodyKin::new(&q[o..o + 6], &v[o..o + 6]);
