@@ -130,6 +130,13 @@ pub struct FlexRowEval {
     pub mj: [f64; MAX_MODES],
 }
 
+impl FlexRowEval {
+    /// All zero.
+    pub fn zero() -> Self {
+        FlexRowEval { ev: RowEval { phi: 0.0, ji: RowVector6::zeros(), jj: RowVector6::zeros(), gamma: 0.0 }, mi: [0.0; MAX_MODES], mj: [0.0; MAX_MODES] }
+    }
+}
+
 /// A vector of a row at the current state: deformed body-frame value, its body-frame rate, and
 /// its modal columns.
 struct DefVec<'a> {
@@ -173,11 +180,32 @@ impl Row {
         table: &[ModalVec],
         with_gamma: bool,
     ) -> FlexRowEval {
-        if modes.is_rigid() {
-            return FlexRowEval { ev: self.eval(ki, kj, with_gamma), mi: [0.0; MAX_MODES], mj: [0.0; MAX_MODES] };
-        }
         let zero = RowEval { phi: 0.0, ji: RowVector6::zeros(), jj: RowVector6::zeros(), gamma: 0.0 };
         let mut out = FlexRowEval { ev: zero, mi: [0.0; MAX_MODES], mj: [0.0; MAX_MODES] };
+        self.eval_flex_into(modes, ki, mi, kj, mj, table, with_gamma, &mut out);
+        out
+    }
+
+    /// As [`eval_flex`](Self::eval_flex), into a reused `out`: only the first `mi.n` / `mj.n`
+    /// modal entries are written (the rest keep what they held; callers read only those).
+    #[allow(clippy::too_many_arguments)]
+    pub fn eval_flex_into(
+        &self,
+        modes: &RowModes,
+        ki: &BodyKin,
+        mi: &ModalCoords,
+        kj: &BodyKin,
+        mj: &ModalCoords,
+        table: &[ModalVec],
+        with_gamma: bool,
+        out: &mut FlexRowEval,
+    ) {
+        out.mi[..mi.n].fill(0.0);
+        out.mj[..mj.n].fill(0.0);
+        if modes.is_rigid() {
+            out.ev = self.eval(ki, kj, with_gamma);
+            return;
+        }
         let mut ji = RowVector6::zeros();
         let mut jj = RowVector6::zeros();
         let set_rot = |j: &mut RowVector6<f64>, r: V3, s: f64| {
@@ -247,7 +275,6 @@ impl Row {
             }
         };
         out.ev = ev;
-        out
     }
 }
 

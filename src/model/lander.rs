@@ -682,6 +682,12 @@ impl Lander {
         fr.row.eval_flex(&fr.modes, &self.kin[fr.bi], &self.mc[fr.bi], &self.kin[fr.bj], &self.mc[fr.bj], &self.mvec, with_gamma)
     }
 
+    /// [`row_eval`](Self::row_eval) into a reused `out` (only the bodies' first `n` modal entries
+    /// are written).
+    fn row_eval_into(&self, fr: &FullRow, with_gamma: bool, out: &mut FlexRowEval) {
+        fr.row.eval_flex_into(&fr.modes, &self.kin[fr.bi], &self.mc[fr.bi], &self.kin[fr.bj], &self.mc[fr.bj], &self.mvec, with_gamma, out)
+    }
+
     fn fill_leg_jacobian(&mut self, k: usize) {
         let leg = &self.legs[k];
         let nr = leg.row_range.len();
@@ -1508,6 +1514,7 @@ impl DaeModel for Lander {
             }
         }
         self.mbuf = mbuf;
+        let mut fe = FlexRowEval::zero();
         for j in 0..self.active.len() {
             let fr = self.full_rows[self.active[j]];
             let (oi, oj) = (self.off[fr.bi], self.off[fr.bj]);
@@ -1519,7 +1526,7 @@ impl DaeModel for Lander {
                 }
                 r[n + j] = ev.phi;
             } else {
-                let fe = self.row_eval(&fr, false);
+                self.row_eval_into(&fr, false, &mut fe);
                 for c in 0..6 {
                     r[oi + c] += fe.ev.ji[c] * lam[j];
                     r[oj + c] += fe.ev.jj[c] * lam[j];
@@ -1536,9 +1543,15 @@ impl DaeModel for Lander {
     }
     fn constraints(&mut self, _t: f64, q: &[f64], v: &[f64], out: &mut [f64]) {
         self.update_kin(q, v);
+        let mut fe = FlexRowEval::zero();
         for (j, o) in out.iter_mut().enumerate() {
             let fr = &self.full_rows[self.active[j]];
-            *o = if fr.modes.is_rigid() { fr.row.eval(&self.kin[fr.bi], &self.kin[fr.bj], false).phi } else { self.row_eval(fr, false).ev.phi };
+            *o = if fr.modes.is_rigid() {
+                fr.row.eval(&self.kin[fr.bi], &self.kin[fr.bj], false).phi
+            } else {
+                self.row_eval_into(fr, false, &mut fe);
+                fe.ev.phi
+            };
         }
     }
     fn iteration_matrix(&mut self, t: f64, q: &[f64], v: &[f64], _qdd: &[f64], _lam: &[f64], cv: f64, ck: f64, mat: &mut [f64]) {

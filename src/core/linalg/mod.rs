@@ -148,10 +148,7 @@ impl DenseLu {
         for j in 0..n {
             let yj = y[j];
             if yj != 0.0 {
-                let col = &self.a.col_as_slice(j)[j + 1..n];
-                for (yi, c) in y[j + 1..n].iter_mut().zip(col) {
-                    *yi -= c * yj;
-                }
+                axpy(&mut y[j + 1..n], &self.a.col_as_slice(j)[j + 1..n], -yj);
             }
         }
         // U x = y
@@ -160,12 +157,28 @@ impl DenseLu {
             y[j] /= col[j];
             let yj = y[j];
             if yj != 0.0 {
-                for (yi, c) in y[..j].iter_mut().zip(&col[..j]) {
-                    *yi -= c * yj;
-                }
+                axpy(&mut y[..j], &col[..j], -yj);
             }
         }
         b[..n].copy_from_slice(y);
+    }
+}
+
+/// `y += s x` over equal-length slices, in chunks of four (which the compiler vectorises).
+#[inline]
+fn axpy(y: &mut [f64], x: &[f64], s: f64) {
+    let n = y.len().min(x.len());
+    let (y, x) = (&mut y[..n], &x[..n]);
+    let mut yc = y.chunks_exact_mut(4);
+    let mut xc = x.chunks_exact(4);
+    for (yy, xx) in (&mut yc).zip(&mut xc) {
+        yy[0] += s * xx[0];
+        yy[1] += s * xx[1];
+        yy[2] += s * xx[2];
+        yy[3] += s * xx[3];
+    }
+    for (yy, xx) in yc.into_remainder().iter_mut().zip(xc.remainder()) {
+        *yy += s * xx;
     }
 }
 
@@ -326,9 +339,7 @@ impl BlockArrowLu {
             for bj in 0..nb {
                 let xb = self.tmp_b[bj];
                 if xb != 0.0 {
-                    for li in 0..ng {
-                        y[li] -= x[bj * ng + li] * xb;
-                    }
+                    axpy(&mut y[..ng], &x[bj * ng..(bj + 1) * ng], -xb);
                 }
             }
             for (li, &i) in idx.iter().enumerate() {
