@@ -1,43 +1,16 @@
 //! Integration tests of the `touchdown` binary: they run the built executable and check its exit
 //! codes, messages and files. Simulations are kept short (`--t-end 0.05 --dt 0.01`).
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
 use touchdown::cli::COLUMNS;
 use touchdown::model::vehicle::Vehicle;
 
-const EXE: &str = env!("CARGO_BIN_EXE_touchdown");
-const ROOT: &str = env!("CARGO_MANIFEST_DIR");
-
-fn td(args: &[&str]) -> Output {
-    Command::new(EXE)
-        .args(args)
-        .output()
-        .expect("the touchdown binary runs")
-}
-
-fn code(o: &Output) -> i32 {
-    o.status.code().expect("exited normally (not by a signal)")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-fn stdout(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
+mod cli_common;
+use cli_common::{code, s, stderr, stdout, td, ROOT};
 
 /// A fresh temporary folder for one test.
 fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("touchdown-cli-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
+    cli_common::tmp("cli", name)
 }
 
 const SHORT: [&str; 4] = ["--t-end", "0.05", "--dt", "0.01"];

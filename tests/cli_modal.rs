@@ -2,43 +2,16 @@
 //! `modal_file` keys then use in `touchdown run` with outputs identical to the built-in model;
 //! exit codes and messages of bad options.
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
 use touchdown::core::fe::file::from_toml_str;
 use touchdown::model::vehicle::REFERENCE_TOML;
 
-const EXE: &str = env!("CARGO_BIN_EXE_touchdown");
-const ROOT: &str = env!("CARGO_MANIFEST_DIR");
-
-fn td(args: &[&str]) -> Output {
-    Command::new(EXE)
-        .args(args)
-        .output()
-        .expect("the touchdown binary runs")
-}
-
-fn code(o: &Output) -> i32 {
-    o.status.code().expect("exited normally (not by a signal)")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-fn stdout(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
+mod cli_common;
+use cli_common::{code, s, stderr, stdout, td, ROOT};
 
 /// A fresh temporary folder for one test.
 fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("touchdown-cli-modal-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
+    cli_common::tmp("cli-modal", name)
 }
 
 const FILES: [&str; 3] = ["main_strut.toml", "spring_rod.toml", "aux_strut.toml"];
