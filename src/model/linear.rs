@@ -20,7 +20,7 @@ use nalgebra::DMatrix;
 use crate::core::integrator::{DaeModel, StepState};
 use crate::core::linalg::eigen::spd_solve;
 use crate::core::linalg::general::{general_eigen, null_space};
-use crate::model::lander::{Lander, BODIES};
+use crate::model::lander::{Lander, BODIES, LEGS};
 
 /// One linearised mode.
 #[derive(Clone, Debug)]
@@ -29,8 +29,9 @@ pub struct SystemMode {
     pub freq_hz: f64,
     /// Damping ratio `-Re(lambda) / |lambda|`.
     pub damping_ratio: f64,
-    /// Kinetic-energy share per body (names as [`body_name`]), largest first, summing to 1.
-    pub shares: Vec<(String, f64)>,
+    /// Kinetic-energy share of each body (index as `Lander::off`: 0 the cabin, then main strut,
+    /// spring rod, aux part of leg 1, 2, ...), summing to 1.
+    pub shares: [f64; BODIES],
 }
 
 /// The linearised modes, ascending in frequency, and the count of non-oscillatory (real)
@@ -41,16 +42,6 @@ pub struct SystemModes {
     pub real_eigenvalues: usize,
     /// Degrees of freedom after the constraints (`n - rank Phi_q`).
     pub dof: usize,
-}
-
-/// Name of body `b`: `cabin`, `leg[k].main`, `leg[k].rod`, `leg[k].aux`.
-pub fn body_name(b: usize) -> String {
-    if b == 0 {
-        "cabin".into()
-    } else {
-        let part = ["main", "rod", "aux"][(b - 1) % 3];
-        format!("leg[{}].{part}", (b - 1) / 3 + 1)
-    }
 }
 
 /// The modes of `lander` linearised at state `s` (the lander is cloned: `lander` is not changed).
@@ -122,19 +113,14 @@ pub fn system_modes(lander: &Lander, s: &StepState) -> Result<SystemModes, Strin
         }
         let xr = &nb * e.vec_re.column(idx).rows(0, d);
         let xi = &nb * e.vec_im.column(idx).rows(0, d);
-        let mut shares: Vec<(String, f64)> = (0..BODIES)
-            .map(|b| {
-                let r = block(b);
-                let (br, bi) = (xr.rows(r.start, r.len()), xi.rows(r.start, r.len()));
-                let mbb = mm.view((r.start, r.start), (r.len(), r.len()));
-                (body_name(b), (br.transpose() * mbb * br)[(0, 0)] + (bi.transpose() * mbb * bi)[(0, 0)])
-            })
-            .collect();
-        let total: f64 = shares.iter().map(|x| x.1).sum();
-        if total > 0.0 {
-            shares.iter_mut().for_each(|x| x.1 /= total);
-        }
-        shares.sort_by(|a, b| b.1.total_cmp(&a.1));
+        let shares: [f64; BODIES] = std::array::from_fn(|b| {
+            let r = block(b);
+            let (br, bi) = (xr.rows(r.start, r.len()), xi.rows(r.start, r.len()));
+            let mbb = mm.view((r.start, r.start), (r.len(), r.len()));
+            (br.transpose() * mbb * br)[(0, 0)] + (bi.transpose() * mbb * bi)[(0, 0)]
+        });
+        let total: f64 = shares.iter().sum();
+        let shares = if total > 0.0 { shares.map(|x| x / total) } else { shares };
         modes.push(SystemMode { freq_hz: mag / (2.0 * std::f64::consts::PI), damping_ratio: -re / mag, shares });
     }
     modes.sort_by(|a, b| a.freq_hz.total_cmp(&b.freq_hz));
@@ -142,30 +128,14 @@ pub fn system_modes(lander: &Lander, s: &StepState) -> Result<SystemModes, Strin
 }
 
 /// Kinetic-energy shares of a mode summed by part over the legs: (cabin, main struts, spring
-/// rods, auxiliary parts), and per leg.
-pub fn part_shares(mode: &SystemMode) -> ([f64; 4], [f64; 4]) {
+/// rods, auxiliary parts), and per leg (its three bodies).
+pub fn part_shares(mode: &SystemMode) -> ([f64; 4], [f64; LEGS]) {
     let mut parts = [0.0; 4];
-    let mut legs = [0.0; 4];
-    for (name, x) in &mode.shares {
-        let p = if name == "cabin" {
-            0
-        } else if name.ends_with(".main") {
-            1
-        } else if name.ends_with(".rod") {
-            2
-        } else {
-            3
-        };
-        parts[p] += x;
-        if p > 0 {
-            let k: usize = name[4..5].parse().unwrap_or(1);
-            legs[k - 1] += x;
-        }
+    let mut legs = [0.0; LEGS];
+    parts[0] = mode.shares[0];
+    for (b, x) in mode.shares.iter().enumerate().skip(1) {
+        parts[1 + (b - 1) % 3] += x;
+        legs[(b - 1) / 3] += x;
     }
     (parts, legs)
-}
-
-/// Share of a mode's kinetic energy in the legs' struts (main strut and spring rod of any leg).
-pub fn strut_share(mode: &SystemMode) -> f64 {
-    mode.shares.iter().filter(|(name, _)| name.ends_with(".main") || name.ends_with(".rod")).map(|x| x.1).sum()
 }
