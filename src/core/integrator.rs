@@ -404,6 +404,12 @@ impl GenAlpha {
         self.lu_generation_matches = false;
     }
 
+    /// Error scale of coordinate `i` (or its velocity) at value `x`: `tol (1/w_i + |x|)`.
+    #[inline]
+    fn scale(&self, i: usize, x: f64) -> f64 {
+        self.settings.tol * (self.inv_w[i] + x.abs())
+    }
+
     fn coeffs(&self, h: f64) -> (f64, f64) {
         let f = (1.0 - self.alpha_f) / (1.0 - self.alpha_m);
         (self.gamma * f * h, self.beta * f * h * h)
@@ -456,7 +462,6 @@ impl GenAlpha {
     /// Newton iteration for one step of size `h` from `cur` into `trial`.
     /// Returns Ok(true) when converged.
     fn newton<M: DaeModel>(&mut self, model: &mut M, h: f64) -> bool {
-        let tol = self.settings.tol;
         let (n, m) = (self.n, self.m);
         let (cv, ck) = self.coeffs(h);
         self.trial.t = self.st.cur.t + h;
@@ -525,10 +530,9 @@ impl GenAlpha {
                 // noise of (gamma'/beta') 16 eps |q| / h. (A fixed slack, not the velocity error
                 // that the position test admits, ~ sc(q) / (2.7 h): at the small steps after an
                 // event that would leave velocity errors of 1e-5 m/s.)
-                let iw = self.inv_w[i];
-                let sq = tol * (iw + self.trial.q[i].abs());
+                let sq = self.scale(i, self.trial.q[i]);
                 let v_floor = (cv / ck) * 16.0 * f64::EPSILON * (1.0 + self.trial.q[i].abs());
-                d = d.max((ck * dqdd).abs() / sq).max((cv * dqdd).abs() / (NEWTON_VELOCITY_SLACK * tol * (iw + self.trial.v[i].abs()) + v_floor));
+                d = d.max((ck * dqdd).abs() / sq).max((cv * dqdd).abs() / (NEWTON_VELOCITY_SLACK * self.scale(i, self.trial.v[i]) + v_floor));
             }
             for i in 0..m {
                 self.trial.lam[i] += self.dx[n + i];
@@ -623,7 +627,7 @@ impl GenAlpha {
                     let c = &self.st.cur;
                     let mut sum = 0.0;
                     for i in 0..self.n {
-                        let eq = cq * (self.trial.qdd[i] - c.qdd[i]).abs() / (tol * (self.inv_w[i] + self.trial.q[i].abs()));
+                        let eq = cq * (self.trial.qdd[i] - c.qdd[i]).abs() / self.scale(i, self.trial.q[i]);
                         sum += eq * eq;
                     }
                     err = (sum / self.n as f64).sqrt().max(model.step_error(&self.st.cur, &self.trial, tol));

@@ -243,7 +243,8 @@ pub struct Ledger {
     pub tipped: bool,
     pub initial_total: f64,
     /// Energy that the step error test relates the ledger's per-step residual to, J:
-    /// `max(KE0, m_total (1 m/s)^2 / 2)` (set by `Lander::initial_state`).
+    /// `max(KE0, m_total (1 m/s)^2 / 2)` (the floor set at construction, KE0 by
+    /// `Lander::initial_state`).
     pub energy_scale: f64,
     /// Running maximum of the main strut's lower-node deflection `|Phi_P a|` per leg, m.
     pub peak_deflection: [f64; LEGS],
@@ -648,6 +649,8 @@ impl Lander {
             ledger_memo: LedgerMemo::default(),
             trial_memo: LedgerMemo::default(),
         };
+        // The floor of the step error test's energy scale; `initial_state` raises it to KE0.
+        lander.ledger.energy_scale = 0.5 * lander.total_mass();
         lander.detect_redundancy(&q_ref)?;
         Ok((lander, q_ref))
     }
@@ -1726,9 +1729,7 @@ impl DaeModel for Lander {
         self.update_kin(&s1.q, &s1.v);
         let b = self.ledger_terms(s1.t);
         Self::remember(&mut self.trial_memo, s1, b);
-        // (A lander whose initial state was not made by `initial_state` has no scale yet.)
-        let scale = if self.ledger.energy_scale > 0.0 { self.ledger.energy_scale } else { 0.5 * self.total_mass() };
-        Self::step_residual(&a, &b, s1.t - s0.t).abs() / (STEP_ENERGY_FACTOR * tol * scale)
+        Self::step_residual(&a, &b, s1.t - s0.t).abs() / (STEP_ENERGY_FACTOR * tol * self.ledger.energy_scale)
     }
     fn accept(&mut self, s0: &StepState, s1: &StepState) {
         self.ledger_step(s0, s1);
