@@ -10,8 +10,8 @@ use std::ffi::CString;
 use std::time::Instant;
 
 use touchdown::fmi::*;
-use touchdown::model::config::{Config, ParamValue};
-use touchdown::sim::Simulation;
+use touchdown_sim::config::{Config, ParamValue};
+use touchdown_sim::Simulation;
 use touchdown::vars::{self, vr};
 
 /// The case-4 rigid simulation through the `Simulation` API.

@@ -6,7 +6,7 @@ set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 cd "$root"
 out="${1:-out}"
-cargo build --release --lib --bin touchdown
+cargo build --release --workspace  # the FMU cdylib and the touchdown CLI (one feature set: no rebuilds between scripts)
 cargo run --release --quiet --example package_fmu
 # Each case with its own model (case 1 rigid, 2-6 flexible) plus the N = 1/3/5 mode study of case 2.
 ./target/release/touchdown cases --out-dir "$out"

@@ -6,5 +6,5 @@ set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 cd "$root"
 bash fmu-tests/setup.sh
-cargo test --release --all-targets
+cargo test --workspace --release --all-targets
 bash fmu-tests/run.sh -q

@@ -1,8 +1,6 @@
-//! touchdown: flexible-rigid coupled landing dynamics of a four-legged reusable rocket.
-pub mod core;
-pub mod model;
-pub mod sim;
-pub mod cli;
+//! touchdown.fmu: the FMI 2.0 Co-Simulation unit of the touchdown lander simulation. This crate
+//! is the thin FMI boundary over the `Simulation` API (`touchdown-sim`); the physics lives in
+//! `touchdown-model` and `touchdown-core`.
 pub mod fmi;
 pub mod packaging;
 pub mod vars;

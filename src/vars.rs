@@ -6,7 +6,7 @@
 //!
 //! Value references are numbered per type: parameters from 0, inputs from 1000, outputs from 2000,
 //! in table order (so appending a variable never moves an existing reference).
-use crate::sim::{Inputs, Outputs};
+use touchdown_sim::{Inputs, Outputs};
 
 /// FMI base type of a variable.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -87,7 +87,7 @@ pub fn find_by_name(name: &str) -> Option<&'static Variable> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::config::{Config, ParamValue};
+    use touchdown_sim::config::{Config, ParamValue};
 
     #[test]
     fn value_references_unique_per_type_and_names_unique() {

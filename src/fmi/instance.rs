@@ -5,8 +5,8 @@ use std::path::{Path, PathBuf};
 
 use super::state::{self, apply_params, Experiment, FmuState, ParamSet, Val};
 use super::types::*;
-use crate::model::config::{Config, ParamValue};
-use crate::sim::{Inputs, Outputs, SimError, SimState, Simulation};
+use touchdown_sim::config::{Config, ParamValue};
+use touchdown_sim::{Inputs, Outputs, SimError, SimState, Simulation};
 use crate::vars::{self, Causality, VarType, VARIABLES};
 
 // FMI state-machine states, one bit each (as the Modelica Reference FMUs).

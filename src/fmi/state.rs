@@ -1,7 +1,7 @@
 //! FMU-level state: the parameter settings of an instance, a saved FMU state, and the versioned,
 //! pointer-free, checked byte format of a serialized FMU state. No unsafe here.
-use crate::model::config::{Config, ConfigError, ParamValue};
-use crate::sim::{Inputs, SimState};
+use touchdown_sim::config::{Config, ConfigError, ParamValue};
+use touchdown_sim::{Inputs, SimState};
 use crate::vars::{self, Causality, VarType, VARIABLES};
 
 /// A parameter value set explicitly by the importer (FMI level; converted to [`ParamValue`]).

@@ -1,0 +1,364 @@
+//! `touchdown`: command line of the four-legged rocket landing simulation (see docs/cli.md).
+//!
+//! This file only parses the command line (clap) and maps results to exit codes; the commands
+//! themselves are `touchdown_cli::commands`. Exit codes: 0 success, 1 runtime failure, 2 usage or
+//! bad input.
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Args, Parser, Subcommand, ValueEnum};
+use touchdown_cli::commands::{self, CmdError, Format, ModelSpec};
+use touchdown_cli::modal;
+
+/// Simulate the vertical landing of a four-legged reusable rocket (flexible-rigid multibody model
+/// of Li et al., Aerospace 2025, 12(4), 280).
+#[derive(Parser, Debug)]
+#[command(
+    name = "touchdown",
+    version,
+    about,
+    long_about = "Simulate the vertical landing of a four-legged reusable rocket (flexible-rigid \
+                  multibody model of Li et al., Aerospace 2025, 12(4), 280).\n\n\
+                  Exit codes: 0 success, 1 runtime failure (the simulation could not be built or \
+                  failed while integrating, results could not be written), 2 usage error or bad \
+                  input (options, parameters, input files).",
+    after_help = "Run `touchdown <COMMAND> --help` for the options of a command. Documentation: docs/cli.md"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Simulate one landing and write its outputs (CSV or JSON).
+    #[command(
+        long_about = "Simulate one landing and write every output of interface.md at a fixed \
+                      output interval, as CSV (header `time` then the output names; see `touchdown \
+                      outputs`) or JSON. Parameters start from the reference vehicle (or --vehicle) \
+                      and the case's defaults; --modes and each --set override them. A one-line \
+                      summary (samples, internal steps, wall time, energy residual) goes to \
+                      standard error.\n\n\
+                      Cases 2-6 default to flexible struts (5 or 3 modes per flexible body); \
+                      `--modes 0` runs any case rigid.",
+        after_help = "Examples:\n  touchdown run --case 1 --out case1.csv\n  touchdown run --case 4 --modes 0 --t-end 3 --dt 0.005 --set wind.enable=false --out c4.json\n  touchdown run --case 0 --modes 0 --set init.vz=-2.45 --set contact.muDynamic=0.3 --out custom.csv"
+    )]
+    Run(RunArgs),
+    /// Run the paper's six cases; write CSVs, summary.md and the paper's figures.
+    #[command(
+        long_about = "Run the paper's six cases (vehicle.md section 10) one after the other with a \
+                      progress bar, and write into the output folder: case<N>.csv for each run, \
+                      summary.md (the model each run used, landing mode, peak loads, settling) and \
+                      the paper's figures (SVG and PNG) that the runs allow. Each case uses its own \
+                      mode count unless --modes is given (and case 2 also runs with N = 1, 3 for \
+                      the mode study). Cases that cannot run are reported (exit code 1) and the \
+                      others are still written.",
+        after_help = "Examples:\n  touchdown cases --modes 0\n  touchdown cases --modes 0 --t-end 2 --dt 0.002 --out-dir out/short --quiet"
+    )]
+    Cases(CasesArgs),
+    /// Linearised vibration modes of the assembled vehicle at a time of a landing.
+    #[command(
+        name = "system-modes",
+        long_about = "Simulate a case up to --at, linearise the equations of motion there (mass, \
+                      stiffness and damping by central differences of the residual, restricted to \
+                      the constraints' null space) and list the vibration modes of the assembled \
+                      vehicle: undamped frequency, damping ratio, and the bodies that carry the \
+                      mode's kinetic energy. Read a spectrum of body.az or of a joint force against \
+                      it; use a settled time (the default 5 s) for the ringing after the landing. \
+                      Documentation: docs/flexible-bodies.md.",
+        after_help = "Examples:\n  touchdown system-modes --case 2\n  touchdown system-modes --case 4 --modes 3 --at 8 --max-freq 200\n  touchdown system-modes --case 1 --at 0 --set init.clearance=0.5"
+    )]
+    SystemModes(SystemModesArgs),
+    /// Fit the thrust-aftereffect profile to measured data (paper eq. 1, Fig. 3).
+    #[command(
+        name = "fit-thrust",
+        long_about = "Fit f(t) = p0 + sum_i p_i tanh(alpha_i t + beta_i) (three stages) to a \
+                      two-column CSV of time (s) and normalised thrust (header line optional) by \
+                      Levenberg-Marquardt. Prints the parameters, each stage's drop time, the RMS \
+                      residual and f(0) as TOML comment lines, then writes the [thrust.profile] table \
+                      of the vehicle file format (docs/vehicle-file.md) to --out, or to standard \
+                      output after the report (the whole output is then valid TOML).",
+        after_help = "Example:\n  touchdown fit-thrust resources/data/thrust_aftereffect_measured.csv --out profile.toml --plot fig03.svg"
+    )]
+    FitThrust(FitArgs),
+    /// Time the simulation of each case (run with a release build).
+    #[command(
+        long_about = "Benchmark: for each case (with its own model unless --modes is given), build the simulation (not timed) and time one \
+                      advance_to(t-end) call; report the median, min and max wall time over the \
+                      repeats and the integrator's counters (steps, rejected steps, Newton iterations, \
+                      matrix factorizations) as a markdown table. Build with --release \
+                      (`cargo run --release -- bench`) for meaningful numbers.",
+        after_help = "Example:\n  cargo run --release -- bench --repeat 3\n  touchdown bench --cases 1,4 --repeat 5 --t-end 2"
+    )]
+    Bench(BenchArgs),
+    /// Write the flexible parts' modal data files (main strut, spring rod, auxiliary struts).
+    #[command(
+        long_about = "Write the modal data touchdown computes for the three flexible parts of a leg \
+                      (FE models of vehicle.md section 9, mass-tuned to the vehicle's legs.*, \
+                      Craig-Bampton reduction) as modal data files (docs/modal-file.md): \
+                      main_strut.toml, spring_rod.toml and aux_strut.toml in --out-dir. Each is in \
+                      the frame the lander uses (origin at the part's centre of mass, axes of B for \
+                      the leg at azimuth 0), so a vehicle file whose [flex.main_strut], \
+                      [flex.spring_rod] and [flex.aux_strut] tables set modal_file to them \
+                      reproduces the built-in model; a run with fewer modes uses the first ones. \
+                      Prints the parts' natural frequencies. modal_file keys of --vehicle are \
+                      ignored (the FE models are always used).",
+        after_help = "Examples:\n  touchdown modal --out-dir modal\n  touchdown modal --out-dir modal5 --modes 5 --vehicle my_vehicle.toml"
+    )]
+    Modal(ModalArgs),
+    /// List the parameters accepted by `run --set NAME=VALUE` (type, unit, default, description).
+    Params,
+    /// List the output columns written by `run` (name and unit).
+    Outputs,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum FormatArg {
+    /// Comma-separated values, one header line.
+    Csv,
+    /// One JSON object {"units": {...}, "columns": {...}}.
+    Json,
+}
+
+/// Model selection shared by `run` and `cases`.
+#[derive(Args, Debug)]
+struct ModelArgs {
+    /// Override a parameter, e.g. `--set contact.stiffness=2e8` (repeatable; applied last, so it
+    /// wins over --case/--modes). Names: `touchdown params`.
+    #[arg(long = "set", value_name = "NAME=VALUE")]
+    sets: Vec<String>,
+    /// Base vehicle description file (TOML, docs/vehicle-file.md) instead of the compiled-in
+    /// reference vehicle.
+    #[arg(long, value_name = "FILE")]
+    vehicle: Option<PathBuf>,
+}
+
+/// Model and time options shared by `run` and `cases`.
+#[derive(Args, Debug)]
+struct SimArgs {
+    /// Deformation modes per flexible body (0 = rigid). Default: each case's own.
+    #[arg(long, value_name = "M", allow_negative_numbers = true)]
+    modes: Option<i32>,
+    /// End time of the simulation, s.
+    #[arg(
+        long = "t-end",
+        value_name = "T",
+        default_value_t = 10.0,
+        allow_negative_numbers = true
+    )]
+    t_end: f64,
+    /// Output interval, s (the end time is always written too).
+    #[arg(
+        long,
+        value_name = "DT",
+        default_value_t = 1e-3,
+        allow_negative_numbers = true
+    )]
+    dt: f64,
+}
+
+#[derive(Args, Debug)]
+struct RunArgs {
+    /// Case: 0 = custom (interface.md defaults), 1..6 = the paper's cases (vehicle.md section 10).
+    #[arg(long, value_name = "N", allow_negative_numbers = true)]
+    case: i32,
+    #[command(flatten)]
+    sim: SimArgs,
+    #[command(flatten)]
+    model: ModelArgs,
+    /// Output format. Default: json when --out ends in .json, else csv.
+    #[arg(long, value_enum)]
+    format: Option<FormatArg>,
+    /// Output file.
+    #[arg(long, value_name = "FILE")]
+    out: PathBuf,
+}
+
+#[derive(Args, Debug)]
+struct CasesArgs {
+    /// Output folder (created if missing).
+    #[arg(long = "out-dir", value_name = "DIR", default_value = "out")]
+    out_dir: PathBuf,
+    #[command(flatten)]
+    sim: SimArgs,
+    /// No progress bar and no per-case lines (only the final report).
+    #[arg(long)]
+    quiet: bool,
+    /// Parallel runs: only 1 is supported.
+    #[arg(long, value_name = "N", default_value_t = 1)]
+    jobs: usize,
+    #[command(flatten)]
+    model: ModelArgs,
+}
+
+#[derive(Args, Debug)]
+struct SystemModesArgs {
+    /// Case: 0 = custom (interface.md defaults), 1..6 = the paper's cases (vehicle.md section 10).
+    #[arg(long, value_name = "N", allow_negative_numbers = true)]
+    case: i32,
+    /// Deformation modes per flexible body (0 = rigid). Default: the case's own.
+    #[arg(long, value_name = "M", allow_negative_numbers = true)]
+    modes: Option<i32>,
+    /// Time of the linearisation, s (the landing is simulated up to it).
+    #[arg(long, value_name = "T", default_value_t = 5.0, allow_negative_numbers = true)]
+    at: f64,
+    /// List the modes up to this frequency, Hz.
+    #[arg(long = "max-freq", value_name = "F", default_value_t = 500.0, allow_negative_numbers = true)]
+    max_freq: f64,
+    #[command(flatten)]
+    model: ModelArgs,
+}
+
+#[derive(Args, Debug)]
+struct FitArgs {
+    /// Two-column CSV: time (s), normalised thrust.
+    #[arg(value_name = "FILE.csv")]
+    input: PathBuf,
+    /// Write the [thrust.profile] TOML snippet here instead of standard output.
+    #[arg(long, value_name = "FILE.toml")]
+    out: Option<PathBuf>,
+    /// Plot data, fit and residual (paper Fig. 3); .svg or .png.
+    #[arg(long, value_name = "FILE.svg")]
+    plot: Option<PathBuf>,
+}
+
+#[derive(Args, Debug)]
+struct ModalArgs {
+    /// Output folder for main_strut.toml, spring_rod.toml, aux_strut.toml (created if missing).
+    #[arg(long = "out-dir", value_name = "DIR")]
+    out_dir: PathBuf,
+    /// Deformation modes per part, 1 to 20.
+    #[arg(long, value_name = "N", default_value_t = modal::DEFAULT_MODES as i32, allow_negative_numbers = true)]
+    modes: i32,
+    /// Vehicle description file (TOML, docs/vehicle-file.md) instead of the compiled-in
+    /// reference vehicle.
+    #[arg(long, value_name = "FILE")]
+    vehicle: Option<PathBuf>,
+}
+
+#[derive(Args, Debug)]
+struct BenchArgs {
+    /// Cases to time, comma-separated.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        value_name = "N,...",
+        default_value = "1,2,3,4,5,6"
+    )]
+    cases: Vec<i32>,
+    /// Repeats per case; the median is reported.
+    #[arg(long, value_name = "N", default_value_t = 5)]
+    repeat: usize,
+    /// Deformation modes per flexible body for every case (0 = rigid). Default: each case's own
+    /// (case 1 rigid, case 2 five modes, cases 3-6 three).
+    #[arg(long, value_name = "M", allow_negative_numbers = true)]
+    modes: Option<i32>,
+    /// Simulated time per run, s.
+    #[arg(
+        long = "t-end",
+        value_name = "T",
+        default_value_t = 10.0,
+        allow_negative_numbers = true
+    )]
+    t_end: f64,
+}
+
+fn format_of(f: Option<FormatArg>) -> Option<Format> {
+    f.map(|f| match f {
+        FormatArg::Csv => Format::Csv,
+        FormatArg::Json => Format::Json,
+    })
+}
+
+fn dispatch(cmd: Command) -> Result<(), CmdError> {
+    match cmd {
+        Command::Run(a) => {
+            let line = commands::run(&commands::RunOptions {
+                model: ModelSpec {
+                    case: a.case,
+                    modes: a.sim.modes,
+                    sets: a.model.sets,
+                    vehicle: a.model.vehicle,
+                },
+                t_end: a.sim.t_end,
+                dt: a.sim.dt,
+                format: format_of(a.format),
+                out: a.out,
+            })?;
+            eprintln!("{line}");
+        }
+        Command::Cases(a) => {
+            let report = commands::cases(&commands::CasesOptions {
+                out_dir: a.out_dir,
+                modes: a.sim.modes,
+                t_end: a.sim.t_end,
+                dt: a.sim.dt,
+                quiet: a.quiet,
+                jobs: a.jobs,
+                sets: a.model.sets,
+                vehicle: a.model.vehicle,
+            })?;
+            eprintln!("{report}");
+        }
+        Command::FitThrust(a) => {
+            let to_stdout = a.out.is_none();
+            let r = commands::fit(&commands::FitOptions {
+                input: a.input,
+                out: a.out.clone(),
+                plot: a.plot,
+            })?;
+            print!("{}", r.report);
+            if to_stdout {
+                print!("\n{}", r.toml);
+            } else if let Some(o) = a.out {
+                println!("# wrote {}", o.display());
+            }
+        }
+        Command::Bench(a) => {
+            let t = commands::bench(&commands::BenchOptions {
+                cases: a.cases,
+                repeat: a.repeat,
+                modes: a.modes,
+                t_end: a.t_end,
+            })?;
+            print!("{t}");
+        }
+        Command::SystemModes(a) => {
+            let t = touchdown_cli::system_modes::run(&touchdown_cli::system_modes::SystemModesOptions {
+                spec: commands::ModelSpec { case: a.case, modes: a.modes, sets: a.model.sets, vehicle: a.model.vehicle },
+                at: a.at,
+                max_freq: a.max_freq,
+            })?;
+            print!("{t}");
+        }
+        Command::Modal(a) => {
+            let r = modal::modal(&modal::ModalOptions {
+                out_dir: a.out_dir,
+                modes: Some(a.modes),
+                vehicle: a.vehicle,
+            })?;
+            for line in &r.status {
+                eprintln!("{line}");
+            }
+            print!("{}", r.table);
+        }
+        Command::Params => print!("{}", commands::params_table()),
+        Command::Outputs => print!("{}", commands::outputs_table()),
+    }
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        // clap prints help/version (exit 0) and usage errors (exit 2) itself.
+        Err(e) => e.exit(),
+    };
+    match dispatch(cli.command) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("touchdown: error: {e}");
+            ExitCode::from(e.exit_code() as u8)
+        }
+    }
+}

@@ -1,0 +1,6 @@
+//! The lander model built from a vehicle description.
+#![forbid(unsafe_code)]
+pub mod cases;
+pub mod lander;
+pub mod linear;
+pub mod vehicle;

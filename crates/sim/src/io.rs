@@ -1,0 +1,141 @@
+//! Plain data exchanged with a [`crate::Simulation`]: the run parameters, the time-varying
+//! inputs and the outputs. Names follow `shared/spec/interface.md`; this module is the single Rust
+//! spelling of that contract (the FMI variable table maps onto these fields).
+
+/// Parameters fixed at initialisation that are not part of the vehicle description
+/// (the physical model parameters — contact, friction, wind model, thrust profile — live in
+/// [`touchdown_model::vehicle::Vehicle`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct RunParams {
+    /// 0 = custom, 1..=6 = the paper's cases (already applied when a `Simulation` sees this).
+    pub case: i32,
+    /// Deformation modes per flexible body (0 = rigid).
+    pub modes: i32,
+    /// CoM velocity at t = 0 in G, m/s (`vz < 0` descending).
+    pub init_v: [f64; 3],
+    /// Attitude at t = 0, degrees: yaw, pitch, roll (vehicle.md section 1).
+    pub init_yaw_deg: f64,
+    pub init_pitch_deg: f64,
+    pub init_roll_deg: f64,
+    /// Angular velocity at t = 0 in G, deg/s.
+    pub init_w_deg: [f64; 3],
+    /// Gap between the lowest footpad sphere and the ground at t = 0, m.
+    pub init_clearance: f64,
+    /// 0 = none, 1 = aftereffect from t = 0 with `thrust_t0`, 2 = commanded until cut-off.
+    pub thrust_mode: i32,
+    /// Thrust at cut-off for mode 1, N.
+    pub thrust_t0: f64,
+    /// Apply the wind load.
+    pub wind_enable: bool,
+    /// Local error tolerance of the integrator.
+    pub solver_tolerance: f64,
+    /// Largest internal step, s.
+    pub solver_max_step: f64,
+}
+
+impl Default for RunParams {
+    fn default() -> Self {
+        RunParams {
+            case: 0,
+            modes: 3,
+            init_v: [0.0, 0.0, -1.8],
+            init_yaw_deg: 0.0,
+            init_pitch_deg: 0.0,
+            init_roll_deg: 0.0,
+            init_w_deg: [0.0; 3],
+            init_clearance: 0.0,
+            thrust_mode: 0,
+            thrust_t0: 92020.0,
+            wind_enable: false,
+            solver_tolerance: 1e-6,
+            solver_max_step: 1e-2,
+        }
+    }
+}
+
+/// Time-varying inputs (held over a communication step; the deck moves on with its twist).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Inputs {
+    /// Thrust along +z_B while `thrust_mode == 2` and before cut-off, N.
+    pub thrust_command: f64,
+    /// Engine cut-off command; its rising edge starts the aftereffect.
+    pub thrust_cutoff: bool,
+    /// Deck-frame origin in G, m.
+    pub deck_pos: [f64; 3],
+    /// Deck attitude (roll, pitch, yaw), rad: `R_GD = R_x(roll) R_y(pitch) R_z(yaw)`.
+    pub deck_rpy: [f64; 3],
+    /// Deck-origin velocity in G, m/s.
+    pub deck_vel: [f64; 3],
+    /// Deck angular velocity in G, rad/s.
+    pub deck_omega: [f64; 3],
+    /// Mean wind speed, m/s.
+    pub wind_speed: f64,
+    /// Azimuth in G towards which the wind blows, deg (180 = towards -x).
+    pub wind_direction_deg: f64,
+}
+
+impl Default for Inputs {
+    fn default() -> Self {
+        Inputs {
+            thrust_command: 0.0,
+            thrust_cutoff: false,
+            deck_pos: [0.0; 3],
+            deck_rpy: [0.0; 3],
+            deck_vel: [0.0; 3],
+            deck_omega: [0.0; 3],
+            wind_speed: 10.0,
+            wind_direction_deg: 180.0,
+        }
+    }
+}
+
+/// Outputs of one leg (`leg[k].*`).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct LegOutputs {
+    pub fn_: f64,
+    pub ft: f64,
+    pub penetration: f64,
+    pub in_contact: bool,
+    /// Footpad sphere centre in G.
+    pub foot: [f64; 3],
+    pub stroke: f64,
+    pub stroke_rate: f64,
+    pub spring_force: f64,
+    pub impulse: f64,
+    pub main_joint_force: f64,
+    pub aux_joint_force: f64,
+    pub foot_joint_force: f64,
+    pub bottomed: bool,
+    /// Largest magnitude of the main strut's modal tip deflection so far, m (0 when rigid).
+    pub peak_deflection: f64,
+}
+
+/// Energy ledger, J.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Energy {
+    pub kinetic: f64,
+    pub potential: f64,
+    pub strain: f64,
+    pub dissipated: f64,
+    pub work: f64,
+    pub residual: f64,
+}
+
+/// All outputs of interface.md.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Outputs {
+    pub time: f64,
+    pub body_pos: [f64; 3],
+    pub body_vel: [f64; 3],
+    pub body_acc: [f64; 3],
+    pub body_theta: [f64; 3],
+    pub body_tilt_deg: f64,
+    pub body_omega: [f64; 3],
+    pub legs: [LegOutputs; 4],
+    pub fn_total: f64,
+    pub thrust: f64,
+    pub stability_margin: f64,
+    pub tipped_over: bool,
+    pub energy: Energy,
+    pub solver_steps: u64,
+}

@@ -1,0 +1,548 @@
+//! The `Simulation` API: build a lander from a vehicle and run parameters, advance it, read its
+//! outputs, save and restore its complete state. No I/O, no FMI.
+//!
+//! Invariants:
+//! - `advance_to` either reaches the target time or leaves the simulation exactly at its last
+//!   good state (integrator, ledger and environment restored from a preallocated backup);
+//! - `set_inputs` validates every field first and changes nothing on error;
+//! - the complete state is `SimState`; serialization is versioned and pointer-free, and a state
+//!   restored in another process continues bit-identically (the integrator's cached Newton
+//!   matrix is rebuilt at the saved linearization point).
+#![forbid(unsafe_code)]
+pub mod config;
+pub mod io;
+
+pub use touchdown_model::lander::Topology;
+pub use io::{Energy, Inputs, LegOutputs, Outputs, RunParams};
+
+use touchdown_core::bytes::{ByteReader, ByteWriter};
+use touchdown_core::integrator::{GaSettings, GaState, GenAlpha};
+use touchdown_core::math::{cardan_a, rot_x, rot_y, rot_z, V3};
+use crate::config::Setup;
+use touchdown_model::lander::{Deck, Lander, Ledger, ThrustState, LEGS};
+
+/// Errors of the simulation API. Every message names the offending item.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SimError {
+    /// An input or parameter value is unusable (NaN, out of range...). Nothing was changed.
+    #[error("invalid value for `{name}`: {reason}")]
+    InvalidValue { name: String, reason: String },
+    /// The model could not be built from the setup.
+    #[error("cannot build the model: {0}")]
+    Build(String),
+    /// The integrator failed; the simulation is left at its last good state `t_good`.
+    #[error("integration failed at t = {t_fail} s (state kept at t = {t_good} s): {reason}")]
+    StepFailed { t_good: f64, t_fail: f64, reason: String },
+    /// A requested time is not ahead of the current time, or not finite.
+    #[error("bad target time {t}: {reason}")]
+    BadTime { t: f64, reason: String },
+    /// A serialized state is not one of ours, or is corrupt.
+    #[error("bad serialized state: {0}")]
+    BadState(String),
+}
+
+/// Expert options of a simulation (not part of the FMI interface): for studies and tests.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SimOptions {
+    /// Leg joint set (the paper's redundant one by default).
+    pub topology: Topology,
+    /// `Some(h)`: fixed step `h` without error control (for step-sequence comparisons).
+    pub fixed_step: Option<f64>,
+    /// Spectral radius at infinity of the generalized-alpha method (numerical damping).
+    pub rho_inf: f64,
+}
+
+impl Default for SimOptions {
+    fn default() -> Self {
+        SimOptions { topology: Topology::Redundant, fixed_step: None, rho_inf: GaSettings::default().rho_inf }
+    }
+}
+
+/// Complete restorable state of a [`Simulation`] (opaque). Reuse one with
+/// [`Simulation::save_state_into`] to avoid allocation.
+#[derive(Clone, Debug)]
+pub struct SimState {
+    ga: GaState,
+    ledger: Ledger,
+    deck: Deck,
+    thrust: ThrustState,
+    wind_force: [f64; 3],
+    inputs: Inputs,
+    outputs: Outputs,
+}
+
+impl SimState {
+    /// Copy the simulation's state in (no allocation once sized by a previous capture).
+    fn capture(&mut self, ga: &GenAlpha, lander: &Lander, inputs: &Inputs, outputs: &Outputs) {
+        self.ga.clone_from(&ga.st);
+        self.ledger = lander.ledger;
+        self.deck = lander.deck;
+        self.thrust = lander.thrust;
+        self.wind_force = lander.wind_force.into();
+        self.inputs = *inputs;
+        self.outputs = *outputs;
+    }
+    /// Put this state back into the simulation's parts.
+    fn apply(&self, ga: &mut GenAlpha, lander: &mut Lander, inputs: &mut Inputs, outputs: &mut Outputs) {
+        ga.restore(&self.ga);
+        lander.ledger = self.ledger;
+        lander.deck = self.deck;
+        lander.thrust = self.thrust;
+        lander.wind_force = V3::from(self.wind_force);
+        *inputs = self.inputs;
+        *outputs = self.outputs;
+    }
+}
+
+/// A running lander simulation.
+#[derive(Clone, Debug)]
+pub struct Simulation {
+    setup: Setup,
+    lander: Lander,
+    ga: GenAlpha,
+    inputs: Inputs,
+    outputs: Outputs,
+    backup: SimState,
+    /// Length of `serialize_state`'s image: fixed by the model's dimensions, measured once.
+    serialized_len: usize,
+}
+
+const STATE_MAGIC: u64 = 0x5344_4e57_4f44_4854; // "THDOWNDS" little-endian-ish tag
+const STATE_VERSION: u64 = 3;
+
+fn check_finite(name: &str, v: f64) -> Result<(), SimError> {
+    if v.is_finite() {
+        Ok(())
+    } else {
+        Err(SimError::InvalidValue { name: name.into(), reason: format!("{v} is not a finite number") })
+    }
+}
+
+impl Simulation {
+    /// Build the model and its consistent initial state at t = 0 on a fixed ground.
+    pub fn new(setup: &Setup) -> Result<Simulation, SimError> {
+        Self::with_inputs(setup, Inputs::default())
+    }
+
+    /// Build with the given inputs in force at t = 0 (e.g. a deck pose: the vehicle starts
+    /// `init.clearance` above the deck).
+    pub fn with_inputs(setup: &Setup, inputs: Inputs) -> Result<Simulation, SimError> {
+        Self::build(setup, inputs, &SimOptions::default())
+    }
+
+    /// Build with expert options (topology, fixed step, numerical damping).
+    pub fn build(setup: &Setup, inputs: Inputs, opts: &SimOptions) -> Result<Simulation, SimError> {
+        validate_inputs(&inputs)?;
+        let r = &setup.run;
+        if r.modes < 0 {
+            return Err(SimError::InvalidValue { name: "modes".into(), reason: format!("{} must be >= 0", r.modes) });
+        }
+        for (name, v) in [("solver.tolerance", r.solver_tolerance), ("solver.maxStep", r.solver_max_step)] {
+            check_finite(name, v)?;
+            if v <= 0.0 {
+                return Err(SimError::InvalidValue { name: name.into(), reason: format!("{v} must be positive") });
+            }
+        }
+        let (mut lander, q_ref) = Lander::with_modes(&setup.vehicle, opts.topology, r.modes as usize).map_err(SimError::Build)?;
+        lander.thrust = ThrustState { mode: r.thrust_mode, t0: r.thrust_t0, command: inputs.thrust_command, cutoff: None };
+        lander.wind_enable = r.wind_enable;
+        apply_environment(&mut lander, &inputs, 0.0);
+        let r_gb = rot_x(r.init_roll_deg.to_radians()) * rot_y(r.init_pitch_deg.to_radians()) * rot_z(r.init_yaw_deg.to_radians());
+        let w = V3::from(r.init_w_deg).map(f64::to_radians);
+        let (q0, v0) = lander
+            .initial_state(&q_ref, &r_gb, r.init_clearance, V3::from(r.init_v), w, 0.0)
+            .map_err(SimError::Build)?;
+        let mut settings = GaSettings { tol: r.solver_tolerance, h_max: r.solver_max_step, rho_inf: opts.rho_inf, ..GaSettings::default() };
+        if let Some(h) = opts.fixed_step {
+            settings.adaptive = false;
+            settings.h_max = h;
+        }
+        let ga = GenAlpha::new(&mut lander, settings, 0.0, &q0, &v0).map_err(|e| SimError::Build(e.to_string()))?;
+        lander.set_state(&q0, &v0);
+        let (ke, pe, se) = lander.energies(0.0);
+        lander.ledger.initial_total = ke + pe + se;
+        let backup = SimState {
+            ga: ga.st.clone(),
+            ledger: lander.ledger,
+            deck: lander.deck,
+            thrust: lander.thrust,
+            wind_force: lander.wind_force.into(),
+            inputs,
+            outputs: Outputs::default(),
+        };
+        let mut s = Simulation { setup: setup.clone(), lander, ga, inputs, outputs: Outputs::default(), backup, serialized_len: 0 };
+        s.update_outputs();
+        let mut image = Vec::new();
+        s.serialize_state(&mut image);
+        s.serialized_len = image.len();
+        Ok(s)
+    }
+
+    pub fn setup(&self) -> &Setup {
+        &self.setup
+    }
+    /// Current simulated time, s.
+    pub fn time(&self) -> f64 {
+        self.ga.time()
+    }
+    pub fn inputs(&self) -> &Inputs {
+        &self.inputs
+    }
+    /// The lander model (read-only: bodies, joints, the redundancy found).
+    pub fn lander(&self) -> &Lander {
+        &self.lander
+    }
+    /// The integrator's current state (coordinates, velocities, accelerations, multipliers).
+    pub fn step_state(&self) -> &touchdown_core::integrator::StepState {
+        &self.ga.st.cur
+    }
+    /// Integrator statistics.
+    pub fn stats(&self) -> touchdown_core::integrator::GaStats {
+        self.ga.st.stats
+    }
+
+    /// Replace the inputs. Validates every field (finite, in range); on error nothing changes.
+    /// The deck moves on from the given pose with the given twist until the next call; a rising
+    /// `thrust_cutoff` in thrust mode 2 starts the aftereffect from the commanded thrust.
+    pub fn set_inputs(&mut self, inputs: Inputs) -> Result<(), SimError> {
+        validate_inputs(&inputs)?;
+        let t = self.time();
+        let lt = &mut self.lander.thrust;
+        if lt.mode == 2 && inputs.thrust_cutoff && !self.inputs.thrust_cutoff && lt.cutoff.is_none() {
+            lt.cutoff = Some((t, inputs.thrust_command));
+        }
+        lt.command = inputs.thrust_command;
+        apply_environment(&mut self.lander, &inputs, t);
+        self.inputs = inputs;
+        self.update_outputs();
+        Ok(())
+    }
+
+    /// Advance to time `t` (> current time), landing exactly on it. On error the simulation stays
+    /// at its last good state.
+    pub fn advance_to(&mut self, t: f64) -> Result<(), SimError> {
+        let now = self.time();
+        if !t.is_finite() {
+            return Err(SimError::BadTime { t, reason: "not finite".into() });
+        }
+        if t < now {
+            return Err(SimError::BadTime { t, reason: format!("before the current time {now}") });
+        }
+        if t == now {
+            return Ok(());
+        }
+        self.save_into_backup();
+        match self.ga.advance_to(&mut self.lander, t) {
+            Ok(()) => {
+                self.update_outputs();
+                Ok(())
+            }
+            Err(e) => {
+                let t_fail = self.time();
+                self.backup.apply(&mut self.ga, &mut self.lander, &mut self.inputs, &mut self.outputs);
+                Err(SimError::StepFailed { t_good: self.time(), t_fail, reason: e.to_string() })
+            }
+        }
+    }
+
+    fn save_into_backup(&mut self) {
+        self.backup.capture(&self.ga, &self.lander, &self.inputs, &self.outputs);
+    }
+
+    pub fn outputs(&self) -> &Outputs {
+        &self.outputs
+    }
+
+    pub fn save_state(&self) -> SimState {
+        let mut s = self.backup.clone();
+        self.save_state_into(&mut s);
+        s
+    }
+    /// Copy the state into `dst` (no allocation once `dst` has been sized by a previous save).
+    pub fn save_state_into(&self, dst: &mut SimState) {
+        dst.capture(&self.ga, &self.lander, &self.inputs, &self.outputs);
+    }
+    fn restore_from(&mut self, s: &SimState) {
+        s.apply(&mut self.ga, &mut self.lander, &mut self.inputs, &mut self.outputs);
+    }
+    /// Restore a state saved from a simulation with the same setup.
+    pub fn restore_state(&mut self, s: &SimState) -> Result<(), SimError> {
+        if s.ga.cur.q.len() != self.ga.st.cur.q.len() || s.ga.cur.lam.len() != self.ga.st.cur.lam.len() {
+            return Err(SimError::BadState("the state belongs to a model of another size".into()));
+        }
+        self.restore_from(s);
+        Ok(())
+    }
+
+    /// Number of bytes `serialize_state` writes.
+    pub fn serialized_size(&self) -> usize {
+        self.serialized_len
+    }
+
+    /// Append a versioned, pointer-free image of the complete state to `out`.
+    pub fn serialize_state(&self, out: &mut Vec<u8>) {
+        let mut w = ByteWriter(out);
+        w.u64(STATE_MAGIC);
+        w.u64(STATE_VERSION);
+        w.u64(self.ga.st.cur.q.len() as u64);
+        w.u64(self.ga.st.cur.lam.len() as u64);
+        self.ga.st.write(&mut w);
+        let l = &self.lander.ledger;
+        for k in 0..LEGS {
+            w.f64(l.impulse[k]);
+            w.bool(l.bottomed[k]);
+            w.f64(l.peak_deflection[k]);
+        }
+        w.f64(l.dissipated);
+        w.f64(l.work);
+        w.bool(l.tipped);
+        w.f64(l.initial_total);
+        w.f64(l.energy_scale);
+        let d = &self.lander.deck;
+        w.f64(d.t_ref);
+        for x in d.pos.iter().chain(d.rot.iter()).chain(d.vel.iter()).chain(d.omega.iter()) {
+            w.f64(*x);
+        }
+        let th = &self.lander.thrust;
+        w.u64(th.mode as u64);
+        w.f64(th.t0);
+        w.f64(th.command);
+        w.bool(th.cutoff.is_some());
+        let (tc, tv) = th.cutoff.unwrap_or((0.0, 0.0));
+        w.f64(tc);
+        w.f64(tv);
+        for x in self.lander.wind_force.iter() {
+            w.f64(*x);
+        }
+        let i = &self.inputs;
+        w.f64(i.thrust_command);
+        w.bool(i.thrust_cutoff);
+        for x in i.deck_pos.iter().chain(&i.deck_rpy).chain(&i.deck_vel).chain(&i.deck_omega) {
+            w.f64(*x);
+        }
+        w.f64(i.wind_speed);
+        w.f64(i.wind_direction_deg);
+        // The outputs are a function of the state; storing them makes deserialization as cheap
+        // as an in-memory restore (no recomputation of joint reactions etc.).
+        write_outputs(&self.outputs, &mut w);
+    }
+
+    /// Restore from bytes written by `serialize_state` of a simulation with the same setup.
+    /// On error nothing changes.
+    pub fn deserialize_state(&mut self, bytes: &[u8]) -> Result<(), SimError> {
+        let mut st = self.save_state();
+        let bad = SimError::BadState;
+        let mut r = ByteReader::new(bytes);
+        let magic = r.u64().map_err(bad)?;
+        if magic != STATE_MAGIC {
+            return Err(SimError::BadState("not a touchdown simulation state (bad magic)".into()));
+        }
+        let ver = r.u64().map_err(bad)?;
+        if ver != STATE_VERSION {
+            return Err(SimError::BadState(format!("state format version {ver}, this build reads {STATE_VERSION}")));
+        }
+        let (n, m) = (r.u64().map_err(bad)?, r.u64().map_err(bad)?);
+        if n != st.ga.cur.q.len() as u64 || m != st.ga.cur.lam.len() as u64 {
+            return Err(SimError::BadState(format!("state of a model with {n} coordinates and {m} constraints, this one has {} and {}", st.ga.cur.q.len(), st.ga.cur.lam.len())));
+        }
+        let res: Result<(), String> = (|| {
+            st.ga.read(&mut r)?;
+            let l = &mut st.ledger;
+            for k in 0..LEGS {
+                l.impulse[k] = r.finite()?;
+                l.bottomed[k] = r.bool()?;
+                l.peak_deflection[k] = r.finite()?;
+            }
+            l.dissipated = r.finite()?;
+            l.work = r.finite()?;
+            l.tipped = r.bool()?;
+            l.initial_total = r.finite()?;
+            l.energy_scale = r.finite()?;
+            if l.energy_scale <= 0.0 {
+                return Err("non-positive energy scale".into());
+            }
+            let d = &mut st.deck;
+            d.t_ref = r.finite()?;
+            for x in d.pos.iter_mut().chain(d.rot.iter_mut()).chain(d.vel.iter_mut()).chain(d.omega.iter_mut()) {
+                *x = r.finite()?;
+            }
+            let th = &mut st.thrust;
+            let mode = r.u64()?;
+            if mode > 2 {
+                return Err(format!("bad thrust mode {mode}"));
+            }
+            th.mode = mode as i32;
+            th.t0 = r.finite()?;
+            th.command = r.finite()?;
+            let has = r.bool()?;
+            let (tc, tv) = (r.finite()?, r.finite()?);
+            th.cutoff = if has { Some((tc, tv)) } else { None };
+            for x in st.wind_force.iter_mut() {
+                *x = r.finite()?;
+            }
+            let i = &mut st.inputs;
+            i.thrust_command = r.finite()?;
+            i.thrust_cutoff = r.bool()?;
+            for x in i.deck_pos.iter_mut().chain(i.deck_rpy.iter_mut()).chain(i.deck_vel.iter_mut()).chain(i.deck_omega.iter_mut()) {
+                *x = r.finite()?;
+            }
+            i.wind_speed = r.finite()?;
+            i.wind_direction_deg = r.finite()?;
+            read_outputs(&mut st.outputs, &mut r)?;
+            if r.remaining() != 0 {
+                return Err(format!("{} trailing bytes", r.remaining()));
+            }
+            Ok(())
+        })();
+        res.map_err(SimError::BadState)?;
+        if st.outputs.time != st.ga.cur.t {
+            return Err(SimError::BadState(format!("outputs at t = {} but state at t = {}", st.outputs.time, st.ga.cur.t)));
+        }
+        self.restore_from(&st);
+        Ok(())
+    }
+
+    fn update_outputs(&mut self) {
+        let st = &self.ga.st.cur;
+        let t = st.t;
+        let lander = &mut self.lander;
+        lander.set_state(&st.q, &st.v);
+        let o = &mut self.outputs;
+        o.time = t;
+        let kc = *lander.kin(0);
+        o.body_pos = kc.r.into();
+        o.body_vel = kc.rd.into();
+        o.body_acc = [st.qdd[0], st.qdd[1], st.qdd[2]];
+        o.body_theta = kc.th.into();
+        let zb = kc.a * V3::z();
+        o.body_tilt_deg = zb.z.clamp(-1.0, 1.0).acos().to_degrees();
+        o.body_omega = kc.omega().into();
+        let mut fn_total = 0.0;
+        for k in 0..LEGS {
+            let sp = lander.spring_eval(k);
+            let ce = lander.contact_eval(k, t);
+            let (fb, fa, fc) = lander.joint_forces(k, &st.lam);
+            let lo = &mut o.legs[k];
+            lo.fn_ = ce.fn_;
+            lo.ft = ce.ft.norm();
+            lo.penetration = ce.delta.max(0.0);
+            lo.in_contact = ce.delta > 0.0;
+            lo.foot = ce.centre.into();
+            lo.stroke = sp.s;
+            lo.stroke_rate = sp.sdot;
+            lo.spring_force = sp.force;
+            lo.impulse = lander.ledger.impulse[k];
+            lo.main_joint_force = fb.norm();
+            lo.aux_joint_force = fa.norm();
+            lo.foot_joint_force = fc.norm();
+            lo.bottomed = lander.ledger.bottomed[k];
+            lo.peak_deflection = lander.ledger.peak_deflection[k].max(lander.tip_deflection(k));
+            fn_total += ce.fn_;
+        }
+        o.fn_total = fn_total;
+        o.thrust = lander.thrust.thrust(&lander.profile, t);
+        o.stability_margin = lander.stability_margin(t);
+        o.tipped_over = lander.ledger.tipped || o.stability_margin < 0.0;
+        let (ke, pe, se) = lander.energies(t);
+        let l = &lander.ledger;
+        o.energy = Energy {
+            kinetic: ke,
+            potential: pe,
+            strain: se,
+            dissipated: l.dissipated,
+            work: l.work,
+            residual: l.initial_total + l.work - (ke + pe + se + l.dissipated),
+        };
+        o.solver_steps = self.ga.st.stats.steps;
+    }
+}
+
+fn write_outputs(o: &Outputs, w: &mut ByteWriter<'_>) {
+    let mut f = |v: f64| w.f64(v);
+    f(o.time);
+    for a in [o.body_pos, o.body_vel, o.body_acc, o.body_theta, o.body_omega] {
+        a.iter().for_each(|&x| f(x));
+    }
+    f(o.body_tilt_deg);
+    for l in &o.legs {
+        for x in [l.fn_, l.ft, l.penetration, l.stroke, l.stroke_rate, l.spring_force, l.impulse, l.main_joint_force, l.aux_joint_force, l.foot_joint_force, l.peak_deflection] {
+            f(x);
+        }
+        l.foot.iter().for_each(|&x| f(x));
+    }
+    let e = &o.energy;
+    for x in [o.fn_total, o.thrust, o.stability_margin, e.kinetic, e.potential, e.strain, e.dissipated, e.work, e.residual] {
+        f(x);
+    }
+    for l in &o.legs {
+        w.bool(l.in_contact);
+        w.bool(l.bottomed);
+    }
+    w.bool(o.tipped_over);
+    w.u64(o.solver_steps);
+}
+
+/// Outputs are derived values and may be non-finite (e.g. the stability margin of a degenerate
+/// footprint); only the time must be finite. The state image itself is checked strictly.
+fn read_outputs(o: &mut Outputs, r: &mut ByteReader<'_>) -> Result<(), String> {
+    o.time = r.finite()?;
+    for a in [&mut o.body_pos, &mut o.body_vel, &mut o.body_acc, &mut o.body_theta, &mut o.body_omega] {
+        for x in a.iter_mut() {
+            *x = r.f64()?;
+        }
+    }
+    o.body_tilt_deg = r.f64()?;
+    for l in o.legs.iter_mut() {
+        for x in [&mut l.fn_, &mut l.ft, &mut l.penetration, &mut l.stroke, &mut l.stroke_rate, &mut l.spring_force, &mut l.impulse, &mut l.main_joint_force, &mut l.aux_joint_force, &mut l.foot_joint_force, &mut l.peak_deflection] {
+            *x = r.f64()?;
+        }
+        for x in l.foot.iter_mut() {
+            *x = r.f64()?;
+        }
+    }
+    let e = &mut o.energy;
+    for x in [&mut o.fn_total, &mut o.thrust, &mut o.stability_margin, &mut e.kinetic, &mut e.potential, &mut e.strain, &mut e.dissipated, &mut e.work, &mut e.residual] {
+        *x = r.f64()?;
+    }
+    for l in o.legs.iter_mut() {
+        l.in_contact = r.bool()?;
+        l.bottomed = r.bool()?;
+    }
+    o.tipped_over = r.bool()?;
+    o.solver_steps = r.u64()?;
+    Ok(())
+}
+
+
+fn validate_inputs(i: &Inputs) -> Result<(), SimError> {
+    check_finite("thrust.command", i.thrust_command)?;
+    if i.thrust_command < 0.0 {
+        return Err(SimError::InvalidValue { name: "thrust.command".into(), reason: format!("{} N: thrust cannot be negative", i.thrust_command) });
+    }
+    let names = [["deck.x", "deck.y", "deck.z"], ["deck.roll", "deck.pitch", "deck.yaw"], ["deck.vx", "deck.vy", "deck.vz"], ["deck.wx", "deck.wy", "deck.wz"]];
+    for (vals, nm) in [i.deck_pos, i.deck_rpy, i.deck_vel, i.deck_omega].iter().zip(names) {
+        for (v, n) in vals.iter().zip(nm) {
+            check_finite(n, *v)?;
+        }
+    }
+    for (v, n) in i.deck_rpy[..2].iter().zip(["deck.roll", "deck.pitch"]) {
+        if v.abs() >= 1.0 {
+            return Err(SimError::InvalidValue { name: n.into(), reason: format!("{v} rad: a deck tilted by more than 1 rad (57 deg) is outside the model's range") });
+        }
+    }
+    check_finite("wind.speed", i.wind_speed)?;
+    if i.wind_speed < 0.0 || i.wind_speed > 100.0 {
+        return Err(SimError::InvalidValue { name: "wind.speed".into(), reason: format!("{} m/s is outside 0..100 m/s", i.wind_speed) });
+    }
+    check_finite("wind.direction", i.wind_direction_deg)?;
+    Ok(())
+}
+
+/// Deck pose/twist and wind force from the inputs, in force from time `t`.
+fn apply_environment(lander: &mut Lander, i: &Inputs, t: f64) {
+    lander.deck = Deck::from_inputs(t, i.deck_pos, i.deck_rpy, i.deck_vel, i.deck_omega);
+    let dir = i.wind_direction_deg.to_radians();
+    let f = lander.wind.force(i.wind_speed);
+    lander.wind_force = V3::new(dir.cos(), dir.sin(), 0.0) * f;
+    let _ = cardan_a;
+}
