@@ -1,0 +1,272 @@
+//! Force elements: the hydro-pneumatic spring with end stops, IMPACT contact with friction,
+//! thrust and wind, assembled into the generalized applied forces.
+use super::*;
+use touchdown_core::body::MAX_MODES;
+use touchdown_core::forces::{friction_force, impact};
+use touchdown_core::joint::RIGID_SLOT;
+use touchdown_core::math::{M3, V3};
+use nalgebra::Matrix3x6;
+
+/// Spring of one leg, evaluated.
+#[derive(Clone, Copy, Debug)]
+pub struct SpringEval {
+    pub s: f64,
+    pub sdot: f64,
+    /// Total force pushing B and C apart, N.
+    pub force: f64,
+    pub df_ds: f64,
+    pub df_dsdot: f64,
+    /// Elastic energy (gas spring integral + stops), J.
+    pub stored: f64,
+    /// Gradient of `g = (Q - P) . u` w.r.t. main-strut then spring-rod coordinates.
+    pub grad: [f64; 12],
+    /// Gradient of `g` w.r.t. the main strut's modal coordinates (flexible; first N used).
+    pub gm: [f64; MAX_MODES],
+    /// Gradient of `g` w.r.t. the spring rod's modal coordinates.
+    pub gr: [f64; MAX_MODES],
+}
+
+/// Contact of one footpad, evaluated.
+#[derive(Clone, Copy, Debug)]
+pub struct ContactEval {
+    pub delta: f64,
+    pub delta_dot: f64,
+    pub fn_: f64,
+    pub dfn_dd: f64,
+    pub dfn_ddot: f64,
+    pub ft: V3,
+    pub dft_dvt: M3,
+    pub dft_dfn: V3,
+    pub n: V3,
+    /// Total contact force on the footpad (normal + friction), N.
+    pub force: V3,
+    pub stored: f64,
+    /// Velocity of the footpad's contact point relative to the deck, and of the deck point.
+    pub v_rel: V3,
+    pub v_deck: V3,
+    /// Jacobians of the sphere centre and of the contact material point (3x6, footpad coordinates).
+    pub jc: Matrix3x6<f64>,
+    pub jp: Matrix3x6<f64>,
+    pub centre: V3,
+    /// Contact point (sphere's lowest point w.r.t. the deck).
+    pub point: V3,
+    /// Modal columns of both Jacobians (global, first `nm` used): `A Phi_C`, m per unit modal
+    /// coordinate.
+    pub jm: [V3; MAX_MODES],
+    /// Number of modal columns (0: rigid footpad body).
+    pub nm: usize,
+}
+
+impl Lander {
+    /// Spring of leg `k` at the current kinematics.
+    pub fn spring_eval(&self, k: usize) -> SpringEval {
+        let leg = &self.legs[k];
+        let (bm, br) = (leg.bodies[0], leg.bodies[1]);
+        let (km, kr) = (&self.kin[bm], &self.kin[br]);
+        let (pl, _) = self.deformed(bm, leg.p_slot, &leg.p_main);
+        let (ul, _) = self.deformed(bm, leg.u_slot, &leg.u_main);
+        let (ql, _) = self.deformed(br, leg.q_slot, &leg.q_rod);
+        let p = km.point(&pl);
+        let q = kr.point(&ql);
+        let u = km.a * ul;
+        let d = q - p;
+        let gval = d.dot(&u);
+        let mut grad = [0.0; 12];
+        let gm_th = -(u.transpose() * km.vector_jac(&pl)) + d.transpose() * km.vector_jac(&ul);
+        let gr_th = u.transpose() * kr.vector_jac(&ql);
+        let mut gm = [0.0; MAX_MODES];
+        let mut gr = [0.0; MAX_MODES];
+        let (mm, mr) = (&self.mc[bm], &self.mc[br]);
+        if leg.p_slot != RIGID_SLOT {
+            let (ub, db) = (km.a.transpose() * u, km.a.transpose() * d);
+            let (cp, cu) = (&self.mvec[leg.p_slot as usize], &self.mvec[leg.u_slot as usize]);
+            for j in 0..mm.n {
+                gm[j] = -ub.dot(&cp.cols[j]) + db.dot(&cu.cols[j]);
+            }
+        }
+        if leg.q_slot != RIGID_SLOT {
+            let ur = kr.a.transpose() * u;
+            let cq = &self.mvec[leg.q_slot as usize];
+            for j in 0..mr.n {
+                gr[j] = ur.dot(&cq.cols[j]);
+            }
+        }
+        for c in 0..3 {
+            grad[c] = -u[c];
+            grad[3 + c] = gm_th[c];
+            grad[6 + c] = u[c];
+            grad[9 + c] = gr_th[c];
+        }
+        let mut gdot = 0.0;
+        for c in 0..3 {
+            gdot += grad[c] * km.rd[c] + grad[3 + c] * km.thd[c] + grad[6 + c] * kr.rd[c] + grad[9 + c] * kr.thd[c];
+        }
+        for j in 0..mm.n {
+            gdot += gm[j] * mm.ad[j];
+        }
+        for j in 0..mr.n {
+            gdot += gr[j] * mr.ad[j];
+        }
+        let s = leg.g_ref - gval;
+        let sdot = -gdot;
+        let (fk, dfk) = self.stiffness.eval(s);
+        let (fc, dfc) = self.damping.eval(sdot);
+        let mut force = fk + fc;
+        let (mut df_ds, mut df_dsdot) = (dfk, dfc);
+        let mut stored = self.stiffness.integral_from_start(s) - self.stiffness.integral_from_start(0.0);
+        if s < 0.0 {
+            let (ks, cs) = self.ext_stop;
+            let f = ks * s + cs * sdot;
+            if f < 0.0 {
+                force += f;
+                df_ds += ks;
+                df_dsdot += cs;
+            }
+            stored += 0.5 * ks * s * s;
+        } else if s > self.s_max {
+            let (ks, cs) = self.bot_stop;
+            let x = s - self.s_max;
+            let f = ks * x + cs * sdot;
+            if f > 0.0 {
+                force += f;
+                df_ds += ks;
+                df_dsdot += cs;
+            }
+            stored += 0.5 * ks * x * x;
+        }
+        SpringEval { s, sdot, force, df_ds, df_dsdot, stored, grad, gm, gr }
+    }
+
+    /// Contact of leg `k`'s footpad at time `t` at the current kinematics.
+    pub fn contact_eval(&self, k: usize, t: f64) -> ContactEval {
+        let leg = &self.legs[k];
+        let bf = leg.bodies[2];
+        let kf = &self.kin[bf];
+        let (o, n) = self.deck.plane(t);
+        let (cl, cld) = self.deformed(bf, leg.c_slot, &leg.c_aux);
+        let centre = kf.point(&cl);
+        let r = self.contact.radius;
+        let delta = r - (centre - o).dot(&n);
+        let point = centre - n * r;
+        let rho = point - kf.r;
+        let mut v_p = kf.rd + kf.omega().cross(&rho);
+        let mut jm = [V3::zeros(); MAX_MODES];
+        let mut nm = 0;
+        if leg.c_slot != RIGID_SLOT {
+            // The footpad (rigid, on node C) moves with the node: its deformation velocity
+            // `A Phi_C a_dot`; the node's rotation rate is neglected in the lever (-n r).
+            v_p += kf.a * cld;
+            let cc = &self.mvec[leg.c_slot as usize];
+            nm = cc.n;
+            for j in 0..nm {
+                jm[j] = kf.a * cc.cols[j];
+            }
+        }
+        let v_deck = self.deck.vel + self.deck.omega.cross(&(point - o));
+        let v_rel = v_p - v_deck;
+        let delta_dot = -v_rel.dot(&n);
+        let imp = impact(delta, delta_dot, &self.contact);
+        let (ft, dft_dvt, dft_dfn) = if imp.force > 0.0 {
+            let vt = v_rel - n * v_rel.dot(&n);
+            let fr = friction_force(&vt, imp.force, &self.friction);
+            (fr.force, fr.d_dvt, fr.d_dfn)
+        } else {
+            (V3::zeros(), M3::zeros(), V3::zeros())
+        };
+        ContactEval {
+            delta,
+            delta_dot,
+            fn_: imp.force,
+            dfn_dd: imp.d_ddelta,
+            dfn_ddot: imp.d_ddot,
+            ft,
+            dft_dvt,
+            dft_dfn,
+            n,
+            force: n * imp.force + ft,
+            stored: imp.stored,
+            v_rel,
+            v_deck,
+            jc: kf.point_jac(&cl),
+            jp: kf.offset_jac(&rho),
+            centre,
+            point,
+            jm,
+            nm,
+        }
+    }
+
+    pub(super) fn thrust_force(&self, t: f64) -> V3 {
+        let kc = &self.kin[0];
+        kc.a * V3::z() * self.thrust.thrust(&self.profile, t)
+    }
+
+    /// Generalized applied forces `Q` (gravity, quadratic velocity, force elements) into `out`.
+    pub(super) fn applied_forces(&self, t: f64, out: &mut [f64]) {
+        let gvec = V3::new(0.0, 0.0, -self.gravity);
+        for b in 0..BODIES {
+            let o = self.off[b];
+            let kin = &self.kin[b];
+            if let Some(fl) = &self.flex[b] {
+                let nb = 6 + fl.n;
+                let mc = &self.mc[b];
+                let mut qg = [0.0; 6 + MAX_MODES];
+                fl.quadratic_velocity(kin, mc, &mut out[o..o + nb]);
+                fl.gravity(kin, mc, &gvec, &mut qg);
+                for c in 0..nb {
+                    out[o + c] += qg[c];
+                }
+                for j in 0..fl.n {
+                    out[o + 6 + j] -= fl.k[j] * mc.a[j] + fl.c[j] * mc.ad[j];
+                }
+                continue;
+            }
+            let ine = &self.inertia[b];
+            let mut qb = ine.quadratic_velocity(kin);
+            let jcom = kin.point_jac(&(ine.first_moment / ine.mass));
+            qb += jcom.transpose() * (gvec * ine.mass);
+            out[o..o + 6].copy_from_slice(qb.as_slice());
+        }
+        for k in 0..LEGS {
+            let sp = self.spring_eval(k);
+            let (im, ir) = (self.legs[k].bodies[0], self.legs[k].bodies[1]);
+            let (om, or) = (self.off[im], self.off[ir]);
+            for c in 0..6 {
+                out[om + c] += sp.force * sp.grad[c];
+                out[or + c] += sp.force * sp.grad[6 + c];
+            }
+            for j in 0..self.mc[im].n {
+                out[om + 6 + j] += sp.force * sp.gm[j];
+            }
+            for j in 0..self.mc[ir].n {
+                out[or + 6 + j] += sp.force * sp.gr[j];
+            }
+            let ce = self.contact_eval(k, t);
+            if ce.fn_ > 0.0 {
+                let ia = self.legs[k].bodies[2];
+                let oa = self.off[ia];
+                let qf = ce.jp.transpose() * ce.force;
+                for c in 0..6 {
+                    out[oa + c] += qf[c];
+                }
+                for j in 0..ce.nm {
+                    out[oa + 6 + j] += ce.jm[j].dot(&ce.force);
+                }
+            }
+        }
+        let kc = &self.kin[0];
+        let ft = self.thrust_force(t);
+        if ft.norm_squared() > 0.0 {
+            let q = kc.point_jac(&self.thrust_point).transpose() * ft;
+            for c in 0..6 {
+                out[c] += q[c];
+            }
+        }
+        if self.wind_enable {
+            let q = kc.point_jac(&self.wind_point).transpose() * self.wind_force;
+            for c in 0..6 {
+                out[c] += q[c];
+            }
+        }
+    }
+}

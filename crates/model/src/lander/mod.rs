@@ -1,0 +1,303 @@
+//! The rigid lander (13 bodies, 10 degrees of freedom) assembled from a [`Vehicle`](crate::vehicle::Vehicle): bodies in
+//! reference-point coordinates, the leg joints with their redundant constraints, and the force
+//! elements (gravity, hydro-pneumatic spring with end stops, IMPACT contact with regularised
+//! Coulomb friction against a moving deck, thrust aftereffect, wind). It implements
+//! [`DaeModel`](touchdown_core::integrator::DaeModel) for the generalized-alpha integrator and keeps the energy ledger.
+//!
+//! Invariants:
+//! - body 0 is the cabin; leg `k` owns bodies `1 + 3k` (main strut), `2 + 3k` (spring rod),
+//!   `3 + 3k` (auxiliary struts + footpad); each body's reference point is its centre of mass and
+//!   its frame is parallel to B in the reference configuration (upright, stroke 0);
+//! - the full constraint rows are stored leg by leg; the integrator sees only the independent
+//!   rows (`active`), found once by a rank-revealing QR at the reference configuration; the
+//!   dependent rows are implied (constant rank: all hinge axes of a leg stay parallel);
+//! - the Newton matrix is block-arrow: a leg couples only to itself and to the cabin.
+
+use touchdown_core::body::{BodyKin, FlexInertia, ModalCoords, ModalVec, RigidInertia};
+use touchdown_core::fe::ModalBody;
+use touchdown_core::forces::{ContactParams, FrictionParams, ThrustProfile, WindParams};
+use touchdown_core::joint::{FlexRowEval, Joint, Row, RowEval, RowModes, RIGID_SLOT};
+use touchdown_core::linalg::MinNormProjector;
+use touchdown_core::math::V3;
+use touchdown_core::spline::Akima;
+mod construct;
+mod dae;
+mod environment;
+mod flex;
+mod forces;
+mod initial;
+mod ledger;
+mod reactions;
+mod stability;
+
+pub use environment::{Deck, ThrustState};
+pub use flex::{flex_inertia, flexible_parts};
+pub use forces::{ContactEval, SpringEval};
+pub use ledger::Ledger;
+use construct::{leg_point, part_frame};
+use ledger::{LedgerMemo, STEP_ENERGY_FACTOR};
+pub use stability::signed_distance_to_hull;
+
+/// Number of legs.
+pub const LEGS: usize = 4;
+
+/// Bodies: cabin + 3 per leg.
+pub const BODIES: usize = 1 + 3 * LEGS;
+
+/// Which joint set models each leg.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Topology {
+    /// The paper's joints: revolutes at A+, A-, B, C and a cylindrical joint (7 dependent rows per leg).
+    Redundant,
+    /// Hand-reduced: one revolute at A, revolutes at B and C, and the cylindrical joint reduced to its
+    /// two in-plane equations (17 independent rows per leg, no redundancy).
+    Reduced,
+}
+
+/// Per-leg definitions.
+#[derive(Clone, Debug)]
+pub struct LegDef {
+    pub bodies: [usize; 3],
+    /// Spring: P on the main strut, Q on the spring rod, axis u on the main strut (body frames).
+    pub p_main: V3,
+    pub q_rod: V3,
+    pub u_main: V3,
+    pub g_ref: f64,
+    /// Sphere centre in the footpad body's frame.
+    pub c_aux: V3,
+    /// Indices into `Lander::joints`: for reporting [main (B), aux (A+, A- or A), foot (C)].
+    pub joint_b: usize,
+    pub joint_aux: Vec<usize>,
+    pub joint_c: usize,
+    /// Full rows of this leg: `full_rows[row_range]`.
+    pub row_range: std::ops::Range<usize>,
+    pub n_dependent: usize,
+    /// Modal-vector slots (indices into `Lander::mvec`, `RIGID_SLOT` if rigid): spring point P and
+    /// axis u on the main strut's lower node, Q on the spring rod's upper node, sphere centre C.
+    pub p_slot: u16,
+    /// Slot of the spring axis u at P.
+    pub u_slot: u16,
+    /// Slot of the spring rod's node Q.
+    pub q_slot: u16,
+    /// Slot of the footpad sphere centre (aux node C).
+    pub c_slot: u16,
+    /// Start columns of [cabin, main, rod, aux] in the leg's Jacobian block, and its width.
+    pub cols: [usize; 4],
+    pub ncols: usize,
+}
+
+/// One scalar row of the full (redundant) constraint set.
+#[derive(Clone, Copy, Debug)]
+pub struct FullRow {
+    pub joint: usize,
+    pub bi: usize,
+    pub bj: usize,
+    pub row: Row,
+    pub leg: usize,
+    /// Deforming vectors of the row (flexible bodies).
+    pub modes: RowModes,
+}
+
+/// The lander model.
+#[derive(Clone, Debug)]
+pub struct Lander {
+    pub gravity: f64,
+    pub inertia: Vec<RigidInertia>,
+    pub joints: Vec<Joint>,
+    pub full_rows: Vec<FullRow>,
+    /// Independent rows (indices into `full_rows`), in leg order: the integrator's constraints.
+    pub active: Vec<usize>,
+    /// Rows independent in the rigid coordinates (17 per leg; = `active` when rigid).
+    pub rigid_active: Vec<usize>,
+    pub legs: Vec<LegDef>,
+    pub stiffness: Akima,
+    pub damping: Akima,
+    pub s_max: f64,
+    pub ext_stop: (f64, f64),
+    pub bot_stop: (f64, f64),
+    pub contact: ContactParams,
+    pub friction: FrictionParams,
+    pub profile: ThrustProfile,
+    pub wind: WindParams,
+    /// Cabin points relative to its CoM (body frame): thrust point (bottom centre), wind point.
+    pub thrust_point: V3,
+    pub wind_point: V3,
+    pub topology: Topology,
+    // Environment (set per step by the simulation; part of the state).
+    pub deck: Deck,
+    pub thrust: ThrustState,
+    pub wind_enable: bool,
+    pub wind_force: V3,
+    pub ledger: Ledger,
+    /// Deformation modes per flexible body (0: the rigid model).
+    pub modes: usize,
+    /// Coordinate offsets: body `b` owns `q[off[b]..off[b + 1]]` (`[r, theta, a]`).
+    pub off: Vec<usize>,
+    /// Flexible-body data per body (`None`: rigid).
+    pub flex: Vec<Option<FlexInertia>>,
+    /// Modal vectors of the joint/force points (rows' and legs' slots index into it).
+    pub mvec: Vec<ModalVec>,
+    /// Modal data of the three flexible parts (leg 1 frame), when flexible: main, rod, aux.
+    pub modal_parts: Vec<ModalBody>,
+    // Workspaces.
+    kin: Vec<BodyKin>,
+    /// The `(q, v)` that `kin` and `mc` were computed from (bit patterns), so that repeated
+    /// updates at the same state (Newton's constraint check, the step and energy tests, events,
+    /// the ledger) skip the recomputation.
+    kin_at: (Vec<u64>, Vec<u64>),
+    mc: Vec<ModalCoords>,
+    mbuf: Vec<f64>,
+    projectors: Vec<MinNormProjector>,
+    jleg: Vec<f64>,
+    lam_leg: Vec<f64>,
+    ledger_memo: LedgerMemo,
+    /// The ledger terms of the last trial state the step error test evaluated.
+    trial_memo: LedgerMemo,
+}
+
+impl Lander {
+    /// Total number of dependent constraint rows found (28 for the paper's topology).
+    pub fn dependent_rows(&self) -> usize {
+        self.legs.iter().map(|l| l.n_dependent).sum()
+    }
+
+    /// Local start column of body `b` in a leg's Jacobian block [cabin, main, rod, aux].
+    fn leg_col(leg: &LegDef, b: usize) -> usize {
+        if b == 0 {
+            0
+        } else {
+            leg.cols[1 + leg.bodies.iter().position(|&x| x == b).expect("body of this leg")]
+        }
+    }
+
+    /// The modal data of body `b` (legs' bodies are main strut, spring rod, auxiliary part in
+    /// turn), `None` for the cabin and the rigid model.
+    pub fn flex_part_of(&self, b: usize) -> Option<&ModalBody> {
+        if b == 0 || self.modal_parts.is_empty() {
+            None
+        } else {
+            self.modal_parts.get((b - 1) % 3)
+        }
+    }
+
+    /// Evaluate a full row at the current kinematics (deformed vectors on flexible bodies).
+    #[inline]
+    pub fn row_eval(&self, fr: &FullRow, with_gamma: bool) -> FlexRowEval {
+        fr.row.eval_flex(&fr.modes, &self.kin[fr.bi], &self.mc[fr.bi], &self.kin[fr.bj], &self.mc[fr.bj], &self.mvec, with_gamma)
+    }
+
+    /// [`row_eval`](Self::row_eval) into a reused `out` (only the bodies' first `n` modal entries
+    /// are written).
+    fn row_eval_into(&self, fr: &FullRow, with_gamma: bool, out: &mut FlexRowEval) {
+        fr.row.eval_flex_into(&fr.modes, &self.kin[fr.bi], &self.mc[fr.bi], &self.kin[fr.bj], &self.mc[fr.bj], &self.mvec, with_gamma, out)
+    }
+
+    fn fill_leg_jacobian(&mut self, k: usize) {
+        let leg = &self.legs[k];
+        let nr = leg.row_range.len();
+        let w = leg.ncols;
+        self.jleg.clear();
+        self.jleg.resize(nr * w, 0.0);
+        for (li, fr) in self.full_rows[leg.row_range.clone()].iter().enumerate() {
+            let fe = self.row_eval(fr, false);
+            let ev = fe.ev;
+            let (ci, cj) = (Self::leg_col(leg, fr.bi), Self::leg_col(leg, fr.bj));
+            for c in 0..6 {
+                self.jleg[li * w + ci + c] += ev.ji[c];
+                self.jleg[li * w + cj + c] += ev.jj[c];
+            }
+            for c in 0..self.mc[fr.bi].n {
+                self.jleg[li * w + ci + 6 + c] += fe.mi[c];
+            }
+            for c in 0..self.mc[fr.bj].n {
+                self.jleg[li * w + cj + 6 + c] += fe.mj[c];
+            }
+        }
+    }
+
+    fn update_kin(&mut self, q: &[f64], v: &[f64]) {
+        let same = |a: &[u64], x: &[f64]| a.len() == x.len() && a.iter().zip(x).all(|(b, y)| *b == y.to_bits());
+        if same(&self.kin_at.0, q) && same(&self.kin_at.1, v) {
+            return;
+        }
+        self.kin_at.0.clear();
+        self.kin_at.0.extend(q.iter().map(|x| x.to_bits()));
+        self.kin_at.1.clear();
+        self.kin_at.1.extend(v.iter().map(|x| x.to_bits()));
+        for b in 0..BODIES {
+            let o = self.off[b];
+            self.kin[b] = BodyKin::new(&q[o..o + 6], &v[o..o + 6]);
+            if self.flex[b].is_some() {
+                let e = self.off[b + 1];
+                self.mc[b].set(&q[o..e], &v[o..e]);
+            }
+        }
+    }
+
+    /// Deformed body-frame vector `v0` (slot into `mvec`) of body `b` and its body-frame rate.
+    #[inline]
+    fn deformed(&self, b: usize, slot: u16, v0: &V3) -> (V3, V3) {
+        if slot == RIGID_SLOT {
+            (*v0, V3::zeros())
+        } else {
+            let (d, dd) = self.mvec[slot as usize].offset(&self.mc[b]);
+            (v0 + d, dd)
+        }
+    }
+
+    /// Main strut's lower-node deflection `|Phi_P a|` of leg `k` (0 when rigid), m.
+    pub fn tip_deflection(&self, k: usize) -> f64 {
+        let leg = &self.legs[k];
+        self.deformed(leg.bodies[0], leg.p_slot, &V3::zeros()).0.norm()
+    }
+
+    /// Modal coordinates of body `b` at the current state.
+    pub fn modal_coords(&self, b: usize) -> &ModalCoords {
+        &self.mc[b]
+    }
+
+    fn active_row(&self, j: usize, with_gamma: bool) -> (FullRow, RowEval) {
+        let fr = self.full_rows[self.active[j]];
+        (fr, fr.row.eval(&self.kin[fr.bi], &self.kin[fr.bj], with_gamma))
+    }
+
+    /// Centre of mass of body `b` (global).
+    fn body_com(&self, b: usize) -> V3 {
+        match &self.flex[b] {
+            Some(fl) => fl.com(&self.kin[b], &self.mc[b]),
+            None => self.inertia[b].com(&self.kin[b]),
+        }
+    }
+
+    /// Evaluate everything needed for the outputs at state `(t, q, v)`.
+    pub fn set_state(&mut self, q: &[f64], v: &[f64]) {
+        self.update_kin(q, v);
+    }
+
+    pub fn kin(&self, b: usize) -> &BodyKin {
+        &self.kin[b]
+    }
+
+    /// Whole-vehicle centre of mass.
+    pub fn vehicle_com(&self) -> V3 {
+        let mut s = V3::zeros();
+        let mut m = 0.0;
+        for b in 0..BODIES {
+            s += self.body_com(b) * self.inertia[b].mass;
+            m += self.inertia[b].mass;
+        }
+        s / m
+    }
+
+    pub fn total_mass(&self) -> f64 {
+        self.inertia.iter().map(|i| i.mass).sum()
+    }
+
+    /// Largest residual of the full (including dependent) constraint rows at the current state.
+    pub fn max_constraint_violation(&self) -> f64 {
+        self.full_rows
+            .iter()
+            .map(|fr| self.row_eval(fr, false).ev.phi.abs())
+            .fold(0.0, f64::max)
+    }
+}
