@@ -2,5 +2,6 @@
 #![forbid(unsafe_code)]
 pub mod cases;
 pub mod lander;
+pub mod leg;
 pub mod linear;
 pub mod vehicle;

@@ -5,7 +5,6 @@
 //! Units are SI throughout (m, kg, s, N); fields whose name ends in `_deg` are in degrees.
 //! Leg-plane coordinates `(rho, t, z)` are those of vehicle.md section 1: `rho` radial outwards
 //! along `cos psi_k x_B + sin psi_k y_B`, `t = z_B x rho_hat`, `z` along `z_B`.
-use std::fmt;
 use std::path::{Path, PathBuf};
 
 use nalgebra::{Matrix3, Vector3};
@@ -293,21 +292,6 @@ pub struct Vehicle {
     pub wind: Wind,
     /// Flexible-body data.
     pub flex: Flex,
-}
-
-/// One of the named points of a leg.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum LegPoint {
-    /// Auxiliary hinge axis midpoint.
-    A,
-    /// Auxiliary joint at +t.
-    APlus,
-    /// Auxiliary joint at -t.
-    AMinus,
-    /// Main-strut joint.
-    B,
-    /// Footpad joint and sphere centre.
-    C,
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -719,26 +703,6 @@ impl Vehicle {
         dist2(self.geometry.b, self.geometry.c)
     }
 
-    /// Position in B of a point of leg `k` (0..=3, leg k+1 of vehicle.md) at stroke 0, m.
-    ///
-    /// # Panics
-    /// If `k > 3` (an index error, like slice indexing).
-    pub fn leg_point_b(&self, k: usize, point: LegPoint) -> Vector3<f64> {
-        let g = &self.geometry;
-        let psi = g.azimuths_deg[k].to_radians();
-        let rho_hat = Vector3::new(psi.cos(), psi.sin(), 0.0);
-        let t_hat = Vector3::new(-psi.sin(), psi.cos(), 0.0);
-        let z_hat = Vector3::z();
-        let at = |p: [f64; 3]| rho_hat * p[0] + t_hat * p[1] + z_hat * p[2];
-        match point {
-            LegPoint::A => at(g.a),
-            LegPoint::APlus => at(g.a) + t_hat * g.aux_half_spacing,
-            LegPoint::AMinus => at(g.a) - t_hat * g.aux_half_spacing,
-            LegPoint::B => at(g.b),
-            LegPoint::C => at(g.c),
-        }
-    }
-
     /// Rigid planar kinematics of the leg: position `(rho, z)` of C in the leg plane at stroke `s`
     /// (m, compression positive), with A and B fixed to the body, |AC| fixed and
     /// |BC| = |BC(0)| - s. The branch is the one containing C(0). Returns NaN where the triangle
@@ -802,6 +766,11 @@ impl FlexPart {
         FlexPart::SpringRod,
         FlexPart::AuxStruts,
     ];
+
+    /// Its position in [`FlexPart::ALL`] (and among a leg's three bodies).
+    pub fn index(self) -> usize {
+        self as usize
+    }
 
     /// Its table under `[flex]`: `main_strut`, `spring_rod`, `aux_strut`.
     pub fn key(self) -> &'static str {
@@ -889,35 +858,14 @@ impl Vehicle {
     /// with the leg plane's rho along x_B and t along y_B (the lander rotates the data about z_B
     /// to each leg's azimuth).
     pub fn part_reference(&self, part: FlexPart) -> PartReference {
-        let g = &self.geometry;
-        let p = |q: [f64; 3]| Vector3::new(q[0], q[1], q[2]);
-        let (a, b, c) = (p(g.a), p(g.b), p(g.c));
-        let t = Vector3::y();
-        let ap = a + t * g.aux_half_spacing;
-        let am = a - t * g.aux_half_spacing;
-        let u = (c - b).normalize();
-        let uac = (c - a).normalize();
+        let lay = crate::leg::LegLayout::modal_frame(self);
         let pm = self.part_mass(part);
-        let (axis, com, points) = match part {
-            FlexPart::MainStrut => {
-                let com = b + u * pm.com_distance;
-                (u, com, vec![b, b + u * g.main_strut_length])
-            }
-            FlexPart::SpringRod => {
-                let com = c - u * pm.com_distance;
-                (-u, com, vec![c, c - u * g.spring_rod_length])
-            }
-            FlexPart::AuxStruts => (uac, a + uac * pm.com_distance, vec![ap, am, c]),
-        };
-        // Part frame: z along the part axis, y along t (section 2).
-        let z = axis.normalize();
-        let x = t.cross(&z);
-        let frame = Matrix3::from_columns(&[x, t, z]);
+        let (com, frame) = (lay.com_of(part), lay.frame_of(part));
         PartReference {
             mass: pm.mass,
             com,
-            inertia: frame * Matrix3::from_diagonal(&p(pm.inertia)) * frame.transpose(),
-            interface: points.into_iter().map(|q| q - com).collect(),
+            inertia: frame * Matrix3::from_diagonal(&Vector3::from(pm.inertia)) * frame.transpose(),
+            interface: lay.interface(part).into_iter().map(|q| q - com).collect(),
         }
     }
 
@@ -1197,19 +1145,6 @@ pub(crate) fn validate_wind(w: &WindParams, prefix: &str) -> Result<(), VehicleE
     finite(&format!("{prefix}height"), w.height)
 }
 
-impl fmt::Display for LegPoint {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let s = match self {
-            LegPoint::A => "A",
-            LegPoint::APlus => "A+",
-            LegPoint::AMinus => "A-",
-            LegPoint::B => "B",
-            LegPoint::C => "C",
-        };
-        f.write_str(s)
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -1358,54 +1293,6 @@ mod tests {
         assert_relative_eq!(v.bc_length(), 3.3838, epsilon = 5e-5);
         assert_relative_eq!(v.ac_length(), 5.3f64.sqrt(), epsilon = 1e-12);
         assert_relative_eq!(v.bc_length(), 11.45f64.sqrt(), epsilon = 1e-12);
-    }
-
-    #[test]
-    fn leg_points_in_body_frame() {
-        let v = Vehicle::reference();
-        let e = 1e-12;
-        assert_relative_eq!(
-            v.leg_point_b(0, LegPoint::C),
-            Vector3::new(3.4, 0.0, -1.0),
-            epsilon = e
-        );
-        assert_relative_eq!(
-            v.leg_point_b(1, LegPoint::C),
-            Vector3::new(0.0, 3.4, -1.0),
-            epsilon = e
-        );
-        assert_relative_eq!(
-            v.leg_point_b(2, LegPoint::B),
-            Vector3::new(-1.5, 0.0, 1.8),
-            epsilon = e
-        );
-        assert_relative_eq!(
-            v.leg_point_b(3, LegPoint::A),
-            Vector3::new(0.0, -1.5, 0.3),
-            epsilon = e
-        );
-        // t = z_B x rho_hat: for leg 1 that is +y_B, for leg 2 it is -x_B.
-        assert_relative_eq!(
-            v.leg_point_b(0, LegPoint::APlus),
-            Vector3::new(1.5, 0.4, 0.3),
-            epsilon = e
-        );
-        assert_relative_eq!(
-            v.leg_point_b(0, LegPoint::AMinus),
-            Vector3::new(1.5, -0.4, 0.3),
-            epsilon = e
-        );
-        assert_relative_eq!(
-            v.leg_point_b(1, LegPoint::APlus),
-            Vector3::new(-0.4, 1.5, 0.3),
-            epsilon = e
-        );
-        // The lowest footpad point is 1.20 m below the cabin bottom.
-        assert_relative_eq!(
-            v.leg_point_b(0, LegPoint::C).z - v.contact.radius,
-            -1.2,
-            epsilon = e
-        );
     }
 
     #[test]

@@ -242,7 +242,11 @@ struct Strut {
     attach: Vec<usize>,
 }
 
-fn reference_struts(theory: BeamTheory) -> Vec<Strut> {
+/// FE test data: three parts shaped like the reference vehicle's (a 2.0 m main strut, a 1.6 m
+/// spring rod, a two-tube auxiliary frame with a large off-axis mass), with literal numbers. The
+/// numerical core cannot see the vehicle (layering): these tests need realistic struts, not the
+/// vehicle's own. The vehicle's legs are built from `touchdown_model::leg::LegLayout` alone.
+fn sample_struts(theory: BeamTheory) -> Vec<Strut> {
     let b = pt(1.5, 0.0, 1.8);
     let c = pt(3.4, 0.0, -1.0);
     let a = pt(1.5, 0.0, 0.3);
@@ -313,7 +317,7 @@ fn rel_err_mat(a: &Matrix3<f64>, b: &Matrix3<f64>) -> f64 {
 
 #[test]
 fn mass_tuning_reproduces_targets_exactly() {
-    for st in reference_struts(BeamTheory::Timoshenko) {
+    for st in sample_struts(BeamTheory::Timoshenko) {
         for scale in [
             DensityScale::default(),
             DensityScale::FractionOfMax(0.05),
@@ -370,7 +374,7 @@ fn mass_tuning_reproduces_targets_exactly() {
         assert!(matches!(err, FeError::Tuning(_)), "{}", st.name);
     }
     // main strut: steel tube alone (44.2 kg) is heavier than the 43.64 kg target
-    let st = &reference_struts(BeamTheory::Timoshenko)[0];
+    let st = &sample_struts(BeamTheory::Timoshenko)[0];
     match tune_mass(&st.model, &st.target, DensityScale::Fixed(1.0), &st.attach) {
         Err(FeError::Tuning(msg)) => assert!(msg.contains("exceed the target mass"), "{msg}"),
         other => panic!("expected a tuning error, got {other:?}"),
@@ -379,7 +383,7 @@ fn mass_tuning_reproduces_targets_exactly() {
 
 #[test]
 fn invariants_match_rigid_properties_and_orthogonality() {
-    let st = reference_struts(BeamTheory::Timoshenko).remove(2);
+    let st = sample_struts(BeamTheory::Timoshenko).remove(2);
     let (tuned, _) = tune_mass(&st.model, &st.target, DensityScale::default(), &st.attach).unwrap();
     // a rotated, offset body frame
     let axes = nalgebra::Rotation3::from_euler_angles(0.3, -0.2, 0.7).into_inner();
@@ -509,7 +513,7 @@ fn invariant_formulas_equal_lumped_sums_for_a_lumped_mass_matrix() {
 
 #[test]
 fn modal_file_round_trip_and_errors() {
-    let st = reference_struts(BeamTheory::Timoshenko).remove(0);
+    let st = sample_struts(BeamTheory::Timoshenko).remove(0);
     let (tuned, _) = tune_mass(&st.model, &st.target, DensityScale::default(), &st.attach).unwrap();
     let frame = BodyFrame {
         origin: st.target.com,
@@ -547,7 +551,7 @@ fn modal_file_round_trip_and_errors() {
 #[test]
 fn reference_strut_frequencies() {
     // The figures of the report (run with --nocapture to see them).
-    for (st, frac) in reference_struts(BeamTheory::Timoshenko)
+    for (st, frac) in sample_struts(BeamTheory::Timoshenko)
         .into_iter()
         .flat_map(|s| [(s.clone_for_report(), 0.5), (s, 0.9)])
     {
@@ -622,7 +626,7 @@ fn oblique_free_beam_rigid_modes_and_degenerate_pairs_are_accurate() {
 fn degenerate_bending_pair_is_resolved_into_definite_planes() {
     // main strut in the leg plane (x-z): of its first bending pair, one mode must move only
     // in-plane (no y translation), the other only out of plane (y), for N = 1 and N = 2 alike
-    let st = reference_struts(BeamTheory::Timoshenko).remove(0);
+    let st = sample_struts(BeamTheory::Timoshenko).remove(0);
     let (tuned, _) = tune_mass(&st.model, &st.target, DensityScale::default(), &st.attach).unwrap();
     let (k, m) = tuned.assemble().unwrap();
     for red in [Reduction::FreeFree, Reduction::default()] {
@@ -653,7 +657,7 @@ fn degenerate_bending_pair_is_resolved_into_definite_planes() {
 
 #[test]
 fn tuning_rejects_bad_targets_with_errors() {
-    let st = reference_struts(BeamTheory::EulerBernoulli).remove(1);
+    let st = sample_struts(BeamTheory::EulerBernoulli).remove(1);
     let mut bad = st.target;
     bad.inertia[(0, 0)] = f64::NAN;
     assert!(matches!(
@@ -697,7 +701,7 @@ fn deformation_invariants_are_the_derivatives_of_the_rigid_ones() {
     // Beams only, M fixed: moving every node by eps * phi_j (translations) changes the rigid
     // invariants exactly as the floating-frame mass matrix expands (field-notes.md):
     // I4 -> I4 + eps I5_j, I7 -> I7 - eps (I8_j + I8_j^T) - eps^2 I9_jj.
-    let st = reference_struts(BeamTheory::Timoshenko).remove(2);
+    let st = sample_struts(BeamTheory::Timoshenko).remove(2);
     let beams = st.model.clone();
     let (k, m) = beams.assemble().unwrap();
     for red in [Reduction::FreeFree, Reduction::default()] {
@@ -752,7 +756,7 @@ fn point_mass_deformation_invariants_follow_their_node_rotation() {
     // beams of negligible density (1e-4 of steel, 0.01 kg against 90 kg) carrying offset point
     // masses: I5, I8, I9 must equal (to the beams' share, < 0.5 %) the
     // lumped sums over the point masses at their own centres, moving with u_p + psi_p x d.
-    let st = reference_struts(BeamTheory::Timoshenko).remove(2);
+    let st = sample_struts(BeamTheory::Timoshenko).remove(2);
     let mut model = st.model.clone();
     for e in &mut model.elements {
         e.material.density *= 1e-4;

@@ -5,23 +5,8 @@ use touchdown_core::joint::{Joint, Row, RowModes, RIGID_SLOT};
 use touchdown_core::linalg::{independent_rows, MinNormProjector};
 use touchdown_core::math::{rot_z, M3, V3};
 use touchdown_core::spline::Akima;
-use crate::vehicle::Vehicle;
-
-/// Body-frame/part-frame helper: rotation whose columns are (x_p, y_p, z_p) with z along `axis`
-/// and y along `t`.
-pub(super) fn part_frame(axis: V3, t: V3) -> M3 {
-    let z = axis.normalize();
-    let y = t.normalize();
-    let x = y.cross(&z);
-    M3::from_columns(&[x, y, z])
-}
-
-/// Leg-plane point (rho, t, z) of leg with azimuth `psi` in the body frame B.
-pub(super) fn leg_point(p: [f64; 3], psi: f64) -> V3 {
-    let rho = V3::new(psi.cos(), psi.sin(), 0.0);
-    let t = V3::new(-psi.sin(), psi.cos(), 0.0);
-    rho * p[0] + t * p[1] + V3::z() * p[2]
-}
+use crate::leg::{joint_specs, JointKind, JointRole, LegLayout};
+use crate::vehicle::{FlexPart, Vehicle};
 
 impl Lander {
     /// Build the rigid model from a vehicle. Returns the model and the reference configuration
@@ -41,7 +26,6 @@ impl Lander {
             return Err("flexible bodies (modes > 0) need the paper's joint topology (Redundant): their joints sit on the FE interface nodes A+, A-, B, C".into());
         }
         let parts = if modes > 0 { flexible_parts(veh, modes)? } else { Vec::new() };
-        let g = &veh.geometry;
         let cab_com = V3::from(veh.cabin.com);
         let mut inertia = vec![RigidInertia::from_com(veh.cabin.mass, V3::zeros(), M3::from_diagonal(&V3::from(veh.cabin.inertia)))];
         let mut flex: Vec<Option<FlexInertia>> = vec![None];
@@ -61,20 +45,10 @@ impl Lander {
             RigidInertia::from_com(pm.mass, V3::zeros(), j)
         };
         for k in 0..LEGS {
-            let psi = g.azimuths_deg[k].to_radians();
-            let t = V3::new(-psi.sin(), psi.cos(), 0.0);
-            let a = leg_point(g.a, psi);
-            let b = leg_point(g.b, psi);
-            let c = leg_point(g.c, psi);
-            let ap = a + t * g.aux_half_spacing;
-            let am = a - t * g.aux_half_spacing;
-            let ubc = (c - b).normalize();
+            let lay = LegLayout::new(veh, k);
+            let [com_m, com_r, com_a] = lay.com;
             let (im, ir, ia) = (1 + 3 * k, 2 + 3 * k, 3 + 3 * k);
-            let com_m = b + ubc * veh.legs.main_strut.com_distance;
-            let com_r = c - ubc * veh.legs.spring_rod.com_distance;
-            let uac = (c - a).normalize();
-            let com_a = a + uac * veh.legs.aux.com_distance;
-            let rot = rot_z(psi);
+            let rot = rot_z(lay.psi);
             if modes > 0 {
                 for p in &parts {
                     let fi = flex_inertia(p, &rot);
@@ -82,50 +56,43 @@ impl Lander {
                     flex.push(Some(fi));
                 }
             } else {
-                inertia.push(part(&veh.legs.main_strut, part_frame(ubc, t)));
-                inertia.push(part(&veh.legs.spring_rod, part_frame(-ubc, t)));
-                inertia.push(part(&veh.legs.aux, part_frame(uac, t)));
+                for fp in FlexPart::ALL {
+                    inertia.push(part(veh.part_mass(fp), lay.frame_of(fp)));
+                }
                 flex.extend([None, None, None]);
             }
             for (i, com) in [(im, com_m), (ir, com_r), (ia, com_a)] {
                 q_ref[off[i]..off[i] + 3].copy_from_slice(com.as_slice());
             }
-            let p_node = b + ubc * g.main_strut_length;
-            let q_node = c - ubc * g.spring_rod_length;
+            let (p_node, q_node, ubc, c) = (lay.p, lay.q, lay.u_bc, lay.c);
+            let body_com = |b: usize| if b == 0 { cab_com } else { lay.com[(b - 1) % 3] };
             let first_joint = joints.len();
-            let jl = |name: &str| format!("leg[{}].{}", k + 1, name);
-            let (joint_aux, joint_b, joint_c);
-            match topology {
-                Topology::Redundant => {
-                    joints.push(Joint::revolute(&jl("A+"), 0, ia, ap, t, cab_com, com_a));
-                    joints.push(Joint::revolute(&jl("A-"), 0, ia, am, t, cab_com, com_a));
-                    joints.push(Joint::revolute(&jl("B"), 0, im, b, t, cab_com, com_m));
-                    // Flexible: the line through the main strut's lower node (where the cylinder
-                    // guides the rod); rigid: the same line, through B (kept for N = 0 identity).
-                    let line_pt = if modes > 0 { p_node } else { b };
-                    joints.push(Joint::cylindrical(&jl("cyl"), im, ir, line_pt, q_node, ubc, com_m, com_r));
-                    joints.push(Joint::revolute(&jl("C"), ir, ia, c, t, com_r, com_a));
-                    joint_aux = vec![first_joint, first_joint + 1];
-                    joint_b = first_joint + 2;
-                    joint_c = first_joint + 4;
-                }
-                Topology::Reduced => {
-                    joints.push(Joint::revolute(&jl("A"), 0, ia, a, t, cab_com, com_a));
-                    joints.push(Joint::revolute(&jl("B"), 0, im, b, t, cab_com, com_m));
-                    joints.push(Joint::planar_cylindrical(&jl("cyl"), im, ir, b, q_node, ubc, t, com_m, com_r));
-                    joints.push(Joint::revolute(&jl("C"), ir, ia, c, t, com_r, com_a));
-                    joint_aux = vec![first_joint];
-                    joint_b = first_joint + 1;
-                    joint_c = first_joint + 3;
+            let specs = joint_specs(&lay, topology, modes > 0);
+            let mut joint_aux = Vec::new();
+            let (mut joint_b, mut joint_c) = (usize::MAX, usize::MAX);
+            for (n, spec) in specs.iter().enumerate() {
+                let (bi, bj) = (spec.i.body(k), spec.j.body(k));
+                let name = format!("leg[{}].{}", k + 1, spec.name);
+                let (ci, cj) = (body_com(bi), body_com(bj));
+                joints.push(match spec.kind {
+                    JointKind::Revolute { at, axis } => Joint::revolute(&name, bi, bj, at, axis, ci, cj),
+                    JointKind::Cylindrical { line, q, axis } => Joint::cylindrical(&name, bi, bj, line, q, axis, ci, cj),
+                    JointKind::PlanarCylindrical { line, q, axis, normal } => Joint::planar_cylindrical(&name, bi, bj, line, q, axis, normal, ci, cj),
+                });
+                match spec.role {
+                    JointRole::Aux => joint_aux.push(first_joint + n),
+                    JointRole::Main => joint_b = first_joint + n,
+                    JointRole::Foot => joint_c = first_joint + n,
+                    JointRole::Cylinder => {}
                 }
             }
-            // Modal vectors: a point on interface `ip` of part `pi` (0 main, 1 rod, 2 aux), or a
-            // direction `v0` rotating with that node.
-            let push_pt = |pi: usize, ip: usize, mvec: &mut Vec<ModalVec>| -> u16 {
+            // Modal vectors: a point on interface `ip` of part `pi`, or a direction `v0` rotating
+            // with that node.
+            let push_pt = |(pi, ip): (FlexPart, usize), mvec: &mut Vec<ModalVec>| -> u16 {
                 if modes == 0 {
                     return RIGID_SLOT;
                 }
-                let f = &parts[pi].interface[ip];
+                let f = &parts[pi.index()].interface[ip];
                 let mut mv = ModalVec { n: modes, cols: [V3::zeros(); MAX_MODES] };
                 for j in 0..modes {
                     mv.cols[j] = rot * V3::new(f.phi[(0, j)], f.phi[(1, j)], f.phi[(2, j)]);
@@ -136,24 +103,16 @@ impl Lander {
             let mut slots = Vec::new();
             let r0 = full_rows.len();
             for (ji, jt) in joints.iter().enumerate().skip(first_joint) {
+                let spec = &specs[ji - first_joint];
                 for row in &jt.rows {
-                    let role = ji - first_joint;
-                    // (part, interface) of body i and body j of this joint, if flexible.
-                    let (si, sj): (Option<(usize, usize)>, Option<(usize, usize)>) = match role {
-                        0 => (None, Some((2, 0))),
-                        1 => (None, Some((2, 1))),
-                        2 => (None, Some((0, 0))),
-                        3 => (Some((0, 1)), Some((1, 1))),
-                        _ => (Some((1, 0)), Some((2, 2))),
-                    };
-                    slots.push((full_rows.len(), *row, si, sj));
+                    slots.push((full_rows.len(), *row, spec.i.node(), spec.j.node()));
                     full_rows.push(FullRow { joint: ji, bi: jt.bi, bj: jt.bj, row: *row, leg: k, modes: RowModes::RIGID });
                 }
             }
             let (mut p_slot, mut u_slot, mut q_slot, mut c_slot) = (RIGID_SLOT, RIGID_SLOT, RIGID_SLOT, RIGID_SLOT);
             if modes > 0 {
-                let push_dir = |pi: usize, ip: usize, v0: V3, mvec: &mut Vec<ModalVec>| -> u16 {
-                    let f = &parts[pi].interface[ip];
+                let push_dir = |(pi, ip): (FlexPart, usize), v0: V3, mvec: &mut Vec<ModalVec>| -> u16 {
+                    let f = &parts[pi.index()].interface[ip];
                     let mut mv = ModalVec { n: modes, cols: [V3::zeros(); MAX_MODES] };
                     for j in 0..modes {
                         mv.cols[j] = (rot * V3::new(f.psi[(0, j)], f.psi[(1, j)], f.psi[(2, j)])).cross(&v0);
@@ -164,26 +123,26 @@ impl Lander {
                 for (fi, row, si, sj) in slots {
                     let m = match row {
                         Row::Point { .. } => RowModes {
-                            i: [si.map_or(RIGID_SLOT, |(p, i)| push_pt(p, i, &mut mvec)), RIGID_SLOT],
-                            j: sj.map_or(RIGID_SLOT, |(p, i)| push_pt(p, i, &mut mvec)),
+                            i: [si.map_or(RIGID_SLOT, |n| push_pt(n, &mut mvec)), RIGID_SLOT],
+                            j: sj.map_or(RIGID_SLOT, |n| push_pt(n, &mut mvec)),
                         },
                         Row::Perp { a: va, b: vb } => RowModes {
-                            i: [si.map_or(RIGID_SLOT, |(p, i)| push_dir(p, i, va, &mut mvec)), RIGID_SLOT],
-                            j: sj.map_or(RIGID_SLOT, |(p, i)| push_dir(p, i, vb, &mut mvec)),
+                            i: [si.map_or(RIGID_SLOT, |n| push_dir(n, va, &mut mvec)), RIGID_SLOT],
+                            j: sj.map_or(RIGID_SLOT, |n| push_dir(n, vb, &mut mvec)),
                         },
                         Row::Offset { f, .. } => {
-                            let (p, i) = si.expect("offset rows are on the main strut");
-                            let fs = push_dir(p, i, f, &mut mvec);
-                            let ps = push_pt(p, i, &mut mvec);
-                            RowModes { i: [fs, ps], j: sj.map_or(RIGID_SLOT, |(p, i)| push_pt(p, i, &mut mvec)) }
+                            let n = si.expect("offset rows are on the main strut");
+                            let fs = push_dir(n, f, &mut mvec);
+                            let ps = push_pt(n, &mut mvec);
+                            RowModes { i: [fs, ps], j: sj.map_or(RIGID_SLOT, |n| push_pt(n, &mut mvec)) }
                         }
                     };
                     full_rows[fi].modes = m;
                 }
-                p_slot = push_pt(0, 1, &mut mvec);
-                u_slot = push_dir(0, 1, ubc, &mut mvec);
-                q_slot = push_pt(1, 1, &mut mvec);
-                c_slot = push_pt(2, 2, &mut mvec);
+                p_slot = push_pt((FlexPart::MainStrut, 1), &mut mvec);
+                u_slot = push_dir((FlexPart::MainStrut, 1), ubc, &mut mvec);
+                q_slot = push_pt((FlexPart::SpringRod, 1), &mut mvec);
+                c_slot = push_pt((FlexPart::AuxStruts, 2), &mut mvec);
             }
             let nb = 6 + modes;
             legs.push(LegDef {

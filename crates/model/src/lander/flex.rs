@@ -1,10 +1,10 @@
 //! The flexible parts of a leg (vehicle.md section 9): FE models reduced to modal bodies, and
 //! their floating-frame inertia in the lander's body frames.
-use super::*;
 use touchdown_core::body::{FlexInertia, RigidInertia, MAX_MODES};
 use touchdown_core::fe::{self, BeamTheory, BodyFrame, DensityScale, Material, MassTarget, ModalBody, Reduction, Tube};
 use touchdown_core::math::{M3, V3};
-use crate::vehicle::Vehicle;
+use crate::leg::LegLayout;
+use crate::vehicle::{FlexPart, Vehicle};
 
 /// The three flexible parts of a leg (vehicle.md section 9) in leg 1's frame (azimuth 0, B axes:
 /// rho along x, t along y): FE models (Timoshenko; main strut 20, spring rod 16, each auxiliary
@@ -18,39 +18,30 @@ use crate::vehicle::Vehicle;
 /// its `c_modal` as given, `flex.damping_ratio` does not apply); error when the file has fewer
 /// than `modes` modes.
 pub fn flexible_parts(veh: &Vehicle, modes: usize) -> Result<Vec<ModalBody>, String> {
-    let g = &veh.geometry;
-    let t = V3::y();
-    let (a, b, c) = (leg_point(g.a, 0.0), leg_point(g.b, 0.0), leg_point(g.c, 0.0));
-    let ap = a + t * g.aux_half_spacing;
-    let am = a - t * g.aux_half_spacing;
-    let u = (c - b).normalize();
-    let uac = (c - a).normalize();
+    let lay = LegLayout::modal_frame(veh);
     let tube = |ts: &crate::vehicle::TubeSection| Tube {
         outer_diameter: ts.outer_diameter,
         wall: ts.wall,
         material: Material { youngs: ts.youngs_modulus, shear: ts.shear_modulus, density: ts.density },
     };
-    let target = |pm: &crate::vehicle::PartMass, com: V3, frame: M3| MassTarget {
-        mass: pm.mass,
-        com,
-        inertia: frame * M3::from_diagonal(&V3::from(pm.inertia)) * frame.transpose(),
+    let target = |part: FlexPart| {
+        let (pm, frame) = (veh.part_mass(part), lay.frame_of(part));
+        MassTarget { mass: pm.mass, com: lay.com_of(part), inertia: frame * M3::from_diagonal(&V3::from(pm.inertia)) * frame.transpose() }
     };
     let th = BeamTheory::Timoshenko;
     let err = |what: &'static str| move |e: fe::FeError| format!("{what}: {e}");
-    let (main, _) = fe::tube_strut(b, b + u * g.main_strut_length, 20, &tube(&veh.flex.main_strut), th).map_err(err("flex.main_strut"))?;
-    let (rod, _) = fe::tube_strut(c, c - u * g.spring_rod_length, 16, &tube(&veh.flex.spring_rod), th).map_err(err("flex.spring_rod"))?;
-    let (aux, an) = fe::aux_frame(ap, am, c, 20, &tube(&veh.flex.aux_strut), th).map_err(err("flex.aux_strut"))?;
-    let com_m = b + u * veh.legs.main_strut.com_distance;
-    let com_r = c - u * veh.legs.spring_rod.com_distance;
-    let com_a = a + uac * veh.legs.aux.com_distance;
-    let pair = an.mirror_pair_nearest(&aux, &com_a).map_err(err("flex.aux_strut"))?;
+    let (main, _) = fe::tube_strut(lay.b, lay.p, 20, &tube(&veh.flex.main_strut), th).map_err(err("flex.main_strut"))?;
+    let (rod, _) = fe::tube_strut(lay.c, lay.q, 16, &tube(&veh.flex.spring_rod), th).map_err(err("flex.spring_rod"))?;
+    let (aux, an) = fe::aux_frame(lay.a_plus, lay.a_minus, lay.c, 20, &tube(&veh.flex.aux_strut), th).map_err(err("flex.aux_strut"))?;
+    let pair = an.mirror_pair_nearest(&aux, &lay.com_of(FlexPart::AuxStruts)).map_err(err("flex.aux_strut"))?;
+    // Interface nodes in the order of `LegLayout::interface`: [B, P], [C, Q], [A+, A-, C].
     let specs = [
-        ("main strut", main, target(&veh.legs.main_strut, com_m, part_frame(u, t)), vec![0, 20], vec![]),
-        ("spring rod", rod, target(&veh.legs.spring_rod, com_r, part_frame(-u, t)), vec![0, 16], vec![]),
-        ("auxiliary struts", aux, target(&veh.legs.aux, com_a, part_frame(uac, t)), vec![an.a_plus, an.a_minus, an.c], pair.to_vec()),
+        ("main strut", main, target(FlexPart::MainStrut), vec![0, 20], vec![]),
+        ("spring rod", rod, target(FlexPart::SpringRod), vec![0, 16], vec![]),
+        ("auxiliary struts", aux, target(FlexPart::AuxStruts), vec![an.a_plus, an.a_minus, an.c], pair.to_vec()),
     ];
     let mut out = Vec::new();
-    for (part, (name, model, tg, iface, attach)) in crate::vehicle::FlexPart::ALL.into_iter().zip(specs) {
+    for (part, (name, model, tg, iface, attach)) in FlexPart::ALL.into_iter().zip(specs) {
         if let Some(body) = veh.file_modal_part(part).map_err(|e| e.to_string())? {
             let have = body.n_modes();
             if modes > have {

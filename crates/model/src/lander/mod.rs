@@ -30,11 +30,11 @@ mod ledger;
 mod reactions;
 mod stability;
 
+pub use crate::leg::Topology;
 pub use environment::{Deck, ThrustState};
 pub use flex::{flex_inertia, flexible_parts};
 pub use forces::{ContactEval, SpringEval};
 pub use ledger::Ledger;
-use construct::{leg_point, part_frame};
 use ledger::{LedgerMemo, STEP_ENERGY_FACTOR};
 pub use stability::signed_distance_to_hull;
 
@@ -43,16 +43,6 @@ pub const LEGS: usize = 4;
 
 /// Bodies: cabin + 3 per leg.
 pub const BODIES: usize = 1 + 3 * LEGS;
-
-/// Which joint set models each leg.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Topology {
-    /// The paper's joints: revolutes at A+, A-, B, C and a cylindrical joint (7 dependent rows per leg).
-    Redundant,
-    /// Hand-reduced: one revolute at A, revolutes at B and C, and the cylindrical joint reduced to its
-    /// two in-plane equations (17 independent rows per leg, no redundancy).
-    Reduced,
-}
 
 /// Per-leg definitions.
 #[derive(Clone, Debug)]
