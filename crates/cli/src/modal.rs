@@ -59,7 +59,7 @@ pub fn computed_parts(veh: &Vehicle, modes: usize) -> Result<Vec<(FlexPart, Moda
         t.modal_file = None;
         t.modal = None;
     }
-    let parts = flexible_parts(&own, modes)?;
+    let parts = flexible_parts(&own, modes).map_err(|e| e.to_string())?;
     Ok(FlexPart::ALL.into_iter().zip(parts).collect())
 }
 

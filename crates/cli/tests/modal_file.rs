@@ -325,7 +325,7 @@ fn bad_modal_files_are_clear_errors() {
 
     // too few modes: the vehicle loads, building the flexible lander names both counts
     let veh = vehicle_with_all_files(&dir);
-    let e = flexible_parts(&veh, 5).unwrap_err();
+    let e = flexible_parts(&veh, 5).unwrap_err().to_string();
     assert_has(
         &e,
         &[
@@ -385,7 +385,7 @@ fn editing_the_part_after_loading_invalidates_its_file() {
         &["flex.aux_strut.modal_file", "legs.aux.mass = 192.7"],
     );
     assert_has(
-        &flexible_parts(&heavier, 3).unwrap_err(),
+        &flexible_parts(&heavier, 3).unwrap_err().to_string(),
         &["flex.aux_strut.modal_file", "legs.aux.mass"],
     );
     // moving the CoM moves the body frame: the file's interface points no longer sit on the joints

@@ -97,10 +97,7 @@ pub fn system_modes(lander: &Lander, s: &StepState) -> Result<SystemModes, Strin
     let e = general_eigen(&a).map_err(|e| e.to_string())?;
     let mut modes = Vec::new();
     let mut real_eigenvalues = 0;
-    let block = |b: usize| {
-        let o = l.off[b];
-        o..l.off[b + 1]
-    };
+    let block = |b: usize| l.coords(b);
     for idx in 0..2 * d {
         let (re, im) = (e.re[idx], e.im[idx]);
         let mag = re.hypot(im);

@@ -17,9 +17,9 @@ pub use io::{Energy, Inputs, LegOutputs, Outputs, RunParams};
 
 use touchdown_core::bytes::{ByteReader, ByteWriter};
 use touchdown_core::integrator::{GaSettings, GaState, GenAlpha};
-use touchdown_core::math::{cardan_a, rot_x, rot_y, rot_z, V3};
+use touchdown_core::math::{rot_x, rot_y, rot_z, V3};
 use crate::config::Setup;
-use touchdown_model::lander::{Deck, Lander, Ledger, ThrustState, LEGS};
+use touchdown_model::lander::{Deck, Lander, LanderState, ThrustState, LEGS};
 
 /// Errors of the simulation API. Every message names the offending item.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -63,10 +63,7 @@ impl Default for SimOptions {
 #[derive(Clone, Debug)]
 pub struct SimState {
     ga: GaState,
-    ledger: Ledger,
-    deck: Deck,
-    thrust: ThrustState,
-    wind_force: [f64; 3],
+    lander: LanderState,
     inputs: Inputs,
     outputs: Outputs,
 }
@@ -75,20 +72,14 @@ impl SimState {
     /// Copy the simulation's state in (no allocation once sized by a previous capture).
     fn capture(&mut self, ga: &GenAlpha, lander: &Lander, inputs: &Inputs, outputs: &Outputs) {
         self.ga.clone_from(&ga.st);
-        self.ledger = lander.ledger;
-        self.deck = lander.deck;
-        self.thrust = lander.thrust;
-        self.wind_force = lander.wind_force.into();
+        self.lander = *lander.state();
         self.inputs = *inputs;
         self.outputs = *outputs;
     }
     /// Put this state back into the simulation's parts.
     fn apply(&self, ga: &mut GenAlpha, lander: &mut Lander, inputs: &mut Inputs, outputs: &mut Outputs) {
         ga.restore(&self.ga);
-        lander.ledger = self.ledger;
-        lander.deck = self.deck;
-        lander.thrust = self.thrust;
-        lander.wind_force = V3::from(self.wind_force);
+        lander.restore(&self.lander);
         *inputs = self.inputs;
         *outputs = self.outputs;
     }
@@ -143,15 +134,14 @@ impl Simulation {
                 return Err(SimError::InvalidValue { name: name.into(), reason: format!("{v} must be positive") });
             }
         }
-        let (mut lander, q_ref) = Lander::with_modes(&setup.vehicle, opts.topology, r.modes as usize).map_err(SimError::Build)?;
-        lander.thrust = ThrustState { mode: r.thrust_mode, t0: r.thrust_t0, command: inputs.thrust_command, cutoff: None };
-        lander.wind_enable = r.wind_enable;
-        apply_environment(&mut lander, &inputs, 0.0);
+        let (mut lander, q_ref) = Lander::with_modes(&setup.vehicle, opts.topology, r.modes as usize).map_err(|e| SimError::Build(e.to_string()))?;
+        lander.set_thrust(ThrustState { mode: r.thrust_mode, t0: r.thrust_t0, command: inputs.thrust_command, cutoff: None });
+        apply_environment(&mut lander, r.wind_enable, &inputs, 0.0);
         let r_gb = rot_x(r.init_roll_deg.to_radians()) * rot_y(r.init_pitch_deg.to_radians()) * rot_z(r.init_yaw_deg.to_radians());
         let w = V3::from(r.init_w_deg).map(f64::to_radians);
         let (q0, v0) = lander
             .initial_state(&q_ref, &r_gb, r.init_clearance, V3::from(r.init_v), w, 0.0)
-            .map_err(SimError::Build)?;
+            .map_err(|e| SimError::Build(e.to_string()))?;
         let mut settings = GaSettings { tol: r.solver_tolerance, h_max: r.solver_max_step, rho_inf: opts.rho_inf, ..GaSettings::default() };
         if let Some(h) = opts.fixed_step {
             settings.adaptive = false;
@@ -159,14 +149,9 @@ impl Simulation {
         }
         let ga = GenAlpha::new(&mut lander, settings, 0.0, &q0, &v0).map_err(|e| SimError::Build(e.to_string()))?;
         lander.set_state(&q0, &v0);
-        let (ke, pe, se) = lander.energies(0.0);
-        lander.ledger.initial_total = ke + pe + se;
         let backup = SimState {
             ga: ga.st.clone(),
-            ledger: lander.ledger,
-            deck: lander.deck,
-            thrust: lander.thrust,
-            wind_force: lander.wind_force.into(),
+            lander: *lander.state(),
             inputs,
             outputs: Outputs::default(),
         };
@@ -207,12 +192,14 @@ impl Simulation {
     pub fn set_inputs(&mut self, inputs: Inputs) -> Result<(), SimError> {
         validate_inputs(&inputs)?;
         let t = self.time();
-        let lt = &mut self.lander.thrust;
+        let mut lt = *self.lander.thrust();
         if lt.mode == 2 && inputs.thrust_cutoff && !self.inputs.thrust_cutoff && lt.cutoff.is_none() {
             lt.cutoff = Some((t, inputs.thrust_command));
         }
         lt.command = inputs.thrust_command;
-        apply_environment(&mut self.lander, &inputs, t);
+        self.lander.set_thrust(lt);
+        let wind = self.lander.wind_enabled();
+        apply_environment(&mut self.lander, wind, &inputs, t);
         self.inputs = inputs;
         self.update_outputs();
         Ok(())
@@ -287,7 +274,7 @@ impl Simulation {
         w.u64(self.ga.st.cur.q.len() as u64);
         w.u64(self.ga.st.cur.lam.len() as u64);
         self.ga.st.write(&mut w);
-        let l = &self.lander.ledger;
+        let l = self.lander.ledger();
         for k in 0..LEGS {
             w.f64(l.impulse[k]);
             w.bool(l.bottomed[k]);
@@ -298,12 +285,12 @@ impl Simulation {
         w.bool(l.tipped);
         w.f64(l.initial_total);
         w.f64(l.energy_scale);
-        let d = &self.lander.deck;
+        let d = self.lander.deck();
         w.f64(d.t_ref);
         for x in d.pos.iter().chain(d.rot.iter()).chain(d.vel.iter()).chain(d.omega.iter()) {
             w.f64(*x);
         }
-        let th = &self.lander.thrust;
+        let th = self.lander.thrust();
         w.u64(th.mode as u64);
         w.f64(th.t0);
         w.f64(th.command);
@@ -311,7 +298,7 @@ impl Simulation {
         let (tc, tv) = th.cutoff.unwrap_or((0.0, 0.0));
         w.f64(tc);
         w.f64(tv);
-        for x in self.lander.wind_force.iter() {
+        for x in self.lander.wind_force().iter() {
             w.f64(*x);
         }
         let i = &self.inputs;
@@ -347,7 +334,7 @@ impl Simulation {
         }
         let res: Result<(), String> = (|| {
             st.ga.read(&mut r)?;
-            let l = &mut st.ledger;
+            let l = &mut st.lander.ledger;
             for k in 0..LEGS {
                 l.impulse[k] = r.finite()?;
                 l.bottomed[k] = r.bool()?;
@@ -361,12 +348,12 @@ impl Simulation {
             if l.energy_scale <= 0.0 {
                 return Err("non-positive energy scale".into());
             }
-            let d = &mut st.deck;
+            let d = &mut st.lander.deck;
             d.t_ref = r.finite()?;
             for x in d.pos.iter_mut().chain(d.rot.iter_mut()).chain(d.vel.iter_mut()).chain(d.omega.iter_mut()) {
                 *x = r.finite()?;
             }
-            let th = &mut st.thrust;
+            let th = &mut st.lander.thrust;
             let mode = r.u64()?;
             if mode > 2 {
                 return Err(format!("bad thrust mode {mode}"));
@@ -377,7 +364,7 @@ impl Simulation {
             let has = r.bool()?;
             let (tc, tv) = (r.finite()?, r.finite()?);
             th.cutoff = if has { Some((tc, tv)) } else { None };
-            for x in st.wind_force.iter_mut() {
+            for x in st.lander.wind_force.iter_mut() {
                 *x = r.finite()?;
             }
             let i = &mut st.inputs;
@@ -431,20 +418,20 @@ impl Simulation {
             lo.stroke = sp.s;
             lo.stroke_rate = sp.sdot;
             lo.spring_force = sp.force;
-            lo.impulse = lander.ledger.impulse[k];
+            lo.impulse = lander.ledger().impulse[k];
             lo.main_joint_force = fb.norm();
             lo.aux_joint_force = fa.norm();
             lo.foot_joint_force = fc.norm();
-            lo.bottomed = lander.ledger.bottomed[k];
-            lo.peak_deflection = lander.ledger.peak_deflection[k].max(lander.tip_deflection(k));
+            lo.bottomed = lander.ledger().bottomed[k];
+            lo.peak_deflection = lander.ledger().peak_deflection[k].max(lander.tip_deflection(k));
             fn_total += ce.fn_;
         }
         o.fn_total = fn_total;
-        o.thrust = lander.thrust.thrust(&lander.profile, t);
+        o.thrust = lander.thrust().thrust(lander.profile(), t);
         o.stability_margin = lander.stability_margin(t);
-        o.tipped_over = lander.ledger.tipped || o.stability_margin < 0.0;
+        o.tipped_over = lander.ledger().tipped || o.stability_margin < 0.0;
         let (ke, pe, se) = lander.energies(t);
-        let l = &lander.ledger;
+        let l = lander.ledger();
         o.energy = Energy {
             kinetic: ke,
             potential: pe,
@@ -539,10 +526,9 @@ fn validate_inputs(i: &Inputs) -> Result<(), SimError> {
 }
 
 /// Deck pose/twist and wind force from the inputs, in force from time `t`.
-fn apply_environment(lander: &mut Lander, i: &Inputs, t: f64) {
-    lander.deck = Deck::from_inputs(t, i.deck_pos, i.deck_rpy, i.deck_vel, i.deck_omega);
+fn apply_environment(lander: &mut Lander, wind_enable: bool, i: &Inputs, t: f64) {
+    lander.set_deck(Deck::from_inputs(t, i.deck_pos, i.deck_rpy, i.deck_vel, i.deck_omega));
     let dir = i.wind_direction_deg.to_radians();
-    let f = lander.wind.force(i.wind_speed);
-    lander.wind_force = V3::new(dir.cos(), dir.sin(), 0.0) * f;
-    let _ = cardan_a;
+    let f = lander.wind().force(i.wind_speed);
+    lander.set_wind(wind_enable, V3::new(dir.cos(), dir.sin(), 0.0) * f);
 }

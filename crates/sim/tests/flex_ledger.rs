@@ -15,14 +15,14 @@ fn flexible_aux_struts_remove_most_of_the_redundancy() {
     for n in [1usize, 3, 5] {
         let (mut l, q_ref) = Lander::with_modes(&veh, Topology::Redundant, n).expect("build");
         l.set_state(&q_ref, &vec![0.0; q_ref.len()]);
-        let per_leg: Vec<usize> = l.legs.iter().map(|g| g.n_dependent).collect();
+        let per_leg: Vec<usize> = l.legs().iter().map(|g| g.n_dependent).collect();
         println!("N = {n}: dependent rows per leg {per_leg:?}, total {} (rigid: 7 per leg, 28)", l.dependent_rows());
         for k in 0..LEGS {
-            let leg = l.legs[k].clone();
+            let leg = l.legs()[k].clone();
             let nr = leg.row_range.len();
             let w = leg.ncols;
             let mut j = vec![0.0; nr * w];
-            for (li, fr) in l.full_rows[leg.row_range.clone()].iter().enumerate() {
+            for (li, fr) in l.full_rows()[leg.row_range.clone()].iter().enumerate() {
                 let e = l.row_eval(fr, false);
                 let col = |b: usize| if b == 0 { 0 } else { leg.cols[1 + leg.bodies.iter().position(|&x| x == b).unwrap()] };
                 let (ci, cj) = (col(fr.bi), col(fr.bj));
@@ -109,7 +109,7 @@ fn spring_and_contact_gradients_match_finite_differences() {
     }
     let v = vec![0.0; q.len()];
     let k = 1;
-    let [im, ir, ia] = l.legs[k].bodies;
+    let [im, ir, ia] = l.legs()[k].bodies;
     l.set_state(&q, &v);
     let sp = l.spring_eval(k);
     let ce = l.contact_eval(k, 0.0);
@@ -120,10 +120,10 @@ fn spring_and_contact_gradients_match_finite_differences() {
     };
     // d s / d q = -grad (g = (Q - P).u, s = g_ref - g).
     let cols: Vec<(usize, f64)> = (0..6)
-        .map(|c| (l.off[im] + c, sp.grad[c]))
-        .chain((0..6).map(|c| (l.off[ir] + c, sp.grad[6 + c])))
-        .chain((0..n).map(|j| (l.off[im] + 6 + j, sp.gm[j])))
-        .chain((0..n).map(|j| (l.off[ir] + 6 + j, sp.gr[j])))
+        .map(|c| (l.coords(im).start + c, sp.grad[c]))
+        .chain((0..6).map(|c| (l.coords(ir).start + c, sp.grad[6 + c])))
+        .chain((0..n).map(|j| (l.coords(im).start + 6 + j, sp.gm[j])))
+        .chain((0..n).map(|j| (l.coords(ir).start + 6 + j, sp.gr[j])))
         .collect();
     for (i, an) in cols {
         let (mut qp, mut qm) = (q.clone(), q.clone());
@@ -133,7 +133,7 @@ fn spring_and_contact_gradients_match_finite_differences() {
         assert!((d + an).abs() < 1e-6, "spring gradient at q[{i}]: {} vs {}", -an, d);
     }
     for j in 0..n {
-        let i = l.off[ia] + 6 + j;
+        let i = l.coords(ia).start + 6 + j;
         let (mut qp, mut qm) = (q.clone(), q.clone());
         qp[i] += h;
         qm[i] -= h;
@@ -180,11 +180,11 @@ fn min_norm_reactions_reproduce_the_active_constraint_forces() {
     let (q, v, lam) = (ga.st.cur.q.clone(), ga.st.cur.v.clone(), ga.st.cur.lam.clone());
     l.set_state(&q, &v);
     for k in 0..LEGS {
-        let ia = l.legs[k].bodies[2];
+        let ia = l.legs()[k].bodies[2];
         // Translational force on the aux body from the independent rows: -sum J_t^T lambda.
         let mut f_act = V3::zeros();
-        for (j, &r) in l.active.iter().enumerate() {
-            let fr = l.full_rows[r];
+        for (j, &r) in l.active().iter().enumerate() {
+            let fr = l.full_rows()[r];
             if fr.leg != k || (fr.bi != ia && fr.bj != ia) {
                 continue;
             }

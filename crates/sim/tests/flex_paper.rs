@@ -137,7 +137,7 @@ fn rigid_and_flexible_differ_in_acceleration_at_the_struts_frequencies() {
     }
     // Component (free-free) FE frequencies of the parts, for the record.
     let sim = Simulation::new(&setup(2, 5, 1e-6)).unwrap();
-    for (name, p) in ["main strut", "spring rod", "aux part"].iter().zip(&sim.lander().modal_parts) {
+    for (name, p) in ["main strut", "spring rod", "aux part"].iter().zip(sim.lander().modal_parts()) {
         println!("  {name}: component modes {:?} Hz", p.freqs_hz.iter().map(|x| (x * 10.0).round() / 10.0).collect::<Vec<_>>());
     }
 }

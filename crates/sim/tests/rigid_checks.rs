@@ -16,14 +16,14 @@ use touchdown_sim::Simulation;
 fn masses_of_the_assembled_model() {
     let v = Vehicle::reference();
     let (l, _) = Lander::new(&v, Topology::Redundant).unwrap();
-    assert_eq!(l.inertia.len(), 13);
+    assert_eq!(l.inertia().len(), 13);
     let m = l.total_mass();
     println!("model total mass {m:.6} kg (vehicle.md 9380.26), weight {:.2} N", m * G);
     assert!((m - TOTAL_MASS).abs() < 1e-9);
-    assert!((l.inertia[0].mass - 8325.38).abs() < 1e-12, "cabin");
+    assert!((l.inertia()[0].mass - 8325.38).abs() < 1e-12, "cabin");
     // Every leg has the same three parts, the same as the vehicle description.
     for k in 0..4 {
-        let ms: f64 = (1..4).map(|i| l.inertia[3 * k + i].mass).sum();
+        let ms: f64 = (1..4).map(|i| l.inertia()[3 * k + i].mass).sum();
         let expect = v.legs.main_strut.mass + v.legs.spring_rod.mass + v.legs.aux.mass;
         assert!((ms - expect).abs() < 1e-12);
     }
@@ -36,15 +36,15 @@ fn masses_of_the_assembled_model() {
 fn wind_force_applied_in_case4() {
     let sim = Simulation::new(&setup(4, &[])).unwrap();
     let l = sim.lander();
-    assert!(l.wind_enable, "case 4 has wind");
-    let f = l.wind_force;
+    assert!(l.wind_enabled(), "case 4 has wind");
+    let f = l.wind_force();
     println!("case 4 wind force applied: {:?} N, |F| = {:.3} N (vehicle.md 2629.7)", f.as_slice(), f.norm());
     assert!((f.norm() - 2629.7).abs() < 0.05);
     // Blowing towards -x (direction 180 deg), horizontal.
     assert!(f.x < 0.0 && f.y.abs() < 1e-9 && f.z == 0.0);
     // Case 1 has none.
     let sim1 = Simulation::new(&setup(1, &[])).unwrap();
-    assert!(!sim1.lander().wind_enable);
+    assert!(!sim1.lander().wind_enabled());
 }
 
 #[test]
@@ -73,7 +73,7 @@ fn contact_force_law_at_15_17_mm_on_the_model() {
     // Reference configuration: footpad sphere centres at z_B = -1.0, lowest points at -1.2. Raise
     // the deck so every sphere penetrates 15.17 mm; feet at rest.
     let delta = 15.17e-3;
-    l.deck = Deck::from_inputs(0.0, [0.0, 0.0, -1.2 + delta], [0.0; 3], [0.0; 3], [0.0; 3]);
+    l.set_deck(Deck::from_inputs(0.0, [0.0, 0.0, -1.2 + delta], [0.0; 3], [0.0; 3], [0.0; 3]));
     for k in 0..4 {
         let c = l.contact_eval(k, 0.0);
         println!("leg {} at 15.17 mm: delta = {:.6e} m, Fn = {:.2} N (vehicle.md 23.0 kN)", k + 1, c.delta, c.fn_);

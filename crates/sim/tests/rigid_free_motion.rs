@@ -15,7 +15,7 @@ use touchdown_sim::Simulation;
 fn com_velocity(sim: &Simulation) -> V3 {
     let l = sim.lander();
     let mut p = V3::zeros();
-    for (b, ine) in l.inertia.iter().enumerate() {
+    for (b, ine) in l.inertia().iter().enumerate() {
         p += l.kin(b).point_vel(&(ine.first_moment / ine.mass)) * ine.mass;
     }
     p / l.total_mass()
@@ -29,7 +29,7 @@ fn free_flight(wind: bool) -> f64 {
     let c0 = sim.lander().vehicle_com();
     let v0 = com_velocity(&sim);
     let m = sim.lander().total_mass();
-    let fw = if wind { sim.lander().wind_force } else { V3::zeros() };
+    let fw = if wind { sim.lander().wind_force() } else { V3::zeros() };
     let acc = V3::new(0.0, 0.0, -G) + fw / m;
     let mut worst: f64 = 0.0;
     let mut worst_v: f64 = 0.0;

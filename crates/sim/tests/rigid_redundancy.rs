@@ -17,22 +17,22 @@ fn dependent_rows_found() {
     let (lr, _) = Lander::new(&v, Topology::Reduced).unwrap();
     println!(
         "redundant: {} full rows, {} independent, {} dependent; reduced: {} full rows, {} dependent",
-        l.full_rows.len(),
-        l.active.len(),
+        l.full_rows().len(),
+        l.active().len(),
         l.dependent_rows(),
-        lr.full_rows.len(),
+        lr.full_rows().len(),
         lr.dependent_rows()
     );
     assert_eq!(l.dependent_rows(), 28);
-    assert_eq!(l.full_rows.len(), 4 * (5 + 5 + 5 + 4 + 5));
-    assert_eq!(l.active.len(), 4 * 17);
-    for leg in &l.legs {
+    assert_eq!(l.full_rows().len(), 4 * (5 + 5 + 5 + 4 + 5));
+    assert_eq!(l.active().len(), 4 * 17);
+    for leg in l.legs() {
         assert_eq!(leg.n_dependent, 7);
     }
     assert_eq!(lr.dependent_rows(), 0);
-    assert_eq!(lr.active.len(), 4 * 17);
+    assert_eq!(lr.active().len(), 4 * 17);
     // 13 bodies x 6 - 68 = 10 degrees of freedom.
-    assert_eq!(6 * BODIES - l.active.len(), 10);
+    assert_eq!(6 * BODIES - l.active().len(), 10);
 }
 
 /// Generalized coordinates and velocities of all bodies.

@@ -11,19 +11,19 @@ use crate::vehicle::{FlexPart, Vehicle};
 impl Lander {
     /// Build the rigid model from a vehicle. Returns the model and the reference configuration
     /// `q_ref` (B frame, cabin CoM at its B-frame position, all orientations zero, stroke 0).
-    pub fn new(veh: &Vehicle, topology: Topology) -> Result<(Lander, Vec<f64>), String> {
+    pub fn new(veh: &Vehicle, topology: Topology) -> Result<(Lander, Vec<f64>), ModelError> {
         Self::with_modes(veh, topology, 0)
     }
 
     /// Build with `modes` deformation modes per flexible body (main strut, spring rod, auxiliary
     /// struts + footpad of every leg; vehicle.md section 9); `modes = 0` is exactly [`Lander::new`].
     /// Flexible bodies need the paper's (redundant) joint set: their joints sit on FE nodes.
-    pub fn with_modes(veh: &Vehicle, topology: Topology, modes: usize) -> Result<(Lander, Vec<f64>), String> {
+    pub fn with_modes(veh: &Vehicle, topology: Topology, modes: usize) -> Result<(Lander, Vec<f64>), ModelError> {
         if modes > MAX_MODES {
-            return Err(format!("modes = {modes}: at most {MAX_MODES} modes per flexible body"));
+            return Err(ModelError::TooManyModes { modes, max: MAX_MODES });
         }
         if modes > 0 && topology != Topology::Redundant {
-            return Err("flexible bodies (modes > 0) need the paper's joint topology (Redundant): their joints sit on the FE interface nodes A+, A-, B, C".into());
+            return Err(ModelError::FlexNeedsRedundant);
         }
         let parts = if modes > 0 { flexible_parts(veh, modes)? } else { Vec::new() };
         let cab_com = V3::from(veh.cabin.com);
@@ -165,8 +165,8 @@ impl Lander {
                 ncols: 6 + 3 * nb,
             });
         }
-        let stiffness = Akima::new(&veh.spring.stiffness.x, &veh.spring.stiffness.y).map_err(|e| format!("spring.stiffness: {e}"))?;
-        let damping = Akima::new(&veh.spring.damping.x, &veh.spring.damping.y).map_err(|e| format!("spring.damping: {e}"))?;
+        let stiffness = Akima::new(&veh.spring.stiffness.x, &veh.spring.stiffness.y).map_err(|e| ModelError::part("spring.stiffness", e))?;
+        let damping = Akima::new(&veh.spring.damping.x, &veh.spring.damping.y).map_err(|e| ModelError::part("spring.damping", e))?;
         let nbmax = 6 + modes;
         let mut lander = Lander {
             gravity: veh.gravity,
@@ -188,11 +188,13 @@ impl Lander {
             thrust_point: -cab_com,
             wind_point: V3::new(0.0, 0.0, veh.wind.load.height) - cab_com,
             topology,
-            deck: Deck::default(),
-            thrust: ThrustState { mode: 0, t0: veh.thrust.t0, command: 0.0, cutoff: None },
             wind_enable: false,
-            wind_force: V3::zeros(),
-            ledger: Ledger::default(),
+            st: LanderState {
+                deck: Deck::default(),
+                thrust: ThrustState { mode: 0, t0: veh.thrust.t0, command: 0.0, cutoff: None },
+                wind_force: V3::zeros(),
+                ledger: Ledger::default(),
+            },
             modes,
             off,
             flex,
@@ -209,12 +211,12 @@ impl Lander {
             trial_memo: LedgerMemo::default(),
         };
         // The floor of the step error test's energy scale; `initial_state` raises it to KE0.
-        lander.ledger.energy_scale = 0.5 * lander.total_mass();
+        lander.st.ledger.energy_scale = 0.5 * lander.total_mass();
         lander.detect_redundancy(&q_ref)?;
         Ok((lander, q_ref))
     }
 
-    pub(super) fn detect_redundancy(&mut self, q_ref: &[f64]) -> Result<(), String> {
+    pub(super) fn detect_redundancy(&mut self, q_ref: &[f64]) -> Result<(), ModelError> {
         let v0 = vec![0.0; q_ref.len()];
         self.update_kin(q_ref, &v0);
         self.active.clear();
@@ -228,10 +230,10 @@ impl Lander {
             // arms of metres, mode slices of 0.01-1 m per unit modal coordinate).
             let (ind, dep) = independent_rows(&self.jleg, nr, w, 1e-9);
             if self.modes == 0 && ind.len() != 17 {
-                return Err(format!("leg {}: the joints leave {} independent constraint equations, expected 17 (1 degree of freedom per leg)", k + 1, ind.len()));
+                return Err(ModelError::leg(k, format!("the joints leave {} independent constraint equations, expected 17 (1 degree of freedom per leg)", ind.len())));
             }
             if self.modes > 0 && (ind.len() < 17 || ind.len() >= w - 6) {
-                return Err(format!("leg {}: the joints leave {} independent constraint equations for {} leg coordinates", k + 1, ind.len(), w - 6));
+                return Err(ModelError::leg(k, format!("the joints leave {} independent constraint equations for {} leg coordinates", ind.len(), w - 6)));
             }
             let r0 = self.legs[k].row_range.start;
             if self.modes > 0 {
@@ -248,7 +250,7 @@ impl Lander {
                 }
                 let (ind_r, _) = independent_rows(&jr, nr, 24, 1e-9);
                 if ind_r.len() != 17 {
-                    return Err(format!("leg {}: {} independent rigid constraint equations, expected 17", k + 1, ind_r.len()));
+                    return Err(ModelError::leg(k, format!("{} independent rigid constraint equations, expected 17", ind_r.len())));
                 }
                 self.rigid_active.extend(ind_r.iter().map(|&i| r0 + i));
             } else {

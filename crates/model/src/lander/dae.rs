@@ -267,7 +267,7 @@ impl DaeModel for Lander {
         self.update_kin(&s1.q, &s1.v);
         let b = self.ledger_terms(s1.t);
         Self::remember(&mut self.trial_memo, s1, b);
-        Self::step_residual(&a, &b, s1.t - s0.t).abs() / (STEP_ENERGY_FACTOR * tol * self.ledger.energy_scale)
+        Self::step_residual(&a, &b, s1.t - s0.t).abs() / (STEP_ENERGY_FACTOR * tol * self.st.ledger.energy_scale)
     }
     fn accept(&mut self, s0: &StepState, s1: &StepState) {
         self.ledger_step(s0, s1);

@@ -3,6 +3,7 @@
 use touchdown_core::body::{FlexInertia, RigidInertia, MAX_MODES};
 use touchdown_core::fe::{self, BeamTheory, BodyFrame, DensityScale, Material, MassTarget, ModalBody, Reduction, Tube};
 use touchdown_core::math::{M3, V3};
+use crate::error::ModelError;
 use crate::leg::LegLayout;
 use crate::vehicle::{FlexPart, Vehicle};
 
@@ -17,7 +18,7 @@ use crate::vehicle::{FlexPart, Vehicle};
 /// against the vehicle and reordered by [`Vehicle::file_modal_part`], its first `modes` modes;
 /// its `c_modal` as given, `flex.damping_ratio` does not apply); error when the file has fewer
 /// than `modes` modes.
-pub fn flexible_parts(veh: &Vehicle, modes: usize) -> Result<Vec<ModalBody>, String> {
+pub fn flexible_parts(veh: &Vehicle, modes: usize) -> Result<Vec<ModalBody>, ModelError> {
     let lay = LegLayout::modal_frame(veh);
     let tube = |ts: &crate::vehicle::TubeSection| Tube {
         outer_diameter: ts.outer_diameter,
@@ -29,7 +30,7 @@ pub fn flexible_parts(veh: &Vehicle, modes: usize) -> Result<Vec<ModalBody>, Str
         MassTarget { mass: pm.mass, com: lay.com_of(part), inertia: frame * M3::from_diagonal(&V3::from(pm.inertia)) * frame.transpose() }
     };
     let th = BeamTheory::Timoshenko;
-    let err = |what: &'static str| move |e: fe::FeError| format!("{what}: {e}");
+    let err = |what: &'static str| move |e: fe::FeError| ModelError::part(what, e);
     let (main, _) = fe::tube_strut(lay.b, lay.p, 20, &tube(&veh.flex.main_strut), th).map_err(err("flex.main_strut"))?;
     let (rod, _) = fe::tube_strut(lay.c, lay.q, 16, &tube(&veh.flex.spring_rod), th).map_err(err("flex.spring_rod"))?;
     let (aux, an) = fe::aux_frame(lay.a_plus, lay.a_minus, lay.c, 20, &tube(&veh.flex.aux_strut), th).map_err(err("flex.aux_strut"))?;
@@ -42,13 +43,13 @@ pub fn flexible_parts(veh: &Vehicle, modes: usize) -> Result<Vec<ModalBody>, Str
     ];
     let mut out = Vec::new();
     for (part, (name, model, tg, iface, attach)) in FlexPart::ALL.into_iter().zip(specs) {
-        if let Some(body) = veh.file_modal_part(part).map_err(|e| e.to_string())? {
+        if let Some(body) = veh.file_modal_part(part)? {
             let have = body.n_modes();
             if modes > have {
                 let file = veh.tube(part).modal_file.as_ref().map_or_else(|| "modal data".into(), |f| f.display().to_string());
-                return Err(format!("flex.{}.modal_file: {file}: modes = {modes}, but the file has only {have} modes (use modes <= {have}, or a file with more modes)", part.key()));
+                return Err(ModelError::part(format!("flex.{}.modal_file", part.key()), format!("{file}: modes = {modes}, but the file has only {have} modes (use modes <= {have}, or a file with more modes)")));
             }
-            out.push(body.truncated(modes).map_err(|e| format!("{name}: {e}"))?);
+            out.push(body.truncated(modes).map_err(|e| ModelError::part(name, e))?);
             continue;
         }
         let frame = BodyFrame { origin: tg.com, axes: M3::identity() };
@@ -57,8 +58,8 @@ pub fn flexible_parts(veh: &Vehicle, modes: usize) -> Result<Vec<ModalBody>, Str
         // column counts (1e-16 relative), so reducing to `modes` directly would not be bitwise
         // the first `modes` modes of a MAX_MODES-mode modal file (tests/modal_file.rs).
         let (body, _, _) = fe::tuned_modal_body(&model, &tg, DensityScale::default(), &attach, &frame, &iface, Reduction::default(), MAX_MODES.max(modes), veh.flex.damping_ratio)
-            .map_err(|e| format!("{name}: {e}"))?;
-        out.push(body.truncated(modes).map_err(|e| format!("{name}: {e}"))?);
+            .map_err(|e| ModelError::part(name, e))?;
+        out.push(body.truncated(modes).map_err(|e| ModelError::part(name, e))?);
     }
     Ok(out)
 }

@@ -142,7 +142,7 @@ impl Lander {
         let leg = &self.legs[k];
         let bf = leg.bodies[2];
         let kf = &self.kin[bf];
-        let (o, n) = self.deck.plane(t);
+        let (o, n) = self.st.deck.plane(t);
         let (cl, cld) = self.deformed(bf, leg.c_slot, &leg.c_aux);
         let centre = kf.point(&cl);
         let r = self.contact.radius;
@@ -162,7 +162,7 @@ impl Lander {
                 jm[j] = kf.a * cc.cols[j];
             }
         }
-        let v_deck = self.deck.vel + self.deck.omega.cross(&(point - o));
+        let v_deck = self.st.deck.vel + self.st.deck.omega.cross(&(point - o));
         let v_rel = v_p - v_deck;
         let delta_dot = -v_rel.dot(&n);
         let imp = impact(delta, delta_dot, &self.contact);
@@ -198,7 +198,7 @@ impl Lander {
 
     pub(super) fn thrust_force(&self, t: f64) -> V3 {
         let kc = &self.kin[0];
-        kc.a * V3::z() * self.thrust.thrust(&self.profile, t)
+        kc.a * V3::z() * self.st.thrust.thrust(&self.profile, t)
     }
 
     /// Generalized applied forces `Q` (gravity, quadratic velocity, force elements) into `out`.
@@ -263,7 +263,7 @@ impl Lander {
             }
         }
         if self.wind_enable {
-            let q = kc.point_jac(&self.wind_point).transpose() * self.wind_force;
+            let q = kc.point_jac(&self.wind_point).transpose() * self.st.wind_force;
             for c in 0..6 {
                 out[c] += q[c];
             }

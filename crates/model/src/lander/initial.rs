@@ -8,7 +8,9 @@ impl Lander {
     /// Place the vehicle for the start of a run: each leg hanging in its own equilibrium, the
     /// vehicle rotated by `r_gb`, its lowest footpad sphere `clearance` above the deck, moving
     /// as a rigid body with CoM velocity `vel` and angular velocity `omega` (about the cabin CoM).
-    pub fn initial_state(&mut self, q_ref: &[f64], r_gb: &M3, clearance: f64, vel: V3, omega: V3, t0: f64) -> Result<(Vec<f64>, Vec<f64>), String> {
+    /// Starts the ledger: its energy scale and the initial total energy (the thrust, wind and deck
+    /// must be set before).
+    pub fn initial_state(&mut self, q_ref: &[f64], r_gb: &M3, clearance: f64, vel: V3, omega: V3, t0: f64) -> Result<(Vec<f64>, Vec<f64>), ModelError> {
         let n = q_ref.len();
         let mut q = q_ref.to_vec();
         let g_body = r_gb.transpose() * V3::new(0.0, 0.0, -self.gravity);
@@ -28,7 +30,7 @@ impl Lander {
         }
         // Height above the deck.
         self.update_kin(&qg, &vec![0.0; n]);
-        let (o, nrm) = self.deck.plane(t0);
+        let (o, nrm) = self.st.deck.plane(t0);
         let mut dmin = f64::INFINITY;
         for k in 0..LEGS {
             let leg = &self.legs[k];
@@ -36,7 +38,7 @@ impl Lander {
             dmin = dmin.min((c - o).dot(&nrm) - self.contact.radius);
         }
         if nrm.z.abs() < 1e-6 {
-            return Err("the deck plane is vertical".into());
+            return Err(ModelError::Placement("the deck plane is vertical".into()));
         }
         let dz = (clearance - dmin) / nrm.z;
         for b in 0..BODIES {
@@ -50,14 +52,17 @@ impl Lander {
             let vb = vel + omega.cross(&(r - c));
             let th = V3::new(qg[self.off[b] + 3], qg[self.off[b] + 4], qg[self.off[b] + 5]);
             let kmat = touchdown_core::math::cardan_k(&th);
-            let thd = kmat.try_inverse().ok_or("attitude at the Cardan singularity")? * omega;
+            let thd = kmat.try_inverse().ok_or_else(|| ModelError::Placement("attitude at the Cardan singularity".into()))? * omega;
             v[self.off[b]..self.off[b] + 3].copy_from_slice(vb.as_slice());
             v[self.off[b] + 3..self.off[b] + 6].copy_from_slice(thd.as_slice());
         }
         self.update_kin(&qg, &v);
         // The energy the step error test measures the ledger's per-step residual against.
         let ke0: f64 = (0..BODIES).map(|b| self.body_energies(b).0).sum();
-        self.ledger.energy_scale = ke0.max(0.5 * self.total_mass());
+        self.st.ledger.energy_scale = ke0.max(0.5 * self.total_mass());
+        // The ledger's datum: the total energy at the start.
+        let (ke, pe, se) = self.energies(t0);
+        self.st.ledger.initial_total = ke + pe + se;
         Ok((qg, v))
     }
 
@@ -93,7 +98,7 @@ impl Lander {
 
     /// Solve leg `k`'s kinematics for stroke `s` (cabin fixed) by Newton on the independent rows
     /// plus the stroke equation. Updates `q` (leg coordinates) and the kinematics.
-    pub(super) fn leg_kinematics(&mut self, k: usize, s: f64, q: &mut [f64], lu: &mut DenseLu) -> Result<(), String> {
+    pub(super) fn leg_kinematics(&mut self, k: usize, s: f64, q: &mut [f64], lu: &mut DenseLu) -> Result<(), ModelError> {
         let v0 = vec![0.0; q.len()];
         let bodies = self.legs[k].bodies;
         let mut phi = [0.0; 18];
@@ -103,7 +108,7 @@ impl Lander {
             if phi.iter().all(|x| x.abs() < 1e-13) {
                 return Ok(());
             }
-            lu.factor().map_err(|e| format!("leg {} kinematics: {e}", k + 1))?;
+            lu.factor().map_err(|e| ModelError::leg(k, format!("kinematics: {e}")))?;
             for x in phi.iter_mut() {
                 *x = -*x;
             }
@@ -114,19 +119,19 @@ impl Lander {
                 }
             }
         }
-        Err(format!("leg {}: kinematics did not converge for stroke {s} m", k + 1))
+        Err(ModelError::leg(k, format!("kinematics did not converge for stroke {s} m")))
     }
 
     /// Virtual power of gravity (`g_body`, in the frame the leg is solved in) and the spring along
     /// the leg's stroke motion (`s_dot = 1`, cabin fixed).
-    pub(super) fn leg_virtual_power(&mut self, k: usize, q: &[f64], g_body: V3, lu: &mut DenseLu) -> Result<f64, String> {
+    pub(super) fn leg_virtual_power(&mut self, k: usize, q: &[f64], g_body: V3, lu: &mut DenseLu) -> Result<f64, ModelError> {
         self.update_kin(q, &vec![0.0; q.len()]);
         let bodies = self.legs[k].bodies;
         let mut rhs = [0.0; 18];
         let sp = self.leg_jacobian(k, 0.0, lu, &mut rhs);
         rhs.fill(0.0);
         rhs[17] = 1.0;
-        lu.factor().map_err(|e| format!("leg {} velocity: {e}", k + 1))?;
+        lu.factor().map_err(|e| ModelError::leg(k, format!("velocity: {e}")))?;
         lu.solve_in_place(&mut rhs);
         let mut p = 0.0;
         for (c, &b) in bodies.iter().enumerate() {
@@ -141,7 +146,7 @@ impl Lander {
         Ok(p - sp.force)
     }
 
-    pub(super) fn leg_equilibrium(&mut self, k: usize, q: &mut [f64], g_body: V3) -> Result<(), String> {
+    pub(super) fn leg_equilibrium(&mut self, k: usize, q: &mut [f64], g_body: V3) -> Result<(), ModelError> {
         let mut lu = DenseLu::new(18, 1);
         let mut s0 = -4e-4;
         let mut s1 = -6e-4;
@@ -160,6 +165,6 @@ impl Lander {
             p0 = p1;
             s1 = s2;
         }
-        Err(format!("leg {}: hanging equilibrium not found", k + 1))
+        Err(ModelError::leg(k, "hanging equilibrium not found"))
     }
 }

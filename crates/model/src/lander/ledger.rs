@@ -113,7 +113,7 @@ impl Lander {
         let kc = &self.kin[0];
         p_ext += self.thrust_force(t).dot(&kc.point_vel(&self.thrust_point));
         if self.wind_enable {
-            p_ext += self.wind_force.dot(&kc.point_vel(&self.wind_point));
+            p_ext += self.st.wind_force.dot(&kc.point_vel(&self.wind_point));
         }
         LedgerTerms { mech, stored, p_absorbed, p_ext, fns, strokes }
     }
@@ -157,20 +157,20 @@ impl Lander {
         // Kinematics at the step's end (for the deflection and stability checks below).
         self.update_kin(&s1.q, &s1.v);
         Self::remember(&mut self.ledger_memo, s1, b);
-        self.ledger.dissipated += 0.5 * h * (a.p_absorbed + b.p_absorbed) - (b.stored - a.stored);
-        self.ledger.work += 0.5 * h * (a.p_ext + b.p_ext);
+        self.st.ledger.dissipated += 0.5 * h * (a.p_absorbed + b.p_absorbed) - (b.stored - a.stored);
+        self.st.ledger.work += 0.5 * h * (a.p_ext + b.p_ext);
         for k in 0..LEGS {
-            self.ledger.impulse[k] += 0.5 * h * (a.fns[k] + b.fns[k]);
+            self.st.ledger.impulse[k] += 0.5 * h * (a.fns[k] + b.fns[k]);
             if b.strokes[k] > self.s_max {
-                self.ledger.bottomed[k] = true;
+                self.st.ledger.bottomed[k] = true;
             }
             let d = self.tip_deflection(k);
-            if d > self.ledger.peak_deflection[k] {
-                self.ledger.peak_deflection[k] = d;
+            if d > self.st.ledger.peak_deflection[k] {
+                self.st.ledger.peak_deflection[k] = d;
             }
         }
         if self.stability_margin(s1.t) < 0.0 {
-            self.ledger.tipped = true;
+            self.st.ledger.tipped = true;
         }
     }
 }

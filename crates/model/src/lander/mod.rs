@@ -30,6 +30,7 @@ mod ledger;
 mod reactions;
 mod stability;
 
+pub use crate::error::ModelError;
 pub use crate::leg::Topology;
 pub use environment::{Deck, ThrustState};
 pub use flex::{flex_inertia, flexible_parts};
@@ -88,47 +89,59 @@ pub struct FullRow {
     pub modes: RowModes,
 }
 
+/// The model's restorable state besides the integrator's coordinates: the environment in force
+/// (set by the simulation between steps) and the energy ledger (accumulated over the steps).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LanderState {
+    /// The deck: pose at a reference time and twist.
+    pub deck: Deck,
+    /// Thrust mode, command and cut-off.
+    pub thrust: ThrustState,
+    /// Wind force in G (applied when the wind is enabled), N.
+    pub wind_force: V3,
+    /// Impulses, dissipated energy, work, latches.
+    pub ledger: Ledger,
+}
+
 /// The lander model.
 #[derive(Clone, Debug)]
 pub struct Lander {
-    pub gravity: f64,
-    pub inertia: Vec<RigidInertia>,
-    pub joints: Vec<Joint>,
-    pub full_rows: Vec<FullRow>,
+    gravity: f64,
+    inertia: Vec<RigidInertia>,
+    joints: Vec<Joint>,
+    full_rows: Vec<FullRow>,
     /// Independent rows (indices into `full_rows`), in leg order: the integrator's constraints.
-    pub active: Vec<usize>,
+    active: Vec<usize>,
     /// Rows independent in the rigid coordinates (17 per leg; = `active` when rigid).
-    pub rigid_active: Vec<usize>,
-    pub legs: Vec<LegDef>,
-    pub stiffness: Akima,
-    pub damping: Akima,
-    pub s_max: f64,
-    pub ext_stop: (f64, f64),
-    pub bot_stop: (f64, f64),
-    pub contact: ContactParams,
-    pub friction: FrictionParams,
-    pub profile: ThrustProfile,
-    pub wind: WindParams,
+    rigid_active: Vec<usize>,
+    legs: Vec<LegDef>,
+    stiffness: Akima,
+    damping: Akima,
+    s_max: f64,
+    ext_stop: (f64, f64),
+    bot_stop: (f64, f64),
+    contact: ContactParams,
+    friction: FrictionParams,
+    profile: ThrustProfile,
+    wind: WindParams,
     /// Cabin points relative to its CoM (body frame): thrust point (bottom centre), wind point.
-    pub thrust_point: V3,
-    pub wind_point: V3,
-    pub topology: Topology,
-    // Environment (set per step by the simulation; part of the state).
-    pub deck: Deck,
-    pub thrust: ThrustState,
-    pub wind_enable: bool,
-    pub wind_force: V3,
-    pub ledger: Ledger,
+    thrust_point: V3,
+    wind_point: V3,
+    topology: Topology,
+    wind_enable: bool,
+    /// The environment in force (deck, thrust, wind force) and the energy ledger: the model's
+    /// part of the simulation state besides the coordinates.
+    st: LanderState,
     /// Deformation modes per flexible body (0: the rigid model).
-    pub modes: usize,
+    modes: usize,
     /// Coordinate offsets: body `b` owns `q[off[b]..off[b + 1]]` (`[r, theta, a]`).
-    pub off: Vec<usize>,
+    off: Vec<usize>,
     /// Flexible-body data per body (`None`: rigid).
-    pub flex: Vec<Option<FlexInertia>>,
+    flex: Vec<Option<FlexInertia>>,
     /// Modal vectors of the joint/force points (rows' and legs' slots index into it).
-    pub mvec: Vec<ModalVec>,
+    mvec: Vec<ModalVec>,
     /// Modal data of the three flexible parts (leg 1 frame), when flexible: main, rod, aux.
-    pub modal_parts: Vec<ModalBody>,
+    modal_parts: Vec<ModalBody>,
     // Workspaces.
     kin: Vec<BodyKin>,
     /// The `(q, v)` that `kin` and `mc` were computed from (bit patterns), so that repeated
@@ -289,5 +302,104 @@ impl Lander {
             .iter()
             .map(|fr| self.row_eval(fr, false).ev.phi.abs())
             .fold(0.0, f64::max)
+    }
+
+    // ---- read access (the fields are private: the lander keeps its invariants) ----
+
+    /// Gravitational acceleration, m/s^2.
+    pub fn gravity(&self) -> f64 {
+        self.gravity
+    }
+    /// Rigid inertia of every body (for flexible bodies: of the undeformed body).
+    pub fn inertia(&self) -> &[RigidInertia] {
+        &self.inertia
+    }
+    /// The joints of all legs.
+    pub fn joints(&self) -> &[Joint] {
+        &self.joints
+    }
+    /// The full (redundant) constraint rows, leg by leg.
+    pub fn full_rows(&self) -> &[FullRow] {
+        &self.full_rows
+    }
+    /// The independent rows the integrator sees (indices into [`full_rows`](Self::full_rows)).
+    pub fn active(&self) -> &[usize] {
+        &self.active
+    }
+    /// Per-leg definitions.
+    pub fn legs(&self) -> &[LegDef] {
+        &self.legs
+    }
+    /// The joint set.
+    pub fn topology(&self) -> Topology {
+        self.topology
+    }
+    /// Deformation modes per flexible body (0: the rigid model).
+    pub fn modes(&self) -> usize {
+        self.modes
+    }
+    /// Body `b`'s coordinates `[r, theta, a]` in the state vector.
+    pub fn coords(&self, b: usize) -> std::ops::Range<usize> {
+        self.off[b]..self.off[b + 1]
+    }
+    /// Number of coordinates.
+    pub fn n_coords(&self) -> usize {
+        self.off[BODIES]
+    }
+    /// Modal data of the three flexible parts (leg 1's frame) when flexible: main, rod, aux.
+    pub fn modal_parts(&self) -> &[ModalBody] {
+        &self.modal_parts
+    }
+    /// The thrust profile of the aftereffect.
+    pub fn profile(&self) -> &ThrustProfile {
+        &self.profile
+    }
+    /// The wind-load model.
+    pub fn wind(&self) -> &WindParams {
+        &self.wind
+    }
+    /// Whether the wind load is applied.
+    pub fn wind_enabled(&self) -> bool {
+        self.wind_enable
+    }
+
+    // ---- the environment and the model's state ----
+
+    /// The environment in force and the ledger.
+    pub fn state(&self) -> &LanderState {
+        &self.st
+    }
+    /// Put back a state taken with [`state`](Self::state) (from a lander of the same build).
+    pub fn restore(&mut self, st: &LanderState) {
+        self.st = *st;
+    }
+    /// The energy ledger.
+    pub fn ledger(&self) -> &Ledger {
+        &self.st.ledger
+    }
+    /// The deck in force.
+    pub fn deck(&self) -> &Deck {
+        &self.st.deck
+    }
+    /// The thrust state in force.
+    pub fn thrust(&self) -> &ThrustState {
+        &self.st.thrust
+    }
+    /// The wind force in G, N.
+    pub fn wind_force(&self) -> V3 {
+        self.st.wind_force
+    }
+    /// Set the deck in force from now on.
+    pub fn set_deck(&mut self, deck: Deck) {
+        self.st.deck = deck;
+    }
+    /// Set the thrust state.
+    pub fn set_thrust(&mut self, thrust: ThrustState) {
+        self.st.thrust = thrust;
+    }
+    /// Set the wind force (in G, N) and whether the wind load is applied.
+    pub fn set_wind(&mut self, enable: bool, force: V3) {
+        self.wind_enable = enable;
+        self.st.wind_force = force;
     }
 }

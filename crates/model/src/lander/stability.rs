@@ -60,7 +60,7 @@ pub fn signed_distance_to_hull(p: (f64, f64), pts: &mut [(f64, f64)]) -> f64 {
 impl Lander {
     /// Stability margin (interface.md) at time `t`.
     pub fn stability_margin(&self, t: f64) -> f64 {
-        let (o, n) = self.deck.plane(t);
+        let (o, n) = self.st.deck.plane(t);
         let down = V3::new(0.0, 0.0, -1.0);
         // Project x along gravity onto the deck plane, then express in 2-D deck coordinates.
         let e1 = {
