@@ -184,7 +184,8 @@ struct CasesArgs {
     /// No progress bar and no per-case lines (only the final report).
     #[arg(long)]
     quiet: bool,
-    /// Parallel runs: only 1 is supported.
+    /// Runs in parallel, each on its own thread with its own simulation (the results do not
+    /// depend on it). Default: 1.
     #[arg(long, value_name = "N", default_value_t = 1)]
     jobs: usize,
     #[command(flatten)]

@@ -306,7 +306,16 @@ fn cases_run_with_their_default_models() {
     }
     let summary = std::fs::read_to_string(d.join("summary.md")).unwrap();
     assert!(summary.contains("flexible (5 modes)"), "{summary}");
-    let o = td(&["cases", "--jobs", "2", "--out-dir", s(&d)]);
+    // Parallel runs give the same files, to the bit (each run has its own simulation).
+    let d2 = tmp("cases-jobs2");
+    let mut a = vec!["cases", "--quiet", "--jobs", "2", "--out-dir", s(&d2)];
+    a.extend_from_slice(&SHORT);
+    let o = td(&a);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    for f in ["case1.csv", "case2.csv", "case4.csv", "case2_modes1.csv", "case2_modes3.csv"] {
+        assert_eq!(std::fs::read(d.join(f)).unwrap(), std::fs::read(d2.join(f)).unwrap(), "{f}");
+    }
+    let o = td(&["cases", "--jobs", "0", "--out-dir", s(&d)]);
     assert_eq!(code(&o), 2);
     assert!(stderr(&o).contains("--jobs"));
 }
