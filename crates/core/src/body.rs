@@ -59,6 +59,18 @@ impl BodyKin {
         let k = cardan_k(&th);
         BodyKin { r, th, rd, thd, a, b, k, wb: b * thd, bdot_thd: cardan_bdot_thd(&th, &thd) }
     }
+    /// As [`new`](Self::new) for a body whose angles are Cardan angles relative to a
+    /// reference orientation `base` (see [`crate::math::OrientationChart`]): `A = base A(theta)`,
+    /// global `omega = base K(theta) theta_dot`; the body-frame `omega_bar = B(theta) theta_dot`
+    /// and `B_dot theta_dot` are those of the angles alone. Every formula that uses the fields
+    /// (`a` and `k` for global quantities, `b`, `wb`, `bdot_thd` for body-frame ones) holds
+    /// unchanged, because `B = A^T K` still.
+    pub fn with_base(q: &[f64], v: &[f64], base: &M3) -> Self {
+        let mut kin = Self::new(q, v);
+        kin.a = base * kin.a;
+        kin.k = base * kin.k;
+        kin
+    }
     /// Global angular velocity.
     #[inline]
     pub fn omega(&self) -> V3 {
@@ -456,12 +468,23 @@ mod tests {
     /// Lagrange's equations by finite differences of T(q, v) give M and the quadratic terms.
     #[test]
     fn mass_matrix_and_quadratic_terms_match_lagrange() {
+        check_lagrange(&BodyKin::new);
+    }
+
+    /// The same with angles relative to a reference orientation (a re-based body).
+    #[test]
+    fn based_mass_matrix_and_quadratic_terms_match_lagrange() {
+        let base = crate::math::cardan_a(&V3::new(1.1, -1.4, 2.3));
+        check_lagrange(&|q, v| BodyKin::with_base(q, v, &base));
+    }
+
+    fn check_lagrange(kin_of: &dyn Fn(&[f64], &[f64]) -> BodyKin) {
         let b = body();
         let q = [0.1, 0.2, 0.3, 0.3, -0.4, 0.8];
         let v = [0.5, -0.3, 0.2, 0.7, -1.1, 0.4];
-        let t = |q: &[f64], v: &[f64]| b.kinetic_energy(&BodyKin::new(q, v));
+        let t = |q: &[f64], v: &[f64]| b.kinetic_energy(&kin_of(q, v));
         let h = 1e-5;
-        let kin = BodyKin::new(&q, &v);
+        let kin = kin_of(&q, &v);
         let m = b.mass_matrix(&kin);
         // M = d2T/dv2.
         for i in 0..6 {
@@ -509,10 +532,16 @@ mod tests {
 
     #[test]
     fn point_jacobian_and_zeta_match_numerical_derivatives() {
+        check_point_kinematics(&BodyKin::new);
+        let base = crate::math::cardan_a(&V3::new(-0.6, 1.3, 0.4));
+        check_point_kinematics(&|q, v| BodyKin::with_base(q, v, &base));
+    }
+
+    fn check_point_kinematics(kin_of: &dyn Fn(&[f64], &[f64]) -> BodyKin) {
         let q = [0.1, 0.2, 0.3, 0.3, -0.4, 0.8];
         let v = [0.5, -0.3, 0.2, 0.7, -1.1, 0.4];
         let u = V3::new(0.4, -1.2, 0.7);
-        let kin = BodyKin::new(&q, &v);
+        let kin = kin_of(&q, &v);
         let j = kin.point_jac(&u);
         let vel = j * Vector6::from_column_slice(&v);
         assert!((vel - kin.point_vel(&u)).norm() < 1e-14);
@@ -520,10 +549,16 @@ mod tests {
         let h = 1e-4;
         let p = |s: f64| {
             let qs: Vec<f64> = (0..6).map(|i| q[i] + v[i] * s).collect();
-            BodyKin::new(&qs, &v).point(&u)
+            kin_of(&qs, &v).point(&u)
         };
         let acc = (p(h) - 2.0 * p(0.0) + p(-h)) / (h * h);
         assert!((acc - kin.zeta(&u)).norm() < 1e-6, "{acc} vs {}", kin.zeta(&u));
+        // The global angular velocity and the offset Jacobian [I, -skew(rho) K] agree with the
+        // body-fixed point's Jacobian.
+        let ad = (kin_of(&(0..6).map(|i| q[i] + v[i] * 1e-6).collect::<Vec<_>>(), &v).a - kin_of(&(0..6).map(|i| q[i] - v[i] * 1e-6).collect::<Vec<_>>(), &v).a) / 2e-6;
+        let w = ad * kin.a.transpose();
+        assert!((V3::new(w[(2, 1)], w[(0, 2)], w[(1, 0)]) - kin.omega()).norm() < 1e-8);
+        assert!((kin.offset_jac(&(kin.a * u)) - j).norm() < 1e-13);
     }
 
     fn flex_body(n: usize) -> FlexInertia {
@@ -561,14 +596,22 @@ mod tests {
     /// Full-coupling mass matrix and quadratic velocity vector vs Lagrange's equations of T.
     #[test]
     fn flexible_mass_matrix_and_quadratic_terms_match_lagrange() {
+        check_flexible_lagrange(&|q, v| BodyKin::new(&q[..6], &v[..6]));
+        // Angles relative to a reference orientation (a re-based body): the floating-frame terms
+        // use A and B = A^T K, which stay consistent.
+        let base = crate::math::cardan_a(&V3::new(0.9, 1.35, -2.0));
+        check_flexible_lagrange(&|q, v| BodyKin::with_base(&q[..6], &v[..6], &base));
+    }
+
+    fn check_flexible_lagrange(kin_of: &dyn Fn(&[f64], &[f64]) -> BodyKin) {
         let n = 3;
         let b = flex_body(n);
         let q = [0.1, 0.2, 0.3, 0.3, -0.4, 0.8, 0.05, -0.08, 0.03];
         let v = [0.5, -0.3, 0.2, 0.7, -1.1, 0.4, 0.9, -0.6, 1.3];
         let nb = 6 + n;
-        let t = |q: &[f64], v: &[f64]| b.kinetic_energy(&BodyKin::new(q, v), &ModalCoords::new(q, v));
+        let t = |q: &[f64], v: &[f64]| b.kinetic_energy(&kin_of(q, v), &ModalCoords::new(q, v));
         let h = 1e-5;
-        let kin = BodyKin::new(&q, &v);
+        let kin = kin_of(&q, &v);
         let mc = ModalCoords::new(&q, &v);
         let mut m = vec![0.0; nb * nb];
         b.mass_matrix(&kin, &mc, &mut m);

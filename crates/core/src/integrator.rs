@@ -32,6 +32,8 @@
 //! `h * clamp(0.9 err^(-1/3), 0.2, 0.9)`.
 //! Events: sign changes of the model's event functions within a step are located on the cubic
 //! Hermite interpolant of (g, g_dot) and the step is retaken to end on the root.
+//! Changes of coordinates: after every accepted step the model may re-coordinate the state
+//! ([`DaeModel::recoordinate`]); the cached matrix and the predictor history are then dropped.
 use crate::linalg::{BlockArrowLu, LinalgError};
 
 /// Newton stops when the update, or the error estimated to remain after it, is below this
@@ -87,6 +89,16 @@ pub trait DaeModel {
     fn accept(&mut self, s0: &StepState, s1: &StepState);
     /// Called before a step attempt from `s0` (e.g. to set the deck or thrust for the step).
     fn begin_step(&mut self, _s0: &StepState) {}
+    /// Called after every accepted step (after [`accept`](Self::accept)) with the new current
+    /// state: the model may change its coordinates there (e.g. re-base a body's orientation
+    /// angles before they reach a singularity). A model that does maps `q`, `v`, `qdd` and the
+    /// acceleration-like `a` into the new coordinates (the multipliers keep their meaning) and
+    /// returns true; the integrator then drops its cached Newton matrix and its predictor
+    /// history (both in the old coordinates): the next step refactorizes and predicts constant
+    /// accelerations, as after an event. Default: never.
+    fn recoordinate(&mut self, _s: &mut StepState) -> bool {
+        false
+    }
 }
 
 /// Integrator settings.
@@ -677,6 +689,11 @@ impl GenAlpha {
             self.st.cur.copy_from(&self.trial);
             if (t_end - self.st.cur.t).abs() < 1e-12 * (1.0 + t_end.abs()) {
                 self.st.cur.t = t_end;
+            }
+            if model.recoordinate(&mut self.st.cur) {
+                // New coordinates: the cached matrix and the predictor's history are void.
+                self.st.lin.valid = false;
+                self.st.h_prev = 0.0;
             }
             self.st.stats.steps += 1;
             if event_step {

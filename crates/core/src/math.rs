@@ -65,13 +65,67 @@ pub fn cardan_bdot_thd(th: &V3, thd: &V3) -> V3 {
     )
 }
 
-/// Cardan 1-2-3 angles of a rotation matrix (`theta2` in (-pi/2, pi/2)).
+/// Cardan 1-2-3 angles of a rotation matrix: `theta2` in [-pi/2, pi/2], `theta1`, `theta3` in
+/// [-pi, pi]. At the singularity (`|theta2| = pi/2` to round-off, `cos theta2 < 1e-12`) only
+/// `theta1 + theta3` (at `+pi/2`) or `theta1 - theta3` (at `-pi/2`) is defined: `theta3 = 0`
+/// is returned and `theta1` carries the whole angle.
 pub fn cardan_from_matrix(a: &M3) -> V3 {
     // A = Rx Ry Rz: A[0,2] = s2, A[1,2] = -s1 c2, A[2,2] = c1 c2, A[0,0] = c2 c3, A[0,1] = -c2 s3.
     let th2 = a[(0, 2)].clamp(-1.0, 1.0).asin();
+    if a[(1, 2)].hypot(a[(2, 2)]) < 1e-12 {
+        // theta3 = 0: A = Rx(theta1) Ry(+-pi/2), whose second column is (0, c1, s1).
+        return V3::new(a[(2, 1)].atan2(a[(1, 1)]), th2, 0.0);
+    }
     let th1 = (-a[(1, 2)]).atan2(a[(2, 2)]);
     let th3 = (-a[(0, 1)]).atan2(a[(0, 0)]);
     V3::new(th1, th2, th3)
+}
+
+/// `|theta2|` beyond which a body's Cardan angles are re-based ([`rebase_cardan`]): 60 deg, a
+/// third of the way from the singularity at 90 deg (there `cos theta2 = 0.5`, `K` is well
+/// conditioned, and a step of the largest size turns a body by far less than the 30 deg left).
+pub const REBASE_THETA2: f64 = std::f64::consts::FRAC_PI_3;
+
+/// Whether Cardan angles `th` are to be re-based: `|theta2| > 60 deg` (the singularity is at
+/// 90 deg), or `|theta1|` or `|theta3|` beyond pi (no singularity, but the angles of a spinning
+/// body would grow without bound, and the integrator's error scale grows with `|q|`).
+pub fn needs_rebase(th: &V3) -> bool {
+    th.y.abs() > REBASE_THETA2 || th.x.abs() > std::f64::consts::PI || th.z.abs() > std::f64::consts::PI
+}
+
+/// A change of a body's orientation coordinates (a re-basing): the body's rotation is
+/// `A = base A(theta)` with Cardan angles `theta` relative to a reference orientation `base`;
+/// re-basing at `theta` makes `base A(theta)` the new reference and the new angles zero. The
+/// rates and accelerations are mapped so that the body-frame angular velocity and angular
+/// acceleration are unchanged: `theta_dot' = B(theta) theta_dot` (`B(0) = I`), and
+/// `theta_ddot' = B(theta) theta_ddot + B_dot(theta) theta_dot - B_dot(0) theta_dot'`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CardanRebase {
+    /// The new reference orientation `base A(theta)` (re-orthonormalised).
+    pub base: M3,
+    /// The new angle rates `B(theta) theta_dot`.
+    pub thd: V3,
+    b: M3,
+    offset: V3,
+}
+
+/// The re-basing of Cardan angles `th` (rates `thd`) relative to `base` (see [`CardanRebase`]).
+pub fn rebase_cardan(base: &M3, th: &V3, thd: &V3) -> CardanRebase {
+    let r = base * cardan_a(th);
+    // One Newton-Schulz step keeps the product of many re-basings orthonormal to round-off.
+    let r = r * 1.5 - r * r.transpose() * r * 0.5;
+    let b = cardan_b(th);
+    let thd_new = b * thd;
+    let offset = cardan_bdot_thd(th, thd) - cardan_bdot_thd(&V3::zeros(), &thd_new);
+    CardanRebase { base: r, thd: thd_new, b, offset }
+}
+
+impl CardanRebase {
+    /// An angle acceleration (or the generalized-alpha acceleration-like variable, mapped by the
+    /// same affine map) in the new coordinates.
+    pub fn accel(&self, thdd: &V3) -> V3 {
+        self.b * thdd + self.offset
+    }
 }
 
 #[cfg(test)]
@@ -107,6 +161,42 @@ mod tests {
         let h = 1e-6;
         let bd = (cardan_b(&(th + thd * h)) - cardan_b(&(th - thd * h))) / (2.0 * h);
         assert!((bd * thd - cardan_bdot_thd(&th, &thd)).norm() < 1e-8);
+    }
+
+    #[test]
+    fn angles_at_the_singularity() {
+        // theta2 = +-90 deg: only theta1 +- theta3 is defined; theta3 = 0 is reported.
+        for (th2, comb) in [(std::f64::consts::FRAC_PI_2, 1.0), (-std::f64::consts::FRAC_PI_2, -1.0)] {
+            let th = V3::new(0.4, th2, 0.7);
+            let a = cardan_a(&th);
+            let back = cardan_from_matrix(&a);
+            assert_eq!(back.z, 0.0);
+            assert!((back.x - (0.4 + comb * 0.7)).abs() < 1e-12, "{back}");
+            assert!((cardan_a(&back) - a).norm() < 1e-12);
+        }
+    }
+
+    /// A re-basing keeps the rotation, the angular velocity and the angular acceleration.
+    #[test]
+    fn rebase_keeps_rotation_velocity_and_acceleration() {
+        let base = cardan_a(&V3::new(-0.7, 1.2, 2.5));
+        let th = V3::new(0.3, 1.1, -2.0);
+        let thd = V3::new(0.7, -1.3, 0.2);
+        let thdd = V3::new(-0.4, 0.9, 1.7);
+        let rb = rebase_cardan(&base, &th, &thd);
+        assert!((rb.base - base * cardan_a(&th)).norm() < 1e-14);
+        assert!((rb.base.transpose() * rb.base - M3::identity()).norm() < 1e-15);
+        // Global angular velocity: base K(theta) theta_dot = base' K(0) theta_dot'.
+        let w_old = base * cardan_k(&th) * thd;
+        let w_new = rb.base * cardan_k(&V3::zeros()) * rb.thd;
+        assert!((w_old - w_new).norm() < 1e-14);
+        // Body-frame angular acceleration B thdd + Bdot thd.
+        let thdd_new = rb.accel(&thdd);
+        let wd_old = cardan_b(&th) * thdd + cardan_bdot_thd(&th, &thd);
+        let wd_new = thdd_new + cardan_bdot_thd(&V3::zeros(), &rb.thd);
+        assert!((wd_old - wd_new).norm() < 1e-14);
+        assert!(needs_rebase(&th) && !needs_rebase(&V3::zeros()));
+        assert!(needs_rebase(&V3::new(3.2, 0.0, 0.0)) && needs_rebase(&V3::new(0.0, 0.0, -3.2)));
     }
 
     #[test]
