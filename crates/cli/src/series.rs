@@ -214,7 +214,7 @@ const LEG1: [Column; LEG_COLUMNS] = leg_columns!(1, 0);
 const LEG2: [Column; LEG_COLUMNS] = leg_columns!(2, 1);
 const LEG3: [Column; LEG_COLUMNS] = leg_columns!(3, 2);
 const LEG4: [Column; LEG_COLUMNS] = leg_columns!(4, 3);
-const TAIL: [Column; 11] = [
+const TAIL: [Column; 13] = [
     Column {
         name: "FnTotal",
         unit: "N",
@@ -270,10 +270,20 @@ const TAIL: [Column; 11] = [
         unit: "",
         get: |o| o.solver_steps as f64,
     },
+    Column {
+        name: "body.contactFn",
+        unit: "N",
+        get: |o| o.body_contact_fn,
+    },
+    Column {
+        name: "tippedOverTime",
+        unit: "s",
+        get: |o| o.tipped_over_time,
+    },
 ];
 
-const fn concat_columns() -> [Column; 17 + 4 * LEG_COLUMNS + 11] {
-    let mut out = [HEAD[0]; 17 + 4 * LEG_COLUMNS + 11];
+const fn concat_columns() -> [Column; 17 + 4 * LEG_COLUMNS + 13] {
+    let mut out = [HEAD[0]; 17 + 4 * LEG_COLUMNS + 13];
     let mut n = 0;
     let mut i = 0;
     while i < HEAD.len() {
@@ -301,11 +311,13 @@ const fn concat_columns() -> [Column; 17 + 4 * LEG_COLUMNS + 11] {
     out
 }
 
-const ALL: [Column; 17 + 4 * LEG_COLUMNS + 11] = concat_columns();
+const ALL: [Column; 17 + 4 * LEG_COLUMNS + 13] = concat_columns();
 
 /// Every recorded column, in file order: `time`, the `body.*` outputs, `leg[1].*` .. `leg[4].*`
 /// (interface.md's leg outputs plus `peakDeflection`), then `FnTotal`, `thrust.T`,
-/// `stability.margin`, `tippedOver`, `energy.*`, `solver.steps`. The single Rust list of the
+/// `stability.margin`, `tippedOver`, `energy.*`, `solver.steps`, and the later additions
+/// `body.contactFn`, `tippedOverTime` (appended, so that earlier columns keep their positions).
+/// The single Rust list of the
 /// output names used by the CLI.
 pub const COLUMNS: &[Column] = &ALL;
 
@@ -570,7 +582,7 @@ mod tests {
 
     #[test]
     fn names_unique_and_complete() {
-        assert_eq!(COLUMNS.len(), 17 + 4 * 16 + 11);
+        assert_eq!(COLUMNS.len(), 17 + 4 * 16 + 13);
         for (i, c) in COLUMNS.iter().enumerate() {
             assert!(!c.name.is_empty());
             assert!(
@@ -616,6 +628,8 @@ mod tests {
             "energy.residual",
             "energy.work",
             "solver.steps",
+            "body.contactFn",
+            "tippedOverTime",
         ] {
             assert!(column_index(n).is_some(), "{n}");
         }
@@ -629,6 +643,8 @@ mod tests {
             time: 1.25,
             solver_steps: 42,
             tipped_over: true,
+            tipped_over_time: 0.75,
+            body_contact_fn: 5.0,
             ..Default::default()
         };
         o.body_vel = [1.0, 2.0, 3.0];
@@ -650,6 +666,8 @@ mod tests {
         assert_eq!(t.column("leg[3].footZ").unwrap(), &[0.3]);
         assert_eq!(t.column("leg[4].peakDeflection").unwrap(), &[0.004]);
         assert_eq!(t.column("tippedOver").unwrap(), &[1.0]);
+        assert_eq!(t.column("tippedOverTime").unwrap(), &[0.75]);
+        assert_eq!(t.column("body.contactFn").unwrap(), &[5.0]);
         assert_eq!(t.column("solver.steps").unwrap(), &[42.0]);
         assert!(matches!(t.column("nope"), Err(CliError::MissingColumn(_))));
     }

@@ -101,6 +101,64 @@ pub struct Cabin {
     pub diameter: f64,
 }
 
+/// Contact of the cabin with the deck (a vehicle that tips over): the cabin as a cylinder with
+/// end caps, axis `z_B`, from the cabin bottom (`z_B = 0`) to `z_B = length`, against the deck
+/// plane, with an IMPACT law and regularised Coulomb friction as the footpads'. The optional
+/// `[cabin_contact]` section of a vehicle file (all keys required when present); a file without
+/// it gets the cabin's `diameter / 2` and `length` and the footpads' `[contact]` and
+/// `[friction]` values.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CabinContact {
+    /// Cylinder radius, m.
+    pub radius: f64,
+    /// Cylinder length along `z_B` from the cabin bottom, m.
+    pub length: f64,
+    /// IMPACT stiffness k, N/m^e.
+    pub stiffness: f64,
+    /// IMPACT exponent e (>= 1).
+    pub exponent: f64,
+    /// IMPACT maximum damping c_max, N s/m.
+    pub damping: f64,
+    /// Penetration of full damping d_max, m.
+    pub dmax: f64,
+    /// Static friction coefficient.
+    pub mu_static: f64,
+    /// Dynamic friction coefficient.
+    pub mu_dynamic: f64,
+    /// Stiction transition speed, m/s.
+    pub v_stiction: f64,
+    /// Dynamic friction transition speed, m/s.
+    pub v_friction: f64,
+}
+
+impl CabinContact {
+    /// The default of a vehicle file without `[cabin_contact]`: the cabin's dimensions, the
+    /// footpads' contact and friction.
+    pub fn from_cabin(cabin: &Cabin, contact: &ContactParams, friction: &FrictionParams) -> Self {
+        CabinContact {
+            radius: 0.5 * cabin.diameter,
+            length: cabin.length,
+            stiffness: contact.stiffness,
+            exponent: contact.exponent,
+            damping: contact.damping,
+            dmax: contact.dmax,
+            mu_static: friction.mu_static,
+            mu_dynamic: friction.mu_dynamic,
+            v_stiction: friction.v_stiction,
+            v_friction: friction.v_friction,
+        }
+    }
+    /// The IMPACT parameters (`radius`: the cylinder's).
+    pub fn contact_params(&self) -> ContactParams {
+        ContactParams { stiffness: self.stiffness, exponent: self.exponent, damping: self.damping, dmax: self.dmax, radius: self.radius }
+    }
+    /// The friction parameters.
+    pub fn friction_params(&self) -> FrictionParams {
+        FrictionParams { mu_static: self.mu_static, mu_dynamic: self.mu_dynamic, v_stiction: self.v_stiction, v_friction: self.v_friction }
+    }
+}
+
 /// Mass properties of one leg part (vehicle.md section 2).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -286,6 +344,8 @@ pub struct Vehicle {
     pub contact: ContactParams,
     /// Footpad-ground friction.
     pub friction: FrictionParams,
+    /// Cabin-deck contact (a vehicle that tips over).
+    pub cabin_contact: CabinContact,
     /// Thrust aftereffect.
     pub thrust: Thrust,
     /// Wind.
@@ -307,6 +367,7 @@ struct RawVehicle {
     spring: RawSpring,
     contact: ContactParams,
     friction: FrictionParams,
+    cabin_contact: Option<CabinContact>,
     thrust: Thrust,
     wind: Wind,
     flex: Flex,
@@ -497,6 +558,7 @@ impl Vehicle {
         let raw: RawVehicle = toml::from_str(text).map_err(|e| toml_error(&e, text, file))?;
         let stiffness = resolve_table(raw.spring.stiffness, "spring.stiffness", loader)?;
         let damping = resolve_table(raw.spring.damping, "spring.damping", loader)?;
+        let cabin_contact = raw.cabin_contact.unwrap_or_else(|| CabinContact::from_cabin(&raw.cabin, &raw.contact, &raw.friction));
         let v = Vehicle {
             gravity: raw.gravity,
             cabin: raw.cabin,
@@ -511,6 +573,7 @@ impl Vehicle {
             },
             contact: raw.contact,
             friction: raw.friction,
+            cabin_contact,
             thrust: raw.thrust,
             wind: raw.wind,
             flex: raw.flex,
@@ -577,6 +640,9 @@ impl Vehicle {
         }
         validate_contact(&self.contact, "contact.")?;
         validate_friction(&self.friction, "friction.")?;
+        pos("cabin_contact.length", self.cabin_contact.length)?;
+        validate_contact(&self.cabin_contact.contact_params(), "cabin_contact.")?;
+        validate_friction(&self.cabin_contact.friction_params(), "cabin_contact.")?;
         // Thrust.
         nonneg("thrust.t0", self.thrust.t0)?;
         validate_thrust_profile(&self.thrust.profile, "thrust.profile.")?;

@@ -131,11 +131,15 @@ pub struct Outputs {
     pub body_theta: [f64; 3],
     pub body_tilt_deg: f64,
     pub body_omega: [f64; 3],
+    /// Normal force of the cabin's contact with the deck (both end-cap rims), N.
+    pub body_contact_fn: f64,
     pub legs: [LegOutputs; 4],
     pub fn_total: f64,
     pub thrust: f64,
     pub stability_margin: f64,
     pub tipped_over: bool,
+    /// When the vehicle tipped over (the stability margin crossed zero), s; -1 while it has not.
+    pub tipped_over_time: f64,
     pub energy: Energy,
     pub solver_steps: u64,
 }

@@ -17,9 +17,9 @@ pub use io::{Energy, Inputs, LegOutputs, Outputs, RunParams};
 
 use touchdown_core::bytes::{ByteReader, ByteWriter};
 use touchdown_core::integrator::{GaSettings, GaState, GenAlpha};
-use touchdown_core::math::{rot_x, rot_y, rot_z, V3};
+use touchdown_core::math::{cardan_from_matrix, rot_x, rot_y, rot_z, V3};
 use crate::config::Setup;
-use touchdown_model::lander::{Deck, Lander, LanderState, ThrustState, LEGS};
+use touchdown_model::lander::{Deck, Lander, LanderState, ThrustState, CABIN_CONTACTS, LEGS};
 
 /// Errors of the simulation API. Every message names the offending item.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -99,7 +99,7 @@ pub struct Simulation {
 }
 
 const STATE_MAGIC: u64 = 0x5344_4e57_4f44_4854; // "THDOWNDS" little-endian-ish tag
-const STATE_VERSION: u64 = 3;
+const STATE_VERSION: u64 = 4; // 4: the bodies' reference orientations, the tip-over time, the cabin contact
 
 fn check_finite(name: &str, v: f64) -> Result<(), SimError> {
     if v.is_finite() {
@@ -283,8 +283,17 @@ impl Simulation {
         w.f64(l.dissipated);
         w.f64(l.work);
         w.bool(l.tipped);
+        w.f64(l.tipped_time);
         w.f64(l.initial_total);
         w.f64(l.energy_scale);
+        let fr = self.lander.frames();
+        for b in 0..fr.based.len() {
+            w.bool(fr.based[b]);
+            for x in fr.base[b].iter() {
+                w.f64(*x);
+            }
+        }
+        w.u64(fr.switches);
         let d = self.lander.deck();
         w.f64(d.t_ref);
         for x in d.pos.iter().chain(d.rot.iter()).chain(d.vel.iter()).chain(d.omega.iter()) {
@@ -343,11 +352,21 @@ impl Simulation {
             l.dissipated = r.finite()?;
             l.work = r.finite()?;
             l.tipped = r.bool()?;
+            l.tipped_time = r.finite()?;
             l.initial_total = r.finite()?;
             l.energy_scale = r.finite()?;
             if l.energy_scale <= 0.0 {
                 return Err("non-positive energy scale".into());
             }
+            let fr = &mut st.lander.frames;
+            for b in 0..fr.based.len() {
+                fr.based[b] = r.bool()?;
+                for x in fr.base[b].iter_mut() {
+                    *x = r.finite()?;
+                }
+            }
+            fr.switches = r.u64()?;
+            fr.validate()?;
             let d = &mut st.lander.deck;
             d.t_ref = r.finite()?;
             for x in d.pos.iter_mut().chain(d.rot.iter_mut()).chain(d.vel.iter_mut()).chain(d.omega.iter_mut()) {
@@ -400,10 +419,13 @@ impl Simulation {
         o.body_pos = kc.r.into();
         o.body_vel = kc.rd.into();
         o.body_acc = [st.qdd[0], st.qdd[1], st.qdd[2]];
-        o.body_theta = kc.th.into();
+        // The cabin's Cardan 1-2-3 angles in G (of its full rotation, once its angle
+        // coordinates have been re-based; `math::cardan_from_matrix` for their range).
+        o.body_theta = if lander.frames().based[0] { cardan_from_matrix(&kc.a).into() } else { kc.th.into() };
         let zb = kc.a * V3::z();
         o.body_tilt_deg = zb.z.clamp(-1.0, 1.0).acos().to_degrees();
         o.body_omega = kc.omega().into();
+        o.body_contact_fn = (0..CABIN_CONTACTS).map(|e| lander.cabin_contact_eval(e, t).fn_).sum();
         let mut fn_total = 0.0;
         for k in 0..LEGS {
             let sp = lander.spring_eval(k);
@@ -430,6 +452,7 @@ impl Simulation {
         o.thrust = lander.thrust().thrust(lander.profile(), t);
         o.stability_margin = lander.stability_margin(t);
         o.tipped_over = lander.ledger().tipped || o.stability_margin < 0.0;
+        o.tipped_over_time = if lander.ledger().tipped { lander.ledger().tipped_time } else if o.tipped_over { t } else { -1.0 };
         let (ke, pe, se) = lander.energies(t);
         let l = lander.ledger();
         o.energy = Energy {
@@ -451,6 +474,8 @@ fn write_outputs(o: &Outputs, w: &mut ByteWriter<'_>) {
         a.iter().for_each(|&x| f(x));
     }
     f(o.body_tilt_deg);
+    f(o.body_contact_fn);
+    f(o.tipped_over_time);
     for l in &o.legs {
         for x in [l.fn_, l.ft, l.penetration, l.stroke, l.stroke_rate, l.spring_force, l.impulse, l.main_joint_force, l.aux_joint_force, l.foot_joint_force, l.peak_deflection] {
             f(x);
@@ -479,6 +504,8 @@ fn read_outputs(o: &mut Outputs, r: &mut ByteReader<'_>) -> Result<(), String> {
         }
     }
     o.body_tilt_deg = r.f64()?;
+    o.body_contact_fn = r.f64()?;
+    o.tipped_over_time = r.f64()?;
     for l in o.legs.iter_mut() {
         for x in [&mut l.fn_, &mut l.ft, &mut l.penetration, &mut l.stroke, &mut l.stroke_rate, &mut l.spring_force, &mut l.impulse, &mut l.main_joint_force, &mut l.aux_joint_force, &mut l.foot_joint_force, &mut l.peak_deflection] {
             *x = r.f64()?;

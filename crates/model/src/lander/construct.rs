@@ -183,6 +183,12 @@ impl Lander {
             bot_stop: (veh.spring.bottoming_stop.stiffness, veh.spring.bottoming_stop.damping),
             contact: veh.contact,
             friction: veh.friction,
+            cabin_cyl: CabinCylinder {
+                caps: [-cab_com, V3::new(0.0, 0.0, veh.cabin_contact.length) - cab_com],
+                axis: V3::z(),
+                contact: veh.cabin_contact.contact_params(),
+                friction: veh.cabin_contact.friction_params(),
+            },
             profile: veh.thrust.profile,
             wind: veh.wind.load,
             thrust_point: -cab_com,
@@ -194,6 +200,7 @@ impl Lander {
                 thrust: ThrustState { mode: 0, t0: veh.thrust.t0, command: 0.0, cutoff: None },
                 wind_force: V3::zeros(),
                 ledger: Ledger::default(),
+                frames: BodyFrames::default(),
             },
             modes,
             off,
@@ -212,6 +219,7 @@ impl Lander {
         };
         // The floor of the step error test's energy scale; `initial_state` raises it to KE0.
         lander.st.ledger.energy_scale = 0.5 * lander.total_mass();
+        lander.st.ledger.tipped_time = -1.0;
         lander.detect_redundancy(&q_ref)?;
         Ok((lander, q_ref))
     }

@@ -162,36 +162,11 @@ impl DaeModel for Lander {
                     }
                 }
                 let ce = self.contact_eval(k, t);
-                if ce.fn_ > 0.0 || ce.dfn_dd != 0.0 || ce.dfn_ddot != 0.0 {
-                    let ia = self.legs[k].bodies[2];
-                    let ntc = ce.n.transpose() * ce.jc; // 1x6: d delta/dq = -ntc
-                    let jcn = ce.jc.transpose() * ce.n; // 6x1
-                    let jpd = ce.jp.transpose() * ce.dft_dfn; // 6x1
-                    let tproj = M3::identity() - ce.n * ce.n.transpose();
-                    let kmat: Matrix6<f64> = (jcn + jpd) * ntc * ce.dfn_dd;
-                    let cmat: Matrix6<f64> = (jcn + jpd) * ntc * ce.dfn_ddot - ce.jp.transpose() * ce.dft_dvt * tproj * ce.jp;
-                    let blk = kmat * ck + cmat * cv;
-                    add6(mat, ia, ia, &blk, 1.0);
-                    if ce.nm > 0 {
-                        // Modal columns of the contact Jacobians (both A Phi_C): the pairs not in
-                        // the 6x6 block above.
-                        let oa = off[ia];
-                        let nb = 6 + ce.nm;
-                        let jcx = |x: usize| if x < 6 { V3::new(ce.jc[(0, x)], ce.jc[(1, x)], ce.jc[(2, x)]) } else { ce.jm[x - 6] };
-                        let jpx = |x: usize| if x < 6 { V3::new(ce.jp[(0, x)], ce.jp[(1, x)], ce.jp[(2, x)]) } else { ce.jm[x - 6] };
-                        let wn = ck * ce.dfn_dd + cv * ce.dfn_ddot;
-                        let dtp = ce.dft_dvt * tproj;
-                        for x in 0..nb {
-                            for y in 0..nb {
-                                if x < 6 && y < 6 {
-                                    continue;
-                                }
-                                let val = (ce.n.dot(&jcx(x)) + ce.dft_dfn.dot(&jpx(x))) * ce.n.dot(&jcx(y)) * wn - cv * jpx(x).dot(&(dtp * jpx(y)));
-                                mat[(oa + x) * nt + oa + y] += val;
-                            }
-                        }
-                    }
-                }
+                add_contact_block(mat, nt, off[self.legs[k].bodies[2]], &ce, cv, ck);
+            }
+            for e in 0..CABIN_CONTACTS {
+                let ce = self.cabin_contact_eval(e, t);
+                add_contact_block(mat, nt, off[0], &ce, cv, ck);
             }
         }
         for j in 0..self.active.len() {
@@ -247,8 +222,9 @@ impl DaeModel for Lander {
             }
         }
     }
+    /// The footpads' penetrations, then the cabin's (its two rims).
     fn n_events(&self) -> usize {
-        LEGS
+        LEGS + CABIN_CONTACTS
     }
     fn events(&mut self, t: f64, q: &[f64], v: &[f64], g: &mut [f64], gdot: &mut [f64]) {
         self.update_kin(q, v);
@@ -256,6 +232,11 @@ impl DaeModel for Lander {
             let ce = self.contact_eval(k, t);
             g[k] = ce.delta;
             gdot[k] = ce.delta_dot;
+        }
+        for e in 0..CABIN_CONTACTS {
+            let ce = self.cabin_contact_eval(e, t);
+            g[LEGS + e] = ce.delta;
+            gdot[LEGS + e] = ce.delta_dot;
         }
     }
     /// The energy ledger's residual over the step, relative to `tol * energy_scale`: a step that
@@ -271,5 +252,49 @@ impl DaeModel for Lander {
     }
     fn accept(&mut self, s0: &StepState, s1: &StepState) {
         self.ledger_step(s0, s1);
+    }
+    /// Re-base the bodies whose Cardan angles near the singularity (`lander/frames.rs`).
+    fn recoordinate(&mut self, s: &mut StepState) -> bool {
+        self.rebase_bodies(s)
+    }
+}
+
+/// Add a contact's stiffness and damping (`ck dQ/dq + cv dQ/dv`, with the sign of the residual)
+/// to the diagonal block of the body whose coordinates start at `oa`: IMPACT `dF/d delta`,
+/// `dF/d delta_dot`, friction `dF/dv_t` and `dF/dF_n`, including the modal columns of a flexible
+/// footpad body (`ce.nm`).
+fn add_contact_block(mat: &mut [f64], nt: usize, oa: usize, ce: &ContactEval, cv: f64, ck: f64) {
+    if !(ce.fn_ > 0.0 || ce.dfn_dd != 0.0 || ce.dfn_ddot != 0.0) {
+        return;
+    }
+    let ntc = ce.n.transpose() * ce.jc; // 1x6: d delta/dq = -ntc
+    let jcn = ce.jc.transpose() * ce.n; // 6x1
+    let jpd = ce.jp.transpose() * ce.dft_dfn; // 6x1
+    let tproj = M3::identity() - ce.n * ce.n.transpose();
+    let kmat: Matrix6<f64> = (jcn + jpd) * ntc * ce.dfn_dd;
+    let cmat: Matrix6<f64> = (jcn + jpd) * ntc * ce.dfn_ddot - ce.jp.transpose() * ce.dft_dvt * tproj * ce.jp;
+    let blk = kmat * ck + cmat * cv;
+    for r in 0..6 {
+        for c in 0..6 {
+            mat[(oa + r) * nt + oa + c] += 1.0 * blk[(r, c)];
+        }
+    }
+    if ce.nm > 0 {
+        // Modal columns of the contact Jacobians (both A Phi_C): the pairs not in the 6x6 block
+        // above.
+        let nb = 6 + ce.nm;
+        let jcx = |x: usize| if x < 6 { V3::new(ce.jc[(0, x)], ce.jc[(1, x)], ce.jc[(2, x)]) } else { ce.jm[x - 6] };
+        let jpx = |x: usize| if x < 6 { V3::new(ce.jp[(0, x)], ce.jp[(1, x)], ce.jp[(2, x)]) } else { ce.jm[x - 6] };
+        let wn = ck * ce.dfn_dd + cv * ce.dfn_ddot;
+        let dtp = ce.dft_dvt * tproj;
+        for x in 0..nb {
+            for y in 0..nb {
+                if x < 6 && y < 6 {
+                    continue;
+                }
+                let val = (ce.n.dot(&jcx(x)) + ce.dft_dfn.dot(&jpx(x))) * ce.n.dot(&jcx(y)) * wn - cv * jpx(x).dot(&(dtp * jpx(y)));
+                mat[(oa + x) * nt + oa + y] += val;
+            }
+        }
     }
 }

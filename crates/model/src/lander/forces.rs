@@ -44,11 +44,13 @@ pub struct ContactEval {
     /// Velocity of the footpad's contact point relative to the deck, and of the deck point.
     pub v_rel: V3,
     pub v_deck: V3,
-    /// Jacobians of the sphere centre and of the contact material point (3x6, footpad coordinates).
+    /// Jacobians of the sphere centre and of the contact material point (3x6, footpad coordinates;
+    /// for the cabin both are the rim point's, cabin coordinates).
     pub jc: Matrix3x6<f64>,
     pub jp: Matrix3x6<f64>,
+    /// Sphere centre (for the cabin: the end cap's centre).
     pub centre: V3,
-    /// Contact point (sphere's lowest point w.r.t. the deck).
+    /// Contact point (sphere's lowest point w.r.t. the deck; for the cabin the rim's).
     pub point: V3,
     /// Modal columns of both Jacobians (global, first `nm` used): `A Phi_C`, m per unit modal
     /// coordinate.
@@ -196,6 +198,62 @@ impl Lander {
         }
     }
 
+    /// Contact `e` of the cabin with the deck at time `t` (0: the bottom end cap's rim, 1: the
+    /// top's), at the current kinematics. The lowest point of a finite cylinder w.r.t. a plane
+    /// lies on one of its two rims (it is convex, and its extreme points are the rims): the rim
+    /// point of cap `e` lowest along the deck normal `n` is `c_e - R u`, `u` the unit part of
+    /// `n` (body frame) perpendicular to the axis. A cylinder lying on a generator line touches
+    /// with both; standing on a cap, its whole rim is at that height (one point then stands for
+    /// the cap, whose direction `u` is arbitrary). By the envelope theorem the penetration
+    /// `delta = R |n_perp| - n . (c_e - o)` has the gradient of the material point at the
+    /// lowest point, `-n^T [I, -A skew(p) B]`: the contact acts as a body-fixed point contact
+    /// there (`jc = jp`), with the same IMPACT law and friction as a footpad.
+    pub fn cabin_contact_eval(&self, e: usize, t: f64) -> ContactEval {
+        let kc = &self.kin[0];
+        let cyl = &self.cabin_cyl;
+        let (o, n) = self.st.deck.plane(t);
+        let nb = kc.a.transpose() * n;
+        let perp = nb - cyl.axis * nb.dot(&cyl.axis);
+        let sp = perp.norm();
+        let u = if sp > 1e-12 { perp / sp } else { cyl.axis.cross(&V3::y()).normalize() };
+        let pb = cyl.caps[e] - u * cyl.contact.radius;
+        let point = kc.point(&pb);
+        let delta = -(point - o).dot(&n);
+        let v_deck = self.st.deck.vel + self.st.deck.omega.cross(&(point - o));
+        let v_rel = kc.point_vel(&pb) - v_deck;
+        let delta_dot = -v_rel.dot(&n);
+        let imp = impact(delta, delta_dot, &cyl.contact);
+        let (ft, dft_dvt, dft_dfn) = if imp.force > 0.0 {
+            let vt = v_rel - n * v_rel.dot(&n);
+            let fr = friction_force(&vt, imp.force, &cyl.friction);
+            (fr.force, fr.d_dvt, fr.d_dfn)
+        } else {
+            (V3::zeros(), M3::zeros(), V3::zeros())
+        };
+        let jp = kc.point_jac(&pb);
+        ContactEval {
+            delta,
+            delta_dot,
+            fn_: imp.force,
+            dfn_dd: imp.d_ddelta,
+            dfn_ddot: imp.d_ddot,
+            ft,
+            dft_dvt,
+            dft_dfn,
+            n,
+            force: n * imp.force + ft,
+            stored: imp.stored,
+            v_rel,
+            v_deck,
+            jc: jp,
+            jp,
+            centre: kc.point(&cyl.caps[e]),
+            point,
+            jm: [V3::zeros(); MAX_MODES],
+            nm: 0,
+        }
+    }
+
     pub(super) fn thrust_force(&self, t: f64) -> V3 {
         let kc = &self.kin[0];
         kc.a * V3::z() * self.st.thrust.thrust(&self.profile, t)
@@ -251,6 +309,15 @@ impl Lander {
                 }
                 for j in 0..ce.nm {
                     out[oa + 6 + j] += ce.jm[j].dot(&ce.force);
+                }
+            }
+        }
+        for e in 0..CABIN_CONTACTS {
+            let ce = self.cabin_contact_eval(e, t);
+            if ce.fn_ > 0.0 {
+                let qf = ce.jp.transpose() * ce.force;
+                for c in 0..6 {
+                    out[c] += qf[c];
                 }
             }
         }

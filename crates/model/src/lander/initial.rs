@@ -2,7 +2,7 @@
 //! moving as one rigid body.
 use super::*;
 use touchdown_core::linalg::DenseLu;
-use touchdown_core::math::{cardan_a, cardan_from_matrix, M3, V3};
+use touchdown_core::math::{cardan_a, M3, V3};
 
 impl Lander {
     /// Place the vehicle for the start of a run: each leg hanging in its own equilibrium, the
@@ -13,6 +13,11 @@ impl Lander {
     pub fn initial_state(&mut self, q_ref: &[f64], r_gb: &M3, clearance: f64, vel: V3, omega: V3, t0: f64) -> Result<(Vec<f64>, Vec<f64>), ModelError> {
         let n = q_ref.len();
         let mut q = q_ref.to_vec();
+        // The legs' equilibrium is solved in B, in the plain Cardan angles.
+        if self.st.frames != BodyFrames::default() {
+            self.st.frames = BodyFrames::default();
+            self.clear_caches();
+        }
         let g_body = r_gb.transpose() * V3::new(0.0, 0.0, -self.gravity);
         for k in 0..LEGS {
             self.leg_equilibrium(k, &mut q, g_body)?;
@@ -24,7 +29,7 @@ impl Lander {
             let rb = V3::new(q[self.off[b]], q[self.off[b] + 1], q[self.off[b] + 2]);
             let rg = r_gb * (rb - cab_b);
             let ab = cardan_a(&V3::new(q[self.off[b] + 3], q[self.off[b] + 4], q[self.off[b] + 5]));
-            let th = cardan_from_matrix(&(r_gb * ab));
+            let th = self.initial_chart(b, &(r_gb * ab));
             qg[self.off[b]..self.off[b] + 3].copy_from_slice(rg.as_slice());
             qg[self.off[b] + 3..self.off[b] + 6].copy_from_slice(th.as_slice());
         }
@@ -52,7 +57,9 @@ impl Lander {
             let vb = vel + omega.cross(&(r - c));
             let th = V3::new(qg[self.off[b] + 3], qg[self.off[b] + 4], qg[self.off[b] + 5]);
             let kmat = touchdown_core::math::cardan_k(&th);
-            let thd = kmat.try_inverse().ok_or_else(|| ModelError::Placement("attitude at the Cardan singularity".into()))? * omega;
+            // Angle rates relative to the body's reference orientation, if it has one.
+            let w = if self.st.frames.based[b] { self.st.frames.base[b].transpose() * omega } else { omega };
+            let thd = kmat.try_inverse().ok_or_else(|| ModelError::Placement("attitude at the Cardan singularity".into()))? * w;
             v[self.off[b]..self.off[b] + 3].copy_from_slice(vb.as_slice());
             v[self.off[b] + 3..self.off[b] + 6].copy_from_slice(thd.as_slice());
         }

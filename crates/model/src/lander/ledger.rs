@@ -34,6 +34,9 @@ pub struct Ledger {
     pub work: f64,
     pub bottomed: [bool; LEGS],
     pub tipped: bool,
+    /// When `tipped` was set: the time the stability margin crossed zero (linear between the
+    /// ends of the step that found it negative), s; -1 while not tipped.
+    pub tipped_time: f64,
     pub initial_total: f64,
     /// Energy that the step error test relates the ledger's per-step residual to, J:
     /// `max(KE0, m_total (1 m/s)^2 / 2)` (the floor set at construction, KE0 by
@@ -75,6 +78,12 @@ impl Lander {
         for k in 0..LEGS {
             se += self.spring_eval(k).stored + self.contact_eval(k, t).stored;
         }
+        for e in 0..CABIN_CONTACTS {
+            let ce = self.cabin_contact_eval(e, t);
+            if ce.delta > 0.0 {
+                se += ce.stored;
+            }
+        }
         (ke, pe, se)
     }
 
@@ -103,6 +112,15 @@ impl Lander {
             fns[k] = ce.fn_;
             strokes[k] = sp.s;
             stored += sp.stored + ce.stored;
+        }
+        // The cabin's contacts, booked as the footpads' (nothing while it is clear of the deck).
+        for e in 0..CABIN_CONTACTS {
+            let ce = self.cabin_contact_eval(e, t);
+            if ce.delta > 0.0 {
+                p_absorbed -= ce.force.dot(&ce.v_rel);
+                p_ext += ce.force.dot(&ce.v_deck);
+                stored += ce.stored;
+            }
         }
         for b in 0..BODIES {
             if let Some(fl) = &self.flex[b] {
@@ -169,8 +187,15 @@ impl Lander {
                 self.st.ledger.peak_deflection[k] = d;
             }
         }
-        if self.stability_margin(s1.t) < 0.0 {
+        let m1 = self.stability_margin(s1.t);
+        if m1 < 0.0 && !self.st.ledger.tipped {
             self.st.ledger.tipped = true;
+            // The crossing, linear in the margin over the step (at its end if the margin
+            // was already negative or is not finite: a degenerate footprint).
+            self.update_kin(&s0.q, &s0.v);
+            let m0 = self.stability_margin(s0.t);
+            self.update_kin(&s1.q, &s1.v);
+            self.st.ledger.tipped_time = if m0 >= 0.0 && m1.is_finite() { s0.t + (s1.t - s0.t) * m0 / (m0 - m1) } else { s1.t };
         }
     }
 }

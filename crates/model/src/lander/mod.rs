@@ -25,6 +25,7 @@ mod dae;
 mod environment;
 mod flex;
 mod forces;
+mod frames;
 mod initial;
 mod ledger;
 mod reactions;
@@ -35,6 +36,7 @@ pub use crate::leg::Topology;
 pub use environment::{Deck, ThrustState};
 pub use flex::{flex_inertia, flexible_parts};
 pub use forces::{ContactEval, SpringEval};
+pub use frames::BodyFrames;
 pub use ledger::Ledger;
 use ledger::{LedgerMemo, STEP_ENERGY_FACTOR};
 pub use stability::signed_distance_to_hull;
@@ -89,6 +91,21 @@ pub struct FullRow {
     pub modes: RowModes,
 }
 
+/// Number of cabin-deck contact points: the lowest point of each end cap's rim.
+pub const CABIN_CONTACTS: usize = 2;
+
+/// The cabin as a contact cylinder (`vehicle::CabinContact`), in the cabin's body frame.
+#[derive(Clone, Copy, Debug)]
+pub struct CabinCylinder {
+    /// Centres of the bottom and the top end cap (body frame, relative to the cabin CoM), m.
+    pub caps: [V3; CABIN_CONTACTS],
+    /// Axis (body frame, unit).
+    pub axis: V3,
+    /// IMPACT law (`radius`: the cylinder's radius).
+    pub contact: ContactParams,
+    pub friction: FrictionParams,
+}
+
 /// The model's restorable state besides the integrator's coordinates: the environment in force
 /// (set by the simulation between steps) and the energy ledger (accumulated over the steps).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -101,6 +118,8 @@ pub struct LanderState {
     pub wind_force: V3,
     /// Impulses, dissipated energy, work, latches.
     pub ledger: Ledger,
+    /// The bodies' reference orientations (changed between steps by re-basings).
+    pub frames: BodyFrames,
 }
 
 /// The lander model.
@@ -122,6 +141,7 @@ pub struct Lander {
     bot_stop: (f64, f64),
     contact: ContactParams,
     friction: FrictionParams,
+    cabin_cyl: CabinCylinder,
     profile: ThrustProfile,
     wind: WindParams,
     /// Cabin points relative to its CoM (body frame): thrust point (bottom centre), wind point.
@@ -229,7 +249,7 @@ impl Lander {
         self.kin_at.1.extend(v.iter().map(|x| x.to_bits()));
         for b in 0..BODIES {
             let o = self.off[b];
-            self.kin[b] = BodyKin::new(&q[o..o + 6], &v[o..o + 6]);
+            self.kin[b] = self.body_kin(b, &q[o..o + 6], &v[o..o + 6]);
             if self.flex[b].is_some() {
                 let e = self.off[b + 1];
                 self.mc[b].set(&q[o..e], &v[o..e]);
@@ -350,6 +370,10 @@ impl Lander {
     pub fn modal_parts(&self) -> &[ModalBody] {
         &self.modal_parts
     }
+    /// The cabin's contact cylinder.
+    pub fn cabin_cylinder(&self) -> &CabinCylinder {
+        &self.cabin_cyl
+    }
     /// The thrust profile of the aftereffect.
     pub fn profile(&self) -> &ThrustProfile {
         &self.profile
@@ -371,6 +395,9 @@ impl Lander {
     }
     /// Put back a state taken with [`state`](Self::state) (from a lander of the same build).
     pub fn restore(&mut self, st: &LanderState) {
+        if st.frames != self.st.frames {
+            self.clear_caches();
+        }
         self.st = *st;
     }
     /// The energy ledger.
