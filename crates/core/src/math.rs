@@ -81,12 +81,15 @@ pub fn cardan_from_matrix(a: &M3) -> V3 {
     V3::new(th1, th2, th3)
 }
 
-/// `|theta2|` beyond which a body's Cardan angles are re-based ([`rebase_cardan`]): 60 deg, a
-/// third of the way from the singularity at 90 deg (there `cos theta2 = 0.5`, `K` is well
-/// conditioned, and a step of the largest size turns a body by far less than the 30 deg left).
-pub const REBASE_THETA2: f64 = std::f64::consts::FRAC_PI_3;
+/// `|theta2|` beyond which a body's Cardan angles are re-based ([`rebase_cardan`]): 45 deg, half
+/// way to the singularity at 90 deg (`cos theta2 = 0.71`: `K` well conditioned, the angle rates
+/// at most 1.4 times the angular velocity; a step of the largest size turns a body by far less
+/// than the 45 deg left), and far above the 9.5 deg the bodies reach in the paper's landings
+/// (so those are never re-based). A tumbling body conserves energy better than with 60 deg
+/// (measured, `crates/sim/tests/rigid_free_motion.rs`: 1.6e-4 against 7.5e-4 at tol 1e-6).
+pub const REBASE_THETA2: f64 = std::f64::consts::FRAC_PI_4;
 
-/// Whether Cardan angles `th` are to be re-based: `|theta2| > 60 deg` (the singularity is at
+/// Whether Cardan angles `th` are to be re-based: `|theta2| > 45 deg` (the singularity is at
 /// 90 deg), or `|theta1|` or `|theta3|` beyond pi (no singularity, but the angles of a spinning
 /// body would grow without bound, and the integrator's error scale grows with `|q|`).
 pub fn needs_rebase(th: &V3) -> bool {
@@ -195,7 +198,7 @@ mod tests {
         let wd_old = cardan_b(&th) * thdd + cardan_bdot_thd(&th, &thd);
         let wd_new = thdd_new + cardan_bdot_thd(&V3::zeros(), &rb.thd);
         assert!((wd_old - wd_new).norm() < 1e-14);
-        assert!(needs_rebase(&th) && !needs_rebase(&V3::zeros()));
+        assert!(needs_rebase(&th) && !needs_rebase(&V3::zeros()) && !needs_rebase(&V3::new(3.0, 0.7, -3.0)));
         assert!(needs_rebase(&V3::new(3.2, 0.0, 0.0)) && needs_rebase(&V3::new(0.0, 0.0, -3.2)));
     }
 

@@ -1,6 +1,6 @@
 //! The bodies' reference orientations: each body's rotation is `A = R0 A(theta)`, Cardan 1-2-3
 //! angles `theta` relative to a reference orientation `R0` (the identity until the first
-//! re-basing). When a body's angles near the Cardan singularity (`|theta2| > 60 deg`, or
+//! re-basing). When a body's angles near the Cardan singularity (`|theta2| > 45 deg`, or
 //! `|theta1|`, `|theta3|` beyond pi), its reference becomes its current orientation and its
 //! angles zero, between two steps (`DaeModel::recoordinate`). The paper's formulation (Cardan
 //! angles, `B = A^T K` in the mass matrix and the floating-frame inertia) holds unchanged in
