@@ -8,8 +8,9 @@ mod tipover_common;
 
 use tipover_common::*;
 
-// Measured (tol 1e-6, 10 ms samples; CLI at 1 ms: tipped over at 1.980 s, tilt 97.27 deg, nose
-// axis 1.471 m, bottom 3.421 m, ledger 1.4e-4 of KE0 at 10 s).
+// Measured (tol 1e-6, 10 ms samples): tipped over at 1.980 s; at 10 s tilt 97.27 deg, nose axis
+// 1.471 m, bottom 3.421 m (the rigid pose), the deck's normal forces swinging by 1.1 % of the
+// weight (leg 3 bending, 2 % modal damping), ledger within 1.8e-4 of KE0, 26 re-basings.
 #[test]
 fn flexible_tip_over_at_8_m_per_s_comes_to_rest_on_its_side() {
     check_tip_over("case 4 flexible (3 modes), vx = -8 m/s", &tip_over(-8.0, 0.0, 3, 10.0));

@@ -175,8 +175,9 @@ fn cabin_contact_newton_blocks_match_finite_differences() {
 // Measured (tol 1e-6, 10 ms samples): -8 m/s: tipped over at 1.993 s; at 10 s tilt 97.27 deg,
 // balanced on footpad 3 and the nose rim, both right below the axis (the symmetric case 4 stays
 // in that unstable balance until round-off rolls it, after 10 s), nose axis 1.471 m, bottom
-// 3.421 m, ledger within 1.7e-4 of KE0. -12 m/s: tipped over at 1.696 s, the same pose at 10 s
-// (the roll has begun: 4.9e-2 m/s), ledger 1.7e-4.
+// 3.421 m, ledger within 1.7e-4 of KE0, 26 re-basings (every body at 45 and at 90 deg).
+// -12 m/s: tipped over at 1.696 s, the same pose at 10 s (the roll has begun: 4.8e-2 m/s),
+// ledger 1.6e-4.
 #[test]
 fn tip_over_at_8_m_per_s_comes_to_rest_on_its_side() {
     check_tip_over("case 4 rigid, vx = -8 m/s", &tip_over(-8.0, 0.0, 0, 10.0));
@@ -189,8 +190,8 @@ fn tip_over_at_12_m_per_s_comes_to_rest_on_its_side() {
 
 /// With a small asymmetry (init.vy = 0.1 m/s), the -12 m/s vehicle does not stay in the
 /// symmetric balance: it rolls onto footpads 2 and 3 (about 4 s) and rests on them and the nose
-/// rim. Measured at 10 s: tilt 93.86 deg, bottom axis 2.51 m, nose 1.48 m, footpads 28.8 and
-/// 28.6 kN, cabin 34.7 kN, creeping at 3.2 mm/s (the Adams friction law has no sticking,
+/// rim. Measured at 10 s: tilt 93.86 deg, bottom axis 2.52 m, nose 1.48 m, footpads 28.8 and
+/// 28.6 kN, cabin 34.7 kN, ledger 2.2e-4 of KE0, creeping at 3.3 mm/s (the Adams friction law has no sticking,
 /// vehicle.md section 5). (Without it the round-off of the symmetric case rolls it the same way
 /// between 11 and 14 s.)
 #[test]
