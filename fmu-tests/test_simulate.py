@@ -203,3 +203,32 @@ def test_cases_run_with_their_own_flexible_model(fmu_path, case):
     assert r["leg[1].peakDeflection"][-1] > 1e-5
     ke0 = r["energy.kinetic"][0]
     assert np.max(np.abs(r["energy.residual"])) < 1e-3 * ke0
+
+
+TIP_OUTS = ["body.z", "body.tilt", "body.contactFn", "FnTotal", "tippedOver", "tippedOverTime",
+            "energy.kinetic", "energy.residual", "body.theta[2]"]
+
+
+@pytest.mark.physics
+@pytest.mark.parametrize("vx,modes", [(-8.0, 0), (-12.0, 0), (-8.0, 3)])
+def test_tip_over_runs_to_rest_at_1_ms(fmu_path, vx, modes):
+    """Issue 17: case 4 with a large lateral touchdown velocity tips over; fmpy at 1 ms steps
+    through the tip-over to 10 s (fmpy raises on any status but fmi2OK) and the vehicle lies on
+    its side, the cabin's nose rim on the deck. Measured (Simulation API, the same model): tilt
+    97.27 deg, tipped over at 1.99 s (-8 m/s) / 1.70 s (-12 m/s), ledger within 2e-4 of KE0."""
+    r = simulate_fmu(fmu_path, start_values={"case": 4, "modes": modes, "init.vx": vx}, stop_time=10.0,
+                     step_size=1e-3, output_interval=1e-3, output=TIP_OUTS)
+    assert r["time"][-1] == pytest.approx(10.0, abs=1e-9)
+    assert len(r["time"]) == 10001
+    assert r["tippedOver"][-1]
+    tip = r["tippedOverTime"][-1]
+    assert 1.0 < tip < 3.0
+    # latched from the tip-over on, with its time; -1 before
+    assert np.all(r["tippedOver"][r["time"] > tip + 1e-3])
+    assert np.all(r["tippedOverTime"][~r["tippedOver"]] == -1.0)
+    assert 88.0 < r["body.tilt"][-1] < 100.0
+    assert r["body.contactFn"][-1] > 1e4
+    # lying still, the deck carries the weight (footpads and cabin)
+    assert (r["FnTotal"][-1] + r["body.contactFn"][-1]) == pytest.approx(WEIGHT, rel=0.03)
+    ke0 = r["energy.kinetic"][0]
+    assert np.max(np.abs(r["energy.residual"])) < 1e-3 * ke0

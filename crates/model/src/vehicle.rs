@@ -1482,6 +1482,39 @@ mod tests {
         );
     }
 
+    /// `[cabin_contact]`: the reference values (the cabin's dimensions, the footpads' laws); a
+    /// file without the section gets the same from its own cabin, contact and friction; bad
+    /// values and unknown keys are rejected naming the field.
+    #[test]
+    fn cabin_contact_section() {
+        let v = Vehicle::reference();
+        let c = v.cabin_contact;
+        assert_eq!((c.radius, c.length), (1.5, 15.4));
+        assert_eq!(c, CabinContact::from_cabin(&v.cabin, &v.contact, &v.friction));
+        let start = REFERENCE_TOML.find("[cabin_contact]").unwrap();
+        let end = start + REFERENCE_TOML[start..].find("[thrust]").unwrap();
+        let without = format!("{}{}", &REFERENCE_TOML[..start], &REFERENCE_TOML[end..])
+            .replacen("diameter = 3.0", "diameter = 2.8", 1)
+            .replacen("damping = 1.0e7", "damping = 2.0e7", 1);
+        let w = Vehicle::from_toml_str(&without, Some(&res_dir())).unwrap();
+        assert_eq!(w.cabin_contact.radius, 1.4);
+        assert_eq!(w.cabin_contact.damping, 2.0e7);
+        assert_eq!(w.cabin_contact, CabinContact::from_cabin(&w.cabin, &w.contact, &w.friction));
+        let cab = |from: &str, to: &str| {
+            let i = REFERENCE_TOML.find("[cabin_contact]").unwrap();
+            let (a, b) = REFERENCE_TOML.split_at(i);
+            format!("{a}{}", b.replacen(from, to, 1))
+        };
+        expect_invalid(&cab("radius = 1.5", "radius = 0.0"), "cabin_contact.radius", "positive");
+        expect_invalid(&cab("length = 15.4", "length = -1.0"), "cabin_contact.length", "positive");
+        expect_invalid(&cab("exponent = 2.0", "exponent = 0.9"), "cabin_contact.exponent", "at least 1");
+        expect_invalid(&cab("v_friction = 1.0", "v_friction = 0.01"), "cabin_contact.v_friction", "exceed");
+        let unknown = cab("radius = 1.5", "radius = 1.5\nradus = 1.5");
+        assert!(Vehicle::from_toml_str(&unknown, Some(&res_dir())).is_err());
+        // Written back and read again, equal.
+        assert_eq!(Vehicle::from_toml_str(&w.to_toml_string(), None).unwrap().cabin_contact, w.cabin_contact);
+    }
+
     #[test]
     fn bad_contact_friction_rejected() {
         expect_invalid(

@@ -147,7 +147,8 @@ fn case4_legs_2_and_4_carry_the_same_loads() {
     }
 }
 
-/// No tip-over, no bottoming, positive stability margin after touchdown, over 10 s.
+/// No tip-over, no bottoming, positive stability margin after touchdown, over 10 s; the cabin
+/// never touches the ground and no angle coordinate is re-based.
 fn stable(case: i32) {
     let s = setup(case, &[]);
     let mut sim = Simulation::new(&s).unwrap();
@@ -157,6 +158,8 @@ fn stable(case: i32) {
     run(&mut sim, &grid(0.01, 10.0), |s| {
         let o = s.outputs();
         assert!(!o.tipped_over, "case {case}: tipped over at {} s", o.time);
+        assert_eq!(o.tipped_over_time, -1.0);
+        assert_eq!(o.body_contact_fn, 0.0, "case {case}: the cabin stays clear of the ground");
         for (k, l) in o.legs.iter().enumerate() {
             assert!(!l.bottomed, "case {case}: leg {} bottomed at {} s", k + 1, o.time);
             max_stroke = max_stroke.max(l.stroke);
@@ -168,6 +171,9 @@ fn stable(case: i32) {
     });
     println!("case {case} rigid: min stability margin after touchdown {min_margin:.3} m, max stroke {max_stroke:.4} m (s_max 0.30), tilt at 10 s {:.3} deg", sim.outputs().body_tilt_deg);
     assert!(touched);
+    // Upright landings never re-base an angle coordinate (|theta2| <= 9.5 deg against the 45 deg
+    // threshold): they run exactly the code path they ran before re-basing existed.
+    assert_eq!(sim.lander().frames().switches, 0, "case {case}: no re-basing");
     assert!(min_margin > 0.0, "case {case}: stability margin {min_margin}");
     assert!(max_stroke < 0.30);
 }
