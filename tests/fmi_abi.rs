@@ -318,3 +318,35 @@ fn state_round_trips_are_bit_identical_and_serialization_is_checked() {
     }
     assert_eq!(unsafe { freest(b.c, &mut st3) }, OK);
 }
+
+/// Non-NULL pointers that are not instances: a zeroed 256-byte buffer at the end of the one
+/// accessible page of a 64-page mapping, and a pointer into the inaccessible rest. Any read past
+/// the buffer faults (before the registry of live instances, the magic check dereferenced the
+/// pointer and read 12 kB past it: SIGSEGV, reproduced with this layout). Every function must
+/// refuse them with fmi2Error without dereferencing them.
+#[test]
+fn a_foreign_pointer_is_refused_without_dereference() {
+    let fmu = load();
+    let page = unsafe { libc::sysconf(libc::_SC_PAGESIZE) } as usize;
+    let len = 64 * page;
+    let base = unsafe { libc::mmap(std::ptr::null_mut(), len, libc::PROT_NONE, libc::MAP_PRIVATE | libc::MAP_ANONYMOUS, -1, 0) };
+    assert_ne!(base, libc::MAP_FAILED);
+    assert_eq!(unsafe { libc::mprotect(base, page, libc::PROT_READ | libc::PROT_WRITE) }, 0);
+    let buf = unsafe { (base as *mut u8).add(page - 256) } as Comp; // zero: a fresh anonymous mapping
+    let guard = unsafe { (base as *mut u8).add(page) } as Comp;
+    let get = sym!(fmu, "fmi2GetReal", GetRealFn);
+    let step = sym!(fmu, "fmi2DoStep", DoStepFn);
+    let free = sym!(fmu, "fmi2FreeInstance", unsafe extern "C" fn(Comp));
+    let mut x = 0.0;
+    let r = vr::BODY_Z;
+    for c in [buf, guard] {
+        for f in ["fmi2EnterInitializationMode", "fmi2ExitInitializationMode", "fmi2Terminate", "fmi2Reset"] {
+            let s: libloading::Symbol<CompFn> = unsafe { fmu.lib.get(CString::new(f).unwrap().as_bytes_with_nul()) }.unwrap();
+            assert_eq!(unsafe { s(c) }, ERROR, "{f}");
+        }
+        assert_eq!(unsafe { get(c, &r, 1, &mut x) }, ERROR);
+        assert_eq!(unsafe { step(c, 0.0, 1e-3, 1) }, ERROR);
+        unsafe { free(c) }; // ignored
+    }
+    unsafe { libc::munmap(base, len) };
+}

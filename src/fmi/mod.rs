@@ -53,14 +53,40 @@ fn panic_text(p: &(dyn std::any::Any + Send)) -> String {
     }
 }
 
-/// The instance behind `c`, if `c` is one of ours (NULL and foreign pointers rejected where
-/// detectable).
+/// Addresses of the live instances (returned by `fmi2Instantiate`, not yet freed).
+///
+/// The one piece of global mutable state in the crate, and it holds no model data: without it a
+/// foreign non-NULL pointer passed as `fmi2Component` would be dereferenced to read the magic
+/// number (a zeroed 256-byte buffer made the magic check read 12 kB past it: SIGSEGV). With it a
+/// component is checked before any dereference. A `Mutex` (held only for the lookup, insertion or
+/// removal) keeps it correct when instances live on several threads.
+static LIVE_INSTANCES: std::sync::Mutex<Vec<usize>> = std::sync::Mutex::new(Vec::new());
+
+fn live_instances() -> std::sync::MutexGuard<'static, Vec<usize>> {
+    // A panic while the lock was held cannot leave the Vec inconsistent (push/retain/contains).
+    LIVE_INSTANCES.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+fn register_instance(c: fmi2Component) {
+    live_instances().push(c as usize);
+}
+
+/// Remove `c` from the live instances; `false` if it was not one.
+fn unregister_instance(c: fmi2Component) -> bool {
+    let mut live = live_instances();
+    let n = live.len();
+    live.retain(|&a| a != c as usize);
+    live.len() != n
+}
+
+/// The instance behind `c`, if `c` is a live instance of ours (NULL, foreign and freed pointers
+/// are rejected without being dereferenced).
 unsafe fn instance_mut<'a>(c: fmi2Component) -> Option<&'a mut Instance> {
-    if c.is_null() || (c as usize) % std::mem::align_of::<Instance>() != 0 {
+    if c.is_null() || !live_instances().contains(&(c as usize)) {
         return None;
     }
-    // SAFETY: the importer passes a pointer returned by fmi2Instantiate and not yet freed; the
-    // magic check catches some misuse.
+    // SAFETY: `c` was returned by fmi2Instantiate (Box::into_raw) and not yet freed: it is in the
+    // registry. The importer must not use one instance from two threads at once (FMI 2.0).
     let inst = unsafe { &mut *(c as *mut Instance) };
     (inst.magic == INSTANCE_MAGIC).then_some(inst)
 }
@@ -246,7 +272,11 @@ unsafe fn instantiate(
         }
     };
     match Instance::new(log, resources) {
-        Ok(inst) => Box::into_raw(Box::new(inst)) as fmi2Component,
+        Ok(inst) => {
+            let c = Box::into_raw(Box::new(inst)) as fmi2Component;
+            register_instance(c);
+            c
+        }
         Err(e) => {
             // `log` moved into Instance::new only on success; rebuild a logger to report
             let l = Logger {
@@ -284,8 +314,11 @@ pub unsafe extern "C" fn fmi2FreeInstance(c: fmi2Component) {
     let _ = catch_unwind(AssertUnwindSafe(|| unsafe {
         if let Some(inst) = instance_mut(c) {
             inst.magic = 0;
-            // SAFETY: allocated by Box::into_raw in fmi2Instantiate; freed once (magic cleared).
-            drop(Box::from_raw(c as *mut Instance));
+            if unregister_instance(c) {
+                // SAFETY: allocated by Box::into_raw in fmi2Instantiate; freed once (it has just
+                // left the registry, so no later call reaches it).
+                drop(Box::from_raw(c as *mut Instance));
+            }
         }
     }));
 }
