@@ -402,3 +402,34 @@ fn system_modes_lists_the_struts_bending_and_rejects_bad_input() {
         assert!(stderr(&o).contains(bad[0]), "{}", stderr(&o));
     }
 }
+
+/// `--set` takes input start values too: `deck.z=0.2` places the vehicle on a deck at 0.2 m (the
+/// footpad sphere centres start at deck.z + radius + init.clearance = 0.4 m, no penetration), as
+/// the FMU does with the deck inputs in force at the end of initialisation. Bad input values and
+/// unknown names are usage errors naming them.
+#[test]
+fn set_gives_inputs_their_start_value_and_places_the_vehicle_on_the_deck() {
+    let d = tmp("set-input");
+    let out = d.join("deck.csv");
+    let o = td(&["run", "--case", "0", "--modes", "0", "--t-end", "0.01", "--dt", "0.01", "--set", "deck.z=0.2", "--out", s(&out)]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let text = std::fs::read_to_string(&out).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let row0: Vec<f64> = lines.next().unwrap().split(',').map(|x| x.parse().unwrap()).collect();
+    let col = |n: &str| row0[header.iter().position(|h| *h == n).unwrap()];
+    for k in 1..=4 {
+        assert!((col(&format!("leg[{k}].footZ")) - 0.4).abs() < 1e-12, "leg {k}: footZ {}", col(&format!("leg[{k}].footZ")));
+        assert_eq!(col(&format!("leg[{k}].penetration")), 0.0);
+    }
+    assert_eq!(col("FnTotal"), 0.0);
+    assert_eq!(col("energy.residual"), 0.0);
+    for (v, what) in [("deck.z=abc", "`deck.z`"), ("deck.roll=2", "deck.roll"), ("thrust.cutoff=maybe", "thrust.cutoff"), ("deck.q=1", "deck.q")] {
+        let o = td(&run_args(&["--set", v], s(&out)));
+        assert_eq!(code(&o), 2, "{v}");
+        assert!(stderr(&o).contains(what), "{v}: {}", stderr(&o));
+    }
+    // an unknown name lists the inputs as well as suggesting a parameter
+    let o = td(&run_args(&["--set", "deck.q=1"], s(&out)));
+    assert!(stderr(&o).contains("nor an input") && stderr(&o).contains("deck.vz"), "{}", stderr(&o));
+}

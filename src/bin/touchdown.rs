@@ -124,7 +124,10 @@ enum FormatArg {
 #[derive(Args, Debug)]
 struct ModelArgs {
     /// Override a parameter, e.g. `--set contact.stiffness=2e8` (repeatable; applied last, so it
-    /// wins over --case/--modes). Names: `touchdown params`.
+    /// wins over --case/--modes), or give an input its value from t = 0, e.g. `--set deck.z=0.2`
+    /// (the vehicle starts init.clearance above that deck). Names: `touchdown params`; inputs:
+    /// thrust.command, thrust.cutoff, deck.x/y/z/roll/pitch/yaw/vx/vy/vz/wx/wy/wz, wind.speed,
+    /// wind.direction.
     #[arg(long = "set", value_name = "NAME=VALUE")]
     sets: Vec<String>,
     /// Base vehicle description file (TOML, docs/vehicle-file.md) instead of the compiled-in

@@ -22,7 +22,8 @@ use crate::core::fit::{fit_thrust, ThrustFit};
 use crate::core::integrator::GaStats;
 use crate::model::cases::PAPER_CASES;
 use crate::model::config::{Config, ConfigError, Setup};
-use crate::sim::{SimError, Simulation};
+use crate::sim::{Inputs, SimError, Simulation};
+use crate::vars::{self, Causality, VarType};
 
 /// Why a command failed. The message names the option, parameter, file or case at fault.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -128,16 +129,73 @@ pub fn build_setup(spec: &ModelSpec) -> Result<Setup, CmdError> {
             .map_err(|e| usage(format!("--modes {m}: {e}")))?;
     }
     for s in &spec.sets {
-        let Some((name, value)) = s.split_once('=') else {
-            return Err(usage(format!(
-                "--set `{s}`: expected NAME=VALUE (see `touchdown params` for the names)"
-            )));
-        };
-        let name = name.trim();
-        cfg.set_from_str(name, value)
-            .map_err(|e| usage(format!("--set {s}: {e}")))?;
+        let (name, value) = split_set(s)?;
+        if input_variable(name).is_some() {
+            continue; // an input's start value: see `build_inputs`
+        }
+        cfg.set_from_str(name, value).map_err(|e| {
+            let hint = match e {
+                ConfigError::UnknownName { .. } => format!(
+                    " (nor an input: {})",
+                    input_names().join(", ")
+                ),
+                _ => String::new(),
+            };
+            usage(format!("--set {s}: {e}{hint}"))
+        })?;
     }
     cfg.resolve().map_err(config_error)
+}
+
+fn split_set(s: &str) -> Result<(&str, &str), CmdError> {
+    match s.split_once('=') {
+        Some((name, value)) => Ok((name.trim(), value)),
+        None => Err(usage(format!(
+            "--set `{s}`: expected NAME=VALUE (see `touchdown params` for the names)"
+        ))),
+    }
+}
+
+/// The input variable (interface.md's inputs) called `name`, if there is one.
+fn input_variable(name: &str) -> Option<&'static vars::Variable> {
+    vars::find_by_name(name).filter(|v| v.causality == Causality::Input)
+}
+
+fn input_names() -> Vec<&'static str> {
+    vars::VARIABLES
+        .iter()
+        .filter(|v| v.causality == Causality::Input)
+        .map(|v| v.name)
+        .collect()
+}
+
+/// The inputs in force at t = 0: interface.md's start values, with each `--set NAME=VALUE` of
+/// `spec` that names an input (`thrust.command`, `thrust.cutoff`, `deck.*`, `wind.speed`,
+/// `wind.direction`) applied. The vehicle is placed relative to this deck pose, as the FMU places
+/// it on the deck inputs in force when initialisation ends (`--set deck.z=0.2`: the lowest
+/// footpad starts `init.clearance` above a deck at 0.2 m). Inputs stay constant during the run.
+pub fn build_inputs(spec: &ModelSpec) -> Result<Inputs, CmdError> {
+    let mut u = Inputs::default();
+    for s in &spec.sets {
+        let (name, value) = split_set(s)?;
+        let Some(v) = input_variable(name) else { continue };
+        let t = value.trim();
+        let ok = match v.ty {
+            VarType::Real => t.parse::<f64>().ok().filter(|x| x.is_finite()).map(|x| vars::set_real_input(&mut u, v.vr, x)),
+            VarType::Boolean => match t.to_ascii_lowercase().as_str() {
+                "true" | "1" => Some(vars::set_boolean_input(&mut u, v.vr, true)),
+                "false" | "0" => Some(vars::set_boolean_input(&mut u, v.vr, false)),
+                _ => None,
+            },
+            _ => None,
+        };
+        if ok != Some(true) {
+            let what = if v.ty == VarType::Boolean { "a Boolean (true/false/1/0)" } else { "a finite number" };
+            return Err(usage(format!("--set {s}: input `{name}`: `{value}` is not {what}")));
+        }
+    }
+    crate::sim::check_inputs(&u).map_err(|e| usage(format!("--set: {e}")))?;
+    Ok(u)
 }
 
 /// "rigid (modes 0)" or "flexible (N modes)".
@@ -227,11 +285,13 @@ impl RunRecord {
     }
 }
 
-/// Simulate `setup` from 0 to `t_end`, recording the outputs every `dt` (and at `t_end`).
+/// Simulate `setup` from 0 to `t_end` with `inputs` (placed and held from t = 0), recording the
+/// outputs every `dt` (and at `t_end`).
 /// `on_sample` is called after each recorded sample. A simulation that cannot be built is an
 /// error; one that fails while integrating returns the record so far with `failure` set.
 pub fn simulate(
     setup: &Setup,
+    inputs: &Inputs,
     t_end: f64,
     dt: f64,
     modes_given: bool,
@@ -239,7 +299,7 @@ pub fn simulate(
 ) -> Result<RunRecord, CmdError> {
     let times = output_times(t_end, dt).map_err(|e| usage(format!("--t-end/--dt: {e}")))?;
     let start = Instant::now();
-    let mut sim = Simulation::new(setup).map_err(|e| {
+    let mut sim = Simulation::with_inputs(setup, *inputs).map_err(|e| {
         let m = sim_error_message(&e, setup, modes_given);
         match e {
             SimError::InvalidValue { .. } => usage(m),
@@ -310,11 +370,13 @@ fn write_table(
 /// [`CmdError::Runtime`] saying so.
 pub fn run(opts: &RunOptions) -> Result<String, CmdError> {
     let setup = build_setup(&opts.model)?;
+    let inputs = build_inputs(&opts.model)?;
     output_times(opts.t_end, opts.dt).map_err(|e| usage(format!("--t-end/--dt: {e}")))?;
     let format = Format::for_path(opts.format, &opts.out);
     let w = create(&opts.out)?; // before simulating: a bad path fails at once
     let r = simulate(
         &setup,
+        &inputs,
         opts.t_end,
         opts.dt,
         opts.model.modes.is_some(),
@@ -398,8 +460,10 @@ fn figure_files(
 }
 
 /// Run one case of `touchdown cases`, write `<stem>.csv`, print its line.
+#[allow(clippy::too_many_arguments)]
 fn run_case(
     setup: &Setup,
+    inputs: &Inputs,
     opts: &CasesOptions,
     n_times: usize,
     bar: &indicatif::ProgressBar,
@@ -410,7 +474,7 @@ fn run_case(
     let case = setup.run.case;
     bar.set_message(format!("case {case}, {}", model_label(setup.run.modes)));
     let before = bar.position();
-    let result = simulate(setup, opts.t_end, opts.dt, modes_given, &mut || bar.inc(1));
+    let result = simulate(setup, inputs, opts.t_end, opts.dt, modes_given, &mut || bar.inc(1));
     bar.set_position(before + n_times as u64);
     let result = match result {
         Ok(r) => {
@@ -459,6 +523,7 @@ pub fn cases(opts: &CasesOptions) -> Result<String, CmdError> {
         };
         setups.push(build_setup(&spec)?);
     }
+    let inputs = build_inputs(&ModelSpec { sets: opts.sets.clone(), ..Default::default() })?;
     std::fs::create_dir_all(&opts.out_dir).map_err(|e| {
         usage(format!(
             "cannot create output folder `{}`: {e}",
@@ -483,12 +548,12 @@ pub fn cases(opts: &CasesOptions) -> Result<String, CmdError> {
     let mut runs = Vec::new();
     for setup in &setups {
         let stem = format!("case{}", setup.run.case);
-        runs.push(run_case(setup, opts, times.len(), &bar, &mut written, &stem, opts.modes.is_some())?);
+        runs.push(run_case(setup, &inputs, opts, times.len(), &bar, &mut written, &stem, opts.modes.is_some())?);
     }
     let mut study = Vec::new();
     for setup in &study_setups {
         let stem = format!("case2_modes{}", setup.run.modes);
-        study.push(run_case(setup, opts, times.len(), &bar, &mut written, &stem, true)?);
+        study.push(run_case(setup, &inputs, opts, times.len(), &bar, &mut written, &stem, true)?);
     }
     bar.finish_and_clear();
 
@@ -1125,7 +1190,7 @@ mod tests {
         })
         .unwrap();
         assert_eq!(setup.run.modes, 3);
-        assert!(simulate(&setup, 0.01, 0.01, false, &mut || {}).is_ok());
+        assert!(simulate(&setup, &Inputs::default(), 0.01, 0.01, false, &mut || {}).is_ok());
     }
 
     #[test]
@@ -1136,7 +1201,7 @@ mod tests {
         })
         .unwrap();
         let mut n = 0;
-        let r = simulate(&setup, 0.02, 0.01, false, &mut || n += 1).unwrap();
+        let r = simulate(&setup, &Inputs::default(), 0.02, 0.01, false, &mut || n += 1).unwrap();
         assert!(r.failure.is_none());
         assert_eq!(r.table.len(), 3);
         assert_eq!(n, 3);

@@ -2,7 +2,7 @@
 //! a landing (`model::linear`), as a markdown table.
 use std::fmt::Write as _;
 
-use crate::cli::commands::{build_setup, runtime, usage, CmdError, ModelSpec};
+use crate::cli::commands::{build_inputs, build_setup, runtime, usage, CmdError, ModelSpec};
 use crate::model::linear::{part_shares, system_modes};
 use crate::sim::Simulation;
 
@@ -26,7 +26,8 @@ pub fn run(opts: &SystemModesOptions) -> Result<String, CmdError> {
         return Err(usage(format!("--max-freq {}: must be a positive frequency", opts.max_freq)));
     }
     let setup = build_setup(&opts.spec)?;
-    let mut sim = Simulation::new(&setup).map_err(|e| runtime(format!("cannot build the model: {e}")))?;
+    let inputs = build_inputs(&opts.spec)?;
+    let mut sim = Simulation::with_inputs(&setup, inputs).map_err(|e| runtime(format!("cannot build the model: {e}")))?;
     sim.advance_to(opts.at).map_err(|e| runtime(format!("case {}: {e}", setup.run.case)))?;
     let sm = system_modes(sim.lander(), sim.step_state()).map_err(|e| runtime(format!("linearisation at t = {} s: {e}", opts.at)))?;
     let mut s = String::new();

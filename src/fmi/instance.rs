@@ -212,6 +212,29 @@ impl Instance {
         self.phase = STEP_COMPLETE;
         self.last_successful_time = self.exp.start;
         if self.log.enabled(CAT_EVENTS) {
+            let sim = self.sim.as_mut().unwrap();
+            let gaps = sim.footpad_gaps();
+            let low = (0..4).min_by(|&a, &b| gaps[a].total_cmp(&gaps[b])).unwrap_or(0);
+            let (i, b) = (&self.inputs, sim.outputs().body_pos);
+            self.log.log(
+                fmi2OK,
+                CAT_EVENTS,
+                &format!(
+                    "vehicle placed on the deck pose in force: lowest footpad leg {} is {} m above the deck plane (init.clearance = {} m; deck origin ({}, {}, {}) m, roll {} rad, pitch {} rad, yaw {} rad); cabin CoM at ({}, {}, {}) m; initial velocities in G",
+                    low + 1,
+                    gaps[low],
+                    sim.setup().run.init_clearance,
+                    i.deck_pos[0],
+                    i.deck_pos[1],
+                    i.deck_pos[2],
+                    i.deck_rpy[0],
+                    i.deck_rpy[1],
+                    i.deck_rpy[2],
+                    b[0],
+                    b[1],
+                    b[2]
+                ),
+            );
             let sim = self.sim.as_ref().unwrap();
             let r = &sim.setup().run;
             self.log.log(
@@ -250,12 +273,13 @@ impl Instance {
         Ok(fmi2OK)
     }
 
-    /// Build the simulation from the current configuration if there is none.
+    /// Build the simulation from the current configuration and inputs if there is none: the
+    /// vehicle is placed relative to the deck pose of the inputs in force (interface.md
+    /// `init.clearance`).
     fn ensure_sim(&mut self) -> Result<(), String> {
         if self.sim.is_none() {
-            let mut sim = make_sim(&self.config)?;
-            sim.set_inputs(self.inputs).map_err(|e| e.to_string())?;
-            self.sim = Some(sim);
+            let setup = self.config.resolve().map_err(|e| e.to_string())?;
+            self.sim = Some(Simulation::with_inputs(&setup, self.inputs).map_err(|e| e.to_string())?);
         }
         Ok(())
     }
@@ -400,7 +424,13 @@ impl Instance {
     }
 
     fn set_inputs_checked(&mut self, cand: Inputs) -> Result<(), String> {
-        if let Some(sim) = self.sim.as_mut() {
+        if self.phase & (INSTANTIATED | INIT_MODE) != 0 {
+            // Before the end of initialisation the inputs are initial values: a simulation built
+            // already (outputs read in initialisation mode) is built again with them, so the
+            // vehicle is placed on the deck pose in force when initialisation ends.
+            crate::sim::check_inputs(&cand).map_err(|e| e.to_string())?;
+            self.sim = None;
+        } else if let Some(sim) = self.sim.as_mut() {
             sim.set_inputs(cand).map_err(|e| e.to_string())?;
         }
         self.inputs = cand;

@@ -1219,20 +1219,26 @@ impl Lander {
             qg[self.off[b] + 3..self.off[b] + 6].copy_from_slice(th.as_slice());
         }
         // Height above the deck.
-        self.update_kin(&qg, &vec![0.0; n]);
-        let (o, nrm) = self.deck.plane(t0);
-        let mut dmin = f64::INFINITY;
-        for k in 0..LEGS {
-            let leg = &self.legs[k];
-            let c = self.kin[leg.bodies[2]].point(&leg.c_aux);
-            dmin = dmin.min((c - o).dot(&nrm) - self.contact.radius);
-        }
+        let (_, nrm) = self.deck.plane(t0);
         if nrm.z.abs() < 1e-6 {
             return Err("the deck plane is vertical".into());
         }
+        let dmin = self.lowest_gap(&qg, t0);
         let dz = (clearance - dmin) / nrm.z;
         for b in 0..BODIES {
             qg[self.off[b] + 2] += dz;
+        }
+        // Round-off can leave the lowest footpad a few 1e-16 m inside the deck (in contact at
+        // t = 0 with clearance 0): lift by the deficit, at least a few ulps of the heights.
+        for _ in 0..4 {
+            let d = self.lowest_gap(&qg, t0);
+            if d >= clearance {
+                break;
+            }
+            let lift = ((clearance - d) / nrm.z).max(8.0 * f64::EPSILON * (1.0 + qg[2].abs()));
+            for b in 0..BODIES {
+                qg[self.off[b] + 2] += lift;
+            }
         }
         // Rigid velocity field about the cabin CoM.
         let c = V3::new(qg[0], qg[1], qg[2]);
@@ -1251,6 +1257,20 @@ impl Lander {
         let ke0: f64 = (0..BODIES).map(|b| self.body_energies(b).0).sum();
         self.ledger.energy_scale = ke0.max(0.5 * self.total_mass());
         Ok((qg, v))
+    }
+
+    /// Smallest gap between a footpad sphere and the deck plane at time `t`, with the bodies at
+    /// `q` (undeformed footpad points). Leaves the kinematics at `(q, 0)`.
+    fn lowest_gap(&mut self, q: &[f64], t: f64) -> f64 {
+        self.update_kin(q, &vec![0.0; q.len()]);
+        let (o, nrm) = self.deck.plane(t);
+        let mut dmin = f64::INFINITY;
+        for k in 0..LEGS {
+            let leg = &self.legs[k];
+            let c = self.kin[leg.bodies[2]].point(&leg.c_aux);
+            dmin = dmin.min((c - o).dot(&nrm) - self.contact.radius);
+        }
+        dmin
     }
 
     /// Fill `lu` with the 18x18 Jacobian of leg `k`'s independent rows plus the stroke equation

@@ -19,7 +19,8 @@ pub struct RunParams {
     pub init_roll_deg: f64,
     /// Angular velocity at t = 0 in G, deg/s.
     pub init_w_deg: [f64; 3],
-    /// Gap between the lowest footpad sphere and the ground at t = 0, m.
+    /// Gap between the lowest footpad sphere and the deck plane at t = 0, m (the vehicle is placed
+    /// relative to the deck pose of the initial inputs).
     pub init_clearance: f64,
     /// 0 = none, 1 = aftereffect from t = 0 with `thrust_t0`, 2 = commanded until cut-off.
     pub thrust_mode: i32,

@@ -122,8 +122,11 @@ impl Simulation {
         Self::with_inputs(setup, Inputs::default())
     }
 
-    /// Build with the given inputs in force at t = 0 (e.g. a deck pose: the vehicle starts
-    /// `init.clearance` above the deck).
+    /// Build with the given inputs in force at t = 0: the vehicle is placed relative to the deck
+    /// pose of `inputs` (its lowest footpad sphere `init.clearance` above the deck plane; the
+    /// initial velocities stay in G), and the consistent initial accelerations include the
+    /// inputs' thrust command. Inputs set later with [`set_inputs`](Self::set_inputs) move the
+    /// deck but never the vehicle: a deck pose meant for t = 0 belongs here.
     pub fn with_inputs(setup: &Setup, inputs: Inputs) -> Result<Simulation, SimError> {
         Self::build(setup, inputs, &SimOptions::default())
     }
@@ -193,6 +196,14 @@ impl Simulation {
     /// The integrator's current state (coordinates, velocities, accelerations, multipliers).
     pub fn step_state(&self) -> &crate::core::integrator::StepState {
         &self.ga.st.cur
+    }
+    /// Gap between each footpad sphere and the deck plane at the current state, m (negative:
+    /// penetration). At t = 0 the smallest is `init.clearance` (see [`with_inputs`](Self::with_inputs)).
+    pub fn footpad_gaps(&mut self) -> [f64; LEGS] {
+        let st = &self.ga.st.cur;
+        self.lander.set_state(&st.q, &st.v);
+        let t = st.t;
+        std::array::from_fn(|k| -self.lander.contact_eval(k, t).delta)
     }
     /// Integrator statistics.
     pub fn stats(&self) -> crate::core::integrator::GaStats {
@@ -511,6 +522,12 @@ fn read_outputs(o: &mut Outputs, r: &mut ByteReader<'_>) -> Result<(), String> {
     Ok(())
 }
 
+
+/// Check inputs as [`Simulation::set_inputs`] and [`Simulation::with_inputs`] do, without a
+/// simulation (e.g. to accept inputs before one is built).
+pub fn check_inputs(i: &Inputs) -> Result<(), SimError> {
+    validate_inputs(i)
+}
 
 fn validate_inputs(i: &Inputs) -> Result<(), SimError> {
     check_finite("thrust.command", i.thrust_command)?;

@@ -1,0 +1,114 @@
+"""What co-simulation masters found (issue 9): behaviour that depends on how a master drives the
+FMU — initial inputs, step sizes, tolerances, reading order, declared dependencies, misuse."""
+import math
+
+import numpy as np
+import pytest
+from fmpy.fmi2 import FMU2Slave
+
+from fmuharness import RIGID, set_start_values
+
+RADIUS = 0.2        # contact.radius, m
+MASS = 9380.26      # total landing mass, kg (vehicle.md section 2)
+G = 9.81
+
+
+def rot(roll, pitch, yaw):
+    """R_GD = R_x(roll) R_y(pitch) R_z(yaw)."""
+    cx, sx, cy, sy, cz, sz = math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch), math.cos(yaw), math.sin(yaw)
+    rx = np.array([[1, 0, 0], [0, cx, -sx], [0, sx, cx]])
+    ry = np.array([[cy, 0, sy], [0, 1, 0], [-sy, 0, cy]])
+    rz = np.array([[cz, -sz, 0], [sz, cz, 0], [0, 0, 1]])
+    return rx @ ry @ rz
+
+
+class Slave:
+    """An FMU2Slave with name-based access."""
+
+    def __init__(self, md, unzipdir, name="cosim", params=None):
+        self.vr = {v.name: v.valueReference for v in md.modelVariables}
+        self.types = {v.name: v.type for v in md.modelVariables}
+        self.s = FMU2Slave(guid=md.guid, unzipDirectory=unzipdir, modelIdentifier="touchdown", instanceName=name)
+        self.s.instantiate()
+        set_start_values(self.s, md, RIGID if params is None else params)
+        self.t = 0.0
+
+    def set(self, **kv):
+        for k, v in kv.items():
+            k = k.replace("__", ".")
+            f = {"Real": self.s.setReal, "Boolean": self.s.setBoolean, "Integer": self.s.setInteger}[self.types[k]]
+            f([self.vr[k]], [v])
+
+    def get(self, *names):
+        out = []
+        for n in names:
+            f = {"Real": self.s.getReal, "Boolean": self.s.getBoolean, "Integer": self.s.getInteger}[self.types[n]]
+            out.append(f([self.vr[n]])[0])
+        return out if len(out) > 1 else out[0]
+
+    def init(self, tolerance=None, stop=None, **inputs):
+        self.s.setupExperiment(tolerance=tolerance, startTime=0.0, stopTime=stop)
+        self.s.enterInitializationMode()
+        self.set(**inputs)
+        self.s.exitInitializationMode()
+
+    def step(self, h):
+        self.s.doStep(self.t, h)
+        self.t += h
+
+    def free(self):
+        self.s.freeInstance()
+
+
+LEGS = range(1, 5)
+
+
+@pytest.mark.parametrize("z", [-0.5, 0.0, 0.2, 1.0])
+@pytest.mark.parametrize("roll,pitch", [(0.0, 0.0), (3.0, 0.0), (0.0, 3.0)])
+def test_vehicle_is_placed_on_the_initial_deck_pose(md, unzipdir, z, roll, pitch):
+    """Deck inputs set in initialisation mode place the vehicle: the lowest footpad sphere starts
+    exactly init.clearance above the deck plane, no penetration, no force. (Before: deck.z = 0.2 m
+    gave 0.2 m penetration and FnTotal 88 MN at t = 0, deck.roll = 1 deg 59 mm on one leg.)"""
+    s = Slave(md, unzipdir, params={"modes": 0, "init.clearance": 0.03})
+    # outputs read in initialisation mode before the deck inputs are set (as some masters do)
+    s.s.setupExperiment(startTime=0.0)
+    s.s.enterInitializationMode()
+    s.get("FnTotal")
+    s.set(deck__z=z, deck__roll=math.radians(roll), deck__pitch=math.radians(pitch))
+    s.s.exitInitializationMode()
+    n = rot(math.radians(roll), math.radians(pitch), 0.0) @ np.array([0.0, 0.0, 1.0])
+    o = np.array([0.0, 0.0, z])
+    gaps = []
+    for k in LEGS:
+        c = np.array(s.get(f"leg[{k}].footX", f"leg[{k}].footY", f"leg[{k}].footZ"))
+        gaps.append(float((c - o) @ n) - RADIUS)
+        assert s.get(f"leg[{k}].penetration") == 0.0 and s.get(f"leg[{k}].Fn") == 0.0
+    assert min(gaps) == pytest.approx(0.03, abs=1e-12)
+    assert s.get("FnTotal") == 0.0 and s.get("energy.residual") == 0.0
+    assert s.get("body.vz") == pytest.approx(-1.8, abs=1e-12)  # initial velocities in G
+    s.free()
+
+
+@pytest.mark.physics
+@pytest.mark.parametrize("z", [-0.5, 1.0])
+def test_a_raised_or_lowered_deck_lands_like_level_ground(md, unzipdir, z):
+    """Touchdown speed and peak FnTotal do not depend on the deck's height. (Before: deck.z = -0.5 m
+    landed at 3.45 m/s instead of 1.69 m/s, deck.z = 1 m threw the vehicle up at 4.6 m/s.)
+    Adaptive steps: the error scale includes |q|, so the runs agree to the tolerance level
+    (measured: peak FnTotal within 2.2 N of 3.04e5 N = 7e-6, body.z - deck.z within 3.5e-7 m);
+    bounds 3e-5 and 1.5e-6 m."""
+    res = []
+    for dz in [0.0, z]:
+        s = Slave(md, unzipdir)
+        s.init(deck__z=dz)
+        peak, vmax = 0.0, -1e9
+        for _ in range(600):
+            s.step(1e-3)
+            peak = max(peak, s.get("FnTotal"))
+            vmax = max(vmax, s.get("body.vz"))
+        res.append((peak, vmax, s.get("body.z") - dz))
+        s.free()
+    (p0, v0, z0), (p1, v1, z1) = res
+    assert p1 == pytest.approx(p0, rel=3e-5)
+    assert v1 < 0.1 and v0 < 0.1, "never thrown upwards"
+    assert z1 == pytest.approx(z0, abs=1.5e-6)
