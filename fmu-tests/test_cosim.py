@@ -112,3 +112,36 @@ def test_a_raised_or_lowered_deck_lands_like_level_ground(md, unzipdir, z):
     assert p1 == pytest.approx(p0, rel=3e-5)
     assert v1 < 0.1 and v0 < 0.1, "never thrown upwards"
     assert z1 == pytest.approx(z0, abs=1.5e-6)
+
+
+@pytest.mark.parametrize("modes", [0, 3])
+def test_every_positive_step_size_succeeds(md, unzipdir, modes):
+    """h = 1e-15 .. 1e-7 s in and out of contact succeed with fmi2OK (the FMU raises otherwise),
+    and the instance steps on. (Before: h <= 1e-10 s in contact returned fmi2Discard and the FMU
+    refused every further step.)"""
+    for clearance, t0 in [(0.1, 0.01), (0.0, 0.1)]:
+        s = Slave(md, unzipdir, params={"modes": modes, "init.clearance": clearance})
+        s.init()
+        while s.t < t0 - 1e-12:
+            s.step(1e-3)
+        assert (s.get("FnTotal") > 0) == (clearance == 0.0)
+        for h in [1e-15, 1e-13, 1e-10, 1e-7]:
+            s.step(h)
+        s.step(1e-3)
+        assert s.get("solver.steps") > 0
+        s.free()
+
+
+def test_an_accumulated_time_grid_reaches_the_stop_time(md, unzipdir):
+    """OMSimulator's grid: 3000 steps of 1 ms accumulated as t += h, then the 2.2e-13 s sliver to
+    the stop time 3 s; then a step below the time resolution at t = 3 s (1e-17 s)."""
+    s = Slave(md, unzipdir)
+    s.init(stop=3.0 + 1e-16)
+    for _ in range(3000):
+        s.step(1e-3)
+    sliver = 3.0 - s.t
+    assert 0 < sliver < 1e-12
+    s.step(sliver)
+    assert s.s.getRealStatus(2) == 3.0  # fmi2LastSuccessfulTime
+    s.s.doStep(3.0, 1e-17)
+    s.free()

@@ -45,6 +45,15 @@ const NEWTON_VELOCITY_SLACK: f64 = 10.0;
 /// steady steps settle at an error estimate of `0.97^10 = 0.74`.
 const STEP_SAFETY: f64 = 0.97;
 
+/// Steps shorter than this are not taken by the implicit method but by the second-order Taylor
+/// update at the current acceleration ([`GenAlpha::advance_to`]). Measured on the lander in
+/// contact: implicit steps of 1e-9 s failed in 9 of 30 flexible states (the `1/(beta h^2)`
+/// scaled Newton drowns in round-off), none of 3e-9 s or longer; 1e-8 s keeps a margin of 3. At
+/// this length the Taylor update is exact to round-off for positions (error `h^3 |jerk| / 6`) and
+/// to `h^2 |jerk| / 2` for velocities, and explicitly stable (`h` is 1/300 of the 3 us time
+/// constant of a footpad on the contact damper).
+pub const H_TAYLOR: f64 = 1e-8;
+
 /// The model side of the integrator.
 pub trait DaeModel {
     /// Number of coordinates `n`.
@@ -583,7 +592,12 @@ impl GenAlpha {
     }
 
     /// Advance to exactly `t_end`. On error the state is left at the last accepted step.
+    /// An advance shorter than [`H_TAYLOR`] (a master's sliver step, e.g. 2.2e-13 s from the
+    /// rounding of its time grid) is one Taylor step ([`taylor_step`](Self::taylor_step)).
     pub fn advance_to<M: DaeModel>(&mut self, model: &mut M, t_end: f64) -> Result<(), IntegrationError> {
+        if t_end > self.st.cur.t && t_end - self.st.cur.t < H_TAYLOR {
+            return self.taylor_step(model, t_end);
+        }
         let tol = self.settings.tol;
         let ne = model.n_events();
         while self.st.cur.t < t_end {
@@ -697,6 +711,33 @@ impl GenAlpha {
                 self.st.h_next = if clamped { self.st.h_next.max(hn) } else { hn };
             }
         }
+        Ok(())
+    }
+}
+
+impl GenAlpha {
+    /// One step of `h = t_end - t < H_TAYLOR` by the second-order Taylor update at the current
+    /// acceleration: `q += h v + h^2/2 q_ddot`, `v += h q_ddot`; `q_ddot`, `a`, `lambda`, the
+    /// predictor history and the step controller are kept (they describe the motion at the same
+    /// instant to within `h`). The constraints stay satisfied to `O(h^3)` at position level and
+    /// `O(h^2)` at velocity level, since `Phi_q v = 0` and `Phi_q q_ddot = gamma` hold at the start.
+    /// The model books the step as any other (`accept`: ledger, impulses).
+    fn taylor_step<M: DaeModel>(&mut self, model: &mut M, t_end: f64) -> Result<(), IntegrationError> {
+        let h = t_end - self.st.cur.t;
+        model.begin_step(&self.st.cur);
+        self.trial.copy_from(&self.st.cur);
+        self.trial.t = t_end;
+        let c = &self.st.cur;
+        for i in 0..self.n {
+            self.trial.q[i] = c.q[i] + h * c.v[i] + 0.5 * h * h * c.qdd[i];
+            self.trial.v[i] = c.v[i] + h * c.qdd[i];
+        }
+        if self.trial.q.iter().chain(&self.trial.v).any(|x| !x.is_finite()) {
+            return Err(IntegrationError::NonFinite { t: t_end });
+        }
+        model.accept(&self.st.cur, &self.trial);
+        self.st.cur.copy_from(&self.trial);
+        self.st.stats.steps += 1;
         Ok(())
     }
 }

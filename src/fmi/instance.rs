@@ -548,7 +548,12 @@ impl Instance {
         }
         let target = (t - start) + h;
         if target <= sim.time() {
-            return Err(format!("communicationStepSize = {h} is too small to advance from t = {now} s"));
+            // h is below the resolution of the time at t (e.g. 1e-17 s at t = 3 s): time cannot
+            // advance, so neither does the state. Every h > 0 succeeds (interface.md).
+            if self.log.enabled(CAT_SOLVER) {
+                self.log.log(fmi2OK, CAT_SOLVER, &format!("step of {h} s at t = {t} s is below the time resolution: nothing to integrate"));
+            }
+            return Ok(fmi2OK);
         }
         let contacts_before = contacts(sim.outputs());
         let steps_before = sim.outputs().solver_steps;
