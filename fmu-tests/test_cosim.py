@@ -145,3 +145,38 @@ def test_an_accumulated_time_grid_reaches_the_stop_time(md, unzipdir):
     assert s.s.getRealStatus(2) == 3.0  # fmi2LastSuccessfulTime
     s.s.doStep(3.0, 1e-17)
     s.free()
+
+
+def _fn_series(md, unzipdir, tolerance, params, n=300):
+    s = Slave(md, unzipdir, params={"modes": 0, "case": 4, **params})
+    s.init(tolerance=tolerance)
+    out = []
+    for _ in range(n):
+        s.step(1e-3)
+        out.append(s.get("FnTotal"))
+    s.free()
+    return np.array(out)
+
+
+def test_a_loose_master_tolerance_does_not_replace_the_default(md, unzipdir):
+    """OMSimulator always passes tolerance 1e-4 to fmi2SetupExperiment. It is looser than the
+    default 1e-6, so it is not used: the run is bit-identical to one without a master tolerance.
+    (Before it was adopted: case 4 rigid, 3 s at 1 ms, FnTotal 710 N from the 1e-9 reference
+    against 30 N at 1e-6.) With solver.acceptMasterTolerance it is used; a tighter one always is."""
+    base = _fn_series(md, unzipdir, None, {})
+    assert np.array_equal(_fn_series(md, unzipdir, 1e-4, {}), base)
+    assert not np.array_equal(_fn_series(md, unzipdir, 1e-4, {"solver.acceptMasterTolerance": True}), base)
+    assert not np.array_equal(_fn_series(md, unzipdir, 1e-7, {}), base)
+    assert np.array_equal(_fn_series(md, unzipdir, 1e-7, {"solver.tolerance": 1e-6}), base)
+
+
+def test_the_tolerance_in_force_is_logged_and_unusable_ones_are_rejected(md, unzipdir):
+    from fmuharness import ERROR, OK, Raw
+    r = Raw(unzipdir, md.guid, logging_on=1)
+    L, c = r.lib, r.c
+    assert L.fmi2SetupExperiment(c, 1, 1e-4, 0.0, 0, 0.0) == OK
+    assert any("1e-4 is looser and is not used" in m for _, m in r.messages), r.messages[-3:]
+    assert L.fmi2Reset(c) == OK
+    assert L.fmi2SetupExperiment(c, 1, 1e-12, 0.0, 0, 0.0) == ERROR
+    assert "1e-10..1e-1" in r.messages[-1][1], r.messages[-1]
+    r.free()

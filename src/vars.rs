@@ -151,7 +151,8 @@ mod tests {
     fn parameter_start_values_match_the_reference_config() {
         let c = Config::reference();
         // `vehicle` is handled by the FMI layer (it selects the file Config is read from)
-        for v in VARIABLES.iter().filter(|v| v.causality == Causality::Parameter && v.name != "vehicle") {
+        // `solver.acceptMasterTolerance` is an FMU-level parameter (fmi::state), not Config's
+        for v in VARIABLES.iter().filter(|v| v.causality == Causality::Parameter && v.name != "vehicle" && v.name != "solver.acceptMasterTolerance") {
             let s = v.start.unwrap();
             let got = c.get(v.name).unwrap_or_else(|e| panic!("{}: {e}", v.name));
             match (v.ty, got) {

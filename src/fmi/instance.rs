@@ -3,7 +3,7 @@
 use std::ffi::CString;
 use std::path::{Path, PathBuf};
 
-use super::state::{self, apply_params, Experiment, FmuState, ParamSet, Val};
+use super::state::{self, apply_params, is_fmu_parameter, tolerance_in_force, Experiment, FmuState, ParamSet, Val, ACCEPT_MASTER_TOLERANCE};
 use super::types::*;
 use crate::model::config::{Config, ParamValue};
 use crate::sim::{Inputs, Outputs, SimError, SimState, Simulation};
@@ -193,13 +193,28 @@ impl Instance {
             }
         }
         let exp = Experiment { start, stop, tolerance: tol };
-        if tol.is_some() && !self.params.is_explicit("solver.tolerance") {
-            // the experiment's tolerance replaces the parameter's default
+        if tol != self.exp.tolerance && !self.params.is_explicit("solver.tolerance") {
+            // the experiment's tolerance may replace the parameter's default (tolerance_in_force)
             let (config, _) = build_config(self.resources.as_deref(), &self.params, &exp)?;
             self.config = config;
+            self.sim = None;
         }
         self.exp = exp;
+        if self.log.enabled(CAT_EVENTS) {
+            let msg = self.tolerance_choice().1;
+            self.log.log(fmi2OK, CAT_EVENTS, &format!("fmi2SetupExperiment: {msg}"));
+        }
         Ok(fmi2OK)
+    }
+
+    /// The integrator tolerance in force and why (interface.md `solver.tolerance`).
+    fn tolerance_choice(&self) -> (f64, String) {
+        let explicit = self.params.explicit.iter().find(|(i, _)| VARIABLES[*i].name == "solver.tolerance").and_then(|(_, v)| match v {
+            Val::Real(x) => Some(*x),
+            _ => None,
+        });
+        let default = crate::model::config::Config::reference().get("solver.tolerance").ok().and_then(|v| v.as_real()).unwrap_or(f64::NAN);
+        tolerance_in_force(default, explicit, &self.params, &self.exp)
     }
 
     pub fn enter_initialization_mode(&mut self) -> R {
@@ -235,6 +250,7 @@ impl Instance {
                     b[2]
                 ),
             );
+            self.log.log(fmi2OK, CAT_EVENTS, &format!("integrator tolerance: {}", self.tolerance_choice().1));
             let sim = self.sim.as_ref().unwrap();
             let r = &sim.setup().run;
             self.log.log(
@@ -303,6 +319,9 @@ impl Instance {
         let v = &VARIABLES[idx];
         if v.name == "vehicle" {
             return Ok(ParamValue::String(self.params.vehicle.clone()));
+        }
+        if v.name == ACCEPT_MASTER_TOLERANCE {
+            return Ok(ParamValue::Boolean(self.params.accept_master_tolerance()));
         }
         self.config.get(v.name).map_err(|e| e.to_string())
     }
@@ -401,12 +420,23 @@ impl Instance {
         }
         let old = self.params.clone();
         let mut failed = None;
+        let mut fmu_level = false;
         for (idx, v) in &new {
-            if let Err(e) = self.config.set(VARIABLES[*idx].name, v.to_param()) {
+            let name = VARIABLES[*idx].name;
+            if is_fmu_parameter(name) {
+                fmu_level = true;
+            } else if let Err(e) = self.config.set(name, v.to_param()) {
                 failed = Some(e.to_string());
                 break;
             }
             self.params.record(*idx, v.clone());
+        }
+        if failed.is_none() && fmu_level {
+            // an FMU-level parameter changes how the settings map onto the model: rebuild
+            match build_config(self.resources.as_deref(), &self.params, &self.exp) {
+                Ok((c, _)) => self.config = c,
+                Err(e) => failed = Some(e),
+            }
         }
         if let Some(e) = failed {
             // rebuild the configuration as it was before this call
@@ -415,9 +445,6 @@ impl Instance {
                 self.config = c;
             }
             return Err(e);
-        }
-        if self.exp.tolerance.is_some() && new.iter().any(|(i, _)| VARIABLES[*i].name == "solver.tolerance") {
-            // nothing more: an explicit solver.tolerance wins over the experiment's
         }
         self.sim = None; // rebuilt from the new configuration when needed
         Ok(())
@@ -807,17 +834,45 @@ mod tests {
         x[0]
     }
 
+    /// interface.md's rule: a master's tolerance replaces the default only when tighter, or with
+    /// `solver.acceptMasterTolerance`; an explicit `solver.tolerance` always wins; a tolerance
+    /// outside the usable range is rejected at setup. (Before: OMSimulator's 1e-4 replaced 1e-6.)
     #[test]
-    fn experiment_tolerance_replaces_the_default_but_not_an_explicit_setting() {
+    fn a_master_tolerance_replaces_the_default_only_when_tighter_or_accepted() {
+        let tol_after = |explicit: Option<f64>, accept: bool, master: Option<f64>| {
+            let mut a = inst();
+            if accept {
+                a.set_boolean(&[vr::SOLVER_ACCEPT_MASTER_TOLERANCE], &[1]).unwrap();
+            }
+            if let Some(x) = explicit {
+                a.set_real(&[vr::SOLVER_TOLERANCE], &[x]).unwrap();
+            }
+            a.setup_experiment(master, 0.0, None).unwrap();
+            a.enter_initialization_mode().unwrap();
+            let mut b = [0];
+            a.get_boolean(&[vr::SOLVER_ACCEPT_MASTER_TOLERANCE], &mut b).unwrap();
+            assert_eq!(b[0] != 0, accept);
+            real(&mut a, vr::SOLVER_TOLERANCE)
+        };
+        assert_eq!(tol_after(None, false, None), 1e-6);
+        assert_eq!(tol_after(None, false, Some(1e-4)), 1e-6, "looser: kept the default");
+        assert_eq!(tol_after(None, false, Some(1e-8)), 1e-8, "tighter: adopted");
+        assert_eq!(tol_after(None, true, Some(1e-4)), 1e-4, "accepted");
+        assert_eq!(tol_after(Some(1e-7), true, Some(1e-4)), 1e-7, "explicit wins");
+        assert_eq!(tol_after(Some(1e-7), false, Some(1e-9)), 1e-7, "explicit wins");
+        // the parameter set after the experiment takes effect too
         let mut a = inst();
         a.setup_experiment(Some(1e-4), 0.0, None).unwrap();
+        a.set_boolean(&[vr::SOLVER_ACCEPT_MASTER_TOLERANCE], &[1]).unwrap();
         a.enter_initialization_mode().unwrap();
         assert_eq!(real(&mut a, vr::SOLVER_TOLERANCE), 1e-4);
-        let mut b = inst();
-        b.set_real(&[vr::SOLVER_TOLERANCE], &[1e-7]).unwrap();
-        b.setup_experiment(Some(1e-4), 0.0, None).unwrap();
-        b.enter_initialization_mode().unwrap();
-        assert_eq!(real(&mut b, vr::SOLVER_TOLERANCE), 1e-7);
+        // unusable tolerances are rejected at setup, naming the range
+        let e = inst().setup_experiment(Some(1e-12), 0.0, None).unwrap_err();
+        assert!(e.contains("1e-12") && e.contains("1e-10..1e-1"), "{e}");
+        let e = inst().set_real(&[vr::SOLVER_TOLERANCE], &[1e-14]).unwrap_err();
+        assert!(e.contains("solver.tolerance") && e.contains("1e-10..1e-1"), "{e}");
+        // a looser master tolerance outside the range is not used, so not an error
+        assert_eq!(tol_after(None, false, Some(0.5)), 1e-6);
     }
 
     #[test]

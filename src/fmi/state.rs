@@ -50,6 +50,43 @@ impl ParamSet {
     }
 }
 
+/// FMU-level parameter (not a model parameter: no `Config` slot): adopt the master's tolerance
+/// even when it is looser than `solver.tolerance`'s default.
+pub const ACCEPT_MASTER_TOLERANCE: &str = "solver.acceptMasterTolerance";
+
+/// Whether `name` is a parameter of the FMU layer rather than of the model (`Config`).
+pub fn is_fmu_parameter(name: &str) -> bool {
+    name == ACCEPT_MASTER_TOLERANCE
+}
+
+impl ParamSet {
+    /// `solver.acceptMasterTolerance` (false unless set).
+    pub fn accept_master_tolerance(&self) -> bool {
+        self.explicit.iter().any(|(i, v)| VARIABLES[*i].name == ACCEPT_MASTER_TOLERANCE && *v == Val::Boolean(true))
+    }
+}
+
+/// The integrator tolerance in force for these settings, with the reason (for the log).
+/// `default` is `solver.tolerance`'s value when not set explicitly. Rule (interface.md): an
+/// explicit `solver.tolerance` wins; else the master's tolerance is taken when it is tighter than
+/// the default or `solver.acceptMasterTolerance` is set (masters pass loose defaults: OMSimulator
+/// always 1e-4, which cost a factor 24 in FnTotal accuracy); else the default stays.
+pub fn tolerance_in_force(default: f64, explicit: Option<f64>, p: &ParamSet, exp: &Experiment) -> (f64, String) {
+    match (explicit, exp.tolerance) {
+        (Some(x), Some(m)) => (x, format!("solver.tolerance = {x:e}, set explicitly (the master's tolerance {m:e} is not used)")),
+        (Some(x), None) => (x, format!("solver.tolerance = {x:e}, set explicitly")),
+        (None, None) => (default, format!("solver.tolerance = {default:e}, the default (the master gave no tolerance)")),
+        (None, Some(m)) if p.accept_master_tolerance() => {
+            (m, format!("solver.tolerance = {m:e}, the master's tolerance (solver.acceptMasterTolerance = true; the default is {default:e})"))
+        }
+        (None, Some(m)) if m < default => (m, format!("solver.tolerance = {m:e}, the master's tolerance, tighter than the default {default:e}")),
+        (None, Some(m)) => (
+            default,
+            format!("solver.tolerance = {default:e}, the default: the master's tolerance {m:e} is looser and is not used (set solver.acceptMasterTolerance = true to use it, or solver.tolerance)"),
+        ),
+    }
+}
+
 /// `fmi2SetupExperiment` values.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Experiment {
@@ -61,14 +98,28 @@ pub struct Experiment {
     pub tolerance: Option<f64>,
 }
 
-/// Apply the parameter settings and the experiment's tolerance to a base configuration.
+/// Apply the parameter settings and the experiment's tolerance (by [`tolerance_in_force`]) to a
+/// base configuration. A master's tolerance outside the usable range is an error naming it.
 pub fn apply_params(base: &mut Config, p: &ParamSet, exp: &Experiment) -> Result<(), ConfigError> {
+    let default = base.get("solver.tolerance")?.as_real().unwrap_or(f64::NAN);
     for (i, v) in &p.explicit {
-        base.set(VARIABLES[*i].name, v.to_param())?;
+        let name = VARIABLES[*i].name;
+        if !is_fmu_parameter(name) {
+            base.set(name, v.to_param())?;
+        }
     }
-    if let Some(tol) = exp.tolerance {
+    if let Some(m) = exp.tolerance {
         if !p.is_explicit("solver.tolerance") {
-            base.set("solver.tolerance", ParamValue::Real(tol))?;
+            let (tol, _) = tolerance_in_force(default, None, p, exp);
+            if tol == m {
+                base.set("solver.tolerance", ParamValue::Real(tol)).map_err(|e| match e {
+                    ConfigError::InvalidValue { name, reason } => ConfigError::InvalidValue {
+                        name,
+                        reason: format!("the tolerance {m:e} of fmi2SetupExperiment would replace it: {reason}"),
+                    },
+                    e => e,
+                })?;
+            }
         }
     }
     Ok(())

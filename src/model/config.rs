@@ -267,7 +267,7 @@ static PARAMS: [ParamInfo; 41] = [
     p("contact.muDynamic", R, "", "0.4", "dynamic friction coefficient (>= 0)", Slot::MuDynamic),
     p("contact.vStiction", R, "m/s", "0.1", "stiction transition speed (> 0)", Slot::VStiction),
     p("contact.vFriction", R, "m/s", "1.0", "dynamic friction transition speed (> contact.vStiction)", Slot::VFriction),
-    p("solver.tolerance", R, "", "1e-6", "local error tolerance of the internal integrator (0 < tol < 1)", Slot::Tolerance),
+    p("solver.tolerance", R, "", "1e-6", "local error tolerance of the internal integrator, 1e-10..0.1", Slot::Tolerance),
     p("solver.maxStep", R, "s", "0.01", "largest internal step (> 0)", Slot::MaxStep),
     p("vehicle", S, "", "", "path of a vehicle description file (TOML); empty = the base vehicle (the reference, or the file the Config was made from)", Slot::VehiclePath),
 ];
@@ -661,10 +661,11 @@ fn check(slot: Slot, v: &ParamValue) -> Result<(), String> {
                     }
                 }
                 Slot::Tolerance => {
-                    if x > 0.0 && x < 1.0 {
+                    let (lo, hi) = crate::sim::TOLERANCE_RANGE;
+                    if (lo..=hi).contains(&x) {
                         Ok(())
                     } else {
-                        Err(format!("{x} is not within (0, 1)"))
+                        Err(format!("{x} is outside the usable range {lo:e}..{hi:e} (tighter tolerances cannot be integrated, looser ones give wrong loads)"))
                     }
                 }
                 _ => Ok(()),
@@ -982,6 +983,8 @@ mod tests {
             ("thrust.mode", "3"),
             ("solver.tolerance", "0"),
             ("solver.tolerance", "-1e-6"),
+            ("solver.tolerance", "1e-12"),
+            ("solver.tolerance", "0.5"),
             ("solver.maxStep", "0"),
             ("contact.exponent", "0.9"),
             ("contact.dmax", "0"),

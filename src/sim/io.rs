@@ -2,6 +2,13 @@
 //! inputs and the outputs. Names follow `shared/spec/interface.md`; this module is the single Rust
 //! spelling of that contract (the FMI variable table maps onto these fields).
 
+/// The tolerances the integrator can work with (`solver.tolerance`, inclusive). Measured on the
+/// reference landing (1 s, 1 ms steps): with 1e-11 the flexible model's first step fails (with
+/// 1e-12 already in the first 20 ms, the rigid model's with 1e-13), 1e-10 completes it (rigid
+/// 15 373 internal steps, flexible 91 500); above 0.1 the loads are wrong by a factor (0.5: peak
+/// FnTotal 8.9e5 N instead of 3.06e5 N).
+pub const TOLERANCE_RANGE: (f64, f64) = (1e-10, 0.1);
+
 /// Parameters fixed at initialisation that are not part of the vehicle description
 /// (the physical model parameters — contact, friction, wind model, thrust profile — live in
 /// [`crate::model::vehicle::Vehicle`]).

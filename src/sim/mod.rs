@@ -11,7 +11,7 @@
 pub mod io;
 
 pub use crate::model::lander::Topology;
-pub use io::{Energy, Inputs, LegOutputs, Outputs, RunParams};
+pub use io::{Energy, Inputs, LegOutputs, Outputs, RunParams, TOLERANCE_RANGE};
 
 use crate::core::bytes::{ByteReader, ByteWriter};
 use crate::core::integrator::{GaSettings, GaState, GenAlpha};
@@ -143,6 +143,10 @@ impl Simulation {
             if v <= 0.0 {
                 return Err(SimError::InvalidValue { name: name.into(), reason: format!("{v} must be positive") });
             }
+        }
+        let (lo, hi) = TOLERANCE_RANGE;
+        if !(lo..=hi).contains(&r.solver_tolerance) {
+            return Err(SimError::InvalidValue { name: "solver.tolerance".into(), reason: format!("{} is outside the usable range {lo:e}..{hi:e} (tighter tolerances cannot be integrated, looser ones give wrong loads)", r.solver_tolerance) });
         }
         let (mut lander, q_ref) = Lander::with_modes(&setup.vehicle, opts.topology, r.modes as usize).map_err(SimError::Build)?;
         lander.thrust = ThrustState { mode: r.thrust_mode, t0: r.thrust_t0, command: inputs.thrust_command, cutoff: None };
