@@ -180,3 +180,63 @@ def test_the_tolerance_in_force_is_logged_and_unusable_ones_are_rejected(md, unz
     assert L.fmi2SetupExperiment(c, 1, 1e-12, 0.0, 0, 0.0) == ERROR
     assert "1e-10..1e-1" in r.messages[-1][1], r.messages[-1]
     r.free()
+
+
+def _heaving_deck_run(md, unzipdir, order, h=5e-3, A=0.3, P=8.0, t0=3.0, T=19.2):
+    """The rigid vehicle lands (3 s to park), then the deck heaves z = A (1 - cos w u) E(u), with a
+    smoothstep envelope E over one period (no acceleration step at the start). `order`: "before"
+    sets each step's deck inputs just before fmi2DoStep (fmpy); "after" sets the next step's inputs
+    right after fmi2DoStep, before reading the outputs (ecos)."""
+    w = 2 * math.pi / P
+
+    def z(t):
+        u = t - t0
+        if u <= 0:
+            return 0.0
+        x = min(u / P, 1.0)
+        return A * (1 - math.cos(w * u)) * x * x * (3 - 2 * x)
+
+    def deck(t, e=1e-5):
+        return z(t), (z(t + e) - z(t - e)) / (2 * e), (z(t + e) - 2 * z(t) + z(t - e)) / (e * e)
+
+    s = Slave(md, unzipdir)
+    s.init()
+    rows = []
+    n = int(round(T / h))
+    for i in range(n):
+        t = i * h
+        if order == "before" or i == 0:
+            zz, vz, _ = deck(t)
+            s.set(deck__z=zz, deck__vz=vz)
+        s.s.doStep(t, h)
+        if order == "after":
+            zz, vz, _ = deck((i + 1) * h)
+            s.set(deck__z=zz, deck__vz=vz)
+        rows.append([(i + 1) * h, s.get("FnTotalMean"), s.get("FnTotal")] + [s.get(f"leg[{k}].FnMean") for k in LEGS])
+    s.free()
+    return np.array(rows), deck
+
+
+@pytest.mark.physics
+def test_mean_contact_forces_do_not_depend_on_the_reading_order(md, unzipdir):
+    """leg[k].FnMean and FnTotalMean (impulse over the last step / its length) are the same whether
+    the master reads outputs before or after setting the next inputs, and the parked vehicle on a
+    heaving deck carries m (g + a_deck) at crest and trough. The instantaneous FnTotal read after a
+    new deck.vz jumps by 4e7 N per m/s (contact damping, direct feedthrough): here by 3.7e4 N,
+    39 % of the load. Measured: the mean outputs agree exactly; within 2.6e-4 of m (g + a_deck)
+    (the suspension's own response, (w / w_n)^2); bound 6e-4 (issue 9 asks 0.3 %)."""
+    a, deck = _heaving_deck_run(md, unzipdir, "before")
+    b, _ = _heaving_deck_run(md, unzipdir, "after")
+    scale = np.abs(a[:, 1]).max()
+    assert np.abs(a[:, 1] - b[:, 1]).max() <= 1e-9 * scale
+    assert np.abs(a[:, 3:] - b[:, 3:]).max() <= 1e-9 * scale
+    assert np.allclose(a[:, 3:].sum(axis=1), a[:, 1], rtol=1e-12, atol=0)
+    assert np.abs(a[:, 2] - b[:, 2]).max() > 0.2 * MASS * G, "the instantaneous force does depend on the order"
+    h = 5e-3
+    for tc in [11.0, 15.0, 19.0]:          # crest, trough, crest (a_deck = -/+ A w^2 cos)
+        i = int(np.argmin(np.abs(a[:, 0] - h / 2 - tc)))
+        tmid = a[i, 0] - h / 2
+        a_deck = deck(tmid)[2]
+        assert abs(a_deck) > 0.18
+        expected = MASS * (G + a_deck)
+        assert a[i, 1] == pytest.approx(expected, rel=6e-4), (tmid, a_deck)

@@ -34,6 +34,7 @@ fn steps_from_1e_15_to_1e_7_succeed_in_and_out_of_contact_rigid_and_flexible() {
             let mut direct = base.clone();
             direct.advance_to(t + 1e-3).unwrap();
             let ke = base.outputs().energy.kinetic;
+            let f0 = base.outputs().fn_total;
             for h in [1e-15, 1e-13, 1e-10, 1e-9, 1e-8, 1e-7] {
                 let mut s = base.clone();
                 let res0 = s.outputs().energy.residual;
@@ -43,10 +44,18 @@ fn steps_from_1e_15_to_1e_7_succeed_in_and_out_of_contact_rigid_and_flexible() {
                 let phi = s.lander().max_constraint_violation();
                 assert!(phi < 1e-10, "modes {modes}, h {h}: constraint violation {phi}");
                 let dres = (s.outputs().energy.residual - res0).abs();
+                let (s_mean, s_fn) = (s.outputs().fn_total_mean, s.outputs().fn_total);
                 // ... and the FMU goes on from it
                 s.advance_to(t + 1e-3).unwrap_or_else(|e| panic!("modes {modes}, contact {contact}, after h {h}: {e}"));
                 let dz = (s.outputs().body_pos[2] - direct.outputs().body_pos[2]).abs();
                 let dfn = (s.outputs().fn_total - direct.outputs().fn_total).abs();
+                if contact {
+                    // FnTotalMean over a one-step advance is the trapezoid of the forces at its
+                    // ends (the impulse of the step over its length: exact at h = 1e-15 s too,
+                    // where a difference of the running impulse would be lost to round-off)
+                    let f = 0.5 * (f0 + s_fn);
+                    assert!((s_mean - f).abs() <= 1e-9 * f, "modes {modes}, h {h}: FnTotalMean {s_mean} N, trapezoid {f} N");
+                }
                 if h < H_TAYLOR {
                     // A Taylor sliver books no energy error and leaves the motion as it was:
                     // measured over the cases here dres <= 2.4e-8 J (of a kinetic energy of

@@ -248,6 +248,10 @@ pub struct Ledger {
     pub energy_scale: f64,
     /// Running maximum of the main strut's lower-node deflection `|Phi_P a|` per leg, m.
     pub peak_deflection: [f64; LEGS],
+    /// Contact impulse per leg since the caller last reset it, N s (the `Simulation` resets it at
+    /// each `advance_to`: the mean force over a communication step, exact even for a sliver of
+    /// 1e-15 s, where a difference of the running `impulse` would be lost to round-off).
+    pub window_impulse: [f64; LEGS],
 }
 
 /// A step's energy residual may reach `STEP_ENERGY_FACTOR * tol * energy_scale` (measured
@@ -1418,6 +1422,7 @@ impl Lander {
         self.ledger.work += 0.5 * h * (a.p_ext + b.p_ext);
         for k in 0..LEGS {
             self.ledger.impulse[k] += 0.5 * h * (a.fns[k] + b.fns[k]);
+            self.ledger.window_impulse[k] += 0.5 * h * (a.fns[k] + b.fns[k]);
             if b.strokes[k] > self.s_max {
                 self.ledger.bottomed[k] = true;
             }

@@ -116,6 +116,10 @@ pub struct LegOutputs {
     pub bottomed: bool,
     /// Largest magnitude of the main strut's modal tip deflection so far, m (0 when rigid).
     pub peak_deflection: f64,
+    /// Contact normal force averaged over the last `advance_to` (communication step): its impulse
+    /// divided by its length, N (at t = 0 before any step: the instantaneous force). Unlike
+    /// `fn_`, it does not change when inputs are set before the next step.
+    pub fn_mean: f64,
 }
 
 /// Energy ledger, J.
@@ -141,6 +145,8 @@ pub struct Outputs {
     pub body_omega: [f64; 3],
     pub legs: [LegOutputs; 4],
     pub fn_total: f64,
+    /// Sum of the legs' `fn_mean`, N.
+    pub fn_total_mean: f64,
     pub thrust: f64,
     pub stability_margin: f64,
     pub tipped_over: bool,

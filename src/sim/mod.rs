@@ -106,7 +106,7 @@ pub struct Simulation {
 }
 
 const STATE_MAGIC: u64 = 0x5344_4e57_4f44_4854; // "THDOWNDS" little-endian-ish tag
-const STATE_VERSION: u64 = 3;
+const STATE_VERSION: u64 = 4; // 4: mean contact forces of the last step in the outputs
 
 fn check_finite(name: &str, v: f64) -> Result<(), SimError> {
     if v.is_finite() {
@@ -177,6 +177,11 @@ impl Simulation {
         };
         let mut s = Simulation { setup: setup.clone(), lander, ga, inputs, outputs: Outputs::default(), backup, serialized_len: 0 };
         s.update_outputs();
+        // No step yet: the mean forces are the instantaneous ones.
+        for l in s.outputs.legs.iter_mut() {
+            l.fn_mean = l.fn_;
+        }
+        s.outputs.fn_total_mean = s.outputs.fn_total;
         let mut image = Vec::new();
         s.serialize_state(&mut image);
         s.serialized_len = image.len();
@@ -245,9 +250,19 @@ impl Simulation {
             return Ok(());
         }
         self.save_into_backup();
+        self.lander.ledger.window_impulse = [0.0; LEGS];
         match self.ga.advance_to(&mut self.lander, t) {
             Ok(()) => {
                 self.update_outputs();
+                // Mean normal forces over this advance: its impulse (trapezoidal over the internal
+                // steps, as leg[k].impulse) over its length, independent of inputs set after it.
+                let dt = self.time() - now;
+                let mut total = 0.0;
+                for (l, w) in self.outputs.legs.iter_mut().zip(self.lander.ledger.window_impulse) {
+                    l.fn_mean = w / dt;
+                    total += l.fn_mean;
+                }
+                self.outputs.fn_total_mean = total;
                 Ok(())
             }
             Err(e) => {
@@ -478,13 +493,13 @@ fn write_outputs(o: &Outputs, w: &mut ByteWriter<'_>) {
     }
     f(o.body_tilt_deg);
     for l in &o.legs {
-        for x in [l.fn_, l.ft, l.penetration, l.stroke, l.stroke_rate, l.spring_force, l.impulse, l.main_joint_force, l.aux_joint_force, l.foot_joint_force, l.peak_deflection] {
+        for x in [l.fn_, l.ft, l.penetration, l.stroke, l.stroke_rate, l.spring_force, l.impulse, l.main_joint_force, l.aux_joint_force, l.foot_joint_force, l.peak_deflection, l.fn_mean] {
             f(x);
         }
         l.foot.iter().for_each(|&x| f(x));
     }
     let e = &o.energy;
-    for x in [o.fn_total, o.thrust, o.stability_margin, e.kinetic, e.potential, e.strain, e.dissipated, e.work, e.residual] {
+    for x in [o.fn_total, o.thrust, o.stability_margin, e.kinetic, e.potential, e.strain, e.dissipated, e.work, e.residual, o.fn_total_mean] {
         f(x);
     }
     for l in &o.legs {
@@ -506,7 +521,7 @@ fn read_outputs(o: &mut Outputs, r: &mut ByteReader<'_>) -> Result<(), String> {
     }
     o.body_tilt_deg = r.f64()?;
     for l in o.legs.iter_mut() {
-        for x in [&mut l.fn_, &mut l.ft, &mut l.penetration, &mut l.stroke, &mut l.stroke_rate, &mut l.spring_force, &mut l.impulse, &mut l.main_joint_force, &mut l.aux_joint_force, &mut l.foot_joint_force, &mut l.peak_deflection] {
+        for x in [&mut l.fn_, &mut l.ft, &mut l.penetration, &mut l.stroke, &mut l.stroke_rate, &mut l.spring_force, &mut l.impulse, &mut l.main_joint_force, &mut l.aux_joint_force, &mut l.foot_joint_force, &mut l.peak_deflection, &mut l.fn_mean] {
             *x = r.f64()?;
         }
         for x in l.foot.iter_mut() {
@@ -514,7 +529,7 @@ fn read_outputs(o: &mut Outputs, r: &mut ByteReader<'_>) -> Result<(), String> {
         }
     }
     let e = &mut o.energy;
-    for x in [&mut o.fn_total, &mut o.thrust, &mut o.stability_margin, &mut e.kinetic, &mut e.potential, &mut e.strain, &mut e.dissipated, &mut e.work, &mut e.residual] {
+    for x in [&mut o.fn_total, &mut o.thrust, &mut o.stability_margin, &mut e.kinetic, &mut e.potential, &mut e.strain, &mut e.dissipated, &mut e.work, &mut e.residual, &mut o.fn_total_mean] {
         *x = r.f64()?;
     }
     for l in o.legs.iter_mut() {
