@@ -111,6 +111,9 @@ struct VarEntry {
     accessor: Option<String>,
     description: String,
     count: Option<usize>,
+    dependencies: Option<Vec<String>>,
+    #[serde(rename = "initialDependencies")]
+    initial_dependencies: Option<Vec<String>>,
 }
 
 /// One expanded variable.
@@ -124,6 +127,9 @@ struct Var {
     accessor: Option<String>,
     description: String,
     vr: u32,
+    /// Outputs: (dependencies between steps, at initialisation), as table entries (input names
+    /// or groups, expanded by `dependency_indices`).
+    deps: Option<(Vec<String>, Vec<String>)>,
 }
 
 // ---------------- modelDescription.xml (serde + quick-xml) ----------------
@@ -313,6 +319,10 @@ struct Unknowns {
 struct UnknownXml {
     #[serde(rename = "@index")]
     index: usize,
+    #[serde(rename = "@dependencies")]
+    dependencies: String,
+    #[serde(rename = "@dependenciesKind")]
+    dependencies_kind: String,
 }
 
 // ---------------- helpers ----------------
@@ -401,6 +411,9 @@ fn expand(table: &Table) -> Vec<Var> {
                 fail(format!("{}: only Real variables have units", e.name));
             }
         }
+        if (e.causality == "output") != e.dependencies.is_some() || (e.causality != "output" && e.initial_dependencies.is_some()) {
+            fail(format!("{}: outputs, and only outputs, have `dependencies` (and optionally `initialDependencies`)", e.name));
+        }
         let n = e.count.unwrap_or(1);
         if (e.count.is_some()) != e.name.contains("{k}") {
             fail(format!("{}: `count` and `{{k}}` in the name go together", e.name));
@@ -451,10 +464,49 @@ fn expand(table: &Table) -> Vec<Var> {
                 accessor: e.accessor.as_ref().map(|a| a.replace("{i}", &i.to_string())),
                 description: e.description.replace("{k}", &k),
                 vr,
+                deps: e.dependencies.as_ref().map(|d| (d.clone(), e.initial_dependencies.clone().unwrap_or_else(|| d.clone()))),
             });
         }
     }
     out
+}
+
+/// Groups of inputs usable in `dependencies` (see the table's header).
+const INPUT_GROUPS: [(&str, &[&str]); 5] = [
+    ("deck.pose", &["deck.x", "deck.y", "deck.z", "deck.roll", "deck.pitch", "deck.yaw"]),
+    ("deck.attitude", &["deck.roll", "deck.pitch", "deck.yaw"]),
+    ("deck.twist", &["deck.vx", "deck.vy", "deck.vz", "deck.wx", "deck.wy", "deck.wz"]),
+    ("thrust", &["thrust.command", "thrust.cutoff"]),
+    ("wind", &["wind.speed", "wind.direction"]),
+];
+
+/// 1-based `<ModelVariables>` indices of the inputs named by `entries` (input names or groups),
+/// sorted, without duplicates.
+fn dependency_indices(vars: &[Var], owner: &str, entries: &[String]) -> Vec<usize> {
+    let mut out = BTreeSet::new();
+    for e in entries {
+        let names: Vec<&str> = match INPUT_GROUPS.iter().find(|(g, _)| g == e) {
+            Some((_, list)) => list.to_vec(),
+            None => vec![e.as_str()],
+        };
+        for n in names {
+            match vars.iter().position(|v| v.name == n && v.causality == "input") {
+                Some(i) => {
+                    out.insert(i + 1);
+                }
+                None => fail(format!("{owner}: dependency `{n}` is not an input (nor a group of inputs)")),
+            }
+        }
+    }
+    out.into_iter().collect()
+}
+
+fn unknown(index: usize, deps: &[usize]) -> UnknownXml {
+    UnknownXml {
+        index,
+        dependencies: deps.iter().map(usize::to_string).collect::<Vec<_>>().join(" "),
+        dependencies_kind: vec!["dependent"; deps.len()].join(" "),
+    }
 }
 
 fn model_description(table: &Table, vars: &[Var], guid: &str) -> String {
@@ -537,15 +589,22 @@ fn model_description(table: &Table, vars: &[Var], guid: &str) -> String {
                 .collect(),
         },
         model_structure: {
-            // Dependencies are omitted: "depends on all knowns", the honest statement for a
-            // multibody model whose outputs depend on every parameter and input.
-            let outs: Vec<UnknownXml> = vars
-                .iter()
-                .enumerate()
-                .filter(|(_, v)| v.causality == "output")
-                .map(|(i, _)| UnknownXml { index: i + 1 })
-                .collect();
-            let inits: Vec<UnknownXml> = outs.iter().map(|u| UnknownXml { index: u.index }).collect();
+            // Outputs: the inputs each output depends on at the same instant, from the table
+            // (true to the implementation: fmu-tests/test_cosim.py changes each input alone and
+            // checks that exactly the declared outputs change). InitialUnknowns: at
+            // initialisation every output may depend on every parameter, and on the inputs of
+            // its `initialDependencies` (the placement on the deck pose, the initial thrust).
+            let params: Vec<usize> =
+                vars.iter().enumerate().filter(|(_, v)| v.causality == "parameter").map(|(i, _)| i + 1).collect();
+            let mut outs = Vec::new();
+            let mut inits = Vec::new();
+            for (i, v) in vars.iter().enumerate().filter(|(_, v)| v.causality == "output") {
+                let (d, di) = v.deps.as_ref().unwrap();
+                outs.push(unknown(i + 1, &dependency_indices(vars, &v.name, d)));
+                let mut all: BTreeSet<usize> = params.iter().copied().collect();
+                all.extend(dependency_indices(vars, &v.name, di));
+                inits.push(unknown(i + 1, &all.into_iter().collect::<Vec<_>>()));
+            }
             ModelStructure {
                 outputs: Unknowns { unknowns: outs },
                 initial_unknowns: Unknowns { unknowns: inits },

@@ -240,3 +240,55 @@ def test_mean_contact_forces_do_not_depend_on_the_reading_order(md, unzipdir):
         assert abs(a_deck) > 0.18
         expected = MASS * (G + a_deck)
         assert a[i, 1] == pytest.approx(expected, rel=6e-4), (tmid, a_deck)
+
+
+PERTURB = {"deck.x": 0.01, "deck.y": 0.01, "deck.z": 1e-4, "deck.roll": 1e-3, "deck.pitch": 1e-3,
+           "deck.yaw": 1e-3, "deck.vx": 1e-3, "deck.vy": 1e-3, "deck.vz": 1e-3, "deck.wx": 1e-3,
+           "deck.wy": 1e-3, "deck.wz": 1e-3, "thrust.command": 100.0, "thrust.cutoff": True,
+           "wind.speed": 1.0, "wind.direction": 10.0}
+
+
+def test_declared_output_dependencies_are_exact(md, unzipdir):
+    """<ModelStructure><Outputs> declares, per output, the inputs it depends on at the same
+    instant. Between two steps, change each input alone: exactly the declared Real outputs change
+    (Booleans and the Integer may stay, but no undeclared one changes). The state makes every
+    dependence visible: parked on a tilted, moving deck (all four legs in contact), thrust.mode 2
+    before cut-off, wind on. "Changed" means by more than 1e-12 relative (round-off of a translated
+    deck in stability.margin stays far below). (Before there were no dependencies: a master had to
+    assume every output depends on every input; OMSimulator reported an algebraic loop.)"""
+    outputs = [v for v in md.modelVariables if v.causality == "output"]
+    inputs = [v for v in md.modelVariables if v.causality == "input"]
+    declared = {u.variable.name: {d.name for d in u.dependencies} for u in md.outputs}
+    assert set(declared) == {v.name for v in outputs}
+    assert {u.variable.name for u in md.initialUnknowns} == {v.name for v in outputs}
+    s = Slave(md, unzipdir, params={"modes": 0, "thrust.mode": 2, "wind.enable": True})
+    s.init(deck__roll=0.02, deck__pitch=-0.03, thrust__command=3e4, wind__speed=2.0)
+    for _ in range(1500):
+        s.step(1e-3)
+    s.set(deck__vz=0.01, deck__wx=0.002, deck__wy=-0.001, deck__vx=0.003)
+    s.step(1e-3)
+    assert all(s.get(f"leg[{k}].inContact") for k in LEGS)
+    st = s.s.getFMUstate()
+
+    def read():
+        return {v.name: s.get(v.name) for v in outputs}
+
+    base = read()
+    seen = set()
+    for inp in inputs:
+        s.s.setFMUstate(st)
+        assert read() == base
+        cur = s.get(inp.name)
+        s.set(**{inp.name.replace(".", "__"): (True if inp.type == "Boolean" else cur + PERTURB[inp.name])})
+        now = read()
+        changed = {n for n in base if abs(float(now[n]) - float(base[n])) > 1e-12 * max(1.0, abs(float(base[n])))}
+        reals = {v.name for v in outputs if v.type == "Real"}
+        assert changed <= {o for o in declared if inp.name in declared[o]}, (inp.name, changed)
+        missing = {o for o in reals if inp.name in declared[o]} - changed
+        assert not missing, (inp.name, missing)
+        seen |= changed
+    s.s.freeFMUstate(st)
+    s.free()
+    # the state-only outputs depend on no input
+    for n in ["body.z", "body.vz", "body.az", "leg[1].stroke", "leg[1].mainJointForce", "FnTotalMean", "energy.kinetic"]:
+        assert declared[n] == set() and n not in seen

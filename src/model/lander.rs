@@ -108,6 +108,21 @@ impl Deck {
         };
         (o, n)
     }
+    /// The deck as it has moved on to time `t` (pose advanced with the twist), anchored at `t`.
+    pub fn moved_to(&self, t: f64) -> Deck {
+        let dt = t - self.t_ref;
+        let w = self.omega.norm();
+        let rot = if w * dt.abs() > 0.0 {
+            // Rodrigues rotation by angle w dt about omega (as `plane` turns the normal).
+            let k = self.omega / w;
+            let (s, c) = (w * dt).sin_cos();
+            let kx = M3::new(0.0, -k.z, k.y, k.z, 0.0, -k.x, -k.y, k.x, 0.0);
+            (M3::identity() * c + kx * s + k * k.transpose() * (1.0 - c)) * self.rot
+        } else {
+            self.rot
+        };
+        Deck { t_ref: t, pos: self.pos + self.vel * dt, rot, vel: self.vel, omega: self.omega }
+    }
     /// Velocity of the deck point at global position `x` at time `t`.
     #[inline]
     pub fn point_velocity(&self, t: f64, x: &V3) -> V3 {

@@ -230,7 +230,24 @@ impl Simulation {
             lt.cutoff = Some((t, inputs.thrust_command));
         }
         lt.command = inputs.thrust_command;
+        // The deck moves on with its twist from the pose last set. A new position input places
+        // its origin, a new attitude input its attitude, the twist inputs replace the twist; what
+        // is not changed stays where the motion has brought it (setting thrust, wind or the deck
+        // velocity alone must not snap the deck back to the pose given at its last update). This
+        // keeps the declared output dependencies exact (<ModelStructure>).
+        let mut deck = self.lander.deck.moved_to(t);
+        let i0 = self.inputs;
         apply_environment(&mut self.lander, &inputs, t);
+        let given = self.lander.deck;
+        if i0.deck_pos != inputs.deck_pos {
+            deck.pos = given.pos;
+        }
+        if i0.deck_rpy != inputs.deck_rpy {
+            deck.rot = given.rot;
+        }
+        deck.vel = given.vel;
+        deck.omega = given.omega;
+        self.lander.deck = deck;
         self.inputs = inputs;
         self.update_outputs();
         Ok(())
