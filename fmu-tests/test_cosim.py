@@ -292,3 +292,70 @@ def test_declared_output_dependencies_are_exact(md, unzipdir):
     # the state-only outputs depend on no input
     for n in ["body.z", "body.vz", "body.az", "leg[1].stroke", "leg[1].mainJointForce", "FnTotalMean", "energy.kinetic"]:
         assert declared[n] == set() and n not in seen
+
+
+EXTREME = [("deck.x", 1e20), ("deck.z", 1e155), ("deck.vz", 1e200), ("deck.wz", 1e100), ("deck.yaw", 1e300),
+           ("thrust.command", 1e300), ("wind.direction", 1e300)]
+
+
+def _finite_outputs(md, r):
+    from ctypes import c_double
+    from fmuharness import OK, uints
+    outs = [v for v in md.modelVariables if v.causality == "output" and v.type == "Real"]
+    buf = (c_double * len(outs))()
+    assert r.lib.fmi2GetReal(r.c, uints(*[v.valueReference for v in outs]), len(outs), buf) == OK
+    return [v.name for v, x in zip(outs, buf) if not math.isfinite(x)]
+
+
+@pytest.mark.parametrize("name,value", EXTREME)
+def test_extreme_finite_inputs_are_rejected_naming_the_input(md, unzipdir, name, value):
+    """Before: deck.x = 1e20 gave stability.margin = -inf with fmi2OK, deck.z = 1e155 inf/NaN
+    forces, deck.vz = 1e200 NaN friction. Now the value is refused (fmi2Error, a message naming
+    the input and its range) and, after fmi2Reset, the instance is usable."""
+    from fmuharness import ERROR, OK, Raw, reals, uints
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    r = Raw(unzipdir, md.guid)
+    L, c = r.lib, r.c
+    r.init()
+    assert L.fmi2DoStep(c, 0.0, 1e-3, 1) == OK
+    assert L.fmi2SetReal(c, uints(vr[name]), 1, reals(value)) == ERROR
+    assert name in r.messages[-1][1] and "range" in r.messages[-1][1], r.messages[-1]
+    assert L.fmi2Reset(c) == OK
+    r.init()
+    assert L.fmi2DoStep(c, 0.0, 1e-3, 1) == OK
+    assert _finite_outputs(md, r) == []
+    r.free()
+
+
+def test_after_fmi2OK_no_output_is_non_finite(md, unzipdir):
+    """Inputs at the ends of their accepted ranges, in random combinations: every call returns
+    fmi2OK, fmi2Discard or (a rejected input) fmi2Error, and after fmi2OK every output is finite."""
+    from fmuharness import DISCARD, ERROR, OK, Raw, reals, uints
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    ends = {"deck.x": 1e5, "deck.y": 1e5, "deck.z": 1e5, "deck.vx": 100.0, "deck.vz": 100.0, "deck.wx": 10.0,
+            "deck.wz": 10.0, "deck.yaw": 1e4, "deck.roll": 0.99, "thrust.command": 1e8, "wind.direction": 1e6,
+            "wind.speed": 100.0}
+    rng = np.random.default_rng(9)
+    statuses = set()
+    for trial in range(12):
+        r = Raw(unzipdir, md.guid)
+        L, c = r.lib, r.c
+        r.init()
+        t = 0.0
+        for k in range(6):
+            names = rng.choice(sorted(ends), size=3, replace=False)
+            vals = [float(ends[n] * rng.choice([-1.0, 1.0, 0.5])) if n not in ("thrust.command", "wind.speed") else float(ends[n] * rng.random()) for n in names]
+            st = L.fmi2SetReal(c, uints(*[vr[n] for n in names]), len(names), reals(*vals))
+            statuses.add(("set", st))
+            if st != OK:
+                assert st == ERROR
+                break
+            st = L.fmi2DoStep(c, t, 1e-3, 1)
+            statuses.add(("step", st))
+            assert st in (OK, DISCARD), st
+            if st != OK:
+                break
+            t += 1e-3
+            assert _finite_outputs(md, r) == [], (trial, k, list(zip(names, vals)))
+        r.free()
+    assert ("step", OK) in statuses

@@ -153,3 +153,53 @@ pub struct Outputs {
     pub energy: Energy,
     pub solver_steps: u64,
 }
+
+impl Outputs {
+    /// The name of the first output that is not finite (interface.md names), if any.
+    pub fn first_non_finite(&self) -> Option<String> {
+        let vec3 = [("body.x/y/z", self.body_pos), ("body.vx/vy/vz", self.body_vel), ("body.ax/ay/az", self.body_acc), ("body.theta", self.body_theta), ("body.wx/wy/wz", self.body_omega)];
+        for (n, v) in vec3 {
+            if v.iter().any(|x| !x.is_finite()) {
+                return Some(n.into());
+            }
+        }
+        for (k, l) in self.legs.iter().enumerate() {
+            let f = [
+                ("Fn", l.fn_),
+                ("Ft", l.ft),
+                ("penetration", l.penetration),
+                ("footX", l.foot[0]),
+                ("footY", l.foot[1]),
+                ("footZ", l.foot[2]),
+                ("stroke", l.stroke),
+                ("strokeRate", l.stroke_rate),
+                ("springForce", l.spring_force),
+                ("impulse", l.impulse),
+                ("mainJointForce", l.main_joint_force),
+                ("auxJointForce", l.aux_joint_force),
+                ("footJointForce", l.foot_joint_force),
+                ("peakDeflection", l.peak_deflection),
+                ("FnMean", l.fn_mean),
+            ];
+            if let Some((n, _)) = f.iter().find(|(_, x)| !x.is_finite()) {
+                return Some(format!("leg[{}].{n}", k + 1));
+            }
+        }
+        let e = &self.energy;
+        let f = [
+            ("time", self.time),
+            ("body.tilt", self.body_tilt_deg),
+            ("FnTotal", self.fn_total),
+            ("FnTotalMean", self.fn_total_mean),
+            ("thrust.T", self.thrust),
+            ("stability.margin", self.stability_margin),
+            ("energy.kinetic", e.kinetic),
+            ("energy.potential", e.potential),
+            ("energy.strain", e.strain),
+            ("energy.dissipated", e.dissipated),
+            ("energy.work", e.work),
+            ("energy.residual", e.residual),
+        ];
+        f.iter().find(|(_, x)| !x.is_finite()).map(|(n, _)| n.to_string())
+    }
+}

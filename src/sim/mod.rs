@@ -182,6 +182,9 @@ impl Simulation {
             l.fn_mean = l.fn_;
         }
         s.outputs.fn_total_mean = s.outputs.fn_total;
+        if let Some(n) = s.outputs.first_non_finite() {
+            return Err(SimError::Build(format!("the initial `{n}` is not finite")));
+        }
         let mut image = Vec::new();
         s.serialize_state(&mut image);
         s.serialized_len = image.len();
@@ -224,6 +227,16 @@ impl Simulation {
     /// `thrust_cutoff` in thrust mode 2 starts the aftereffect from the commanded thrust.
     pub fn set_inputs(&mut self, inputs: Inputs) -> Result<(), SimError> {
         validate_inputs(&inputs)?;
+        let before = (self.lander.deck, self.lander.thrust, self.lander.wind_force, self.inputs, self.outputs);
+        self.apply_inputs(inputs);
+        if let Some(n) = self.outputs.first_non_finite() {
+            (self.lander.deck, self.lander.thrust, self.lander.wind_force, self.inputs, self.outputs) = before;
+            return Err(SimError::InvalidValue { name: "inputs".into(), reason: format!("at these inputs `{n}` would not be finite; nothing changed") });
+        }
+        Ok(())
+    }
+
+    fn apply_inputs(&mut self, inputs: Inputs) {
         let t = self.time();
         let lt = &mut self.lander.thrust;
         if lt.mode == 2 && inputs.thrust_cutoff && !self.inputs.thrust_cutoff && lt.cutoff.is_none() {
@@ -250,7 +263,6 @@ impl Simulation {
         self.lander.deck = deck;
         self.inputs = inputs;
         self.update_outputs();
-        Ok(())
     }
 
     /// Advance to time `t` (> current time), landing exactly on it. On error the simulation stays
@@ -280,6 +292,13 @@ impl Simulation {
                     total += l.fn_mean;
                 }
                 self.outputs.fn_total_mean = total;
+                // After a successful step no output is ever non-finite: a step that would make
+                // one fails and leaves the last good state.
+                if let Some(n) = self.outputs.first_non_finite() {
+                    let t_fail = self.time();
+                    self.backup.apply(&mut self.ga, &mut self.lander, &mut self.inputs, &mut self.outputs);
+                    return Err(SimError::StepFailed { t_good: self.time(), t_fail, reason: format!("output `{n}` is not finite") });
+                }
                 Ok(())
             }
             Err(e) => {
@@ -559,6 +578,28 @@ fn read_outputs(o: &mut Outputs, r: &mut ByteReader<'_>) -> Result<(), String> {
 }
 
 
+/// Accepted magnitudes of the inputs (beyond them [`Simulation::set_inputs`] rejects the value).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct InputLimits {
+    /// |deck.x|, |deck.y|, |deck.z|, m: 100 km (position resolution there 1.5e-11 m, 1e-7 of the
+    /// contact's damping depth `dmax`).
+    pub deck_position: f64,
+    /// |deck.vx..vz|, m/s (a ship deck moves at a few m/s).
+    pub deck_velocity: f64,
+    /// |deck.wx..wz|, rad/s.
+    pub deck_rate: f64,
+    /// |deck.yaw|, rad (roll and pitch are limited to 1 rad).
+    pub deck_yaw: f64,
+    /// thrust.command, N (1000 times the landing weight).
+    pub thrust: f64,
+    /// |wind.direction|, deg.
+    pub wind_direction: f64,
+}
+
+/// The input limits of interface.md's inputs.
+pub const INPUT_LIMITS: InputLimits =
+    InputLimits { deck_position: 1e5, deck_velocity: 100.0, deck_rate: 10.0, deck_yaw: 1e4, thrust: 1e8, wind_direction: 1e6 };
+
 /// Check inputs as [`Simulation::set_inputs`] and [`Simulation::with_inputs`] do, without a
 /// simulation (e.g. to accept inputs before one is built).
 pub fn check_inputs(i: &Inputs) -> Result<(), SimError> {
@@ -580,6 +621,29 @@ fn validate_inputs(i: &Inputs) -> Result<(), SimError> {
         if v.abs() >= 1.0 {
             return Err(SimError::InvalidValue { name: n.into(), reason: format!("{v} rad: a deck tilted by more than 1 rad (57 deg) is outside the model's range") });
         }
+    }
+    // Finite but extreme inputs overflow the contact and projection arithmetic (deck.x = 1e20
+    // gave stability.margin = -inf, deck.z >= 1e155 inf and NaN forces): each input has a range
+    // far beyond any landing and far inside the floating-point range.
+    for (vals, nm, lim, why) in [
+        (&i.deck_pos, &names[0], INPUT_LIMITS.deck_position, "m from G's origin: beyond it positions lose the resolution the contact needs"),
+        (&i.deck_vel, &names[2], INPUT_LIMITS.deck_velocity, "m/s"),
+        (&i.deck_omega, &names[3], INPUT_LIMITS.deck_rate, "rad/s"),
+    ] {
+        for (v, n) in vals.iter().zip(nm) {
+            if v.abs() > lim {
+                return Err(SimError::InvalidValue { name: (*n).into(), reason: format!("{v}: outside the accepted range |{n}| <= {lim:e} {why}") });
+            }
+        }
+    }
+    if i.deck_rpy[2].abs() > INPUT_LIMITS.deck_yaw {
+        return Err(SimError::InvalidValue { name: "deck.yaw".into(), reason: format!("{} rad: outside the accepted range |deck.yaw| <= {:e} rad", i.deck_rpy[2], INPUT_LIMITS.deck_yaw) });
+    }
+    if i.thrust_command > INPUT_LIMITS.thrust {
+        return Err(SimError::InvalidValue { name: "thrust.command".into(), reason: format!("{} N: outside the accepted range 0..{:e} N", i.thrust_command, INPUT_LIMITS.thrust) });
+    }
+    if i.wind_direction_deg.abs() > INPUT_LIMITS.wind_direction {
+        return Err(SimError::InvalidValue { name: "wind.direction".into(), reason: format!("{} deg: outside the accepted range |wind.direction| <= {:e} deg", i.wind_direction_deg, INPUT_LIMITS.wind_direction) });
     }
     check_finite("wind.speed", i.wind_speed)?;
     if i.wind_speed < 0.0 || i.wind_speed > 100.0 {
