@@ -1,4 +1,5 @@
 """The FMU as a package: validation, model description, contents."""
+import pathlib
 import zipfile
 
 from fmpy.validation import validate_fmu
@@ -61,3 +62,32 @@ def test_documentation_states_glibc(fmu_path):
     doc = zipfile.ZipFile(fmu_path).read("documentation/index.html").decode()
     assert "glibc 2." in doc
     assert "leg[1].Fn" in doc and "Assumptions" in doc
+
+
+def _elf_section_names(data):
+    """Section names of an ELF64 little-endian file (section header table, .shstrtab)."""
+    import struct
+    assert data[:4] == b"\x7fELF" and data[4] == 2 and data[5] == 1
+    shoff, = struct.unpack_from("<Q", data, 0x28)
+    shentsize, shnum, shstrndx = struct.unpack_from("<HHH", data, 0x3A)
+    def sh(i):
+        return struct.unpack_from("<IIQQQQIIQQ", data, shoff + i * shentsize)
+    str_off = sh(shstrndx)[4]
+    names = []
+    for i in range(shnum):
+        n = sh(i)[0]
+        end = data.index(b"\0", str_off + n)
+        names.append(data[str_off + n:end].decode())
+    return names
+
+
+def test_the_shipped_binary_has_no_debug_information(unzipdir):
+    """The release profile keeps debug line tables (touchdown bench, profiling); packaging strips
+    them (before: the .so in the FMU was 38.6 MB, 4.7 MB without debug information). Its FMI
+    exports stay."""
+    so = pathlib.Path(unzipdir) / "binaries" / "linux64" / "touchdown.so"
+    data = so.read_bytes()
+    names = _elf_section_names(data)
+    assert ".dynsym" in names and ".text" in names
+    assert not [n for n in names if n.startswith(".debug")], names
+    assert len(data) < 10_000_000, len(data)

@@ -1,4 +1,5 @@
-//! Packaging of `touchdown.fmu`: a zip with `modelDescription.xml`, `binaries/linux64/touchdown.so`,
+//! Packaging of `touchdown.fmu`: a zip with `modelDescription.xml`, `binaries/linux64/touchdown.so`
+//! (the cdylib stripped of its debug information),
 //! `resources/` (the vehicle file and data tables of the repository's `resources/`) and
 //! `documentation/index.html` (generated from the variable table, stating the glibc version the
 //! binary needs).
@@ -64,6 +65,7 @@ pub fn package_fmu_with_resources(cdylib: &Path, resources: &Path, out: &Path) -
         return Err(PackageError::Binary { path: cdylib.into(), reason: "not an ELF shared library".into() });
     }
     let glibc = required_glibc(cdylib, &so);
+    let so = strip_debug_info(cdylib, out)?;
     let mut files = Vec::new();
     if resources.is_dir() {
         collect_files(resources, resources, &mut files).map_err(io(resources))?;
@@ -92,6 +94,26 @@ pub fn package_fmu_with_resources(cdylib: &Path, resources: &Path, out: &Path) -
     zip.finish().map_err(zerr)?;
     std::fs::rename(&tmp, out).map_err(io(out))?;
     Ok(())
+}
+
+/// The cdylib without its debug information (`objcopy --strip-debug`): the release profile keeps
+/// line tables for `touchdown bench` and profiling (the .so is 38.6 MB), the shipped binary does
+/// not need them (4.7 MB). Symbols and the FMI exports are untouched.
+pub fn strip_debug_info(cdylib: &Path, out: &Path) -> Result<Vec<u8>, PackageError> {
+    let tmp = out.with_extension("so.stripped");
+    if let Some(dir) = tmp.parent() {
+        std::fs::create_dir_all(dir).map_err(|source| PackageError::Io { path: dir.into(), source })?;
+    }
+    let status = std::process::Command::new("objcopy").arg("--strip-debug").arg(cdylib).arg(&tmp).status();
+    let fail = |reason: String| PackageError::Binary { path: cdylib.into(), reason };
+    match status {
+        Ok(s) if s.success() => {}
+        Ok(s) => return Err(fail(format!("objcopy --strip-debug failed ({s})"))),
+        Err(e) => return Err(fail(format!("objcopy (binutils) is needed to strip the debug information: {e}"))),
+    }
+    let bytes = std::fs::read(&tmp).map_err(|source| PackageError::Io { path: tmp.clone(), source })?;
+    let _ = std::fs::remove_file(&tmp);
+    Ok(bytes)
 }
 
 fn collect_files(root: &Path, dir: &Path, out: &mut Vec<String>) -> std::io::Result<()> {
