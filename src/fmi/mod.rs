@@ -68,7 +68,10 @@ fn live_instances() -> std::sync::MutexGuard<'static, Vec<usize>> {
 }
 
 fn register_instance(c: fmi2Component) {
-    live_instances().push(c as usize);
+    let mut live = live_instances();
+    if !live.contains(&(c as usize)) {
+        live.push(c as usize);
+    }
 }
 
 /// Remove `c` from the live instances; `false` if it was not one.
@@ -79,14 +82,49 @@ fn unregister_instance(c: fmi2Component) -> bool {
     live.len() != n
 }
 
-/// The instance behind `c`, if `c` is a live instance of ours (NULL, foreign and freed pointers
-/// are rejected without being dereferenced).
-unsafe fn instance_mut<'a>(c: fmi2Component) -> Option<&'a mut Instance> {
-    if c.is_null() || !live_instances().contains(&(c as usize)) {
+/// The 8 bytes at `addr`, read without dereferencing: written through a pipe, which fails with
+/// EFAULT (instead of a SIGSEGV) when the memory is not readable. `None` if unreadable.
+fn probe_u64(addr: usize) -> Option<u64> {
+    let mut fds = [0 as libc::c_int; 2];
+    // SAFETY: pipe2 writes two descriptors into `fds`.
+    if unsafe { libc::pipe2(fds.as_mut_ptr(), libc::O_CLOEXEC) } != 0 {
         return None;
     }
+    let mut v = 0u64;
+    // SAFETY: the kernel checks `addr` (EFAULT when unreadable); `v` is 8 writable bytes; both
+    // descriptors are ours and closed here.
+    let ok = unsafe {
+        libc::write(fds[1], addr as *const libc::c_void, 8) == 8
+            && libc::read(fds[0], &mut v as *mut u64 as *mut libc::c_void, 8) == 8
+    };
+    unsafe {
+        libc::close(fds[0]);
+        libc::close(fds[1]);
+    }
+    ok.then_some(v)
+}
+
+/// The instance behind `c`, if `c` is a live instance of ours (NULL, foreign and freed pointers
+/// are rejected without being dereferenced).
+///
+/// A component not in the registry is not necessarily foreign: a host may unload and reload this
+/// library while its instances live (ecos 0.7.2 does between two instances of one FMU), which
+/// empties the registry. Such a component is recognised by its magic number, read without a
+/// dereference ([`probe_u64`]), and registered again.
+unsafe fn instance_mut<'a>(c: fmi2Component) -> Option<&'a mut Instance> {
+    if c.is_null() || (c as usize) % std::mem::align_of::<Instance>() != 0 {
+        return None;
+    }
+    if !live_instances().contains(&(c as usize)) {
+        let magic_at = (c as usize).checked_add(std::mem::offset_of!(Instance, magic))?;
+        if probe_u64(magic_at) != Some(INSTANCE_MAGIC) {
+            return None;
+        }
+        register_instance(c);
+    }
     // SAFETY: `c` was returned by fmi2Instantiate (Box::into_raw) and not yet freed: it is in the
-    // registry. The importer must not use one instance from two threads at once (FMI 2.0).
+    // registry, or carries the magic number a free clears. The importer must not use one instance
+    // from two threads at once (FMI 2.0).
     let inst = unsafe { &mut *(c as *mut Instance) };
     (inst.magic == INSTANCE_MAGIC).then_some(inst)
 }
@@ -314,11 +352,10 @@ pub unsafe extern "C" fn fmi2FreeInstance(c: fmi2Component) {
     let _ = catch_unwind(AssertUnwindSafe(|| unsafe {
         if let Some(inst) = instance_mut(c) {
             inst.magic = 0;
-            if unregister_instance(c) {
-                // SAFETY: allocated by Box::into_raw in fmi2Instantiate; freed once (it has just
-                // left the registry, so no later call reaches it).
-                drop(Box::from_raw(c as *mut Instance));
-            }
+            unregister_instance(c);
+            // SAFETY: allocated by Box::into_raw in fmi2Instantiate; freed once (it has left the
+            // registry and its magic is cleared, so no later call reaches it).
+            drop(Box::from_raw(c as *mut Instance));
         }
     }));
 }
