@@ -359,3 +359,16 @@ def test_after_fmi2OK_no_output_is_non_finite(md, unzipdir):
             assert _finite_outputs(md, r) == [], (trial, k, list(zip(names, vals)))
         r.free()
     assert ("step", OK) in statuses
+
+
+def test_the_placement_is_logged(md, unzipdir):
+    """fmi2ExitInitializationMode logs where the vehicle was placed (category logEvents)."""
+    from fmuharness import OK, Raw, reals, uints
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    r = Raw(unzipdir, md.guid, logging_on=1)
+    L, c = r.lib, r.c
+    assert L.fmi2SetReal(c, uints(vr["deck.z"]), 1, reals(0.2)) == OK
+    r.init()
+    msg = [m for _, m in r.messages if "vehicle placed" in m]
+    assert msg and "leg " in msg[0] and "0.2" in msg[0] and "above the deck plane" in msg[0], r.messages[-4:]
+    r.free()
