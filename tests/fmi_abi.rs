@@ -348,5 +348,20 @@ fn a_foreign_pointer_is_refused_without_dereference() {
         assert_eq!(unsafe { step(c, 0.0, 1e-3, 1) }, ERROR);
         unsafe { free(c) }; // ignored
     }
+    // The same for a foreign pointer passed as an FMU state to a live instance.
+    let a = Inst::new(&fmu, GUID).unwrap();
+    a.init();
+    let set_state = sym!(fmu, "fmi2SetFMUstate", SetStateFn);
+    let size = sym!(fmu, "fmi2SerializedFMUstateSize", SizeFn);
+    let mut n = 0usize;
+    for s in [buf, guard] {
+        assert_eq!(unsafe { set_state(a.c, s) }, ERROR);
+        assert_eq!(a.call("fmi2Reset"), OK);
+        a.init();
+        assert_eq!(unsafe { size(a.c, s, &mut n) }, ERROR);
+        assert_eq!(a.call("fmi2Reset"), OK);
+        a.init();
+    }
+    drop(a);
     unsafe { libc::munmap(base, len) };
 }

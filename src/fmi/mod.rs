@@ -201,7 +201,14 @@ unsafe fn state_mut<'a>(s: fmi2FMUstate) -> Result<&'a mut FmuState, String> {
     if (s as usize) % std::mem::align_of::<FmuState>() != 0 {
         return Err("FMUstate is not a state of this FMU".into());
     }
-    // SAFETY: a pointer returned by fmi2GetFMUstate/fmi2DeSerializeFMUstate and not yet freed.
+    // A foreign pointer is refused without a dereference (as a foreign component): its magic is
+    // read through a pipe first.
+    let magic_at = (s as usize).checked_add(std::mem::offset_of!(FmuState, magic));
+    if magic_at.and_then(probe_u64) != Some(STATE_MAGIC) {
+        return Err("FMUstate is not a state of this FMU (or was freed)".into());
+    }
+    // SAFETY: a pointer returned by fmi2GetFMUstate/fmi2DeSerializeFMUstate and not yet freed
+    // (its magic number, cleared when it is freed, is there).
     let st = unsafe { &mut *(s as *mut FmuState) };
     if st.magic != STATE_MAGIC {
         return Err("FMUstate is not a state of this FMU (or was freed)".into());
