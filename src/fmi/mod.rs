@@ -53,14 +53,78 @@ fn panic_text(p: &(dyn std::any::Any + Send)) -> String {
     }
 }
 
-/// The instance behind `c`, if `c` is one of ours (NULL and foreign pointers rejected where
-/// detectable).
+/// Addresses of the live instances (returned by `fmi2Instantiate`, not yet freed).
+///
+/// The one piece of global mutable state in the crate, and it holds no model data: without it a
+/// foreign non-NULL pointer passed as `fmi2Component` would be dereferenced to read the magic
+/// number (a zeroed 256-byte buffer made the magic check read 12 kB past it: SIGSEGV). With it a
+/// component is checked before any dereference. A `Mutex` (held only for the lookup, insertion or
+/// removal) keeps it correct when instances live on several threads.
+static LIVE_INSTANCES: std::sync::Mutex<Vec<usize>> = std::sync::Mutex::new(Vec::new());
+
+fn live_instances() -> std::sync::MutexGuard<'static, Vec<usize>> {
+    // A panic while the lock was held cannot leave the Vec inconsistent (push/retain/contains).
+    LIVE_INSTANCES.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+fn register_instance(c: fmi2Component) {
+    let mut live = live_instances();
+    if !live.contains(&(c as usize)) {
+        live.push(c as usize);
+    }
+}
+
+/// Remove `c` from the live instances; `false` if it was not one.
+fn unregister_instance(c: fmi2Component) -> bool {
+    let mut live = live_instances();
+    let n = live.len();
+    live.retain(|&a| a != c as usize);
+    live.len() != n
+}
+
+/// The 8 bytes at `addr`, read without dereferencing: written through a pipe, which fails with
+/// EFAULT (instead of a SIGSEGV) when the memory is not readable. `None` if unreadable.
+fn probe_u64(addr: usize) -> Option<u64> {
+    let mut fds = [0 as libc::c_int; 2];
+    // SAFETY: pipe2 writes two descriptors into `fds`.
+    if unsafe { libc::pipe2(fds.as_mut_ptr(), libc::O_CLOEXEC) } != 0 {
+        return None;
+    }
+    let mut v = 0u64;
+    // SAFETY: the kernel checks `addr` (EFAULT when unreadable); `v` is 8 writable bytes; both
+    // descriptors are ours and closed here.
+    let ok = unsafe {
+        libc::write(fds[1], addr as *const libc::c_void, 8) == 8
+            && libc::read(fds[0], &mut v as *mut u64 as *mut libc::c_void, 8) == 8
+    };
+    unsafe {
+        libc::close(fds[0]);
+        libc::close(fds[1]);
+    }
+    ok.then_some(v)
+}
+
+/// The instance behind `c`, if `c` is a live instance of ours (NULL, foreign and freed pointers
+/// are rejected without being dereferenced).
+///
+/// A component not in the registry is not necessarily foreign: a host may unload and reload this
+/// library while its instances live (ecos 0.7.2 does between two instances of one FMU), which
+/// empties the registry. Such a component is recognised by its magic number, read without a
+/// dereference ([`probe_u64`]), and registered again.
 unsafe fn instance_mut<'a>(c: fmi2Component) -> Option<&'a mut Instance> {
     if c.is_null() || (c as usize) % std::mem::align_of::<Instance>() != 0 {
         return None;
     }
-    // SAFETY: the importer passes a pointer returned by fmi2Instantiate and not yet freed; the
-    // magic check catches some misuse.
+    if !live_instances().contains(&(c as usize)) {
+        let magic_at = (c as usize).checked_add(std::mem::offset_of!(Instance, magic))?;
+        if probe_u64(magic_at) != Some(INSTANCE_MAGIC) {
+            return None;
+        }
+        register_instance(c);
+    }
+    // SAFETY: `c` was returned by fmi2Instantiate (Box::into_raw) and not yet freed: it is in the
+    // registry, or carries the magic number a free clears. The importer must not use one instance
+    // from two threads at once (FMI 2.0).
     let inst = unsafe { &mut *(c as *mut Instance) };
     (inst.magic == INSTANCE_MAGIC).then_some(inst)
 }
@@ -137,7 +201,14 @@ unsafe fn state_mut<'a>(s: fmi2FMUstate) -> Result<&'a mut FmuState, String> {
     if (s as usize) % std::mem::align_of::<FmuState>() != 0 {
         return Err("FMUstate is not a state of this FMU".into());
     }
-    // SAFETY: a pointer returned by fmi2GetFMUstate/fmi2DeSerializeFMUstate and not yet freed.
+    // A foreign pointer is refused without a dereference (as a foreign component): its magic is
+    // read through a pipe first.
+    let magic_at = (s as usize).checked_add(std::mem::offset_of!(FmuState, magic));
+    if magic_at.and_then(probe_u64) != Some(STATE_MAGIC) {
+        return Err("FMUstate is not a state of this FMU (or was freed)".into());
+    }
+    // SAFETY: a pointer returned by fmi2GetFMUstate/fmi2DeSerializeFMUstate and not yet freed
+    // (its magic number, cleared when it is freed, is there).
     let st = unsafe { &mut *(s as *mut FmuState) };
     if st.magic != STATE_MAGIC {
         return Err("FMUstate is not a state of this FMU (or was freed)".into());
@@ -246,7 +317,11 @@ unsafe fn instantiate(
         }
     };
     match Instance::new(log, resources) {
-        Ok(inst) => Box::into_raw(Box::new(inst)) as fmi2Component,
+        Ok(inst) => {
+            let c = Box::into_raw(Box::new(inst)) as fmi2Component;
+            register_instance(c);
+            c
+        }
         Err(e) => {
             // `log` moved into Instance::new only on success; rebuild a logger to report
             let l = Logger {
@@ -284,7 +359,9 @@ pub unsafe extern "C" fn fmi2FreeInstance(c: fmi2Component) {
     let _ = catch_unwind(AssertUnwindSafe(|| unsafe {
         if let Some(inst) = instance_mut(c) {
             inst.magic = 0;
-            // SAFETY: allocated by Box::into_raw in fmi2Instantiate; freed once (magic cleared).
+            unregister_instance(c);
+            // SAFETY: allocated by Box::into_raw in fmi2Instantiate; freed once (it has left the
+            // registry and its magic is cleared, so no later call reaches it).
             drop(Box::from_raw(c as *mut Instance));
         }
     }));

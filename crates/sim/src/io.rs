@@ -2,6 +2,13 @@
 //! inputs and the outputs. Names follow `shared/spec/interface.md`; this module is the single Rust
 //! spelling of that contract (the FMI variable table maps onto these fields).
 
+/// The tolerances the integrator can work with (`solver.tolerance`, inclusive). Measured on the
+/// reference landing (1 s, 1 ms steps): with 1e-11 the flexible model's first step fails (with
+/// 1e-12 already in the first 20 ms, the rigid model's with 1e-13), 1e-10 completes it (rigid
+/// 15 373 internal steps, flexible 91 500); above 0.1 the loads are wrong by a factor (0.5: peak
+/// FnTotal 8.9e5 N instead of 3.06e5 N).
+pub const TOLERANCE_RANGE: (f64, f64) = (1e-10, 0.1);
+
 /// Parameters fixed at initialisation that are not part of the vehicle description
 /// (the physical model parameters — contact, friction, wind model, thrust profile — live in
 /// [`touchdown_model::vehicle::Vehicle`]).
@@ -19,7 +26,8 @@ pub struct RunParams {
     pub init_roll_deg: f64,
     /// Angular velocity at t = 0 in G, deg/s.
     pub init_w_deg: [f64; 3],
-    /// Gap between the lowest footpad sphere and the ground at t = 0, m.
+    /// Gap between the lowest footpad sphere and the deck plane at t = 0, m (the vehicle is placed
+    /// relative to the deck pose of the initial inputs).
     pub init_clearance: f64,
     /// 0 = none, 1 = aftereffect from t = 0 with `thrust_t0`, 2 = commanded until cut-off.
     pub thrust_mode: i32,
@@ -108,6 +116,10 @@ pub struct LegOutputs {
     pub bottomed: bool,
     /// Largest magnitude of the main strut's modal tip deflection so far, m (0 when rigid).
     pub peak_deflection: f64,
+    /// Contact normal force averaged over the last `advance_to` (communication step): its impulse
+    /// divided by its length, N (at t = 0 before any step: the instantaneous force). Unlike
+    /// `fn_`, it does not change when inputs are set before the next step.
+    pub fn_mean: f64,
 }
 
 /// Energy ledger, J.
@@ -135,6 +147,8 @@ pub struct Outputs {
     pub body_contact_fn: f64,
     pub legs: [LegOutputs; 4],
     pub fn_total: f64,
+    /// Sum of the legs' `fn_mean`, N.
+    pub fn_total_mean: f64,
     pub thrust: f64,
     pub stability_margin: f64,
     pub tipped_over: bool,
@@ -142,4 +156,54 @@ pub struct Outputs {
     pub tipped_over_time: f64,
     pub energy: Energy,
     pub solver_steps: u64,
+}
+
+impl Outputs {
+    /// The name of the first output that is not finite (interface.md names), if any.
+    pub fn first_non_finite(&self) -> Option<String> {
+        let vec3 = [("body.x/y/z", self.body_pos), ("body.vx/vy/vz", self.body_vel), ("body.ax/ay/az", self.body_acc), ("body.theta", self.body_theta), ("body.wx/wy/wz", self.body_omega)];
+        for (n, v) in vec3 {
+            if v.iter().any(|x| !x.is_finite()) {
+                return Some(n.into());
+            }
+        }
+        for (k, l) in self.legs.iter().enumerate() {
+            let f = [
+                ("Fn", l.fn_),
+                ("Ft", l.ft),
+                ("penetration", l.penetration),
+                ("footX", l.foot[0]),
+                ("footY", l.foot[1]),
+                ("footZ", l.foot[2]),
+                ("stroke", l.stroke),
+                ("strokeRate", l.stroke_rate),
+                ("springForce", l.spring_force),
+                ("impulse", l.impulse),
+                ("mainJointForce", l.main_joint_force),
+                ("auxJointForce", l.aux_joint_force),
+                ("footJointForce", l.foot_joint_force),
+                ("peakDeflection", l.peak_deflection),
+                ("FnMean", l.fn_mean),
+            ];
+            if let Some((n, _)) = f.iter().find(|(_, x)| !x.is_finite()) {
+                return Some(format!("leg[{}].{n}", k + 1));
+            }
+        }
+        let e = &self.energy;
+        let f = [
+            ("time", self.time),
+            ("body.tilt", self.body_tilt_deg),
+            ("FnTotal", self.fn_total),
+            ("FnTotalMean", self.fn_total_mean),
+            ("thrust.T", self.thrust),
+            ("stability.margin", self.stability_margin),
+            ("energy.kinetic", e.kinetic),
+            ("energy.potential", e.potential),
+            ("energy.strain", e.strain),
+            ("energy.dissipated", e.dissipated),
+            ("energy.work", e.work),
+            ("energy.residual", e.residual),
+        ];
+        f.iter().find(|(_, x)| !x.is_finite()).map(|(n, _)| n.to_string())
+    }
 }

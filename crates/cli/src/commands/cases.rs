@@ -32,6 +32,8 @@ pub struct CasesOptions {
 /// of case 2.
 struct Planned {
     setup: Setup,
+    /// The inputs in force from t = 0 (`--set` of input names).
+    inputs: Inputs,
     /// File stem of its CSV.
     stem: String,
     /// A mode-study run (case 2 at another N).
@@ -45,14 +47,15 @@ struct Planned {
 /// Every setup is validated before anything runs.
 fn plan(opts: &CasesOptions) -> Result<Vec<Planned>, CmdError> {
     let spec = |case, modes| ModelSpec { case, modes, sets: opts.sets.clone(), vehicle: opts.vehicle.clone() };
+    let inputs = build_inputs(&spec(0, None))?;
     let mut plan = Vec::new();
     for c in &PAPER_CASES {
         let setup = build_setup(&spec(c.number, opts.modes))?;
-        plan.push(Planned { stem: format!("case{}", c.number), setup, study: false, modes_given: opts.modes.is_some() });
+        plan.push(Planned { stem: format!("case{}", c.number), setup, inputs, study: false, modes_given: opts.modes.is_some() });
     }
     if opts.modes.is_none() {
         for n in [1, 3] {
-            plan.push(Planned { setup: build_setup(&spec(2, Some(n)))?, stem: format!("case2_modes{n}"), study: true, modes_given: true });
+            plan.push(Planned { setup: build_setup(&spec(2, Some(n)))?, inputs, stem: format!("case2_modes{n}"), study: true, modes_given: true });
         }
     }
     Ok(plan)
@@ -104,7 +107,7 @@ fn run_one(p: &Planned, opts: &CasesOptions, n_times: usize, bar: &indicatif::Pr
         bar.set_message(format!("case {case}, {}", model_label(p.setup.run.modes)));
     }
     let mut reported = 0u64;
-    let result = simulate(&p.setup, opts.t_end, opts.dt, p.modes_given, &mut || {
+    let result = simulate(&p.setup, &p.inputs, opts.t_end, opts.dt, p.modes_given, &mut || {
         reported += 1;
         bar.inc(1)
     });

@@ -416,6 +416,10 @@ impl Lander {
     pub fn wind_force(&self) -> V3 {
         self.st.wind_force
     }
+    /// Start a new window of the per-leg contact impulse ([`Ledger::window_impulse`]).
+    pub fn reset_window_impulse(&mut self) {
+        self.st.ledger.window_impulse = [0.0; LEGS];
+    }
     /// Set the deck in force from now on.
     pub fn set_deck(&mut self, deck: Deck) {
         self.st.deck = deck;
