@@ -1,325 +1,48 @@
-//! Time series of a run: the table of output columns (names and units exactly as
-//! `shared/spec/interface.md`), a [`Recorder`] that samples [`Outputs`] into column vectors, and the
+//! Time series of a run: the output columns (names and units of the variable table, as the FMU's),
+//! a [`Recorder`] that samples [`Outputs`] into column vectors, and the
 //! generic [`Table`] of named columns the writers, the summary and the plots work on.
 use super::CliError;
+use touchdown_sim::vars::{self, Causality, VarType};
 use touchdown_sim::Outputs;
 
-/// One output column: its interface name, its unit and how to read it from [`Outputs`].
-#[derive(Clone, Copy)]
+/// One output column: its interface name, its unit and which output of [`Outputs`] it reads.
+#[derive(Clone, Copy, Debug)]
 pub struct Column {
     /// Name as in interface.md, e.g. `body.vz`, `leg[2].Fn`.
     pub name: &'static str,
-    /// SI unit as in interface.md (`""` for Booleans and counts).
+    /// Unit as in the variable table (`""` for Booleans and counts).
     pub unit: &'static str,
-    /// Reads the value; Booleans as 0.0 / 1.0, counts as f64.
-    pub get: fn(&Outputs) -> f64,
+    /// The output read: its type and value reference (`None`: the time).
+    output: Option<(VarType, u32)>,
 }
 
-impl std::fmt::Debug for Column {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("Column")
-            .field("name", &self.name)
-            .field("unit", &self.unit)
-            .finish()
-    }
-}
-
-fn b(v: bool) -> f64 {
-    if v {
-        1.0
-    } else {
-        0.0
-    }
-}
-
-/// The columns of one leg `k` (1-based literal) at index `i` of `Outputs::legs`.
-macro_rules! leg_columns {
-    ($k:literal, $i:literal) => {
-        [
-            Column {
-                name: concat!("leg[", $k, "].Fn"),
-                unit: "N",
-                get: |o| o.legs[$i].fn_,
-            },
-            Column {
-                name: concat!("leg[", $k, "].Ft"),
-                unit: "N",
-                get: |o| o.legs[$i].ft,
-            },
-            Column {
-                name: concat!("leg[", $k, "].penetration"),
-                unit: "m",
-                get: |o| o.legs[$i].penetration,
-            },
-            Column {
-                name: concat!("leg[", $k, "].inContact"),
-                unit: "",
-                get: |o| b(o.legs[$i].in_contact),
-            },
-            Column {
-                name: concat!("leg[", $k, "].footX"),
-                unit: "m",
-                get: |o| o.legs[$i].foot[0],
-            },
-            Column {
-                name: concat!("leg[", $k, "].footY"),
-                unit: "m",
-                get: |o| o.legs[$i].foot[1],
-            },
-            Column {
-                name: concat!("leg[", $k, "].footZ"),
-                unit: "m",
-                get: |o| o.legs[$i].foot[2],
-            },
-            Column {
-                name: concat!("leg[", $k, "].stroke"),
-                unit: "m",
-                get: |o| o.legs[$i].stroke,
-            },
-            Column {
-                name: concat!("leg[", $k, "].strokeRate"),
-                unit: "m/s",
-                get: |o| o.legs[$i].stroke_rate,
-            },
-            Column {
-                name: concat!("leg[", $k, "].springForce"),
-                unit: "N",
-                get: |o| o.legs[$i].spring_force,
-            },
-            Column {
-                name: concat!("leg[", $k, "].impulse"),
-                unit: "N s",
-                get: |o| o.legs[$i].impulse,
-            },
-            Column {
-                name: concat!("leg[", $k, "].mainJointForce"),
-                unit: "N",
-                get: |o| o.legs[$i].main_joint_force,
-            },
-            Column {
-                name: concat!("leg[", $k, "].auxJointForce"),
-                unit: "N",
-                get: |o| o.legs[$i].aux_joint_force,
-            },
-            Column {
-                name: concat!("leg[", $k, "].footJointForce"),
-                unit: "N",
-                get: |o| o.legs[$i].foot_joint_force,
-            },
-            Column {
-                name: concat!("leg[", $k, "].bottomed"),
-                unit: "",
-                get: |o| b(o.legs[$i].bottomed),
-            },
-            Column {
-                name: concat!("leg[", $k, "].peakDeflection"),
-                unit: "m",
-                get: |o| o.legs[$i].peak_deflection,
-            },
-        ]
-    };
-}
-
-/// Number of columns per leg in [`COLUMNS`].
-pub const LEG_COLUMNS: usize = 16;
-
-const HEAD: [Column; 17] = [
-    Column {
-        name: "time",
-        unit: "s",
-        get: |o| o.time,
-    },
-    Column {
-        name: "body.x",
-        unit: "m",
-        get: |o| o.body_pos[0],
-    },
-    Column {
-        name: "body.y",
-        unit: "m",
-        get: |o| o.body_pos[1],
-    },
-    Column {
-        name: "body.z",
-        unit: "m",
-        get: |o| o.body_pos[2],
-    },
-    Column {
-        name: "body.vx",
-        unit: "m/s",
-        get: |o| o.body_vel[0],
-    },
-    Column {
-        name: "body.vy",
-        unit: "m/s",
-        get: |o| o.body_vel[1],
-    },
-    Column {
-        name: "body.vz",
-        unit: "m/s",
-        get: |o| o.body_vel[2],
-    },
-    Column {
-        name: "body.ax",
-        unit: "m/s^2",
-        get: |o| o.body_acc[0],
-    },
-    Column {
-        name: "body.ay",
-        unit: "m/s^2",
-        get: |o| o.body_acc[1],
-    },
-    Column {
-        name: "body.az",
-        unit: "m/s^2",
-        get: |o| o.body_acc[2],
-    },
-    Column {
-        name: "body.theta[1]",
-        unit: "rad",
-        get: |o| o.body_theta[0],
-    },
-    Column {
-        name: "body.theta[2]",
-        unit: "rad",
-        get: |o| o.body_theta[1],
-    },
-    Column {
-        name: "body.theta[3]",
-        unit: "rad",
-        get: |o| o.body_theta[2],
-    },
-    Column {
-        name: "body.tilt",
-        unit: "deg",
-        get: |o| o.body_tilt_deg,
-    },
-    Column {
-        name: "body.wx",
-        unit: "rad/s",
-        get: |o| o.body_omega[0],
-    },
-    Column {
-        name: "body.wy",
-        unit: "rad/s",
-        get: |o| o.body_omega[1],
-    },
-    Column {
-        name: "body.wz",
-        unit: "rad/s",
-        get: |o| o.body_omega[2],
-    },
-];
-const LEG1: [Column; LEG_COLUMNS] = leg_columns!(1, 0);
-const LEG2: [Column; LEG_COLUMNS] = leg_columns!(2, 1);
-const LEG3: [Column; LEG_COLUMNS] = leg_columns!(3, 2);
-const LEG4: [Column; LEG_COLUMNS] = leg_columns!(4, 3);
-const TAIL: [Column; 13] = [
-    Column {
-        name: "FnTotal",
-        unit: "N",
-        get: |o| o.fn_total,
-    },
-    Column {
-        name: "thrust.T",
-        unit: "N",
-        get: |o| o.thrust,
-    },
-    Column {
-        name: "stability.margin",
-        unit: "m",
-        get: |o| o.stability_margin,
-    },
-    Column {
-        name: "tippedOver",
-        unit: "",
-        get: |o| b(o.tipped_over),
-    },
-    Column {
-        name: "energy.kinetic",
-        unit: "J",
-        get: |o| o.energy.kinetic,
-    },
-    Column {
-        name: "energy.potential",
-        unit: "J",
-        get: |o| o.energy.potential,
-    },
-    Column {
-        name: "energy.strain",
-        unit: "J",
-        get: |o| o.energy.strain,
-    },
-    Column {
-        name: "energy.dissipated",
-        unit: "J",
-        get: |o| o.energy.dissipated,
-    },
-    Column {
-        name: "energy.work",
-        unit: "J",
-        get: |o| o.energy.work,
-    },
-    Column {
-        name: "energy.residual",
-        unit: "J",
-        get: |o| o.energy.residual,
-    },
-    Column {
-        name: "solver.steps",
-        unit: "",
-        get: |o| o.solver_steps as f64,
-    },
-    Column {
-        name: "body.contactFn",
-        unit: "N",
-        get: |o| o.body_contact_fn,
-    },
-    Column {
-        name: "tippedOverTime",
-        unit: "s",
-        get: |o| o.tipped_over_time,
-    },
-];
-
-const fn concat_columns() -> [Column; 17 + 4 * LEG_COLUMNS + 13] {
-    let mut out = [HEAD[0]; 17 + 4 * LEG_COLUMNS + 13];
-    let mut n = 0;
-    let mut i = 0;
-    while i < HEAD.len() {
-        out[n] = HEAD[i];
-        n += 1;
-        i += 1;
-    }
-    let legs = [LEG1, LEG2, LEG3, LEG4];
-    let mut k = 0;
-    while k < 4 {
-        let mut j = 0;
-        while j < LEG_COLUMNS {
-            out[n] = legs[k][j];
-            n += 1;
-            j += 1;
+impl Column {
+    /// The value at `o`; Booleans as 0.0 / 1.0, counts as f64.
+    #[inline]
+    pub fn value(&self, o: &Outputs) -> f64 {
+        match self.output {
+            None => o.time,
+            Some((VarType::Real, vr)) => vars::get_real_output(o, vr).unwrap_or(f64::NAN),
+            Some((VarType::Boolean, vr)) => vars::get_boolean_output(o, vr).map_or(f64::NAN, |b| if b { 1.0 } else { 0.0 }),
+            Some((VarType::Integer, vr)) => vars::get_integer_output(o, vr).map_or(f64::NAN, f64::from),
+            Some((VarType::String, _)) => f64::NAN,
         }
-        k += 1;
     }
-    i = 0;
-    while i < TAIL.len() {
-        out[n] = TAIL[i];
-        n += 1;
-        i += 1;
-    }
-    out
 }
 
-const ALL: [Column; 17 + 4 * LEG_COLUMNS + 13] = concat_columns();
-
-/// Every recorded column, in file order: `time`, the `body.*` outputs, `leg[1].*` .. `leg[4].*`
-/// (interface.md's leg outputs plus `peakDeflection`), then `FnTotal`, `thrust.T`,
-/// `stability.margin`, `tippedOver`, `energy.*`, `solver.steps`, and the later additions
-/// `body.contactFn`, `tippedOverTime` (appended, so that earlier columns keep their positions).
-/// The single Rust list of the
-/// output names used by the CLI.
-pub const COLUMNS: &[Column] = &ALL;
+/// Every recorded column, in file order: `time`, then every output of the variable table
+/// (`modelDescription/variables.toml`: the FMU's outputs, in modelDescription.xml's order, with
+/// their names and units). Built once from the generated [`vars::VARIABLES`]; immutable.
+pub static COLUMNS: std::sync::LazyLock<Vec<Column>> = std::sync::LazyLock::new(|| {
+    let mut c = vec![Column { name: "time", unit: "s", output: None }];
+    c.extend(
+        vars::VARIABLES
+            .iter()
+            .filter(|v| v.causality == Causality::Output && v.ty != VarType::String)
+            .map(|v| Column { name: v.name, unit: v.unit.unwrap_or(""), output: Some((v.ty, v.vr)) }),
+    );
+    c
+});
 
 /// Index of the column `name` in [`COLUMNS`].
 pub fn column_index(name: &str) -> Option<usize> {
@@ -554,7 +277,7 @@ impl Recorder {
     /// Append one sample of every column.
     pub fn record(&mut self, o: &Outputs) {
         for (c, col) in COLUMNS.iter().zip(self.table.cols.iter_mut()) {
-            col.push((c.get)(o));
+            col.push(c.value(o));
         }
     }
     /// Number of samples recorded.
@@ -582,7 +305,9 @@ mod tests {
 
     #[test]
     fn names_unique_and_complete() {
-        assert_eq!(COLUMNS.len(), 17 + 4 * 16 + 13);
+        // time + every non-String output of the table
+        let n_out = vars::VARIABLES.iter().filter(|v| v.causality == Causality::Output).count();
+        assert_eq!(COLUMNS.len(), 1 + n_out);
         for (i, c) in COLUMNS.iter().enumerate() {
             assert!(!c.name.is_empty());
             assert!(
@@ -634,7 +359,8 @@ mod tests {
             assert!(column_index(n).is_some(), "{n}");
         }
         assert_eq!(COLUMNS[column_index("body.tilt").unwrap()].unit, "deg");
-        assert_eq!(COLUMNS[column_index("leg[3].impulse").unwrap()].unit, "N s");
+        assert_eq!(COLUMNS[column_index("leg[3].impulse").unwrap()].unit, "N.s");
+        assert_eq!(COLUMNS[column_index("body.az").unwrap()].unit, "m/s2");
     }
 
     #[test]

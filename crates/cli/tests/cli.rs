@@ -348,11 +348,13 @@ fn params_and_outputs_list_everything() {
             p.name
         );
     }
-    assert!(t.contains("| contact.stiffness | Real | N/m^e | 1e8 |"));
+    // unit, default and description as the variable table writes them (its unit is in the
+    // description: FMI's unit definitions cannot express N/m^e)
+    assert!(t.contains("| contact.stiffness | Real |  | 100000000 | IMPACT contact stiffness k, N/m^e"), "{t}");
     let o = td(&["outputs"]);
     assert_eq!(code(&o), 0);
     let t = stdout(&o);
-    for c in COLUMNS {
+    for c in COLUMNS.iter() {
         assert!(
             t.contains(&format!("| {} | {} |", c.name, c.unit)),
             "{}",

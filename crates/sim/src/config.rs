@@ -208,69 +208,82 @@ enum Slot {
     VehiclePath,
 }
 
-const fn p(
-    name: &'static str,
-    param_type: ParamType,
-    unit: &'static str,
-    default: &'static str,
-    description: &'static str,
-    slot: Slot,
-) -> ParamInfo {
-    ParamInfo {
-        name,
-        param_type,
-        unit,
-        description,
-        default,
-        slot,
-    }
+/// The parameters that the FMU handles itself (not part of a `Setup`).
+pub const FMU_LEVEL_PARAMETERS: [&str; 1] = ["solver.acceptMasterTolerance"];
+
+/// What each parameter of the variable table sets (the one binding of interface.md's names to
+/// the run parameters and the vehicle's fields); `None` for the FMU-level parameters.
+fn slot_of(name: &str) -> Option<Slot> {
+    Some(match name {
+        "case" => Slot::Case,
+        "modes" => Slot::Modes,
+        "init.vx" => Slot::InitV(0),
+        "init.vy" => Slot::InitV(1),
+        "init.vz" => Slot::InitV(2),
+        "init.yaw" => Slot::InitYaw,
+        "init.pitch" => Slot::InitPitch,
+        "init.roll" => Slot::InitRoll,
+        "init.wx" => Slot::InitW(0),
+        "init.wy" => Slot::InitW(1),
+        "init.wz" => Slot::InitW(2),
+        "init.clearance" => Slot::Clearance,
+        "thrust.mode" => Slot::ThrustMode,
+        "thrust.T0" => Slot::ThrustT0,
+        "thrust.p0" => Slot::P0,
+        "thrust.p[1]" => Slot::P(0),
+        "thrust.p[2]" => Slot::P(1),
+        "thrust.p[3]" => Slot::P(2),
+        "thrust.alpha[1]" => Slot::Alpha(0),
+        "thrust.alpha[2]" => Slot::Alpha(1),
+        "thrust.alpha[3]" => Slot::Alpha(2),
+        "thrust.beta[1]" => Slot::Beta(0),
+        "thrust.beta[2]" => Slot::Beta(1),
+        "thrust.beta[3]" => Slot::Beta(2),
+        "wind.enable" => Slot::WindEnable,
+        "wind.Cw" => Slot::WindCw,
+        "wind.area" => Slot::WindArea,
+        "wind.density" => Slot::WindDensity,
+        "wind.height" => Slot::WindHeight,
+        "contact.stiffness" => Slot::Stiffness,
+        "contact.exponent" => Slot::Exponent,
+        "contact.damping" => Slot::Damping,
+        "contact.dmax" => Slot::Dmax,
+        "contact.radius" => Slot::Radius,
+        "contact.muStatic" => Slot::MuStatic,
+        "contact.muDynamic" => Slot::MuDynamic,
+        "contact.vStiction" => Slot::VStiction,
+        "contact.vFriction" => Slot::VFriction,
+        "solver.tolerance" => Slot::Tolerance,
+        "solver.maxStep" => Slot::MaxStep,
+        "vehicle" => Slot::VehiclePath,
+        _ => return None,
+    })
 }
 
-use ParamType::{Boolean as B, Integer as I, Real as R, String as S};
-
-static PARAMS: [ParamInfo; 41] = [
-    p("case", I, "", "0", "0 = custom; 1..6 = the paper's case: its values become the defaults of init.*, thrust.mode, wind.enable and modes", Slot::Case),
-    p("modes", I, "", "3", "deformation modes retained per flexible body (0 = rigid), 0..20", Slot::Modes),
-    p("init.vx", R, "m/s", "0.0", "CoM velocity at t = 0 in G, x", Slot::InitV(0)),
-    p("init.vy", R, "m/s", "0.0", "CoM velocity at t = 0 in G, y", Slot::InitV(1)),
-    p("init.vz", R, "m/s", "-1.8", "CoM velocity at t = 0 in G, z (negative: descending)", Slot::InitV(2)),
-    p("init.yaw", R, "deg", "0.0", "attitude at t = 0: turn about the vehicle axis (turns the leg pattern)", Slot::InitYaw),
-    p("init.pitch", R, "deg", "0.0", "attitude at t = 0: tilt about the global y axis (positive lowers +x), |pitch| < 90", Slot::InitPitch),
-    p("init.roll", R, "deg", "0.0", "attitude at t = 0: tilt about the global x axis, |roll| < 90", Slot::InitRoll),
-    p("init.wx", R, "deg/s", "0.0", "angular velocity at t = 0 in G, x", Slot::InitW(0)),
-    p("init.wy", R, "deg/s", "0.0", "angular velocity at t = 0 in G, y", Slot::InitW(1)),
-    p("init.wz", R, "deg/s", "0.0", "angular velocity at t = 0 in G, z", Slot::InitW(2)),
-    p("init.clearance", R, "m", "0.0", "gap between the lowest footpad sphere and the ground at t = 0 (>= 0)", Slot::Clearance),
-    p("thrust.mode", I, "", "0", "0 = no thrust; 1 = aftereffect from t = 0 with thrust.T0; 2 = thrust.command until thrust.cutoff, then the aftereffect", Slot::ThrustMode),
-    p("thrust.T0", R, "N", "92020.0", "thrust at cut-off for mode 1 (>= 0)", Slot::ThrustT0),
-    p("thrust.p0", R, "", "0.5", "aftereffect profile f(t) = p0 + sum p[i] tanh(alpha[i] t + beta[i]): p0", Slot::P0),
-    p("thrust.p[1]", R, "", "-0.25", "aftereffect profile: p[1]", Slot::P(0)),
-    p("thrust.p[2]", R, "", "-0.15", "aftereffect profile: p[2]", Slot::P(1)),
-    p("thrust.p[3]", R, "", "-0.1", "aftereffect profile: p[3]", Slot::P(2)),
-    p("thrust.alpha[1]", R, "1/s", "28.7", "aftereffect profile: alpha[1]", Slot::Alpha(0)),
-    p("thrust.alpha[2]", R, "1/s", "24.5", "aftereffect profile: alpha[2]", Slot::Alpha(1)),
-    p("thrust.alpha[3]", R, "1/s", "17.0", "aftereffect profile: alpha[3]", Slot::Alpha(2)),
-    p("thrust.beta[1]", R, "", "-8.61", "aftereffect profile: beta[1]", Slot::Beta(0)),
-    p("thrust.beta[2]", R, "", "-22.05", "aftereffect profile: beta[2]", Slot::Beta(1)),
-    p("thrust.beta[3]", R, "", "-27.2", "aftereffect profile: beta[3]", Slot::Beta(2)),
-    p("wind.enable", B, "", "false", "apply the wind load", Slot::WindEnable),
-    p("wind.Cw", R, "", "0.9", "wind drag coefficient (>= 0)", Slot::WindCw),
-    p("wind.area", R, "m2", "45.3", "windward area (>= 0)", Slot::WindArea),
-    p("wind.density", R, "kg/m3", "1.29", "air density (>= 0)", Slot::WindDensity),
-    p("wind.height", R, "m", "7.7", "centre of pressure, z in the body frame", Slot::WindHeight),
-    p("contact.stiffness", R, "N/m^e", "1e8", "IMPACT contact stiffness k (> 0)", Slot::Stiffness),
-    p("contact.exponent", R, "", "2.0", "IMPACT force exponent e (>= 1)", Slot::Exponent),
-    p("contact.damping", R, "N.s/m", "1e7", "IMPACT maximum damping c_max (>= 0)", Slot::Damping),
-    p("contact.dmax", R, "m", "1e-4", "IMPACT penetration of full damping d_max (> 0)", Slot::Dmax),
-    p("contact.radius", R, "m", "0.2", "footpad contact sphere radius (> 0)", Slot::Radius),
-    p("contact.muStatic", R, "", "0.6", "static friction coefficient (>= 0)", Slot::MuStatic),
-    p("contact.muDynamic", R, "", "0.4", "dynamic friction coefficient (>= 0)", Slot::MuDynamic),
-    p("contact.vStiction", R, "m/s", "0.1", "stiction transition speed (> 0)", Slot::VStiction),
-    p("contact.vFriction", R, "m/s", "1.0", "dynamic friction transition speed (> contact.vStiction)", Slot::VFriction),
-    p("solver.tolerance", R, "", "1e-6", "local error tolerance of the internal integrator, 1e-10..0.1", Slot::Tolerance),
-    p("solver.maxStep", R, "s", "0.01", "largest internal step (> 0)", Slot::MaxStep),
-    p("vehicle", S, "", "", "path of a vehicle description file (TOML); empty = the base vehicle (the reference, or the file the Config was made from)", Slot::VehiclePath),
-];
+/// The parameters: the variable table's (`modelDescription/variables.toml`, through the
+/// generated [`crate::vars::VARIABLES`]: names, types, units, descriptions and defaults), each with
+/// what it sets. Built once; immutable.
+static PARAMS: std::sync::LazyLock<Vec<ParamInfo>> = std::sync::LazyLock::new(|| {
+    crate::vars::VARIABLES
+        .iter()
+        .filter(|v| v.causality == crate::vars::Causality::Parameter)
+        .filter_map(|v| {
+            slot_of(v.name).map(|slot| ParamInfo {
+                name: v.name,
+                param_type: match v.ty {
+                    crate::vars::VarType::Real => ParamType::Real,
+                    crate::vars::VarType::Integer => ParamType::Integer,
+                    crate::vars::VarType::Boolean => ParamType::Boolean,
+                    crate::vars::VarType::String => ParamType::String,
+                },
+                unit: v.unit.unwrap_or(""),
+                description: v.description,
+                default: v.start.unwrap_or(""),
+                slot,
+            })
+        })
+        .collect()
+});
 
 /// Parameter values by name over a base vehicle. See the module documentation for the rules.
 #[derive(Clone, Debug)]
@@ -306,7 +319,7 @@ impl Config {
 
     /// All parameters, in interface.md's order.
     pub fn parameters() -> &'static [ParamInfo] {
-        &PARAMS
+        PARAMS.as_slice()
     }
 
     /// The description of parameter `name`.
@@ -772,6 +785,13 @@ mod tests {
             for b in &PARAMS[i + 1..] {
                 assert_ne!(a.slot, b.slot, "{} / {}", a.name, b.name);
             }
+        }
+    }
+
+    #[test]
+    fn every_table_parameter_is_bound_but_the_fmu_level_ones() {
+        for v in crate::vars::VARIABLES.iter().filter(|v| v.causality == crate::vars::Causality::Parameter) {
+            assert_eq!(slot_of(v.name).is_none(), FMU_LEVEL_PARAMETERS.contains(&v.name), "{}", v.name);
         }
     }
 

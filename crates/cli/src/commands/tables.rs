@@ -38,7 +38,7 @@ pub fn outputs_table() -> String {
         "Output columns of `touchdown run` (CSV header and JSON keys, in this order). Booleans are 0/1.\n\n\
          | name | unit |\n|---|---|\n",
     );
-    for c in COLUMNS {
+    for c in COLUMNS.iter() {
         let _ = writeln!(s, "| {} | {} |", c.name, c.unit);
     }
     s
