@@ -582,14 +582,15 @@ impl Instance {
             }
             return Ok(fmi2OK);
         }
-        let contacts_before = contacts(sim.outputs());
-        let steps_before = sim.outputs().solver_steps;
+        // (The outputs are evaluated on demand: read them here only for the contact log.)
+        let contacts_before = if self.log.enabled(CAT_CONTACT) { contacts(sim.outputs()) } else { [false; 4] };
+        let steps_before = sim.stats().steps;
         match sim.advance_to(target) {
             Ok(()) => {
                 self.phase = STEP_COMPLETE;
                 self.last_successful_time = start + sim.time();
-                let o = sim.outputs();
                 if self.log.enabled(CAT_CONTACT) {
+                    let o = sim.outputs();
                     let after = contacts(o);
                     for k in 0..4 {
                         if after[k] != contacts_before[k] {
@@ -600,11 +601,12 @@ impl Instance {
                     }
                 }
                 if self.log.enabled(CAT_SOLVER) {
+                    let steps = sim.stats().steps;
                     let msg = format!(
                         "step to {} s: {} internal steps ({} in total)",
                         t + h,
-                        o.solver_steps.saturating_sub(steps_before),
-                        o.solver_steps
+                        steps.saturating_sub(steps_before),
+                        steps
                     );
                     self.log.log(fmi2OK, CAT_SOLVER, &msg);
                 }

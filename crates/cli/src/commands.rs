@@ -282,7 +282,9 @@ impl RunRecord {
 }
 
 /// Simulate `setup` from 0 to `t_end` with `inputs` (placed and held from t = 0), recording the
-/// outputs every `dt` (and at `t_end`).
+/// outputs every `dt` (and at `t_end`) at the integrator's own pace: the internal steps do not
+/// depend on `dt`, the samples come from the steps' interpolants
+/// ([`Simulation::advance_to`]). See [`simulate_paced`] for the other pacing.
 /// `on_sample` is called after each recorded sample. A simulation that cannot be built is an
 /// error; one that fails while integrating returns the record so far with `failure` set.
 pub fn simulate(
@@ -291,6 +293,22 @@ pub fn simulate(
     t_end: f64,
     dt: f64,
     modes_given: bool,
+    on_sample: &mut dyn FnMut(),
+) -> Result<RunRecord, CmdError> {
+    simulate_paced(setup, inputs, t_end, dt, modes_given, false, on_sample)
+}
+
+/// [`simulate`], with `exact_grid`: the integrator lands exactly on every output time
+/// ([`Simulation::advance_exactly_to`], `--exact-grid`: the internal steps are shortened or split
+/// to end on the grid, as before issue 12; slower, and the results move with `dt` at the
+/// tolerance level).
+pub fn simulate_paced(
+    setup: &Setup,
+    inputs: &Inputs,
+    t_end: f64,
+    dt: f64,
+    modes_given: bool,
+    exact_grid: bool,
     on_sample: &mut dyn FnMut(),
 ) -> Result<RunRecord, CmdError> {
     let times = output_times(t_end, dt).map_err(|e| usage(format!("--t-end/--dt: {e}")))?;
@@ -307,7 +325,8 @@ pub fn simulate(
     on_sample();
     let mut failure = None;
     for &t in &times[1..] {
-        if let Err(e) = sim.advance_to(t) {
+        let r = if exact_grid { sim.advance_exactly_to(t) } else { sim.advance_to(t) };
+        if let Err(e) = r {
             failure = Some(e.to_string());
             break;
         }
@@ -337,6 +356,8 @@ pub struct RunOptions {
     pub format: Option<Format>,
     /// Output file.
     pub out: PathBuf,
+    /// Land the integrator on every output time (`--exact-grid`, see [`simulate_paced`]).
+    pub exact_grid: bool,
 }
 
 fn create(path: &Path) -> Result<BufWriter<File>, CmdError> {
@@ -370,12 +391,13 @@ pub fn run(opts: &RunOptions) -> Result<String, CmdError> {
     output_times(opts.t_end, opts.dt).map_err(|e| usage(format!("--t-end/--dt: {e}")))?;
     let format = Format::for_path(opts.format, &opts.out);
     let w = create(&opts.out)?; // before simulating: a bad path fails at once
-    let r = simulate(
+    let r = simulate_paced(
         &setup,
         &inputs,
         opts.t_end,
         opts.dt,
         opts.model.modes.is_some(),
+        opts.exact_grid,
         &mut || {},
     )?;
     write_table(&r.table, format, w, &opts.out)?;

@@ -158,6 +158,12 @@ struct SimArgs {
         allow_negative_numbers = true
     )]
     dt: f64,
+    /// Land the integrator exactly on every output time (internal steps shortened or split to
+    /// end on the grid). Default: the integrator steps at its own pace and the outputs at the
+    /// grid times come from each step's interpolant (faster; the internal steps do not depend
+    /// on --dt; the two agree within the tolerance).
+    #[arg(long = "exact-grid")]
+    exact_grid: bool,
 }
 
 #[derive(Args, Debug)]
@@ -288,6 +294,7 @@ fn dispatch(cmd: Command) -> Result<(), CmdError> {
                 dt: a.sim.dt,
                 format: format_of(a.format),
                 out: a.out,
+                exact_grid: a.sim.exact_grid,
             })?;
             eprintln!("{line}");
         }
@@ -301,6 +308,7 @@ fn dispatch(cmd: Command) -> Result<(), CmdError> {
                 jobs: a.jobs,
                 sets: a.model.sets,
                 vehicle: a.model.vehicle,
+                exact_grid: a.sim.exact_grid,
             })?;
             eprintln!("{report}");
         }

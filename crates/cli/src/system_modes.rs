@@ -28,7 +28,8 @@ pub fn run(opts: &SystemModesOptions) -> Result<String, CmdError> {
     let setup = build_setup(&opts.spec)?;
     let inputs = build_inputs(&opts.spec)?;
     let mut sim = Simulation::with_inputs(&setup, inputs).map_err(|e| runtime(format!("cannot build the model: {e}")))?;
-    sim.advance_to(opts.at).map_err(|e| runtime(format!("case {}: {e}", setup.run.case)))?;
+    // Land exactly on `at`: the linearisation needs the integrator's (consistent) state there.
+    sim.advance_exactly_to(opts.at).map_err(|e| runtime(format!("case {}: {e}", setup.run.case)))?;
     let sm = system_modes(sim.lander(), sim.step_state()).map_err(|e| runtime(format!("linearisation at t = {} s: {e}", opts.at)))?;
     let mut s = String::new();
     let _ = writeln!(

@@ -32,8 +32,12 @@
 //! `h * clamp(0.9 err^(-1/3), 0.2, 0.9)`.
 //! Events: sign changes of the model's event functions within a step are located on the cubic
 //! Hermite interpolant of (g, g_dot) and the step is retaken to end on the root.
-//! Changes of coordinates: after every accepted step the model may re-coordinate the state
-//! ([`DaeModel::recoordinate`]); the cached matrix and the predictor history are then dropped.
+//! Changes of coordinates: before every step the model may re-coordinate the current state
+//! ([`DaeModel::recoordinate`], [`GenAlpha::prepare`]); the cached matrix and the predictor
+//! history are then dropped. (Before the step, not after the previous one: both ends of an
+//! accepted step are in the same coordinates, so that [`interpolate`] holds over it.)
+//! Dense output: [`GenAlpha::step`] takes one step at the controller's own pace and
+//! [`interpolate`] gives the state at any time inside it (quintic Hermite).
 use crate::linalg::{BlockArrowLu, LinalgError};
 
 /// Newton stops when the update, or the error estimated to remain after it, is below this
@@ -98,8 +102,8 @@ pub trait DaeModel {
     fn accept(&mut self, s0: &StepState, s1: &StepState);
     /// Called before a step attempt from `s0` (e.g. to set the deck or thrust for the step).
     fn begin_step(&mut self, _s0: &StepState) {}
-    /// Called after every accepted step (after [`accept`](Self::accept)) with the new current
-    /// state: the model may change its coordinates there (e.g. re-base a body's orientation
+    /// Called before every step ([`GenAlpha::prepare`]) with the current state (the end of the
+    /// last accepted step): the model may change its coordinates there (e.g. re-base a body's orientation
     /// angles before they reach a singularity). A model that does maps `q`, `v`, `qdd` and the
     /// acceleration-like `a` into the new coordinates (the multipliers keep their meaning) and
     /// returns true; the integrator then drops its cached Newton matrix and its predictor
@@ -159,7 +163,8 @@ impl StepState {
     pub fn new(n: usize, m: usize) -> Self {
         StepState { t: 0.0, q: vec![0.0; n], v: vec![0.0; n], a: vec![0.0; n], qdd: vec![0.0; n], lam: vec![0.0; m] }
     }
-    fn copy_from(&mut self, o: &StepState) {
+    /// Copy `o` into this state of the same dimensions (no allocation).
+    pub fn copy_from(&mut self, o: &StepState) {
         self.t = o.t;
         self.q.copy_from_slice(&o.q);
         self.v.copy_from_slice(&o.v);
@@ -610,123 +615,156 @@ impl GenAlpha {
         if t_end > self.st.cur.t && t_end - self.st.cur.t < H_TAYLOR {
             return self.taylor_step(model, t_end);
         }
+        while self.st.cur.t < t_end {
+            self.step(model, Some(t_end))?;
+        }
+        Ok(())
+    }
+
+    /// The step size the next [`step`](Self::step) tries first (before any stretching onto a
+    /// target, rejection or event location, which can only shorten a free step).
+    pub fn planned_step(&self) -> f64 {
+        if self.settings.adaptive {
+            self.st.h_next.min(self.settings.h_max)
+        } else {
+            self.settings.h_max
+        }
+    }
+
+    /// Let the model change the coordinates of the current state before the next step
+    /// ([`DaeModel::recoordinate`]); the cached matrix and the predictor history are then void.
+    /// [`step`](Self::step) calls it first; a caller that keeps the state at the start of a
+    /// step (for the step's interpolant or a roll-back) calls it before taking that copy, so
+    /// that both ends of the step are in the same coordinates. Idempotent.
+    pub fn prepare<M: DaeModel>(&mut self, model: &mut M) {
+        if model.recoordinate(&mut self.st.cur) {
+            // New coordinates: the cached matrix and the predictor's history are void.
+            self.st.lin.valid = false;
+            self.st.h_prev = 0.0;
+        }
+    }
+
+    /// Take one accepted step. With `t_end = Some(t)` the step ends on `t` or leaves at least a
+    /// quarter of a step before it (the landing rules of [`advance_to`](Self::advance_to)); with
+    /// `None` the step is the controller's own (at most [`planned_step`](Self::planned_step)):
+    /// a free step whose sequence does not depend on any caller's time grid. On error the state
+    /// is left at the last accepted step.
+    pub fn step<M: DaeModel>(&mut self, model: &mut M, t_end: Option<f64>) -> Result<(), IntegrationError> {
+        self.prepare(model);
         let tol = self.settings.tol;
         let ne = model.n_events();
-        while self.st.cur.t < t_end {
-            let t0 = self.st.cur.t;
+        let t0 = self.st.cur.t;
+        let mut h = self.planned_step();
+        // Never leave a sliver before the target: stretch the step by up to 25 % to land on
+        // it, or split what remains into two equal steps. (A sliver of 1e-9 s is numerically
+        // hostile in an index-3 method: velocity noise grows like 1/h.)
+        let mut clamped = false;
+        if let Some(t_end) = t_end {
             let remaining = t_end - t0;
-            let mut h = if self.settings.adaptive { self.st.h_next.min(self.settings.h_max) } else { self.settings.h_max };
-            // Never leave a sliver before the target: stretch the step by up to 25 % to land on
-            // it, or split what remains into two equal steps. (A sliver of 1e-9 s is numerically
-            // hostile in an index-3 method: velocity noise grows like 1/h.)
-            let mut clamped = false;
             if h * 1.25 >= remaining || remaining - h < 1e-12 * (1.0 + t_end.abs()) {
                 h = remaining;
                 clamped = true;
             } else if h * 2.0 > remaining {
                 h = 0.5 * remaining;
             }
-            if ne > 0 {
-                let c = &self.st.cur;
-                model.events(c.t, &c.q, &c.v, &mut self.g0, &mut self.gd0);
+        }
+        if ne > 0 {
+            let c = &self.st.cur;
+            model.events(c.t, &c.q, &c.v, &mut self.g0, &mut self.gd0);
+        }
+        let mut event_step = false;
+        let err_acc;
+        loop {
+            if h < self.settings.h_min {
+                return Err(IntegrationError::StepTooSmall { t: t0, h_min: self.settings.h_min, reason: "Newton failed to converge or error test failed repeatedly".into() });
             }
-            let mut event_step = false;
-            let err_acc;
-            loop {
-                if h < self.settings.h_min {
-                    return Err(IntegrationError::StepTooSmall { t: t0, h_min: self.settings.h_min, reason: "Newton failed to converge or error test failed repeatedly".into() });
+            model.begin_step(&self.st.cur);
+            let ok = self.newton(model, h);
+            if !ok {
+                self.st.stats.rejected += 1;
+                h *= 0.25;
+                clamped = false;
+                continue;
+            }
+            // Error estimate.
+            let mut err = 0.0f64;
+            if self.settings.adaptive {
+                // Weighted RMS norm of the position error (as Adams' HHT and Newmark
+                // integrators: velocities follow to one order lower, see the module docs).
+                let cq = h * h * (self.beta - 1.0 / 6.0).abs();
+                let c = &self.st.cur;
+                let mut sum = 0.0;
+                for i in 0..self.n {
+                    let eq = cq * (self.trial.qdd[i] - c.qdd[i]).abs() / self.scale(i, self.trial.q[i]);
+                    sum += eq * eq;
                 }
-                model.begin_step(&self.st.cur);
-                let ok = self.newton(model, h);
-                if !ok {
-                    self.st.stats.rejected += 1;
-                    h *= 0.25;
-                    clamped = false;
-                    continue;
-                }
-                // Error estimate.
-                let mut err = 0.0f64;
-                if self.settings.adaptive {
-                    // Weighted RMS norm of the position error (as Adams' HHT and Newmark
-                    // integrators: velocities follow to one order lower, see the module docs).
-                    let cq = h * h * (self.beta - 1.0 / 6.0).abs();
-                    let c = &self.st.cur;
-                    let mut sum = 0.0;
-                    for i in 0..self.n {
-                        let eq = cq * (self.trial.qdd[i] - c.qdd[i]).abs() / self.scale(i, self.trial.q[i]);
-                        sum += eq * eq;
-                    }
-                    err = (sum / self.n as f64).sqrt().max(model.step_error(&self.st.cur, &self.trial, tol));
-                }
-                if err > 1.0 {
-                    self.st.stats.rejected += 1;
-                    h *= (0.9 * err.powf(-1.0 / 3.0)).clamp(0.2, 0.9);
-                    clamped = false;
-                    continue;
-                }
-                // Events: locate the earliest sign change and retake the step to end on it.
-                if ne > 0 && !event_step {
-                    let tr = &self.trial;
-                    model.events(tr.t, &tr.q, &tr.v, &mut self.g1, &mut self.gd1);
-                    let mut tau_min = f64::INFINITY;
-                    for k in 0..ne {
-                        let (a, b) = (self.g0[k], self.g1[k]);
-                        // An event function within its resolution of zero at the step start has
-                        // already crossed (an event step may end a hair short of the root).
-                        if a.abs() <= model.event_resolution() {
-                            continue;
-                        }
-                        if (a < 0.0 && b > 0.0) || (a > 0.0 && b < 0.0) {
-                            let tau = hermite_root(a, self.gd0[k] * h, b, self.gd1[k] * h);
-                            tau_min = tau_min.min(tau);
-                        }
-                    }
-                    if tau_min.is_finite() && tau_min * h > (self.settings.h_min * 10.0).max(1e-10) && tau_min < 1.0 - 1e-6 {
-                        // Land just past the root so the event state is on the far side.
-                        h *= (tau_min + 1e-9).min(1.0);
-                        event_step = true;
-                        clamped = false;
+                err = (sum / self.n as f64).sqrt().max(model.step_error(&self.st.cur, &self.trial, tol));
+            }
+            if err > 1.0 {
+                self.st.stats.rejected += 1;
+                h *= (0.9 * err.powf(-1.0 / 3.0)).clamp(0.2, 0.9);
+                clamped = false;
+                continue;
+            }
+            // Events: locate the earliest sign change and retake the step to end on it.
+            if ne > 0 && !event_step {
+                let tr = &self.trial;
+                model.events(tr.t, &tr.q, &tr.v, &mut self.g1, &mut self.gd1);
+                let mut tau_min = f64::INFINITY;
+                for k in 0..ne {
+                    let (a, b) = (self.g0[k], self.g1[k]);
+                    // An event function within its resolution of zero at the step start has
+                    // already crossed (an event step may end a hair short of the root).
+                    if a.abs() <= model.event_resolution() {
                         continue;
                     }
+                    if (a < 0.0 && b > 0.0) || (a > 0.0 && b < 0.0) {
+                        let tau = hermite_root(a, self.gd0[k] * h, b, self.gd1[k] * h);
+                        tau_min = tau_min.min(tau);
+                    }
                 }
-                err_acc = err;
-                break;
+                if tau_min.is_finite() && tau_min * h > (self.settings.h_min * 10.0).max(1e-10) && tau_min < 1.0 - 1e-6 {
+                    // Land just past the root so the event state is on the far side.
+                    h *= (tau_min + 1e-9).min(1.0);
+                    event_step = true;
+                    clamped = false;
+                    continue;
+                }
             }
-            // Accept (a non-finite trial is never booked into the model's ledger).
-            if self.trial.q.iter().chain(&self.trial.v).any(|x| !x.is_finite()) {
-                return Err(IntegrationError::NonFinite { t: self.trial.t });
-            }
-            model.accept(&self.st.cur, &self.trial);
-            self.st.qdd_prev.copy_from_slice(&self.st.cur.qdd);
-            self.st.lam_prev.copy_from_slice(&self.st.cur.lam);
-            self.st.h_prev = if event_step { 0.0 } else { h };
-            self.st.cur.copy_from(&self.trial);
+            err_acc = err;
+            break;
+        }
+        // Accept (a non-finite trial is never booked into the model's ledger).
+        if self.trial.q.iter().chain(&self.trial.v).any(|x| !x.is_finite()) {
+            return Err(IntegrationError::NonFinite { t: self.trial.t });
+        }
+        model.accept(&self.st.cur, &self.trial);
+        self.st.qdd_prev.copy_from_slice(&self.st.cur.qdd);
+        self.st.lam_prev.copy_from_slice(&self.st.cur.lam);
+        self.st.h_prev = if event_step { 0.0 } else { h };
+        self.st.cur.copy_from(&self.trial);
+        if let Some(t_end) = t_end {
             if (t_end - self.st.cur.t).abs() < 1e-12 * (1.0 + t_end.abs()) {
                 self.st.cur.t = t_end;
             }
-            if model.recoordinate(&mut self.st.cur) {
-                // New coordinates: the cached matrix and the predictor's history are void.
-                self.st.lin.valid = false;
-                self.st.h_prev = 0.0;
-            }
-            self.st.stats.steps += 1;
-            if event_step {
-                self.st.stats.events += 1;
-                self.st.h_next = self.settings.h_restart;
-                // The restart's error history starts afresh (plain control for one step).
-                self.st.err_prev = 0.0;
-            } else if self.settings.adaptive {
-                // PI step-size control (Gustafsson 1991; exponents 0.3/k and 0.4/k of the error
-                // and of its change, k = 3 for the h^3 position indicator): smooth steps on
-                // oscillating error estimates, where the plain controller grows h into rejections.
-                let e = err_acc.max(1e-10);
-                let ep = self.st.err_prev;
-                let fac = if ep > 0.0 { STEP_SAFETY * e.powf(-0.7 / 3.0) * ep.powf(0.4 / 3.0) } else { STEP_SAFETY * e.powf(-1.0 / 3.0) };
-                let fac = fac.clamp(0.2, 2.0);
-                self.st.err_prev = e;
-                let hn = (h * fac).min(self.settings.h_max);
-                self.st.h_next = if clamped { self.st.h_next.max(hn) } else { hn };
-            }
+        }
+        self.st.stats.steps += 1;
+        if event_step {
+            self.st.stats.events += 1;
+            self.st.h_next = self.settings.h_restart;
+            // The restart's error history starts afresh (plain control for one step).
+            self.st.err_prev = 0.0;
+        } else if self.settings.adaptive {
+            // PI step-size control (Gustafsson 1991; exponents 0.3/k and 0.4/k of the error
+            // and of its change, k = 3 for the h^3 position indicator): smooth steps on
+            // oscillating error estimates, where the plain controller grows h into rejections.
+            let e = err_acc.max(1e-10);
+            let ep = self.st.err_prev;
+            let fac = if ep > 0.0 { STEP_SAFETY * e.powf(-0.7 / 3.0) * ep.powf(0.4 / 3.0) } else { STEP_SAFETY * e.powf(-1.0 / 3.0) };
+            let fac = fac.clamp(0.2, 2.0);
+            self.st.err_prev = e;
+            let hn = (h * fac).min(self.settings.h_max);
+            self.st.h_next = if clamped { self.st.h_next.max(hn) } else { hn };
         }
         Ok(())
     }
@@ -740,6 +778,7 @@ impl GenAlpha {
     /// `O(h^2)` at velocity level, since `Phi_q v = 0` and `Phi_q q_ddot = gamma` hold at the start.
     /// The model books the step as any other (`accept`: ledger, impulses).
     fn taylor_step<M: DaeModel>(&mut self, model: &mut M, t_end: f64) -> Result<(), IntegrationError> {
+        self.prepare(model);
         let h = t_end - self.st.cur.t;
         model.begin_step(&self.st.cur);
         self.trial.copy_from(&self.st.cur);
@@ -756,6 +795,73 @@ impl GenAlpha {
         self.st.cur.copy_from(&self.trial);
         self.st.stats.steps += 1;
         Ok(())
+    }
+}
+
+/// Dense output of one step: the state at `t` in `[s0.t, s1.t]` from the quintic Hermite
+/// polynomial of each coordinate through `q`, `v` and `q_ddot` at both ends (exact for
+/// polynomials of degree 5; error `O(h^6)` for smooth motion, below the method's own local
+/// error `O(h^3)`), its derivatives for `v` and `q_ddot` (so the accelerations are continuous
+/// from step to step and equal the integrator's at the ends); multipliers and `a` linear.
+/// At `t == s1.t` the result is `s1` bit for bit (and `s0` at `s0.t`). The constraints hold
+/// only to the interpolation error: for outputs, never for restarting the integration.
+pub fn interpolate(s0: &StepState, s1: &StepState, t: f64, out: &mut StepState) {
+    if t == s1.t {
+        out.copy_from(s1);
+        return;
+    }
+    if t == s0.t {
+        out.copy_from(s0);
+        return;
+    }
+    let h = s1.t - s0.t;
+    let s = ((t - s0.t) / h).clamp(0.0, 1.0);
+    let (s2, s3) = (s * s, s * s * s);
+    let (s4, s5) = (s3 * s, s3 * s2);
+    // Basis (value): q0, h v0, h^2 a0, h^2 a1, h v1, q1.
+    let b = [
+        1.0 - 10.0 * s3 + 15.0 * s4 - 6.0 * s5,
+        s - 6.0 * s3 + 8.0 * s4 - 3.0 * s5,
+        0.5 * s2 - 1.5 * s3 + 1.5 * s4 - 0.5 * s5,
+        0.5 * s3 - s4 + 0.5 * s5,
+        -4.0 * s3 + 7.0 * s4 - 3.0 * s5,
+        10.0 * s3 - 15.0 * s4 + 6.0 * s5,
+    ];
+    // First derivatives (per unit s).
+    let d = [
+        -30.0 * s2 + 60.0 * s3 - 30.0 * s4,
+        1.0 - 18.0 * s2 + 32.0 * s3 - 15.0 * s4,
+        s - 4.5 * s2 + 6.0 * s3 - 2.5 * s4,
+        1.5 * s2 - 4.0 * s3 + 2.5 * s4,
+        -12.0 * s2 + 28.0 * s3 - 15.0 * s4,
+        30.0 * s2 - 60.0 * s3 + 30.0 * s4,
+    ];
+    // Second derivatives (per unit s^2).
+    let e = [
+        -60.0 * s + 180.0 * s2 - 120.0 * s3,
+        -36.0 * s + 96.0 * s2 - 60.0 * s3,
+        1.0 - 9.0 * s + 18.0 * s2 - 10.0 * s3,
+        3.0 * s - 12.0 * s2 + 10.0 * s3,
+        -24.0 * s + 84.0 * s2 - 60.0 * s3,
+        60.0 * s - 180.0 * s2 + 120.0 * s3,
+    ];
+    let (h2, ih, ih2) = (h * h, 1.0 / h, 1.0 / (h * h));
+    out.t = t;
+    for i in 0..s0.q.len() {
+        let c = [s0.q[i], h * s0.v[i], h2 * s0.qdd[i], h2 * s1.qdd[i], h * s1.v[i], s1.q[i]];
+        let (mut q, mut v, mut a) = (0.0, 0.0, 0.0);
+        for k in 0..6 {
+            q += b[k] * c[k];
+            v += d[k] * c[k];
+            a += e[k] * c[k];
+        }
+        out.q[i] = q;
+        out.v[i] = v * ih;
+        out.qdd[i] = a * ih2;
+        out.a[i] = s0.a[i] + s * (s1.a[i] - s0.a[i]);
+    }
+    for i in 0..s0.lam.len() {
+        out.lam[i] = s0.lam[i] + s * (s1.lam[i] - s0.lam[i]);
     }
 }
 

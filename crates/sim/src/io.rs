@@ -156,12 +156,17 @@ pub struct Outputs {
     pub tipped_over_time: f64,
     pub energy: Energy,
     pub solver_steps: u64,
+    /// The force the lander applies to the deck (minus the footpads' and the cabin's contact
+    /// forces, normal and friction), in G, N.
+    pub deck_force: [f64; 3],
+    /// Its moment about the deck-frame origin, in G, N m.
+    pub deck_moment: [f64; 3],
 }
 
 impl Outputs {
     /// The name of the first output that is not finite (interface.md names), if any.
     pub fn first_non_finite(&self) -> Option<String> {
-        let vec3 = [("body.x/y/z", self.body_pos), ("body.vx/vy/vz", self.body_vel), ("body.ax/ay/az", self.body_acc), ("body.theta", self.body_theta), ("body.wx/wy/wz", self.body_omega)];
+        let vec3 = [("body.x/y/z", self.body_pos), ("body.vx/vy/vz", self.body_vel), ("body.ax/ay/az", self.body_acc), ("body.theta", self.body_theta), ("body.wx/wy/wz", self.body_omega), ("deck.Fx/Fy/Fz", self.deck_force), ("deck.Mx/My/Mz", self.deck_moment)];
         for (n, v) in vec3 {
             if v.iter().any(|x| !x.is_finite()) {
                 return Some(n.into());

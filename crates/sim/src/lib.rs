@@ -17,10 +17,11 @@ pub use touchdown_model::lander::Topology;
 pub use io::{Energy, Inputs, LegOutputs, Outputs, RunParams, TOLERANCE_RANGE};
 
 use touchdown_core::bytes::{ByteReader, ByteWriter};
-use touchdown_core::integrator::{GaSettings, GaState, GenAlpha};
+use std::cell::{OnceCell, RefCell};
+use touchdown_core::integrator::{interpolate, GaSettings, GaState, GenAlpha, StepState};
 use touchdown_core::math::{cardan_from_matrix, rot_x, rot_y, rot_z, V3};
 use crate::config::Setup;
-use touchdown_model::lander::{Deck, Lander, LanderState, ThrustState, CABIN_CONTACTS, LEGS};
+use touchdown_model::lander::{BodyFrames, Deck, Lander, LanderState, LedgerAt, StepBooking, ThrustState, CABIN_CONTACTS, LEGS};
 
 /// Errors of the simulation API. Every message names the offending item.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -59,48 +60,130 @@ impl Default for SimOptions {
     }
 }
 
+/// Reaction forces of one leg (main joint B on the main strut, A+ plus A- on the aux struts, C
+/// on the footpad), N, in G.
+type LegReactions = [[f64; 3]; 3];
+
+/// How the state at the current time is obtained (see [`Simulation`]'s docs).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum ViewKind {
+    /// The current time is the end of the last internal step: the integrator's state.
+    Frontier,
+    /// Inside the last internal step: its interpolant between the step's start and the frontier.
+    Interpolated,
+    /// Held after a roll-back (inputs set inside a step): the interpolated state the outputs
+    /// showed at this time, kept until the next advance (the integration restarted from the
+    /// re-integrated state at the same time).
+    Held,
+}
+
+/// The state at the current time when it is held (see [`ViewKind::Held`]).
+#[derive(Clone, Debug)]
+struct HeldView {
+    state: StepState,
+    ledger: LedgerAt,
+    frames: BodyFrames,
+    reactions: [LegReactions; LEGS],
+}
+
 /// Complete restorable state of a [`Simulation`] (opaque). Reuse one with
 /// [`Simulation::save_state_into`] to avoid allocation.
 #[derive(Clone, Debug)]
 pub struct SimState {
+    /// The integrator at the end of its last accepted step (the frontier, `>= now`).
     ga: GaState,
     lander: LanderState,
+    /// The integrator and the model at the start of that step (for its interpolant and a
+    /// roll-back), valid while `now` is inside it.
+    start_valid: bool,
+    start_ga: GaState,
+    start_lander: LanderState,
+    /// The current time: the target of the last advance.
+    now: f64,
+    kind: ViewKind,
+    held: HeldView,
+    /// Mean normal forces over the last advance.
+    fn_mean: [f64; LEGS],
+    fn_total_mean: f64,
+    /// The inputs changed at `now`: the next advance lands on its target.
+    land: bool,
     inputs: Inputs,
-    outputs: Outputs,
 }
 
 impl SimState {
-    /// Copy the simulation's state in (no allocation once sized by a previous capture).
-    fn capture(&mut self, ga: &GenAlpha, lander: &Lander, inputs: &Inputs, outputs: &Outputs) {
-        self.ga.clone_from(&ga.st);
-        self.lander = *lander.state();
-        self.inputs = *inputs;
-        self.outputs = *outputs;
+    fn capture(&mut self, ga: &GaState, lander: &LanderState, own: &SimState) {
+        self.ga.clone_from(ga);
+        self.lander = *lander;
+        self.copy_own(own);
     }
-    /// Put this state back into the simulation's parts.
-    fn apply(&self, ga: &mut GenAlpha, lander: &mut Lander, inputs: &mut Inputs, outputs: &mut Outputs) {
-        ga.restore(&self.ga);
-        lander.restore(&self.lander);
-        *inputs = self.inputs;
-        *outputs = self.outputs;
+    /// The parts of the simulation's own state (all but the integrator and the model) from `o`.
+    fn copy_own(&mut self, o: &SimState) {
+        self.start_valid = o.start_valid;
+        if o.start_valid {
+            self.start_ga.clone_from(&o.start_ga);
+            self.start_lander = o.start_lander;
+        }
+        self.now = o.now;
+        self.kind = o.kind;
+        if o.kind == ViewKind::Held {
+            self.held.clone_from(&o.held);
+        }
+        self.fn_mean = o.fn_mean;
+        self.fn_total_mean = o.fn_total_mean;
+        self.land = o.land;
+        self.inputs = o.inputs;
     }
 }
 
+/// Scratch of the output evaluation (not state): a model to evaluate at the current time
+/// without touching the integrator's, the interpolated state, and the joint reactions at the
+/// ends of the last step (a cache keyed by the step count of the state they belong to).
+#[derive(Clone, Debug)]
+struct Evaluator {
+    lander: Lander,
+    state: StepState,
+    react: [Option<(u64, f64, [LegReactions; LEGS])>; 2],
+}
+
 /// A running lander simulation.
+///
+/// **Pace.** The integrator steps at its own pace: [`advance_to`](Self::advance_to) integrates
+/// past the target when its next step does, and the state at the target comes from that step's
+/// interpolant (quintic Hermite of the coordinates, see
+/// [`touchdown_core::integrator::interpolate`]); the outputs are evaluated there (forces and
+/// energies at the interpolated state, the ledger's running quantities integrated consistently
+/// inside the step, joint reactions linear between the step's ends). With unchanged inputs the
+/// internal steps therefore do not depend on the times asked for. When the inputs change
+/// ([`set_inputs`](Self::set_inputs)) inside an internal step, the simulation rolls back to
+/// that step's start and integrates exactly to the current time, so the new inputs act from it
+/// on; the next advance then lands exactly on its target (the inputs' sampling is a
+/// discontinuity). [`advance_exactly_to`](Self::advance_exactly_to) always lands on the target
+/// (the previous behaviour: outputs on a grid force the steps onto it).
+///
+/// **Lazy outputs.** [`outputs`](Self::outputs) evaluates the outputs at the current time on
+/// first use after a change; advancing within an internal step costs a few arithmetic
+/// operations.
 #[derive(Clone, Debug)]
 pub struct Simulation {
     setup: Setup,
     lander: Lander,
     ga: GenAlpha,
-    inputs: Inputs,
-    outputs: Outputs,
+    /// The simulation's own state besides the integrator and the model (`st.ga`, `st.lander`
+    /// are unused here: they live in `ga` and `lander`).
+    st: SimState,
     backup: SimState,
     /// Length of `serialize_state`'s image: fixed by the model's dimensions, measured once.
     serialized_len: usize,
+    eval: RefCell<Evaluator>,
+    out: OnceCell<Outputs>,
 }
 
 const STATE_MAGIC: u64 = 0x5344_4e57_4f44_4854; // "THDOWNDS" little-endian-ish tag
-const STATE_VERSION: u64 = 5; // 4: the bodies' reference orientations, the tip-over time, the cabin contact; 5: mean contact forces of the last step in the outputs
+/// 4: the bodies' reference orientations, the tip-over time, the cabin contact; 5: mean contact
+/// forces of the last step in the outputs; 6: the pace (issue 12): the current time inside the
+/// last internal step, the state at that step's start, the ledger's step booking, the held view
+/// and the landing flag; the outputs themselves are no longer stored (evaluated on demand).
+const STATE_VERSION: u64 = 6;
 
 fn check_finite(name: &str, v: f64) -> Result<(), SimError> {
     if v.is_finite() {
@@ -157,22 +240,33 @@ impl Simulation {
         }
         let ga = GenAlpha::new(&mut lander, settings, 0.0, &q0, &v0).map_err(|e| SimError::Build(e.to_string()))?;
         lander.set_state(&q0, &v0);
-        let backup = SimState {
+        let (n, m) = (ga.st.cur.q.len(), ga.st.cur.lam.len());
+        let st = SimState {
             ga: ga.st.clone(),
             lander: *lander.state(),
+            start_valid: false,
+            start_ga: ga.st.clone(),
+            start_lander: *lander.state(),
+            now: 0.0,
+            kind: ViewKind::Frontier,
+            held: HeldView { state: StepState::new(n, m), ledger: LedgerAt::default(), frames: BodyFrames::default(), reactions: [[[0.0; 3]; 3]; LEGS] },
+            fn_mean: [0.0; LEGS],
+            fn_total_mean: 0.0,
+            land: false,
             inputs,
-            outputs: Outputs::default(),
         };
-        let mut s = Simulation { setup: setup.clone(), lander, ga, inputs, outputs: Outputs::default(), backup, serialized_len: 0 };
-        s.update_outputs();
+        let eval = Evaluator { lander: lander.clone(), state: StepState::new(n, m), react: [None, None] };
+        let mut s = Simulation { setup: setup.clone(), lander, ga, backup: st.clone(), st, serialized_len: 0, eval: RefCell::new(eval), out: OnceCell::new() };
         // No step yet: the mean forces are the instantaneous ones.
-        for l in s.outputs.legs.iter_mut() {
-            l.fn_mean = l.fn_;
-        }
-        s.outputs.fn_total_mean = s.outputs.fn_total;
-        if let Some(n) = s.outputs.first_non_finite() {
+        let o = *s.outputs();
+        if let Some(n) = o.first_non_finite() {
             return Err(SimError::Build(format!("the initial `{n}` is not finite")));
         }
+        for k in 0..LEGS {
+            s.st.fn_mean[k] = o.legs[k].fn_;
+        }
+        s.st.fn_total_mean = o.fn_total;
+        s.out = OnceCell::new();
         let mut image = Vec::new();
         s.serialize_state(&mut image);
         s.serialized_len = image.len();
@@ -182,30 +276,60 @@ impl Simulation {
     pub fn setup(&self) -> &Setup {
         &self.setup
     }
-    /// Current simulated time, s.
+    /// Current simulated time, s: the target of the last advance (the integrator's own state
+    /// may be up to one internal step ahead, see [`frontier_time`](Self::frontier_time)).
     pub fn time(&self) -> f64 {
+        self.st.now
+    }
+    /// Time of the integrator's last accepted step (`>= time()`), s.
+    pub fn frontier_time(&self) -> f64 {
         self.ga.time()
     }
     pub fn inputs(&self) -> &Inputs {
-        &self.inputs
+        &self.st.inputs
     }
-    /// The lander model (read-only: bodies, joints, the redundancy found).
+    /// The lander model (read-only: bodies, joints, the redundancy found), with its kinematics at
+    /// the integrator's last accepted state (see [`frontier_time`](Self::frontier_time)); for the
+    /// kinematics at the current time, [`lander_now`](Self::lander_now).
     pub fn lander(&self) -> &Lander {
         &self.lander
     }
-    /// The integrator's current state (coordinates, velocities, accelerations, multipliers).
+    /// The lander with its kinematics (bodies' positions, velocities) at the current time: the
+    /// interpolated state when the current time lies inside an internal step. The returned guard
+    /// must be dropped before [`outputs`](Self::outputs) is called again.
+    pub fn lander_now(&self) -> std::cell::Ref<'_, Lander> {
+        {
+            let mut ev = self.eval.borrow_mut();
+            let ev = &mut *ev;
+            self.sync_view(&mut ev.lander, &mut ev.state);
+            let s = self.view_state(&ev.state);
+            ev.lander.set_state(&s.q, &s.v);
+        }
+        std::cell::Ref::map(self.eval.borrow(), |e| &e.lander)
+    }
+    /// The integrator's current state (coordinates, velocities, accelerations, multipliers): the
+    /// end of its last accepted step, at [`frontier_time`](Self::frontier_time) (a consistent
+    /// state: the constraints hold; [`advance_exactly_to`](Self::advance_exactly_to) puts it at
+    /// a given time).
     pub fn step_state(&self) -> &touchdown_core::integrator::StepState {
         &self.ga.st.cur
+    }
+    /// The state at the current time (interpolated inside an internal step: the constraints
+    /// hold to the interpolation error only).
+    pub fn state_now(&self) -> StepState {
+        let mut ev = self.eval.borrow_mut();
+        let ev = &mut *ev;
+        self.sync_view(&mut ev.lander, &mut ev.state);
+        self.view_state(&ev.state).clone()
     }
     /// Gap between each footpad sphere and the deck plane at the current state, m (negative:
     /// penetration). At t = 0 the smallest is `init.clearance` (see [`with_inputs`](Self::with_inputs)).
     pub fn footpad_gaps(&mut self) -> [f64; LEGS] {
-        let st = &self.ga.st.cur;
-        self.lander.set_state(&st.q, &st.v);
-        let t = st.t;
-        std::array::from_fn(|k| -self.lander.contact_eval(k, t).delta)
+        let t = self.time();
+        let l = self.lander_now();
+        std::array::from_fn(|k| -l.contact_eval(k, t).delta)
     }
-    /// Integrator statistics.
+    /// Integrator statistics (the steps taken so far, including those past the current time).
     pub fn stats(&self) -> touchdown_core::integrator::GaStats {
         self.ga.st.stats
     }
@@ -213,23 +337,71 @@ impl Simulation {
     /// Replace the inputs. Validates every field (finite, in range); on error nothing changes.
     /// The deck moves on from the given pose with the given twist until the next call; a rising
     /// `thrust_cutoff` in thrust mode 2 starts the aftereffect from the commanded thrust.
+    ///
+    /// New inputs act from the current time exactly: when it lies inside the integrator's last
+    /// step, the simulation rolls back to that step's start and integrates to the current time
+    /// first (the outputs that depend on no input keep the values they had; see
+    /// [`ViewKind::Held`]), and the next advance lands on its target. Inputs equal to those in
+    /// force change nothing.
     pub fn set_inputs(&mut self, inputs: Inputs) -> Result<(), SimError> {
         validate_inputs(&inputs)?;
-        let before = (*self.lander.state(), self.inputs, self.outputs);
+        if inputs == self.st.inputs {
+            return Ok(());
+        }
+        self.save_into_backup();
+        if self.st.now < self.ga.time() {
+            if let Err(e) = self.roll_back_to_now() {
+                self.restore_backup();
+                return Err(e);
+            }
+        }
         self.apply_inputs(inputs);
-        if let Some(n) = self.outputs.first_non_finite() {
-            let st;
-            (st, self.inputs, self.outputs) = before;
-            self.lander.restore(&st);
+        self.st.land = true;
+        self.out = OnceCell::new();
+        if let Some(n) = self.outputs().first_non_finite() {
+            self.restore_backup();
             return Err(SimError::InvalidValue { name: "inputs".into(), reason: format!("at these inputs `{n}` would not be finite; nothing changed") });
         }
         Ok(())
     }
 
+    /// Roll the integration back to the start of the last internal step and integrate exactly
+    /// to the current time; the view is held at the interpolated state shown before.
+    fn roll_back_to_now(&mut self) -> Result<(), SimError> {
+        let now = self.st.now;
+        // Hold what the outputs showed: the interpolated state, the ledger, the frames and the
+        // joint reactions at this time.
+        if self.st.kind != ViewKind::Held {
+            let reactions = {
+                let mut ev = self.eval.borrow_mut();
+                let ev = &mut *ev;
+                let frames = self.sync_view(&mut ev.lander, &mut ev.state);
+                let r = self.view_reactions(ev);
+                if self.st.kind == ViewKind::Interpolated {
+                    self.st.held.state.copy_from(&ev.state);
+                } else {
+                    self.st.held.state.copy_from(&self.ga.st.cur);
+                }
+                self.st.held.frames = frames;
+                r
+            };
+            self.st.held.ledger = self.view_ledger();
+            self.st.held.reactions = reactions;
+            self.st.kind = ViewKind::Held;
+        }
+        self.ga.restore(&self.st.start_ga);
+        self.lander.restore(&self.st.start_lander);
+        self.st.start_valid = false;
+        self.eval.get_mut().react = [None, None];
+        self.lander.reset_window_impulse();
+        self.ga.advance_to(&mut self.lander, now).map_err(|e| SimError::StepFailed { t_good: now, t_fail: self.ga.time(), reason: e.to_string() })?;
+        self.check_frontier()
+    }
+
     fn apply_inputs(&mut self, inputs: Inputs) {
         let t = self.time();
         let mut lt = *self.lander.thrust();
-        if lt.mode == 2 && inputs.thrust_cutoff && !self.inputs.thrust_cutoff && lt.cutoff.is_none() {
+        if lt.mode == 2 && inputs.thrust_cutoff && !self.st.inputs.thrust_cutoff && lt.cutoff.is_none() {
             lt.cutoff = Some((t, inputs.thrust_command));
         }
         lt.command = inputs.thrust_command;
@@ -240,7 +412,7 @@ impl Simulation {
         // velocity alone must not snap the deck back to the pose given at its last update). This
         // keeps the declared output dependencies exact (<ModelStructure>).
         let mut deck = self.lander.deck().moved_to(t);
-        let i0 = self.inputs;
+        let i0 = self.st.inputs;
         let wind = self.lander.wind_enabled();
         apply_environment(&mut self.lander, wind, &inputs, t);
         let given = *self.lander.deck();
@@ -253,13 +425,26 @@ impl Simulation {
         deck.vel = given.vel;
         deck.omega = given.omega;
         self.lander.set_deck(deck);
-        self.inputs = inputs;
-        self.update_outputs();
+        self.st.inputs = inputs;
     }
 
-    /// Advance to time `t` (> current time), landing exactly on it. On error the simulation stays
-    /// at its last good state.
+    /// Advance to time `t` (> current time) at the integrator's own pace: the internal steps go
+    /// on as they would without this call (possibly past `t`), and the state at `t` is the last
+    /// step's interpolant (see the type's docs). After new inputs, lands exactly on `t`. On
+    /// error the simulation stays at its last good state.
     pub fn advance_to(&mut self, t: f64) -> Result<(), SimError> {
+        let exact = self.st.land;
+        self.advance(t, exact)
+    }
+
+    /// Advance to time `t` (> current time) with the integrator landing exactly on it (internal
+    /// steps shortened or split to end there): outputs on a grid of such calls force the steps
+    /// onto it (the behaviour before the pace of issue 12; `touchdown run --exact-grid`).
+    pub fn advance_exactly_to(&mut self, t: f64) -> Result<(), SimError> {
+        self.advance(t, true)
+    }
+
+    fn advance(&mut self, t: f64, exact: bool) -> Result<(), SimError> {
         let now = self.time();
         if !t.is_finite() {
             return Err(SimError::BadTime { t, reason: "not finite".into() });
@@ -270,43 +455,155 @@ impl Simulation {
         if t == now {
             return Ok(());
         }
+        let front = self.ga.time();
+        let b0 = self.lander.ledger().step;
+        if t <= front && (!exact || t == front) {
+            // Inside the last internal step (or at its end): no integration.
+            for k in 0..LEGS {
+                self.st.fn_mean[k] = b0.fn_integral(k, now, t) / (t - now);
+            }
+            self.finish_means();
+            self.st.now = t;
+            self.st.kind = if t == front { ViewKind::Frontier } else { ViewKind::Interpolated };
+            self.out = OnceCell::new();
+            return Ok(());
+        }
         self.save_into_backup();
-        self.lander.reset_window_impulse();
-        match self.ga.advance_to(&mut self.lander, t) {
+        match self.integrate(t, exact, now, front, &b0) {
             Ok(()) => {
-                self.update_outputs();
-                // Mean normal forces over this advance: its impulse (trapezoidal over the internal
-                // steps, as leg[k].impulse) over its length, independent of inputs set after it.
-                let dt = self.time() - now;
-                let mut total = 0.0;
-                for (l, w) in self.outputs.legs.iter_mut().zip(self.lander.ledger().window_impulse) {
-                    l.fn_mean = w / dt;
-                    total += l.fn_mean;
-                }
-                self.outputs.fn_total_mean = total;
-                // After a successful step no output is ever non-finite: a step that would make
-                // one fails and leaves the last good state.
-                if let Some(n) = self.outputs.first_non_finite() {
-                    let t_fail = self.time();
-                    self.backup.apply(&mut self.ga, &mut self.lander, &mut self.inputs, &mut self.outputs);
-                    return Err(SimError::StepFailed { t_good: self.time(), t_fail, reason: format!("output `{n}` is not finite") });
-                }
+                self.st.now = t;
+                self.st.land = false;
+                self.out = OnceCell::new();
                 Ok(())
             }
             Err(e) => {
-                let t_fail = self.time();
-                self.backup.apply(&mut self.ga, &mut self.lander, &mut self.inputs, &mut self.outputs);
-                Err(SimError::StepFailed { t_good: self.time(), t_fail, reason: e.to_string() })
+                self.restore_backup();
+                Err(e)
             }
         }
     }
 
-    fn save_into_backup(&mut self) {
-        self.backup.capture(&self.ga, &self.lander, &self.inputs, &self.outputs);
+    fn integrate(&mut self, t: f64, exact: bool, now: f64, front: f64, b0: &StepBooking) -> Result<(), SimError> {
+        let fail = |s: &Self, e: touchdown_core::integrator::IntegrationError| SimError::StepFailed { t_good: now, t_fail: s.ga.time(), reason: e.to_string() };
+        let mut window = [0.0; LEGS];
+        if exact {
+            let rolled_back = now < front;
+            if rolled_back {
+                // The last step went past the current time: land from its start.
+                self.ga.restore(&self.st.start_ga);
+                self.lander.restore(&self.st.start_lander);
+                self.eval.get_mut().react = [None, None];
+            }
+            self.st.start_valid = false;
+            self.lander.reset_window_impulse();
+            self.ga.advance_to(&mut self.lander, t).map_err(|e| fail(self, e))?;
+            let acc = self.lander.ledger().window_impulse;
+            for k in 0..LEGS {
+                // Rolled back: the window from the step's start, less its part before `now` as
+                // the outputs showed it (the interpolant of the step now retaken).
+                window[k] = if rolled_back { acc[k] - b0.fn_integral(k, b0.t0, now) } else { acc[k] };
+            }
+            self.st.kind = ViewKind::Frontier;
+        } else {
+            for k in 0..LEGS {
+                window[k] = if now < front { b0.fn_integral(k, now, front) } else { 0.0 };
+            }
+            self.lander.reset_window_impulse();
+            while self.ga.time() < t {
+                self.ga.prepare(&mut self.lander);
+                if self.ga.time() + self.ga.planned_step() >= t {
+                    // This step may be the one that passes `t`: keep its start.
+                    self.st.start_ga.clone_from(&self.ga.st);
+                    self.st.start_lander = *self.lander.state();
+                    self.st.start_valid = true;
+                }
+                self.ga.step(&mut self.lander, None).map_err(|e| fail(self, e))?;
+            }
+            let acc = self.lander.ledger().window_impulse;
+            let b1 = self.lander.ledger().step;
+            let past = self.ga.time() > t;
+            for k in 0..LEGS {
+                window[k] += if past {
+                    // The last step up to `t` only (its booked trapezoid taken out exactly as
+                    // the ledger added it).
+                    let last = 0.5 * (b1.t1 - b1.t0) * (b1.fn0[k] + b1.fn1[k]);
+                    (acc[k] - last) + b1.fn_integral(k, b1.t0, t)
+                } else {
+                    acc[k]
+                };
+            }
+            self.st.kind = if past { ViewKind::Interpolated } else { ViewKind::Frontier };
+            let e = self.eval.get_mut();
+            // Reactions cached at the old frontier serve as the new step's start when one step
+            // was taken from it.
+            if let Some((steps, tt, r)) = e.react[1] {
+                e.react = [None, None];
+                if steps + 1 == self.ga.st.stats.steps && self.st.start_valid && tt == self.st.start_ga.cur.t {
+                    e.react[0] = Some((steps, tt, r));
+                }
+            } else {
+                e.react = [None, None];
+            }
+        }
+        self.check_frontier()?;
+        for k in 0..LEGS {
+            self.st.fn_mean[k] = window[k] / (t - now);
+        }
+        self.finish_means();
+        Ok(())
     }
 
+    fn finish_means(&mut self) {
+        self.st.fn_total_mean = self.st.fn_mean.iter().sum();
+        if self.st.fn_mean.iter().any(|x| !x.is_finite()) {
+            // (A window of a length that underflows: the forces at the time.)
+            let b = &self.lander.ledger().step;
+            self.st.fn_mean = b.fn1;
+            self.st.fn_total_mean = b.fn1.iter().sum();
+        }
+    }
+
+    /// After a successful step no output is ever non-finite: the integrator's state at the end
+    /// of its last step and the ledger's terms there (forces, powers, energies, the stability
+    /// margin) must be finite, else the step fails and leaves the last good state. (Every output
+    /// is a function of these, evaluated at the ends or inside the step.)
+    fn check_frontier(&self) -> Result<(), SimError> {
+        let c = &self.ga.st.cur;
+        let b = &self.lander.ledger().step;
+        let finite = c.q.iter().chain(&c.v).chain(&c.qdd).chain(&c.lam).all(|x| x.is_finite())
+            && b.fn1.iter().chain(&b.p_absorbed).chain(&b.p_ext).all(|x| x.is_finite())
+            && b.margin1.is_finite();
+        if finite {
+            Ok(())
+        } else {
+            Err(SimError::StepFailed { t_good: self.backup.now, t_fail: c.t, reason: "an output at the end of the step is not finite".into() })
+        }
+    }
+
+    fn save_into_backup(&mut self) {
+        self.backup.capture(&self.ga.st, self.lander.state(), &self.st);
+    }
+    fn restore_backup(&mut self) {
+        self.ga.restore(&self.backup.ga);
+        self.lander.restore(&self.backup.lander);
+        self.st.copy_own(&self.backup);
+        self.forget_evaluations();
+    }
+    fn apply_state(&mut self, s: &SimState) {
+        self.ga.restore(&s.ga);
+        self.lander.restore(&s.lander);
+        self.st.copy_own(s);
+        self.forget_evaluations();
+    }
+    /// Drop the outputs and the reactions cached for a trajectory that is no longer the one.
+    fn forget_evaluations(&mut self) {
+        self.eval.get_mut().react = [None, None];
+        self.out = OnceCell::new();
+    }
+
+    /// The outputs at the current time (evaluated on first use after a change).
     pub fn outputs(&self) -> &Outputs {
-        &self.outputs
+        self.out.get_or_init(|| self.evaluate())
     }
 
     pub fn save_state(&self) -> SimState {
@@ -316,17 +613,14 @@ impl Simulation {
     }
     /// Copy the state into `dst` (no allocation once `dst` has been sized by a previous save).
     pub fn save_state_into(&self, dst: &mut SimState) {
-        dst.capture(&self.ga, &self.lander, &self.inputs, &self.outputs);
-    }
-    fn restore_from(&mut self, s: &SimState) {
-        s.apply(&mut self.ga, &mut self.lander, &mut self.inputs, &mut self.outputs);
+        dst.capture(&self.ga.st, self.lander.state(), &self.st);
     }
     /// Restore a state saved from a simulation with the same setup.
     pub fn restore_state(&mut self, s: &SimState) -> Result<(), SimError> {
         if s.ga.cur.q.len() != self.ga.st.cur.q.len() || s.ga.cur.lam.len() != self.ga.st.cur.lam.len() {
             return Err(SimError::BadState("the state belongs to a model of another size".into()));
         }
-        self.restore_from(s);
+        self.apply_state(s);
         Ok(())
     }
 
@@ -343,43 +637,39 @@ impl Simulation {
         w.u64(self.ga.st.cur.q.len() as u64);
         w.u64(self.ga.st.cur.lam.len() as u64);
         self.ga.st.write(&mut w);
-        let l = self.lander.ledger();
-        for k in 0..LEGS {
-            w.f64(l.impulse[k]);
-            w.bool(l.bottomed[k]);
-            w.f64(l.peak_deflection[k]);
+        write_lander_state(self.lander.state(), &mut w);
+        let s = &self.st;
+        // The step's start is written whether valid or not (a fixed image size).
+        w.bool(s.start_valid);
+        let (sg, sl) = if s.start_valid { (&s.start_ga, &s.start_lander) } else { (&self.ga.st, self.lander.state()) };
+        sg.write(&mut w);
+        write_lander_state(sl, &mut w);
+        w.f64(s.now);
+        w.u64(match s.kind {
+            ViewKind::Frontier => 0,
+            ViewKind::Interpolated => 1,
+            ViewKind::Held => 2,
+        });
+        // The held view is written whether held or not (canonical filler: the frontier).
+        let held = s.kind == ViewKind::Held;
+        let h = &s.held;
+        let hs = if held { &h.state } else { &self.ga.st.cur };
+        w.f64(hs.t);
+        for v in [&hs.q, &hs.v, &hs.a, &hs.qdd, &hs.lam] {
+            w.f64s(v);
         }
-        w.f64(l.dissipated);
-        w.f64(l.work);
-        w.bool(l.tipped);
-        w.f64(l.tipped_time);
-        w.f64(l.initial_total);
-        w.f64(l.energy_scale);
-        let fr = self.lander.frames();
-        for b in 0..fr.based.len() {
-            w.bool(fr.based[b]);
-            for x in fr.base[b].iter() {
-                w.f64(*x);
+        let filler = LedgerAt::default();
+        write_ledger_at(if held { &h.ledger } else { &filler }, &mut w);
+        write_frames(if held { &h.frames } else { &self.lander.state().frames }, &mut w);
+        for leg in &h.reactions {
+            for f in leg {
+                f.iter().for_each(|&x| w.f64(if held { x } else { 0.0 }));
             }
         }
-        w.u64(fr.switches);
-        let d = self.lander.deck();
-        w.f64(d.t_ref);
-        for x in d.pos.iter().chain(d.rot.iter()).chain(d.vel.iter()).chain(d.omega.iter()) {
-            w.f64(*x);
-        }
-        let th = self.lander.thrust();
-        w.u64(th.mode as u64);
-        w.f64(th.t0);
-        w.f64(th.command);
-        w.bool(th.cutoff.is_some());
-        let (tc, tv) = th.cutoff.unwrap_or((0.0, 0.0));
-        w.f64(tc);
-        w.f64(tv);
-        for x in self.lander.wind_force().iter() {
-            w.f64(*x);
-        }
-        let i = &self.inputs;
+        s.fn_mean.iter().for_each(|&x| w.f64(x));
+        w.f64(s.fn_total_mean);
+        w.bool(s.land);
+        let i = &s.inputs;
         w.f64(i.thrust_command);
         w.bool(i.thrust_cutoff);
         for x in i.deck_pos.iter().chain(&i.deck_rpy).chain(&i.deck_vel).chain(&i.deck_omega) {
@@ -387,9 +677,6 @@ impl Simulation {
         }
         w.f64(i.wind_speed);
         w.f64(i.wind_direction_deg);
-        // The outputs are a function of the state; storing them makes deserialization as cheap
-        // as an in-memory restore (no recomputation of joint reactions etc.).
-        write_outputs(&self.outputs, &mut w);
     }
 
     /// Restore from bytes written by `serialize_state` of a simulation with the same setup.
@@ -412,49 +699,36 @@ impl Simulation {
         }
         let res: Result<(), String> = (|| {
             st.ga.read(&mut r)?;
-            let l = &mut st.lander.ledger;
-            for k in 0..LEGS {
-                l.impulse[k] = r.finite()?;
-                l.bottomed[k] = r.bool()?;
-                l.peak_deflection[k] = r.finite()?;
+            read_lander_state(&mut st.lander, &mut r)?;
+            st.start_valid = r.bool()?;
+            st.start_ga.read(&mut r)?;
+            read_lander_state(&mut st.start_lander, &mut r)?;
+            st.now = r.finite()?;
+            st.kind = match r.u64()? {
+                0 => ViewKind::Frontier,
+                1 => ViewKind::Interpolated,
+                2 => ViewKind::Held,
+                k => return Err(format!("bad view kind {k}")),
+            };
+            let h = &mut st.held;
+            h.state.t = r.finite()?;
+            for v in [&mut h.state.q, &mut h.state.v, &mut h.state.a, &mut h.state.qdd, &mut h.state.lam] {
+                r.f64s_into(v)?;
             }
-            l.dissipated = r.finite()?;
-            l.work = r.finite()?;
-            l.tipped = r.bool()?;
-            l.tipped_time = r.finite()?;
-            l.initial_total = r.finite()?;
-            l.energy_scale = r.finite()?;
-            if l.energy_scale <= 0.0 {
-                return Err("non-positive energy scale".into());
-            }
-            let fr = &mut st.lander.frames;
-            for b in 0..fr.based.len() {
-                fr.based[b] = r.bool()?;
-                for x in fr.base[b].iter_mut() {
-                    *x = r.finite()?;
+            read_ledger_at(&mut h.ledger, &mut r)?;
+            read_frames(&mut h.frames, &mut r)?;
+            for leg in h.reactions.iter_mut() {
+                for f in leg.iter_mut() {
+                    for x in f.iter_mut() {
+                        *x = r.finite()?;
+                    }
                 }
             }
-            fr.switches = r.u64()?;
-            fr.validate()?;
-            let d = &mut st.lander.deck;
-            d.t_ref = r.finite()?;
-            for x in d.pos.iter_mut().chain(d.rot.iter_mut()).chain(d.vel.iter_mut()).chain(d.omega.iter_mut()) {
+            for x in st.fn_mean.iter_mut() {
                 *x = r.finite()?;
             }
-            let th = &mut st.lander.thrust;
-            let mode = r.u64()?;
-            if mode > 2 {
-                return Err(format!("bad thrust mode {mode}"));
-            }
-            th.mode = mode as i32;
-            th.t0 = r.finite()?;
-            th.command = r.finite()?;
-            let has = r.bool()?;
-            let (tc, tv) = (r.finite()?, r.finite()?);
-            th.cutoff = if has { Some((tc, tv)) } else { None };
-            for x in st.lander.wind_force.iter_mut() {
-                *x = r.finite()?;
-            }
+            st.fn_total_mean = r.finite()?;
+            st.land = r.bool()?;
             let i = &mut st.inputs;
             i.thrust_command = r.finite()?;
             i.thrust_cutoff = r.bool()?;
@@ -463,43 +737,139 @@ impl Simulation {
             }
             i.wind_speed = r.finite()?;
             i.wind_direction_deg = r.finite()?;
-            read_outputs(&mut st.outputs, &mut r)?;
             if r.remaining() != 0 {
                 return Err(format!("{} trailing bytes", r.remaining()));
+            }
+            // Consistency of the times: the current time within the last step.
+            let front = st.ga.cur.t;
+            let ok = match st.kind {
+                ViewKind::Frontier => st.now == front,
+                ViewKind::Interpolated => st.start_valid && st.start_ga.cur.t <= st.now && st.now < front,
+                ViewKind::Held => st.held.state.t == st.now && st.now <= front,
+            };
+            if !ok || (st.start_valid && st.start_ga.cur.t >= front) {
+                return Err(format!("inconsistent times: current {}, step {}..{}", st.now, st.start_ga.cur.t, front));
             }
             Ok(())
         })();
         res.map_err(SimError::BadState)?;
-        if st.outputs.time != st.ga.cur.t {
-            return Err(SimError::BadState(format!("outputs at t = {} but state at t = {}", st.outputs.time, st.ga.cur.t)));
-        }
-        self.restore_from(&st);
+        self.apply_state(&st);
         Ok(())
     }
 
-    fn update_outputs(&mut self) {
-        let st = &self.ga.st.cur;
-        let t = st.t;
-        let lander = &mut self.lander;
+    // ---- evaluation at the current time ----
+
+    /// The state at the current time: the frontier, the interpolant (computed into `scratch`)
+    /// or the held state. Call [`sync_view`](Self::sync_view) first.
+    fn view_state<'a>(&'a self, scratch: &'a StepState) -> &'a StepState {
+        match self.st.kind {
+            ViewKind::Frontier => &self.ga.st.cur,
+            ViewKind::Interpolated => scratch,
+            ViewKind::Held => &self.st.held.state,
+        }
+    }
+
+    /// Put the model state of the view into `lander` (the environment in force; the reference
+    /// orientations of the view's step) and the interpolated state into `scratch`; returns the
+    /// view's reference orientations.
+    fn sync_view(&self, lander: &mut Lander, scratch: &mut StepState) -> BodyFrames {
+        let mut ls = *self.lander.state();
+        if self.st.kind == ViewKind::Held {
+            ls.frames = self.st.held.frames;
+        }
+        lander.restore(&ls);
+        if self.st.kind == ViewKind::Interpolated {
+            interpolate(&self.st.start_ga.cur, &self.ga.st.cur, self.st.now, scratch);
+        }
+        ls.frames
+    }
+
+    /// The ledger at the current time.
+    fn view_ledger(&self) -> LedgerAt {
+        match self.st.kind {
+            ViewKind::Frontier => {
+                let mut l = self.lander.ledger_at(f64::INFINITY);
+                l.t = self.st.now;
+                l
+            }
+            ViewKind::Interpolated => self.lander.ledger_at(self.st.now),
+            ViewKind::Held => self.st.held.ledger,
+        }
+    }
+
+    /// Joint reactions at the current time: at the frontier, the reactions there; inside the
+    /// last step, linear between the reactions at its ends (as the multipliers); held.
+    fn view_reactions(&self, ev: &mut Evaluator) -> [LegReactions; LEGS] {
+        let at = |lander: &mut Lander, s: &StepState| -> [LegReactions; LEGS] {
+            lander.set_state(&s.q, &s.v);
+            std::array::from_fn(|k| {
+                let (fb, fa, fc) = lander.joint_forces(k, &s.lam);
+                [fb.into(), fa.into(), fc.into()]
+            })
+        };
+        let front = &self.ga.st.cur;
+        let key_end = (self.ga.st.stats.steps, front.t);
+        let end = match ev.react[1] {
+            Some((n, t, r)) if (n, t) == key_end => r,
+            _ => {
+                let r = at(&mut ev.lander, front);
+                ev.react[1] = Some((key_end.0, key_end.1, r));
+                r
+            }
+        };
+        match self.st.kind {
+            ViewKind::Frontier => end,
+            ViewKind::Held => self.st.held.reactions,
+            ViewKind::Interpolated => {
+                let s0 = &self.st.start_ga.cur;
+                let key_start = (self.st.start_ga.stats.steps, s0.t);
+                let start = match ev.react[0] {
+                    Some((n, t, r)) if (n, t) == key_start => r,
+                    _ => {
+                        let r = at(&mut ev.lander, s0);
+                        ev.react[0] = Some((key_start.0, key_start.1, r));
+                        r
+                    }
+                };
+                let s = (self.st.now - s0.t) / (front.t - s0.t);
+                std::array::from_fn(|k| std::array::from_fn(|j| std::array::from_fn(|c| start[k][j][c] + s * (end[k][j][c] - start[k][j][c]))))
+            }
+        }
+    }
+
+    /// All outputs at the current time.
+    fn evaluate(&self) -> Outputs {
+        let mut ev = self.eval.borrow_mut();
+        let ev = &mut *ev;
+        let frames = self.sync_view(&mut ev.lander, &mut ev.state);
+        let reactions = self.view_reactions(ev);
+        let led = self.view_ledger();
+        let st = match self.st.kind {
+            ViewKind::Frontier => &self.ga.st.cur,
+            ViewKind::Interpolated => &ev.state,
+            ViewKind::Held => &self.st.held.state,
+        };
+        let t = self.st.now;
+        let lander = &mut ev.lander;
         lander.set_state(&st.q, &st.v);
-        let o = &mut self.outputs;
-        o.time = t;
+        let mut o = Outputs { time: t, ..Outputs::default() };
         let kc = *lander.kin(0);
         o.body_pos = kc.r.into();
         o.body_vel = kc.rd.into();
         o.body_acc = [st.qdd[0], st.qdd[1], st.qdd[2]];
         // The cabin's Cardan 1-2-3 angles in G (of its full rotation, once its angle
         // coordinates have been re-based; `math::cardan_from_matrix` for their range).
-        o.body_theta = if lander.frames().based[0] { cardan_from_matrix(&kc.a).into() } else { kc.th.into() };
+        o.body_theta = if frames.based[0] { cardan_from_matrix(&kc.a).into() } else { kc.th.into() };
         let zb = kc.a * V3::z();
         o.body_tilt_deg = zb.z.clamp(-1.0, 1.0).acos().to_degrees();
         o.body_omega = kc.omega().into();
         o.body_contact_fn = (0..CABIN_CONTACTS).map(|e| lander.cabin_contact_eval(e, t).fn_).sum();
         let mut fn_total = 0.0;
+        let s_bottom = lander.bottoming_stroke();
         for k in 0..LEGS {
             let sp = lander.spring_eval(k);
             let ce = lander.contact_eval(k, t);
-            let (fb, fa, fc) = lander.joint_forces(k, &st.lam);
+            let [fb, fa, fc] = reactions[k].map(V3::from);
             let lo = &mut o.legs[k];
             lo.fn_ = ce.fn_;
             lo.ft = ce.ft.norm();
@@ -509,93 +879,194 @@ impl Simulation {
             lo.stroke = sp.s;
             lo.stroke_rate = sp.sdot;
             lo.spring_force = sp.force;
-            lo.impulse = lander.ledger().impulse[k];
+            lo.impulse = led.impulse[k];
             lo.main_joint_force = fb.norm();
             lo.aux_joint_force = fa.norm();
             lo.foot_joint_force = fc.norm();
-            lo.bottomed = lander.ledger().bottomed[k];
-            lo.peak_deflection = lander.ledger().peak_deflection[k].max(lander.tip_deflection(k));
+            lo.bottomed = led.bottomed[k] || (led.bottoming[k] && sp.s > s_bottom);
+            lo.peak_deflection = led.peak_deflection[k].max(lander.tip_deflection(k));
+            lo.fn_mean = self.st.fn_mean[k];
             fn_total += ce.fn_;
         }
         o.fn_total = fn_total;
+        o.fn_total_mean = self.st.fn_total_mean;
+        let (df, dm) = lander.deck_wrench(t);
+        o.deck_force = df.into();
+        o.deck_moment = dm.into();
         o.thrust = lander.thrust().thrust(lander.profile(), t);
         o.stability_margin = lander.stability_margin(t);
-        o.tipped_over = lander.ledger().tipped || o.stability_margin < 0.0;
-        o.tipped_over_time = if lander.ledger().tipped { lander.ledger().tipped_time } else if o.tipped_over { t } else { -1.0 };
+        o.tipped_over = led.tipped || o.stability_margin < 0.0;
+        o.tipped_over_time = if led.tipped { led.tipped_time } else if o.tipped_over { t } else { -1.0 };
         let (ke, pe, se) = lander.energies(t);
-        let l = lander.ledger();
-        o.energy = Energy {
-            kinetic: ke,
-            potential: pe,
-            strain: se,
-            dissipated: l.dissipated,
-            work: l.work,
-            residual: l.initial_total + l.work - (ke + pe + se + l.dissipated),
-        };
+        let dissipated = led.dissipated(se);
+        let initial_total = lander.ledger().initial_total;
+        o.energy = Energy { kinetic: ke, potential: pe, strain: se, dissipated, work: led.work, residual: initial_total + led.work - (ke + pe + se + dissipated) };
         o.solver_steps = self.ga.st.stats.steps;
+        o
     }
 }
 
-fn write_outputs(o: &Outputs, w: &mut ByteWriter<'_>) {
-    let mut f = |v: f64| w.f64(v);
-    f(o.time);
-    for a in [o.body_pos, o.body_vel, o.body_acc, o.body_theta, o.body_omega] {
-        a.iter().for_each(|&x| f(x));
-    }
-    f(o.body_tilt_deg);
-    f(o.body_contact_fn);
-    f(o.tipped_over_time);
-    for l in &o.legs {
-        for x in [l.fn_, l.ft, l.penetration, l.stroke, l.stroke_rate, l.spring_force, l.impulse, l.main_joint_force, l.aux_joint_force, l.foot_joint_force, l.peak_deflection, l.fn_mean] {
-            f(x);
+fn write_frames(f: &BodyFrames, w: &mut ByteWriter<'_>) {
+    for b in 0..f.based.len() {
+        w.bool(f.based[b]);
+        for x in f.base[b].iter() {
+            w.f64(*x);
         }
-        l.foot.iter().for_each(|&x| f(x));
     }
-    let e = &o.energy;
-    for x in [o.fn_total, o.thrust, o.stability_margin, e.kinetic, e.potential, e.strain, e.dissipated, e.work, e.residual, o.fn_total_mean] {
-        f(x);
-    }
-    for l in &o.legs {
-        w.bool(l.in_contact);
-        w.bool(l.bottomed);
-    }
-    w.bool(o.tipped_over);
-    w.u64(o.solver_steps);
+    w.u64(f.switches);
 }
 
-/// Outputs are derived values and may be non-finite (e.g. the stability margin of a degenerate
-/// footprint); only the time must be finite. The state image itself is checked strictly.
-fn read_outputs(o: &mut Outputs, r: &mut ByteReader<'_>) -> Result<(), String> {
-    o.time = r.finite()?;
-    for a in [&mut o.body_pos, &mut o.body_vel, &mut o.body_acc, &mut o.body_theta, &mut o.body_omega] {
-        for x in a.iter_mut() {
-            *x = r.f64()?;
+fn read_frames(f: &mut BodyFrames, r: &mut ByteReader<'_>) -> Result<(), String> {
+    for b in 0..f.based.len() {
+        f.based[b] = r.bool()?;
+        for x in f.base[b].iter_mut() {
+            *x = r.finite()?;
         }
     }
-    o.body_tilt_deg = r.f64()?;
-    o.body_contact_fn = r.f64()?;
-    o.tipped_over_time = r.f64()?;
-    for l in o.legs.iter_mut() {
-        for x in [&mut l.fn_, &mut l.ft, &mut l.penetration, &mut l.stroke, &mut l.stroke_rate, &mut l.spring_force, &mut l.impulse, &mut l.main_joint_force, &mut l.aux_joint_force, &mut l.foot_joint_force, &mut l.peak_deflection, &mut l.fn_mean] {
-            *x = r.f64()?;
-        }
-        for x in l.foot.iter_mut() {
-            *x = r.f64()?;
-        }
+    f.switches = r.u64()?;
+    f.validate()
+}
+
+fn write_ledger_at(l: &LedgerAt, w: &mut ByteWriter<'_>) {
+    w.f64(l.t);
+    l.impulse.iter().for_each(|&x| w.f64(x));
+    w.f64(l.work);
+    w.f64(l.dissipated_lin);
+    w.f64(l.stored0);
+    for k in 0..LEGS {
+        w.bool(l.bottomed[k]);
+        w.bool(l.bottoming[k]);
+        w.f64(l.peak_deflection[k]);
     }
-    let e = &mut o.energy;
-    for x in [&mut o.fn_total, &mut o.thrust, &mut o.stability_margin, &mut e.kinetic, &mut e.potential, &mut e.strain, &mut e.dissipated, &mut e.work, &mut e.residual, &mut o.fn_total_mean] {
-        *x = r.f64()?;
+    w.bool(l.tipped);
+    w.f64(l.tipped_time);
+}
+
+fn read_ledger_at(l: &mut LedgerAt, r: &mut ByteReader<'_>) -> Result<(), String> {
+    l.t = r.finite()?;
+    for x in l.impulse.iter_mut() {
+        *x = r.finite()?;
     }
-    for l in o.legs.iter_mut() {
-        l.in_contact = r.bool()?;
-        l.bottomed = r.bool()?;
+    l.work = r.finite()?;
+    l.dissipated_lin = r.finite()?;
+    l.stored0 = r.f64()?; // NaN: at a step's end
+    for k in 0..LEGS {
+        l.bottomed[k] = r.bool()?;
+        l.bottoming[k] = r.bool()?;
+        l.peak_deflection[k] = r.finite()?;
     }
-    o.tipped_over = r.bool()?;
-    o.solver_steps = r.u64()?;
+    l.tipped = r.bool()?;
+    l.tipped_time = r.finite()?;
     Ok(())
 }
 
+fn write_lander_state(s: &LanderState, w: &mut ByteWriter<'_>) {
+    let l = &s.ledger;
+    for k in 0..LEGS {
+        w.f64(l.impulse[k]);
+        w.bool(l.bottomed[k]);
+        w.f64(l.peak_deflection[k]);
+        w.f64(l.window_impulse[k]);
+    }
+    w.f64(l.dissipated);
+    w.f64(l.work);
+    w.bool(l.tipped);
+    w.f64(l.tipped_time);
+    w.f64(l.initial_total);
+    w.f64(l.energy_scale);
+    let b = &l.step;
+    w.f64(b.t0);
+    w.f64(b.t1);
+    for k in 0..LEGS {
+        for x in [b.fn0[k], b.fn1[k], b.impulse0[k], b.peak_deflection0[k]] {
+            w.f64(x);
+        }
+        w.bool(b.bottomed0[k]);
+    }
+    for x in [b.p_absorbed[0], b.p_absorbed[1], b.p_ext[0], b.p_ext[1], b.stored0, b.dissipated0, b.work0, b.margin1] {
+        w.f64(x);
+    }
+    w.bool(b.tipped0);
+    write_frames(&s.frames, w);
+    let d = &s.deck;
+    w.f64(d.t_ref);
+    for x in d.pos.iter().chain(d.rot.iter()).chain(d.vel.iter()).chain(d.omega.iter()) {
+        w.f64(*x);
+    }
+    let th = &s.thrust;
+    w.u64(th.mode as u64);
+    w.f64(th.t0);
+    w.f64(th.command);
+    w.bool(th.cutoff.is_some());
+    let (tc, tv) = th.cutoff.unwrap_or((0.0, 0.0));
+    w.f64(tc);
+    w.f64(tv);
+    for x in s.wind_force.iter() {
+        w.f64(*x);
+    }
+}
+
+fn read_lander_state(s: &mut LanderState, r: &mut ByteReader<'_>) -> Result<(), String> {
+    let l = &mut s.ledger;
+    for k in 0..LEGS {
+        l.impulse[k] = r.finite()?;
+        l.bottomed[k] = r.bool()?;
+        l.peak_deflection[k] = r.finite()?;
+        l.window_impulse[k] = r.finite()?;
+    }
+    l.dissipated = r.finite()?;
+    l.work = r.finite()?;
+    l.tipped = r.bool()?;
+    l.tipped_time = r.finite()?;
+    l.initial_total = r.finite()?;
+    l.energy_scale = r.finite()?;
+    if l.energy_scale <= 0.0 {
+        return Err("non-positive energy scale".into());
+    }
+    let b = &mut l.step;
+    b.t0 = r.finite()?;
+    b.t1 = r.finite()?;
+    if b.t1 < b.t0 {
+        return Err("step booking ends before it starts".into());
+    }
+    for k in 0..LEGS {
+        for x in [&mut b.fn0[k], &mut b.fn1[k], &mut b.impulse0[k], &mut b.peak_deflection0[k]] {
+            *x = r.finite()?;
+        }
+        b.bottomed0[k] = r.bool()?;
+    }
+    for p in [&mut b.p_absorbed, &mut b.p_ext] {
+        for x in p.iter_mut() {
+            *x = r.finite()?;
+        }
+    }
+    for x in [&mut b.stored0, &mut b.dissipated0, &mut b.work0] {
+        *x = r.finite()?;
+    }
+    b.margin1 = r.f64()?; // non-finite for a degenerate footprint
+    b.tipped0 = r.bool()?;
+    read_frames(&mut s.frames, r)?;
+    let d = &mut s.deck;
+    d.t_ref = r.finite()?;
+    for x in d.pos.iter_mut().chain(d.rot.iter_mut()).chain(d.vel.iter_mut()).chain(d.omega.iter_mut()) {
+        *x = r.finite()?;
+    }
+    let th = &mut s.thrust;
+    let mode = r.u64()?;
+    if mode > 2 {
+        return Err(format!("bad thrust mode {mode}"));
+    }
+    th.mode = mode as i32;
+    th.t0 = r.finite()?;
+    th.command = r.finite()?;
+    let has = r.bool()?;
+    let (tc, tv) = (r.finite()?, r.finite()?);
+    th.cutoff = if has { Some((tc, tv)) } else { None };
+    for x in s.wind_force.iter_mut() {
+        *x = r.finite()?;
+    }
+    Ok(())
+}
 
 /// Accepted magnitudes of the inputs (beyond them [`Simulation::set_inputs`] rejects the value).
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -26,6 +26,8 @@ pub struct CasesOptions {
     pub sets: Vec<String>,
     /// Base vehicle file.
     pub vehicle: Option<PathBuf>,
+    /// Land the integrator on every output time (`--exact-grid`, see [`simulate_paced`]).
+    pub exact_grid: bool,
 }
 
 /// One run of the plan: a paper case with its own (or the given) mode count, or a mode-study run
@@ -107,7 +109,7 @@ fn run_one(p: &Planned, opts: &CasesOptions, n_times: usize, bar: &indicatif::Pr
         bar.set_message(format!("case {case}, {}", model_label(p.setup.run.modes)));
     }
     let mut reported = 0u64;
-    let result = simulate(&p.setup, &p.inputs, opts.t_end, opts.dt, p.modes_given, &mut || {
+    let result = simulate_paced(&p.setup, &p.inputs, opts.t_end, opts.dt, p.modes_given, opts.exact_grid, &mut || {
         reported += 1;
         bar.inc(1)
     });

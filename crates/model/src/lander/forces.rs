@@ -254,6 +254,30 @@ impl Lander {
         }
     }
 
+    /// The wrench the lander applies to the deck at time `t` (current kinematics), in G, about
+    /// the deck-frame origin at `t`: minus the contact forces (normal and friction) of the four
+    /// footpads and of the cabin's rims, at their contact points. Its power `F . v_o + M . w`
+    /// (deck-origin velocity `v_o`, angular velocity `w`) is minus the deck's part of the
+    /// ledger's external power (`p_ext`: each contact force times its deck point's velocity).
+    /// Returns `(force N, moment N m)`.
+    pub fn deck_wrench(&self, t: f64) -> (V3, V3) {
+        let (o, _) = self.st.deck.plane(t);
+        let (mut f, mut m) = (V3::zeros(), V3::zeros());
+        let mut add = |ce: &ContactEval| {
+            if ce.fn_ > 0.0 {
+                f -= ce.force;
+                m -= (ce.point - o).cross(&ce.force);
+            }
+        };
+        for k in 0..LEGS {
+            add(&self.contact_eval(k, t));
+        }
+        for e in 0..CABIN_CONTACTS {
+            add(&self.cabin_contact_eval(e, t));
+        }
+        (f, m)
+    }
+
     pub(super) fn thrust_force(&self, t: f64) -> V3 {
         let kc = &self.kin[0];
         kc.a * V3::z() * self.st.thrust.thrust(&self.profile, t)

@@ -48,6 +48,96 @@ pub struct Ledger {
     /// each `advance_to`: the mean force over a communication step, exact even for a sliver of
     /// 1e-15 s, where a difference of the running `impulse` would be lost to round-off).
     pub window_impulse: [f64; LEGS],
+    /// The last accepted step: the ledger's values at its start and its terms at both ends, from
+    /// which [`Lander::ledger_at`] gives the running quantities at any time inside it (dense
+    /// output of the ledger, consistent with its trapezoidal booking).
+    pub step: StepBooking,
+}
+
+/// The booking of one accepted step `[t0, t1]` (part of the state, see [`Ledger::step`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StepBooking {
+    pub t0: f64,
+    pub t1: f64,
+    /// Contact normal force per leg at `t0` and at `t1`, N.
+    pub fn0: [f64; LEGS],
+    pub fn1: [f64; LEGS],
+    /// Power absorbed by the force elements and external power at `t0` and `t1`, W.
+    pub p_absorbed: [f64; 2],
+    pub p_ext: [f64; 2],
+    /// Stored energy at `t0`, J.
+    pub stored0: f64,
+    /// The ledger's values at `t0`.
+    pub impulse0: [f64; LEGS],
+    pub dissipated0: f64,
+    pub work0: f64,
+    pub bottomed0: [bool; LEGS],
+    pub peak_deflection0: [f64; LEGS],
+    pub tipped0: bool,
+    /// The stability margin at `t1` (non-finite for a degenerate footprint), m.
+    pub margin1: f64,
+}
+
+impl StepBooking {
+    /// `int Fn_k dt` over `[ta, tb]` (inside the step) of the force linear between the step's
+    /// ends: the trapezoidal rule the ledger books, continued inside the step, so that windows
+    /// add up exactly to the booked impulse. Computed as `(tb - ta) * mean` (no difference of
+    /// running sums: exact for a window of 1e-15 s too).
+    pub fn fn_integral(&self, k: usize, ta: f64, tb: f64) -> f64 {
+        let h = self.t1 - self.t0;
+        if !(h > 0.0) || tb == ta {
+            return 0.0;
+        }
+        let (sa, sb) = ((ta - self.t0) / h, (tb - self.t0) / h);
+        (tb - ta) * (self.fn0[k] + (self.fn1[k] - self.fn0[k]) * 0.5 * (sa + sb))
+    }
+    /// `int p dt` over `[t0, t]` of a power linear between its end values `p`.
+    fn power_integral(&self, p: [f64; 2], t: f64) -> f64 {
+        let h = self.t1 - self.t0;
+        if !(h > 0.0) {
+            return 0.0;
+        }
+        let s = (t - self.t0) / h;
+        (t - self.t0) * (p[0] + (p[1] - p[0]) * 0.5 * s)
+    }
+}
+
+/// The ledger's running quantities at a time `t` inside the last accepted step (see
+/// [`Lander::ledger_at`]); at its end, the ledger itself.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct LedgerAt {
+    pub t: f64,
+    /// Contact impulse per leg so far, N s.
+    pub impulse: [f64; LEGS],
+    /// Work of thrust, wind and deck so far, J.
+    pub work: f64,
+    /// Dissipated energy so far, J: inside a step `D(t0) + int p_absorbed` before the change of
+    /// the stored energy since `t0`, see [`dissipated`](Self::dissipated).
+    pub dissipated_lin: f64,
+    /// Stored energy at the step's start (`NaN` at the step's end: `dissipated_lin` is final).
+    pub stored0: f64,
+    /// Latches as of `t`: bottomed before this step; bottoming during it (then bottomed once
+    /// the stroke passes the stop).
+    pub bottomed: [bool; LEGS],
+    pub bottoming: [bool; LEGS],
+    /// Largest main-strut tip deflection at the step ends so far, m.
+    pub peak_deflection: [f64; LEGS],
+    /// Tipped over by `t` (the margin's zero crossing, linear within the step, is before `t`),
+    /// and when.
+    pub tipped: bool,
+    pub tipped_time: f64,
+}
+
+impl LedgerAt {
+    /// `energy.dissipated` at `t`, given the stored energy `stored` at the state at `t`: the
+    /// work the force elements absorbed minus what they store.
+    pub fn dissipated(&self, stored: f64) -> f64 {
+        if self.stored0.is_nan() {
+            self.dissipated_lin
+        } else {
+            self.dissipated_lin - (stored - self.stored0)
+        }
+    }
 }
 
 /// A step's energy residual may reach `STEP_ENERGY_FACTOR * tol * energy_scale` (measured
@@ -56,6 +146,44 @@ pub struct Ledger {
 pub(super) const STEP_ENERGY_FACTOR: f64 = 3.0;
 
 impl Lander {
+    /// The ledger at time `t` of the last accepted step `[t0, t1]` (`t0 <= t <= t1`): the
+    /// impulses, work and absorbed energy integrated over `[t0, t]` with the powers linear
+    /// between the step's ends (the trapezoidal rule of the booking, continued inside the step:
+    /// reading at `t1` gives the booked values, and every reading is a function of `t` alone,
+    /// whatever the times read before). At `t1` (or with no step booked) the ledger itself.
+    pub fn ledger_at(&self, t: f64) -> LedgerAt {
+        let l = &self.st.ledger;
+        let b = &l.step;
+        if t >= b.t1 || !(b.t1 > b.t0) || t < b.t0 {
+            return LedgerAt {
+                t,
+                impulse: l.impulse,
+                work: l.work,
+                dissipated_lin: l.dissipated,
+                stored0: f64::NAN,
+                bottomed: l.bottomed,
+                bottoming: [false; LEGS],
+                peak_deflection: l.peak_deflection,
+                tipped: l.tipped,
+                tipped_time: l.tipped_time,
+            };
+        }
+        let impulse = std::array::from_fn(|k| b.impulse0[k] + b.fn_integral(k, b.t0, t));
+        let tipped = b.tipped0 || (l.tipped && t >= l.tipped_time);
+        LedgerAt {
+            t,
+            impulse,
+            work: b.work0 + b.power_integral(b.p_ext, t),
+            dissipated_lin: b.dissipated0 + b.power_integral(b.p_absorbed, t),
+            stored0: b.stored0,
+            bottomed: b.bottomed0,
+            bottoming: std::array::from_fn(|k| l.bottomed[k] && !b.bottomed0[k]),
+            peak_deflection: b.peak_deflection0,
+            tipped,
+            tipped_time: if tipped { l.tipped_time } else { -1.0 },
+        }
+    }
+
     /// Body `b`'s kinetic energy, potential energy (gravity) and modal strain energy.
     pub(super) fn body_energies(&self, b: usize) -> (f64, f64, f64) {
         let kin = &self.kin[b];
@@ -179,6 +307,23 @@ impl Lander {
         // Kinematics at the step's end (for the deflection and stability checks below).
         self.update_kin(&s1.q, &s1.v);
         Self::remember(&mut self.ledger_memo, s1, b);
+        let l = &self.st.ledger;
+        let mut booking = StepBooking {
+            t0: s0.t,
+            t1: s1.t,
+            fn0: a.fns,
+            fn1: b.fns,
+            p_absorbed: [a.p_absorbed, b.p_absorbed],
+            p_ext: [a.p_ext, b.p_ext],
+            stored0: a.stored,
+            impulse0: l.impulse,
+            dissipated0: l.dissipated,
+            work0: l.work,
+            bottomed0: l.bottomed,
+            peak_deflection0: l.peak_deflection,
+            tipped0: l.tipped,
+            margin1: 0.0,
+        };
         self.st.ledger.dissipated += 0.5 * h * (a.p_absorbed + b.p_absorbed) - (b.stored - a.stored);
         self.st.ledger.work += 0.5 * h * (a.p_ext + b.p_ext);
         for k in 0..LEGS {
@@ -193,6 +338,8 @@ impl Lander {
             }
         }
         let m1 = self.stability_margin(s1.t);
+        booking.margin1 = m1;
+        self.st.ledger.step = booking;
         if m1 < 0.0 && !self.st.ledger.tipped {
             self.st.ledger.tipped = true;
             // The crossing, linear in the margin over the step (at its end if the margin

@@ -37,7 +37,7 @@ pub use environment::{Deck, ThrustState};
 pub use flex::{flex_inertia, flexible_parts};
 pub use forces::{ContactEval, SpringEval};
 pub use frames::BodyFrames;
-pub use ledger::Ledger;
+pub use ledger::{Ledger, LedgerAt, StepBooking};
 use ledger::{LedgerMemo, STEP_ENERGY_FACTOR};
 pub use stability::signed_distance_to_hull;
 
@@ -415,6 +415,10 @@ impl Lander {
     /// The wind force in G, N.
     pub fn wind_force(&self) -> V3 {
         self.st.wind_force
+    }
+    /// Stroke beyond which a leg's spring is on its bottoming stop (`leg[k].bottomed`), m.
+    pub fn bottoming_stroke(&self) -> f64 {
+        self.s_max
     }
     /// Start a new window of the per-leg contact impulse ([`Ledger::window_impulse`]).
     pub fn reset_window_impulse(&mut self) {
