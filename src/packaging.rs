@@ -1,7 +1,9 @@
-//! Packaging of `touchdown.fmu`: a zip with `modelDescription.xml`, `binaries/linux64/touchdown.so`,
+//! Packaging of `touchdown.fmu`: a zip with `modelDescription.xml`, one binary per platform
+//! (`binaries/linux64/touchdown.so` by default; [`package_fmu_platforms`] takes several, e.g.
+//! `win64/touchdown.dll` and `aarch64-linux/touchdown.so` from `scripts/cross/build.sh`),
 //! `resources/` (the vehicle file and data tables of the repository's `resources/`) and
-//! `documentation/index.html` (generated from the variable table, stating the glibc version the
-//! binary needs).
+//! `documentation/index.html` (generated from the variable table, stating the platforms and the
+//! glibc version each Linux binary needs).
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -48,22 +50,101 @@ pub fn repo_resources() -> PathBuf {
 const DOC_TEMPLATE: &str = include_str!("../modelDescription/documentation.html");
 
 /// Write `out` (e.g. `target/fmu/touchdown.fmu`) from the built cdylib `cdylib`
-/// (`target/release/libtouchdown.so`) and the repository's `resources/`.
+/// (`target/release/libtouchdown.so`, packaged as `binaries/linux64/touchdown.so`) and the
+/// repository's `resources/`.
 pub fn package_fmu(cdylib: &Path, out: &Path) -> Result<(), PackageError> {
     package_fmu_with_resources(cdylib, &repo_resources(), out)
 }
 
 /// [`package_fmu`] with another resources directory.
 pub fn package_fmu_with_resources(cdylib: &Path, resources: &Path, out: &Path) -> Result<(), PackageError> {
+    package_fmu_platforms(&[("linux64", cdylib)], resources, out)
+}
+
+/// A platform folder of `binaries/` this packager knows: the library's file extension, the
+/// container format (`true` ELF, `false` PE) and the machine code the binary must carry.
+struct PlatformKind {
+    folder: &'static str,
+    ext: &'static str,
+    elf: bool,
+    machine: u16,
+    description: &'static str,
+}
+
+/// `linux64`/`win64` are FMI 2.0's names; FMI 2.0 names no ARM Linux folder, so aarch64 takes
+/// FMI 3.0's platform tuple (`aarch64-linux`), which FMI 3.0 also uses for the others.
+const PLATFORMS: &[PlatformKind] = &[
+    PlatformKind { folder: "linux64", ext: "so", elf: true, machine: 0x3e, description: "Linux x86-64" },
+    PlatformKind { folder: "x86_64-linux", ext: "so", elf: true, machine: 0x3e, description: "Linux x86-64" },
+    PlatformKind { folder: "aarch64-linux", ext: "so", elf: true, machine: 0xb7, description: "Linux aarch64" },
+    PlatformKind { folder: "win64", ext: "dll", elf: false, machine: 0x8664, description: "Windows x64" },
+    PlatformKind { folder: "x86_64-windows", ext: "dll", elf: false, machine: 0x8664, description: "Windows x64" },
+];
+
+/// Check that `bin` is a shared library of the platform of `binaries/<folder>`.
+fn check_binary(kind: &PlatformKind, path: &Path, bin: &[u8]) -> Result<(), PackageError> {
+    let bad = |reason: String| PackageError::Binary { path: path.into(), reason };
+    let u16_at = |i: usize| bin.get(i..i + 2).map(|b| u16::from_le_bytes([b[0], b[1]]));
+    let machine = if kind.elf {
+        if bin.len() < 20 || &bin[..4] != b"\x7fELF" {
+            return Err(bad(format!("not an ELF shared library (binaries/{} needs one)", kind.folder)));
+        }
+        u16_at(18)
+    } else {
+        let pe = bin.get(0x3c..0x40).map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as usize);
+        match pe {
+            Some(pe) if &bin[..2] == b"MZ" && bin.get(pe..pe + 4) == Some(b"PE\0\0") => u16_at(pe + 4),
+            _ => return Err(bad(format!("not a PE (Windows) DLL (binaries/{} needs one)", kind.folder))),
+        }
+    };
+    if machine != Some(kind.machine) {
+        return Err(bad(format!(
+            "machine type {:#x} is not the one of binaries/{} ({}, {:#x})",
+            machine.unwrap_or(0),
+            kind.folder,
+            kind.description,
+            kind.machine
+        )));
+    }
+    Ok(())
+}
+
+/// Write `out` with one binary per platform: `(folder, library)` pairs, the folder a name under
+/// `binaries/` (`linux64`, `aarch64-linux`, `win64`, or FMI 3.0's `x86_64-linux`,
+/// `x86_64-windows`), the library packaged there as `touchdown.so` / `touchdown.dll`. Each binary
+/// is checked to be a shared library for its folder's platform.
+pub fn package_fmu_platforms(binaries: &[(&str, &Path)], resources: &Path, out: &Path) -> Result<(), PackageError> {
     let io = |path: &Path| {
         let path = path.to_path_buf();
         move |source| PackageError::Io { path, source }
     };
-    let so = std::fs::read(cdylib).map_err(io(cdylib))?;
-    if so.len() < 4 || &so[..4] != b"\x7fELF" {
-        return Err(PackageError::Binary { path: cdylib.into(), reason: "not an ELF shared library".into() });
+    if binaries.is_empty() {
+        return Err(PackageError::Binary { path: out.into(), reason: "no binary to package".into() });
     }
-    let glibc = required_glibc(cdylib, &so);
+    let mut bins = Vec::new();
+    let mut platforms = Vec::new();
+    for &(folder, path) in binaries {
+        let Some(kind) = PLATFORMS.iter().find(|k| k.folder == folder) else {
+            let known: Vec<_> = PLATFORMS.iter().map(|k| k.folder).collect();
+            return Err(PackageError::Binary {
+                path: path.into(),
+                reason: format!("unknown platform folder `{folder}` (known: {})", known.join(", ")),
+            });
+        };
+        if bins.iter().any(|(k, _): &(&PlatformKind, _)| k.folder == folder) {
+            return Err(PackageError::Binary { path: path.into(), reason: format!("binaries/{folder} given twice") });
+        }
+        let bin = std::fs::read(path).map_err(io(path))?;
+        check_binary(kind, path, &bin)?;
+        platforms.push(Platform {
+            file: format!("binaries/{folder}/touchdown.{}", kind.ext),
+            description: kind.description.to_string(),
+            glibc: if kind.elf { required_glibc(path, &bin) } else { None },
+            libgcc_s: kind.elf && contains(&bin, b"libgcc_s.so.1\0"),
+            dlls: if kind.elf { None } else { dll_imports(path) },
+        });
+        bins.push((kind, bin));
+    }
     let mut files = Vec::new();
     if resources.is_dir() {
         collect_files(resources, resources, &mut files).map_err(io(resources))?;
@@ -82,16 +163,52 @@ pub fn package_fmu_with_resources(cdylib: &Path, resources: &Path, out: &Path) -
         zip.write_all(data).map_err(io(out))
     };
     add(&mut zip, "modelDescription.xml", vars::MODEL_DESCRIPTION_XML.as_bytes())?;
-    add(&mut zip, "binaries/linux64/touchdown.so", &so)?;
+    for ((_, bin), p) in bins.iter().zip(&platforms) {
+        add(&mut zip, &p.file, bin)?;
+    }
     for rel in &files {
         let data = std::fs::read(resources.join(rel)).map_err(io(&resources.join(rel)))?;
         add(&mut zip, &format!("resources/{}", rel.replace('\\', "/")), &data)?;
     }
-    let doc = documentation(glibc.as_deref(), &files);
+    let doc = documentation(&platforms, &files);
     add(&mut zip, "documentation/index.html", doc.as_bytes())?;
     zip.finish().map_err(zerr)?;
     std::fs::rename(&tmp, out).map_err(io(out))?;
     Ok(())
+}
+
+fn contains(hay: &[u8], needle: &[u8]) -> bool {
+    hay.windows(needle.len()).any(|w| w == needle)
+}
+
+/// One binary of the FMU, as the documentation page describes it.
+#[derive(Debug, Clone)]
+pub struct Platform {
+    /// Its path in the FMU (`binaries/linux64/touchdown.so`).
+    pub file: String,
+    /// The platform (`Linux x86-64`).
+    pub description: String,
+    /// The highest `GLIBC_` symbol version a Linux binary references.
+    pub glibc: Option<String>,
+    /// Whether a Linux binary needs `libgcc_s.so.1`.
+    pub libgcc_s: bool,
+    /// The DLLs a Windows binary imports (from `objdump -p`; `None` when objdump is missing).
+    pub dlls: Option<Vec<String>>,
+}
+
+/// The DLLs a PE file imports, from `objdump -p` (Debian's binutils read PE) or
+/// `x86_64-w64-mingw32-objdump -p`; `None` if neither runs.
+pub fn dll_imports(path: &Path) -> Option<Vec<String>> {
+    ["objdump", "x86_64-w64-mingw32-objdump"].iter().find_map(|tool| {
+        let o = std::process::Command::new(tool).arg("-p").arg(path).output().ok().filter(|o| o.status.success())?;
+        let mut dlls: Vec<String> = String::from_utf8_lossy(&o.stdout)
+            .lines()
+            .filter_map(|l| l.trim().strip_prefix("DLL Name: ").map(str::to_string))
+            .collect();
+        dlls.sort_by_key(|d| d.to_ascii_lowercase());
+        dlls.dedup_by(|a, b| a.eq_ignore_ascii_case(b));
+        Some(dlls)
+    })
 }
 
 fn collect_files(root: &Path, dir: &Path, out: &mut Vec<String>) -> std::io::Result<()> {
@@ -150,13 +267,36 @@ pub fn max_glibc(text: &[u8]) -> Option<String> {
 }
 
 /// The documentation page: the template with the variable table, the GUID, the version, the
-/// glibc requirement and the list of resource files filled in.
-pub fn documentation(glibc: Option<&str>, resources: &[String]) -> String {
+/// platforms (with the glibc each Linux binary needs) and the list of resource files filled in.
+pub fn documentation(platforms: &[Platform], resources: &[String]) -> String {
     let res: String = resources.iter().map(|r| format!("<li><code>resources/{r}</code></li>\n")).collect();
+    let plat: String = platforms
+        .iter()
+        .map(|p| {
+            let needs = if p.file.ends_with(".dll") {
+                let dlls = match &p.dlls {
+                    Some(d) => d.iter().map(|d| format!("<code>{d}</code>")).collect::<Vec<_>>().join(", "),
+                    None => "not determined (objdump not available at packaging time)".into(),
+                };
+                format!(
+                    "Windows 10 or later (Rust's minimum for this target). The GCC unwinder and \
+                     threading support are linked in statically; it imports only DLLs of Windows \
+                     itself: {dlls}."
+                )
+            } else {
+                let glibc = p.glibc.as_deref().unwrap_or("unknown (objdump not available at packaging time)");
+                let gcc = if p.libgcc_s { "and <code>libgcc_s.so.1</code>" } else { "and no <code>libgcc_s</code> (the unwinder is linked in)" };
+                format!(
+                    "It needs <b>glibc {glibc}</b> or newer (the highest <code>GLIBC_</code> symbol version it references) {gcc}."
+                )
+            };
+            format!("<li><code>{}</code> ({}). {needs}</li>\n", p.file, p.description)
+        })
+        .collect();
     DOC_TEMPLATE
         .replace("{{VERSION}}", env!("CARGO_PKG_VERSION"))
         .replace("{{GUID}}", vars::GUID)
-        .replace("{{GLIBC}}", glibc.unwrap_or("unknown (objdump not available at packaging time)"))
+        .replace("{{PLATFORMS}}", &plat)
         .replace("{{RESOURCES}}", &res)
         .replace("{{VARIABLES}}", vars::VARIABLES_HTML)
 }
@@ -172,10 +312,22 @@ mod tests {
         assert_eq!(max_glibc(b"no versions").as_deref(), None);
     }
 
+    fn linux64(glibc: &str, libgcc_s: bool) -> Platform {
+        Platform {
+            file: "binaries/linux64/touchdown.so".into(),
+            description: "Linux x86-64".into(),
+            glibc: Some(glibc.into()),
+            libgcc_s,
+            dlls: None,
+        }
+    }
+
     #[test]
     fn documentation_has_every_variable_and_the_glibc() {
-        let d = documentation(Some("2.34"), &["vehicle.toml".into()]);
+        let d = documentation(&[linux64("2.34", true)], &["vehicle.toml".into()]);
         assert!(d.contains("glibc 2.34"));
+        assert!(d.contains("<code>binaries/linux64/touchdown.so</code> (Linux x86-64)"));
+        assert!(d.contains("<code>libgcc_s.so.1</code>"));
         assert!(d.contains("resources/vehicle.toml"));
         for v in vars::VARIABLES.iter() {
             assert!(d.contains(&format!("<code>{}</code>", v.name)), "{}", v.name);
@@ -191,6 +343,74 @@ mod tests {
         std::fs::write(&fake, b"not elf").unwrap();
         let e = package_fmu(&fake, &dir.join("x.fmu")).unwrap_err();
         assert!(e.to_string().contains("ELF"), "{e}");
+        std::fs::remove_dir_all(&dir).ok();
+    }
+
+    #[test]
+    fn documentation_lists_every_platform() {
+        let win = Platform {
+            file: "binaries/win64/touchdown.dll".into(),
+            description: "Windows x64".into(),
+            glibc: None,
+            libgcc_s: false,
+            dlls: Some(vec!["KERNEL32.dll".into(), "msvcrt.dll".into()]),
+        };
+        let arm = Platform { file: "binaries/aarch64-linux/touchdown.so".into(), description: "Linux aarch64".into(), ..linux64("2.17", false) };
+        let d = documentation(&[linux64("2.17", false), arm, win], &[]);
+        assert_eq!(d.matches("glibc 2.17</b>").count(), 2, "both Linux binaries state the floor");
+        assert!(d.contains("<code>binaries/aarch64-linux/touchdown.so</code> (Linux aarch64)"));
+        assert!(d.contains("<code>binaries/win64/touchdown.dll</code> (Windows x64)"));
+        assert!(d.contains("<code>KERNEL32.dll</code>, <code>msvcrt.dll</code>"));
+        assert!(!d.contains("libgcc_s.so.1"), "neither Linux binary needs libgcc_s here");
+    }
+
+    /// A minimal file with the header fields `check_binary` reads.
+    fn fake_elf(machine: u16) -> Vec<u8> {
+        let mut b = b"\x7fELF".to_vec();
+        b.resize(64, 0);
+        b[18..20].copy_from_slice(&machine.to_le_bytes());
+        b
+    }
+
+    fn fake_pe(machine: u16) -> Vec<u8> {
+        let mut b = vec![0u8; 0x100];
+        b[..2].copy_from_slice(b"MZ");
+        b[0x3c..0x40].copy_from_slice(&0x80u32.to_le_bytes());
+        b[0x80..0x84].copy_from_slice(b"PE\0\0");
+        b[0x84..0x86].copy_from_slice(&machine.to_le_bytes());
+        b
+    }
+
+    #[test]
+    fn each_folder_takes_only_its_platforms_binary() {
+        let kind = |f: &str| PLATFORMS.iter().find(|k| k.folder == f).unwrap();
+        let p = Path::new("x");
+        assert!(check_binary(kind("linux64"), p, &fake_elf(0x3e)).is_ok());
+        assert!(check_binary(kind("aarch64-linux"), p, &fake_elf(0xb7)).is_ok());
+        assert!(check_binary(kind("win64"), p, &fake_pe(0x8664)).is_ok());
+        let e = check_binary(kind("linux64"), p, &fake_elf(0xb7)).unwrap_err().to_string();
+        assert!(e.contains("machine type 0xb7") && e.contains("binaries/linux64"), "{e}");
+        let e = check_binary(kind("aarch64-linux"), p, &fake_elf(0x3e)).unwrap_err().to_string();
+        assert!(e.contains("aarch64"), "{e}");
+        let e = check_binary(kind("win64"), p, &fake_elf(0x3e)).unwrap_err().to_string();
+        assert!(e.contains("not a PE"), "{e}");
+        let e = check_binary(kind("linux64"), p, &fake_pe(0x8664)).unwrap_err().to_string();
+        assert!(e.contains("not an ELF"), "{e}");
+    }
+
+    #[test]
+    fn unknown_or_repeated_folders_are_errors() {
+        let dir = std::env::temp_dir().join(format!("td-pkg-plat-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let so = dir.join("lib.so");
+        std::fs::write(&so, fake_elf(0x3e)).unwrap();
+        let out = dir.join("x.fmu");
+        let e = package_fmu_platforms(&[("linux", &so)], &dir, &out).unwrap_err().to_string();
+        assert!(e.contains("unknown platform folder `linux`") && e.contains("aarch64-linux"), "{e}");
+        let e = package_fmu_platforms(&[("linux64", &so), ("linux64", &so)], &dir, &out).unwrap_err().to_string();
+        assert!(e.contains("given twice"), "{e}");
+        let e = package_fmu_platforms(&[], &dir, &out).unwrap_err().to_string();
+        assert!(e.contains("no binary"), "{e}");
         std::fs::remove_dir_all(&dir).ok();
     }
 }
