@@ -65,7 +65,20 @@ pub fn resource_dir_from_uri(uri: &str) -> Result<PathBuf, String> {
     }
     #[cfg(not(unix))]
     {
-        String::from_utf8(bytes).map(PathBuf::from).map_err(|_| bad("path is not UTF-8"))
+        let p = String::from_utf8(bytes).map_err(|_| bad("path is not UTF-8"))?;
+        Ok(PathBuf::from(drive_path(&p)))
+    }
+}
+
+/// A Windows `file:` URI's path is `/C:/dir` (`file:///C:/dir`, as fmpy and the Reference FMUs
+/// write it): the slash before the drive letter goes.
+#[cfg_attr(unix, allow(dead_code))]
+fn drive_path(p: &str) -> &str {
+    let b = p.as_bytes();
+    if b.len() >= 3 && b[0] == b'/' && b[1].is_ascii_alphabetic() && b[2] == b':' {
+        &p[1..]
+    } else {
+        p
     }
 }
 
@@ -106,6 +119,14 @@ mod tests {
         // `file://tmp` names the local /tmp when that exists (else it would be a host name)
         assert_eq!(r("file://tmp").unwrap(), PathBuf::from("/tmp"));
         assert_eq!(r("file://tmp/").unwrap(), PathBuf::from("/tmp"));
+    }
+
+    #[test]
+    fn windows_drive_letter_loses_the_leading_slash() {
+        assert_eq!(super::drive_path("/C:/Users/a b/resources"), "C:/Users/a b/resources");
+        assert_eq!(super::drive_path("/z:/tmp"), "z:/tmp");
+        assert_eq!(super::drive_path("/tmp/C:"), "/tmp/C:");
+        assert_eq!(super::drive_path("/1:/x"), "/1:/x");
     }
 
     #[test]
