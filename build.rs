@@ -694,5 +694,11 @@ fn main() {
     let os = std::env::var("CARGO_CFG_TARGET_OS").unwrap_or_default();
     if os == "linux" {
         println!("cargo:rustc-cdylib-link-arg=-Wl,--version-script={}", map_path.display());
+        // Never unmapped by dlclose: a thread that called the FMU registered thread-local
+        // destructors (faer's gemm scratch), and if it exits after the importer unloaded the
+        // library, glibc 2.17 (no __cxa_thread_atexit_impl, so std's pthread-key fallback) would
+        // call them in unmapped code (rust-lang/rust#91979). glibc >= 2.18 pins such a library
+        // anyway. Tested by fmu-tests/cross/harness.c (`unload ... threads`, HARNESS_TLS_NO_PIN=1).
+        println!("cargo:rustc-cdylib-link-arg=-Wl,-z,nodelete");
     }
 }
