@@ -12,7 +12,8 @@
 #  4. a panic provoked inside an export is caught on every platform: fmi2Fatal, the host survives.
 #  5. load / run / unload in one process: 2000 times natively (main thread; a thread per load that
 #     exits after the unload; the same with a glibc-2.17-like thread-local destructor registry,
-#     HARNESS_TLS_NO_PIN=1), fewer times under emulation (UNLOAD_EMULATED, default 200).
+#     HARNESS_TLS_NO_PIN=1) and under wine with threads (UNLOAD_WINE_THREADS); 200 times
+#     (UNLOAD_EMULATED) under qemu (0.3 s an iteration there) and under wine from the main thread.
 # Usage: bash scripts/cross/check.sh [FMU]   (default target/cross/touchdown.fmu)
 set -euo pipefail
 source "$(dirname "$0")/env.sh"
@@ -20,6 +21,7 @@ cd "$root"
 fmu="${1:-$cross/touchdown.fmu}"
 unload_native="${UNLOAD_NATIVE:-2000}"
 unload_emulated="${UNLOAD_EMULATED:-200}"
+unload_wine_threads="${UNLOAD_WINE_THREADS:-2000}"
 bash fmu-tests/setup.sh >/dev/null
 headers="$(fmi2_headers)"
 work="$cross/check"
@@ -77,7 +79,7 @@ for pair in "linux64:$lin:nm" "aarch64-linux:$arm:aarch64-linux-gnu-nm"; do
     check_exports "$label" "$("$nmtool" -D --defined-only "$so" | awk '{print $3}' | sort)"
 done
 objdump_w="$(x86_64-w64-mingw32-objdump -p "$win")"
-check_exports "win64" "$(echo "$objdump_w" | awk '/\[Ordinal\/Name Pointer\] Table/ {t=1; next} t && /^\s*\[ *[0-9]+\]/ {print $NF; next} t {t=0}' | sort)"
+check_exports "win64" "$(echo "$objdump_w" | awk '/\[Ordinal\/Name Pointer\] Table/ {t=1; next} t && /^[ \t]*\[ *[0-9]+\]/ {print $NF; next} t {t=0}' | sort)"
 # Windows' own DLLs, all present on Windows 10 and later: the Win32 API (KERNEL32, ADVAPI32,
 # USERENV, WS2_32: std links them), ntdll (std's NtCreateFile etc.), bcryptprimitives (std's
 # ProcessPrng), the WaitOnAddress API set, and msvcrt.dll, the C runtime every mingw-w64 (msvcrt
@@ -157,10 +159,10 @@ echo "== 5. load / run / unload in one process"
 run "unload-linux64-main" h_lin unload "$unload_native" main
 run "unload-linux64-threads" h_lin unload "$unload_native" threads
 run "unload-linux64-threads-nopin" env HARNESS_TLS_NO_PIN=1 "$work/harness-linux64" unload "$work/config.txt" "$lin" "$uri_unix" "$unload_native" threads
+run "unload-aarch64-main" h_arm unload "$unload_emulated" main
 run "unload-aarch64-threads" h_arm unload "$unload_emulated" threads
-run "unload-aarch64-threads-nopin" env HARNESS_TLS_NO_PIN=1 qemu-aarch64 -L /usr/aarch64-linux-gnu "$work/harness-aarch64" unload "$work/config.txt" "$arm" "$uri_unix" "$unload_emulated" threads
 run "unload-win64-main" h_win unload "$unload_emulated" main
-run "unload-win64-threads" h_win unload "$unload_emulated" threads
+run "unload-win64-threads" h_win unload "$unload_wine_threads" threads
 
 echo "$pass passed, $failed failed"
 [ "$failed" -eq 0 ]
