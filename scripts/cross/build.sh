@@ -12,26 +12,27 @@
 set -euo pipefail
 source "$(dirname "$0")/env.sh"
 cd "$root"
-export CARGO_PROFILE_RELEASE_DEBUG=0 CARGO_PROFILE_RELEASE_STRIP=symbols
+# for the three cross builds only (exported, it would also rebuild target/release for package_fmu)
+nodebug=(env CARGO_PROFILE_RELEASE_DEBUG=0 CARGO_PROFILE_RELEASE_STRIP=symbols)
 stage="$cross/stage"
 rm -rf "$stage"
 mkdir -p "$stage/linux64" "$stage/aarch64-linux" "$stage/win64"
 t0=$SECONDS
 
 echo "== linux64: x86_64-unknown-linux-gnu.2.17 (cargo-zigbuild, $(cargo --version))"
-PATH="$venv/bin:$PATH" cargo-zigbuild build --release -p touchdown --lib --target x86_64-unknown-linux-gnu.2.17
+PATH="$venv/bin:$PATH" "${nodebug[@]}" cargo-zigbuild build --release -p touchdown --lib --target x86_64-unknown-linux-gnu.2.17
 cp target/x86_64-unknown-linux-gnu/release/libtouchdown.so "$stage/linux64/touchdown.so"
 t1=$SECONDS
 
 echo "== aarch64-linux: aarch64-unknown-linux-gnu.2.17 (cargo-zigbuild, -Z build-std, $(/usr/bin/rustc --version))"
 PATH="$venv/bin:/usr/bin:$PATH" RUSTC=/usr/bin/rustc RUSTC_BOOTSTRAP=1 \
-    cargo-zigbuild build --release -p touchdown --lib --target aarch64-unknown-linux-gnu.2.17 \
+    "${nodebug[@]}" cargo-zigbuild build --release -p touchdown --lib --target aarch64-unknown-linux-gnu.2.17 \
     -Z build-std=std,panic_unwind
 cp target/aarch64-unknown-linux-gnu/release/libtouchdown.so "$stage/aarch64-linux/touchdown.so"
 t2=$SECONDS
 
 echo "== win64: x86_64-pc-windows-gnu (-Z build-std, $(x86_64-w64-mingw32-gcc --version | head -1))"
-RUSTC=/usr/bin/rustc RUSTC_BOOTSTRAP=1 \
+"${nodebug[@]}" RUSTC=/usr/bin/rustc RUSTC_BOOTSTRAP=1 \
     CARGO_TARGET_X86_64_PC_WINDOWS_GNU_LINKER=x86_64-w64-mingw32-gcc \
     CARGO_TARGET_X86_64_PC_WINDOWS_GNU_RUSTFLAGS="-C target-feature=+crt-static" \
     /usr/bin/cargo build --release -p touchdown --lib --target x86_64-pc-windows-gnu -Z build-std=std,panic_unwind
