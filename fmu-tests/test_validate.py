@@ -61,3 +61,13 @@ def test_documentation_states_glibc(fmu_path):
     doc = zipfile.ZipFile(fmu_path).read("documentation/index.html").decode()
     assert "glibc 2." in doc
     assert "leg[1].Fn" in doc and "Assumptions" in doc
+
+
+def test_documentation_names_every_binary(fmu_path):
+    # one FMU may carry several platforms (scripts/cross/build.sh): each is on the documentation page
+    z = zipfile.ZipFile(fmu_path)
+    doc = z.read("documentation/index.html").decode()
+    binaries = [n for n in z.namelist() if n.startswith("binaries/")]
+    assert binaries
+    for b in binaries:
+        assert f"<code>{b}</code>" in doc, b
