@@ -4,7 +4,8 @@
 # on the packaged FMU, and the multi-platform FMU (scripts/cross: Linux x86-64 and aarch64 for
 # glibc 2.17, Windows x64; built here, then checked natively, under qemu-aarch64 and under wine).
 # Creates .venv with the pinned fmpy/pytest on first use; the cross build installs its tools.
-# TOUCHDOWN_CROSS=0 skips the multi-platform part (it adds about CROSS_MINUTES minutes from scratch).
+# TOUCHDOWN_CROSS=0 skips the multi-platform part (from scratch it adds 30 to 45 minutes
+# on this 2-core machine: README, Platforms).
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 cd "$root"

@@ -150,6 +150,19 @@ if [ -f "$root/target/fmu/touchdown.fmu" ]; then
     fi
 fi
 
+# Why the 2 s runs differ: which C math functions give other bits than linux64's (a diagnostic)
+probe="$root/fmu-tests/cross/libm_probe.c"
+gcc -O1 -std=c99 "$probe" -o "$work/libm-linux64" -lm
+aarch64-linux-gnu-gcc -O1 -std=c99 "$probe" -o "$work/libm-aarch64" -lm
+x86_64-w64-mingw32-gcc -O1 -std=c99 "$probe" -o "$work/libm-win64.exe"
+"$work/libm-linux64" >"$work/libm-linux64.txt"
+qemu-aarch64 -L /usr/aarch64-linux-gnu "$work/libm-aarch64" >"$work/libm-aarch64.txt"
+(cd "$work" && wine libm-win64.exe </dev/null | tr -d '\r' >"$work/libm-win64.txt")
+for p in aarch64 win64; do
+    d="$(paste "$work/libm-linux64.txt" "$work/libm-$p.txt" | awk '$2 != $4 {print $1}' | tr '\n' ' ')"
+    echo "note libm of $p vs linux64 (200 000 arguments each): ${d:+other bits from }${d:-the same bits for sin cos exp pow tanh atan2 log}"
+done
+
 echo "== 4. panic guard: fmi2SetString with nvr = 2^59 panics inside the export"
 run panic-linux64 h_lin panic
 run panic-aarch64 h_arm panic
