@@ -84,6 +84,7 @@ fn unregister_instance(c: fmi2Component) -> bool {
 
 /// The 8 bytes at `addr`, read without dereferencing: written through a pipe, which fails with
 /// EFAULT (instead of a SIGSEGV) when the memory is not readable. `None` if unreadable.
+#[cfg(unix)]
 fn probe_u64(addr: usize) -> Option<u64> {
     let mut fds = [0 as libc::c_int; 2];
     // SAFETY: pipe2 writes two descriptors into `fds`.
@@ -102,6 +103,13 @@ fn probe_u64(addr: usize) -> Option<u64> {
         libc::close(fds[1]);
     }
     ok.then_some(v)
+}
+
+/// Without a portable way to read possibly unmapped memory safely, a component that is not in the
+/// registry is refused on other platforms (the registry alone decides).
+#[cfg(not(unix))]
+fn probe_u64(_addr: usize) -> Option<u64> {
+    None
 }
 
 /// The instance behind `c`, if `c` is a live instance of ours (NULL, foreign and freed pointers
