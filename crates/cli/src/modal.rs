@@ -6,25 +6,32 @@
 //! The files are `main_strut.toml`, `spring_rod.toml` and `aux_strut.toml` ([`file_name`]). Each
 //! is in its part's body frame: origin at the part's centre of mass, axes of B for the leg at
 //! azimuth 0 (rho along x_B, t along y_B), interface points in the lander's order
-//! ([`FlexPart::interface_names`]), `c_modal` from the vehicle's `flex.damping_ratio`.
+//! ([`FlexPart::interface_names`]), `c_modal` from the vehicle's `flex.damping`.
+//!
+//! `--modes N` (default 20) is the number of fixed-interface modes: a file is the part's
+//! Craig-Bampton basis (every interface constraint mode plus N fixed-interface modes,
+//! orthonormalised: `6 + N`, `6 + N`, `12 + N` modes), as an FE tool's Craig-Bampton export
+//! would be. With N = 20 the files are exactly the data the lander reduces from, so a run
+//! on them is bitwise the built-in model for every `modes` and both bases; with N < 20 a run with
+//! `modes = N` (Craig-Bampton basis) is.
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use super::commands::CmdError;
-use touchdown_core::body::MAX_MODES;
-use touchdown_core::fe::{file::to_toml_string, ModalBody};
-use touchdown_model::lander::flexible_parts;
+use touchdown_core::fe::{file::to_toml_string, interface_basis, ModalBody};
+use touchdown_model::lander::{full_modal_parts, FIXED_INTERFACE_MODES};
 use touchdown_model::vehicle::{FlexPart, Vehicle};
 
-/// Modes written when `--modes` is not given: the most the lander uses ([`MAX_MODES`]).
-pub const DEFAULT_MODES: usize = MAX_MODES;
+/// Fixed-interface modes written when `--modes` is not given: the built-in reduction's
+/// ([`FIXED_INTERFACE_MODES`]).
+pub const DEFAULT_MODES: usize = FIXED_INTERFACE_MODES;
 
 /// Options of `touchdown modal`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ModalOptions {
     /// Folder for the three files (created if missing).
     pub out_dir: PathBuf,
-    /// Deformation modes per part, 1..=[`MAX_MODES`] (`None`: [`DEFAULT_MODES`]).
+    /// Fixed-interface modes per part, 1..=[`FIXED_INTERFACE_MODES`] (`None`: [`DEFAULT_MODES`]).
     pub modes: Option<i32>,
     /// Vehicle file (`None`: the compiled-in reference vehicle).
     pub vehicle: Option<PathBuf>,
@@ -46,9 +53,10 @@ pub fn file_name(part: FlexPart) -> String {
     format!("{}.toml", part.key())
 }
 
-/// touchdown's own modal data of the three parts with `modes` modes each (its FE models, as
-/// [`flexible_parts`] builds them; any `modal_file` of `veh` is ignored), in [`FlexPart::ALL`]
-/// order.
+/// touchdown's own modal data of the three parts (its FE models, as [`full_modal_parts`] builds
+/// them; any `modal_file` of `veh` is ignored): the Craig-Bampton basis with `modes`
+/// fixed-interface modes ([`interface_basis`]; the full data themselves for
+/// [`FIXED_INTERFACE_MODES`]), in [`FlexPart::ALL`] order.
 pub fn computed_parts(veh: &Vehicle, modes: usize) -> Result<Vec<(FlexPart, ModalBody)>, String> {
     let mut own = veh.clone();
     for t in [
@@ -59,8 +67,17 @@ pub fn computed_parts(veh: &Vehicle, modes: usize) -> Result<Vec<(FlexPart, Moda
         t.modal_file = None;
         t.modal = None;
     }
-    let parts = flexible_parts(&own, modes).map_err(|e| e.to_string())?;
-    Ok(FlexPart::ALL.into_iter().zip(parts).collect())
+    let full = full_modal_parts(&own).map_err(|e| e.to_string())?;
+    let mut out = Vec::new();
+    for (part, body) in FlexPart::ALL.into_iter().zip(full) {
+        let b = if modes == FIXED_INTERFACE_MODES {
+            body
+        } else {
+            interface_basis(&body, modes, own.flex.modal_damping()).map_err(|e| format!("{}: {e}", part.name()))?
+        };
+        out.push((part, b));
+    }
+    Ok(out)
 }
 
 /// Writes [`computed_parts`] of `veh` into `dir` (which must exist) as [`file_name`] files.
@@ -90,10 +107,10 @@ pub fn write_modal_files(
 pub fn modal(opts: &ModalOptions) -> Result<ModalReport, CmdError> {
     let modes = match opts.modes {
         None => DEFAULT_MODES,
-        Some(m) if (1..=MAX_MODES as i32).contains(&m) => m as usize,
+        Some(m) if (1..=FIXED_INTERFACE_MODES as i32).contains(&m) => m as usize,
         Some(m) => {
             return Err(CmdError::Usage(format!(
-                "--modes {m}: must be 1 to {MAX_MODES} (the modes the reduction provides per part)"
+                "--modes {m}: must be 1 to {FIXED_INTERFACE_MODES} (the fixed-interface modes the reduction provides per part)"
             )))
         }
     };
@@ -137,20 +154,33 @@ pub fn modal(opts: &ModalOptions) -> Result<ModalReport, CmdError> {
         ));
     }
     let mut table = String::new();
+    let damping = match veh.flex.modal_damping() {
+        touchdown_core::fe::ModalDamping::Adams => "Adams' default (flex.damping)".to_string(),
+        touchdown_core::fe::ModalDamping::Constant(z) => format!("ratio {z} (flex.damping_ratio)"),
+    };
+    let counts: Vec<String> = written.iter().map(|(_, b)| b.n_modes().to_string()).collect();
     let _ = writeln!(
         table,
-        "Modal data of {source}: {modes} modes per part (Craig-Bampton, Timoshenko beams, mass-tuned to legs.*), modal damping ratio {} (flex.damping_ratio)\n",
-        veh.flex.damping_ratio
+        "Modal data of {source}: Craig-Bampton with every interface constraint mode and {modes} fixed-interface modes per part, orthonormalised ({} modes; Timoshenko beams, mass-tuned to legs.*), modal damping {damping}\n",
+        counts.join(", ")
     );
     let _ = write!(table, "| mode |");
     for part in FlexPart::ALL {
         let _ = write!(table, " {}, Hz |", part.name());
     }
     let _ = writeln!(table, "\n|---:|---:|---:|---:|");
-    for j in 0..modes {
+    let rows = written.iter().map(|(_, b)| b.n_modes()).max().unwrap_or(0);
+    for j in 0..rows {
         let _ = write!(table, "| {} |", j + 1);
         for (_, body) in &written {
-            let _ = write!(table, " {:.2} |", body.freqs_hz[j]);
+            match body.freqs_hz.get(j) {
+                Some(f) => {
+                    let _ = write!(table, " {f:.2} |");
+                }
+                None => {
+                    let _ = write!(table, " |");
+                }
+            }
         }
         let _ = writeln!(table);
     }

@@ -38,9 +38,10 @@ fn modal_writes_files_that_run_reproduces_bitwise() {
     let mdir = d.join("modal");
     let o = td(&["modal", "--out-dir", s(&mdir), "--modes", "3"]);
     assert_eq!(code(&o), 0, "{}", stderr(&o));
-    for f in FILES {
+    // the Craig-Bampton basis with 3 fixed-interface modes: 6 + 3, 6 + 3 and 12 + 3 modes
+    for (f, n) in FILES.iter().zip([9, 9, 15]) {
         let body = from_toml_str(&std::fs::read_to_string(mdir.join(f)).unwrap()).unwrap();
-        assert_eq!(body.n_modes(), 3, "{f}");
+        assert_eq!(body.n_modes(), n, "{f}");
         assert!(
             stderr(&o).contains(&format!("wrote {}", s(&mdir.join(f)))),
             "{}",
@@ -52,7 +53,7 @@ fn modal_writes_files_that_run_reproduces_bitwise() {
         out.contains("| mode | main strut, Hz | spring rod, Hz | auxiliary struts, Hz |"),
         "{out}"
     );
-    assert!(out.contains("\n| 3 |") && !out.contains("\n| 4 |"), "{out}");
+    assert!(out.contains("\n| 15 |") && !out.contains("\n| 16 |"), "{out}");
     // run case 2 (3 modes) with the files and with the built-in model: identical CSVs
     let veh = vehicle_file(&d);
     let (a, b) = (d.join("files.csv"), d.join("built_in.csv"));
@@ -90,7 +91,7 @@ fn modal_writes_files_that_run_reproduces_bitwise() {
     assert!(
         stderr(&o).contains("touchdown: error:")
             && stderr(&o).contains("modes = 5")
-            && stderr(&o).contains("the file has only 3"),
+            && stderr(&o).contains("the file has only 3 fixed-interface modes"),
         "{}",
         stderr(&o)
     );
@@ -112,10 +113,10 @@ fn modal_defaults_to_twenty_modes_and_ignores_the_vehicles_modal_files() {
         "{}",
         stderr(&o)
     );
-    assert!(stdout(&o).contains("\n| 20 |"), "{}", stdout(&o));
-    for f in FILES {
+    assert!(stdout(&o).contains("\n| 32 |"), "{}", stdout(&o));
+    for (f, n) in FILES.iter().zip([26, 26, 32]) {
         let body = from_toml_str(&std::fs::read_to_string(out2.join(f)).unwrap()).unwrap();
-        assert_eq!(body.n_modes(), 20, "{f}");
+        assert_eq!(body.n_modes(), n, "{f}");
     }
 }
 

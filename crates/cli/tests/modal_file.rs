@@ -1,7 +1,8 @@
 //! Modal data files in use (docs/modal-file.md): touchdown writes its own modal data of the three
-//! flexible parts, a vehicle whose `[flex.<part>] modal_file` keys name those files runs exactly
-//! the built-in model, a 20-mode file used with fewer modes is the built-in model with those
-//! modes, and every bad file is a clear error naming the vehicle field and the file.
+//! flexible parts (the Craig-Bampton basis with N fixed-interface modes), a vehicle whose
+//! `[flex.<part>] modal_file` keys name those files runs exactly the built-in model, files with
+//! 20 fixed-interface modes give the built-in model for every `modes` and both bases, and every
+//! bad file is a clear error naming the vehicle field and the file.
 //! Run with `cargo test --release --test modal_file` (the simulations are slow in debug).
 use std::path::{Path, PathBuf};
 
@@ -9,7 +10,7 @@ use touchdown_cli::modal::{file_name, write_modal_files};
 use touchdown_core::fe::file::{from_toml_str, to_toml_string};
 use touchdown_sim::config::{Config, ParamValue};
 use touchdown_model::lander::flexible_parts;
-use touchdown_model::vehicle::{FlexPart, Vehicle, VehicleError, REFERENCE_TOML};
+use touchdown_model::vehicle::{FlexBasis, FlexPart, Vehicle, VehicleError, REFERENCE_TOML};
 use touchdown_sim::{Inputs, Outputs, SimOptions, Simulation};
 
 /// The workspace root (this crate is crates/cli).
@@ -157,10 +158,15 @@ fn twenty_mode_files_truncate_to_the_built_in_model() {
     let dir = tmp("truncate");
     write_modal_files(&Vehicle::reference(), 20, &dir).expect("write");
     let veh = vehicle_with_all_files(&dir);
-    for n in [1usize, 3, 5] {
-        let from_file = flexible_parts(&veh, n).unwrap();
-        let built_in = flexible_parts(&Vehicle::reference(), n).unwrap();
-        assert_eq!(from_file, built_in, "modal data, {n} modes");
+    for basis in [FlexBasis::CraigBampton, FlexBasis::Lowest] {
+        let (mut v, mut r) = (veh.clone(), Vehicle::reference());
+        v.flex.basis = basis;
+        r.flex.basis = basis;
+        for n in [1usize, 3, 5] {
+            let from_file = flexible_parts(&v, n).unwrap();
+            let built_in = flexible_parts(&r, n).unwrap();
+            assert_eq!(from_file, built_in, "modal data, {basis:?}, {n} modes");
+        }
     }
     let from_files = run_case2(veh, 3);
     let reference = run_case2(Vehicle::reference(), 3);

@@ -156,8 +156,11 @@ impl RigidInertia {
 }
 
 
-/// Largest number of modal coordinates per flexible body (the `modes` parameter's range).
-pub const MAX_MODES: usize = 20;
+/// Largest number of modal coordinates per flexible body: the lander's auxiliary frame with the
+/// Craig-Bampton basis has `12 + N` (3 interface nodes x 6 - 6 constraint modes, plus `N <= 20`
+/// fixed-interface modes). Sizes the fixed arrays of the stepping loop ([`ModalCoords`],
+/// [`ModalVec`], the rows' modal Jacobians); loops run over the body's own count only.
+pub const MAX_MODES: usize = 32;
 
 /// Modal coordinates `a` and their rates of one flexible body (the tail of its `q`, `v`).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -218,6 +221,29 @@ impl ModalVec {
             dd += self.cols[j] * m.ad[j];
         }
         (d, dd)
+    }
+}
+
+/// The deformation-dependent inertia of a flexible body at one state (its modal coordinates),
+/// computed once per state by [`FlexInertia::terms`] and shared by the mass matrix, the
+/// quadratic velocity vector and the kinetic energy (each needs `J(a)` and `N(a)`, and the
+/// quadratic terms every `dJ/da_j`: `O(N^2)` 3x3 products, the bulk of a flexible body's cost).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FlexTerms {
+    /// First moment `S(a) = I2 + I3 a`.
+    pub s: V3,
+    /// Inertia about the origin `J(a)`.
+    pub j: M3,
+    /// Columns of `N(a) = I4 + I5_j a_j` (first N used).
+    pub ncol: [V3; MAX_MODES],
+    /// `dJ/da_j` (first N used).
+    pub dj: [M3; MAX_MODES],
+}
+
+impl FlexTerms {
+    /// All zero (the terms of no modes).
+    pub fn zero() -> Self {
+        FlexTerms { s: V3::zeros(), j: M3::zeros(), ncol: [V3::zeros(); MAX_MODES], dj: [M3::zeros(); MAX_MODES] }
     }
 }
 
@@ -296,8 +322,8 @@ impl FlexInertia {
         }
         jm
     }
-    /// Column `k` of `N(a) = I4 + I5_j a_j`.
-    #[inline]
+    /// Column `k` of `N(a) = I4 + I5_j a_j` (the direct formula; tests compare [`terms`](Self::terms)).
+    #[cfg(test)]
     fn ncol(&self, m: &ModalCoords, k: usize) -> V3 {
         let mut c = self.i4[k];
         for j in 0..self.n {
@@ -305,8 +331,8 @@ impl FlexInertia {
         }
         c
     }
-    /// `dJ/da_j`.
-    #[inline]
+    /// `dJ/da_j` (the direct formula; tests compare [`terms`](Self::terms)).
+    #[cfg(test)]
     fn dj(&self, m: &ModalCoords, j: usize) -> M3 {
         let n = self.n;
         let mut d = -(self.i8[j] + self.i8[j].transpose());
@@ -316,8 +342,43 @@ impl FlexInertia {
         d
     }
 
+    /// The deformation-dependent inertia terms at `m` into `t` (see [`FlexTerms`]): `S(a)`,
+    /// `J(a)`, the columns of `N(a)` and `dJ/da_j`, with `G_j = sum_k I9_jk a_k` so that
+    /// `dJ/da_j = -(I8_j + I8_j^T) - (G_j + G_j^T)` (using `I9_kj = I9_jk^T`) and
+    /// `J = I7 - sum_j a_j (I8_j + I8_j^T + G_j)`: `n^2` 3x3 and `n^2` 3-vector products.
+    pub fn terms(&self, m: &ModalCoords, t: &mut FlexTerms) {
+        let n = self.n;
+        t.s = self.s(m);
+        let mut jm = self.rigid.inertia;
+        for j in 0..n {
+            let mut g = M3::zeros();
+            let row = &self.i9[j * n..(j + 1) * n];
+            for (i9, &ak) in row.iter().zip(&m.a[..n]) {
+                g += i9 * ak;
+            }
+            let i8s = self.i8[j] + self.i8[j].transpose();
+            t.dj[j] = -(i8s + g + g.transpose());
+            jm -= (i8s + g) * m.a[j];
+        }
+        t.j = jm;
+        for k in 0..n {
+            let mut c = self.i4[k];
+            for j in 0..n {
+                c += self.i5[j * n + k] * m.a[j];
+            }
+            t.ncol[k] = c;
+        }
+    }
+
     /// Kinetic energy, J.
     pub fn kinetic_energy(&self, kin: &BodyKin, m: &ModalCoords) -> f64 {
+        let mut t = FlexTerms::zero();
+        self.terms(m, &mut t);
+        self.kinetic_energy_with(kin, m, &t)
+    }
+
+    /// [`kinetic_energy`](Self::kinetic_energy) with the terms `t` of `m` ([`terms`](Self::terms)).
+    pub fn kinetic_energy_with(&self, kin: &BodyKin, m: &ModalCoords, t: &FlexTerms) -> f64 {
         let n = self.n;
         let vb = kin.a.transpose() * kin.rd;
         let w = &kin.wb;
@@ -326,14 +387,14 @@ impl FlexInertia {
         let mut mm = 0.0;
         for k in 0..n {
             i3ad += self.i3[k] * m.ad[k];
-            nad += self.ncol(m, k) * m.ad[k];
+            nad += t.ncol[k] * m.ad[k];
             for l in 0..n {
                 mm += m.ad[k] * self.i6[k * n + l] * m.ad[l];
             }
         }
         0.5 * self.rigid.mass * kin.rd.norm_squared()
-            + vb.dot(&(w.cross(&self.s(m)) + i3ad))
-            + 0.5 * w.dot(&(self.j(m) * w))
+            + vb.dot(&(w.cross(&t.s) + i3ad))
+            + 0.5 * w.dot(&(t.j * w))
             + w.dot(&nad)
             + 0.5 * mm
     }
@@ -341,12 +402,18 @@ impl FlexInertia {
     /// Generalized mass matrix, `(6+N)^2` row-major into `out`:
     /// `[[I1 E, -A skew(S) B, A I3], [., B^T J B, B^T N], [., ., I6]]`.
     pub fn mass_matrix(&self, kin: &BodyKin, m: &ModalCoords, out: &mut [f64]) {
+        let mut t = FlexTerms::zero();
+        self.terms(m, &mut t);
+        self.mass_matrix_with(kin, &t, out)
+    }
+
+    /// [`mass_matrix`](Self::mass_matrix) with the terms `t` of the state ([`terms`](Self::terms)).
+    pub fn mass_matrix_with(&self, kin: &BodyKin, t: &FlexTerms, out: &mut [f64]) {
         let n = self.n;
         let nb = 6 + n;
         out[..nb * nb].fill(0.0);
-        let s = self.s(m);
-        let mtr = -kin.a * skew(&s) * kin.b;
-        let mrr = kin.b.transpose() * self.j(m) * kin.b;
+        let mtr = -kin.a * skew(&t.s) * kin.b;
+        let mrr = kin.b.transpose() * t.j * kin.b;
         for r in 0..3 {
             out[r * nb + r] = self.rigid.mass;
             for c in 0..3 {
@@ -357,16 +424,14 @@ impl FlexInertia {
         }
         for k in 0..n {
             let tm = kin.a * self.i3[k];
-            let rm = kin.b.transpose() * self.ncol(m, k);
+            let rm = kin.b.transpose() * t.ncol[k];
             for r in 0..3 {
                 out[r * nb + 6 + k] = tm[r];
                 out[(6 + k) * nb + r] = tm[r];
                 out[(3 + r) * nb + 6 + k] = rm[r];
                 out[(6 + k) * nb + 3 + r] = rm[r];
             }
-            for l in 0..n {
-                out[(6 + k) * nb + 6 + l] = self.i6[k * n + l];
-            }
+            out[(6 + k) * nb + 6..(6 + k) * nb + 6 + n].copy_from_slice(&self.i6[k * n..(k + 1) * n]);
         }
     }
 
@@ -376,35 +441,46 @@ impl FlexInertia {
     /// modal `1/2 w.(dJ/da_j) w + w.(I5_j a_dot) - a_dot_k I5_k[:, j].w - N_j.c`,
     /// with `c = B_dot theta_dot`.
     pub fn quadratic_velocity(&self, kin: &BodyKin, m: &ModalCoords, out: &mut [f64]) {
+        let mut t = FlexTerms::zero();
+        self.terms(m, &mut t);
+        self.quadratic_velocity_with(kin, m, &t, out)
+    }
+
+    /// [`quadratic_velocity`](Self::quadratic_velocity) with the terms `t` of `m`
+    /// ([`terms`](Self::terms)).
+    pub fn quadratic_velocity_with(&self, kin: &BodyKin, m: &ModalCoords, t: &FlexTerms, out: &mut [f64]) {
         let n = self.n;
         let w = kin.wb;
         let c = kin.bdot_thd;
-        let s = self.s(m);
-        let jm = self.j(m);
+        let s = t.s;
+        let jm = t.j;
         let mut i3ad = V3::zeros();
         let mut nad = V3::zeros();
-        let mut ndot_ad = V3::zeros();
         let mut jdot = M3::zeros();
-        for k in 0..n {
-            i3ad += self.i3[k] * m.ad[k];
-            nad += self.ncol(m, k) * m.ad[k];
-            jdot += self.dj(m, k) * m.ad[k];
-            for j in 0..n {
-                ndot_ad += self.i5[j * n + k] * (m.ad[j] * m.ad[k]);
+        // I5_j a_dot for every j; N_dot a_dot = sum_j a_dot_j I5_j a_dot
+        let mut i5ad = [V3::zeros(); MAX_MODES];
+        let mut ndot_ad = V3::zeros();
+        for j in 0..n {
+            i3ad += self.i3[j] * m.ad[j];
+            nad += t.ncol[j] * m.ad[j];
+            jdot += t.dj[j] * m.ad[j];
+            let mut acc = V3::zeros();
+            for (i5, &ak) in self.i5[j * n..(j + 1) * n].iter().zip(&m.ad[..n]) {
+                acc += i5 * ak;
             }
+            i5ad[j] = acc;
+            ndot_ad += acc * m.ad[j];
         }
         let qt = -(kin.a * (w.cross(&w.cross(&s)) + c.cross(&s) + w.cross(&i3ad) * 2.0));
         let qr = -(kin.b.transpose() * (jdot * w + jm * c + ndot_ad + w.cross(&(jm * w)) + w.cross(&nad)));
         out[..3].copy_from_slice(qt.as_slice());
         out[3..6].copy_from_slice(qr.as_slice());
         for j in 0..n {
-            let mut i5j_ad = V3::zeros();
             let mut back = V3::zeros();
             for k in 0..n {
-                i5j_ad += self.i5[j * n + k] * m.ad[k];
                 back += self.i5[k * n + j] * m.ad[k];
             }
-            out[6 + j] = 0.5 * w.dot(&(self.dj(m, j) * w)) + w.dot(&i5j_ad) - back.dot(&w) - self.ncol(m, j).dot(&c);
+            out[6 + j] = 0.5 * w.dot(&(t.dj[j] * w)) + w.dot(&i5ad[j]) - back.dot(&w) - t.ncol[j].dot(&c);
         }
     }
 
@@ -559,6 +635,23 @@ mod tests {
     }
 
     /// Full-coupling mass matrix and quadratic velocity vector vs Lagrange's equations of T.
+    #[test]
+    fn terms_equal_the_direct_formulas() {
+        let n = 5;
+        let fl = flex_body(n);
+        let q: Vec<f64> = (0..6 + n).map(|i| 0.05 * (i as f64 - 2.5)).collect();
+        let v: Vec<f64> = (0..6 + n).map(|i| 0.3 - 0.07 * i as f64).collect();
+        let m = ModalCoords::new(&q, &v);
+        let mut t = FlexTerms::zero();
+        fl.terms(&m, &mut t);
+        assert!((t.s - fl.s(&m)).norm() < 1e-15);
+        assert!((t.j - fl.j(&m)).amax() < 1e-14, "{} vs {}", t.j, fl.j(&m));
+        for j in 0..n {
+            assert!((t.dj[j] - fl.dj(&m, j)).amax() < 1e-14);
+            assert!((t.ncol[j] - fl.ncol(&m, j)).norm() < 1e-15);
+        }
+    }
+
     #[test]
     fn flexible_mass_matrix_and_quadratic_terms_match_lagrange() {
         let n = 3;

@@ -10,4 +10,5 @@ pub mod integrator;
 pub mod joint;
 pub mod linalg;
 pub mod math;
+pub mod signal;
 pub mod spline;

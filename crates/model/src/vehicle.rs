@@ -254,18 +254,67 @@ impl TubeSection {
     }
 }
 
+/// The modal basis of the flexible parts (vehicle.md section 9).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FlexBasis {
+    /// Craig-Bampton: every interface constraint mode (rigid-body content removed) plus `modes`
+    /// fixed-interface normal modes per part, orthonormalised (`6 n_p - 6 + modes` coordinates
+    /// for `n_p` interface points). The default.
+    CraigBampton,
+    /// The paper's literal reading: the `modes` lowest orthonormalised modes of the part's
+    /// Craig-Bampton data (no constraint modes unless they are among the lowest).
+    Lowest,
+}
+
+/// The modal damping model (vehicle.md section 9).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FlexDamping {
+    /// MSC Adams' default: 1 % of critical below 100 Hz, 10 % from 100 to 1000 Hz, 100 % above.
+    Adams,
+    /// `damping_ratio` for every mode.
+    Constant,
+}
+
+/// The footpad: a lumped mass with rotary inertia at C, part of the auxiliary frame's FE model.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Footpad {
+    /// Mass, kg (>= 0, less than `legs.aux.mass`).
+    pub mass: f64,
+    /// Principal moments of inertia about C along the leg-plane axes (rho, t, z), kg m^2.
+    pub inertia: [f64; 3],
+}
+
 /// Flexible-body data (vehicle.md section 9).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Flex {
-    /// Modal damping ratio (fraction of critical, dimensionless).
+    /// The modal basis.
+    pub basis: FlexBasis,
+    /// The modal damping model.
+    pub damping: FlexDamping,
+    /// Modal damping ratio of the `constant` model (fraction of critical, dimensionless).
     pub damping_ratio: f64,
+    /// The footpad's lumped mass at C in the auxiliary frame's FE model.
+    pub footpad: Footpad,
     /// Main strut tube.
     pub main_strut: TubeSection,
     /// Spring rod tube.
     pub spring_rod: TubeSection,
     /// Each of the two auxiliary strut tubes (A+ -> C and A- -> C).
     pub aux_strut: TubeSection,
+}
+
+impl Flex {
+    /// The modal damping model as the FE code takes it.
+    pub fn modal_damping(&self) -> touchdown_core::fe::ModalDamping {
+        match self.damping {
+            FlexDamping::Adams => touchdown_core::fe::ModalDamping::Adams,
+            FlexDamping::Constant => touchdown_core::fe::ModalDamping::Constant(self.damping_ratio),
+        }
+    }
 }
 
 /// A complete vehicle description (vehicle.md). Build it with [`Vehicle::reference`],
@@ -590,6 +639,20 @@ impl Vehicle {
             return Err(invalid(
                 "flex.damping_ratio",
                 format!("{z} is not in [0, 1)"),
+            ));
+        }
+        let fp = &self.flex.footpad;
+        if !(fp.mass.is_finite() && fp.mass >= 0.0 && fp.mass < self.legs.aux.mass) {
+            return Err(invalid(
+                "flex.footpad.mass",
+                format!("{} kg is not in [0, legs.aux.mass = {} kg)", fp.mass, self.legs.aux.mass),
+            ));
+        }
+        let jf = Matrix3::from_diagonal(&Vector3::from(fp.inertia));
+        if fp.inertia.iter().any(|x| !(x.is_finite() && *x >= 0.0)) || !touchdown_core::fe::is_physical_inertia(&jf, 1e-9) {
+            return Err(invalid(
+                "flex.footpad.inertia",
+                format!("{:?} kg m^2 is not a physical inertia (each >= 0, none above the sum of the other two)", fp.inertia),
             ));
         }
         for (name, t) in [
@@ -1249,6 +1312,8 @@ mod tests {
             }
         );
         assert_eq!(v.flex.damping_ratio, 0.02);
+        assert_eq!((v.flex.basis, v.flex.damping), (FlexBasis::CraigBampton, FlexDamping::Adams));
+        assert_eq!(v.flex.footpad, Footpad { mass: 20.0, inertia: [0.3125, 0.3125, 0.625] });
         assert_eq!(v.flex.aux_strut.outer_diameter, 0.110);
         assert_eq!(v.flex.spring_rod.wall, 0.008);
     }
@@ -1448,6 +1513,30 @@ mod tests {
             "flex.main_strut.wall",
             "half",
         );
+        expect_invalid(
+            &replace("mass = 20.0 ", "mass = 200.0 "),
+            "flex.footpad.mass",
+            "legs.aux.mass = 191.7 kg",
+        );
+        expect_invalid(
+            &replace("inertia = [0.3125, 0.3125, 0.625]", "inertia = [0.31, 0.31, 0.63]"),
+            "flex.footpad.inertia",
+            "not a physical inertia",
+        );
+        // the basis and the damping model are named; a misspelt one is an error naming the line
+        // and the valid values
+        for (from, to, valid) in [
+            ("basis = \"craig_bampton\"", "basis = \"craig-bampton\"", "`craig_bampton` or `lowest`"),
+            ("damping = \"adams\"", "damping = \"rayleigh\"", "`adams` or `constant`"),
+        ] {
+            let e = Vehicle::from_toml_str(&replace(from, to), Some(&res_dir())).unwrap_err().to_string();
+            assert!(e.contains("unknown variant") && e.contains(valid) && e.contains("line"), "{e}");
+        }
+        let v = Vehicle::from_toml_str(&replace("basis = \"craig_bampton\"", "basis = \"lowest\""), Some(&res_dir())).unwrap();
+        assert_eq!(v.flex.basis, FlexBasis::Lowest);
+        let v = Vehicle::from_toml_str(&replace("damping = \"adams\"", "damping = \"constant\""), Some(&res_dir())).unwrap();
+        assert_eq!(v.flex.modal_damping(), touchdown_core::fe::ModalDamping::Constant(0.02));
+        assert_eq!(Vehicle::reference().flex.modal_damping(), touchdown_core::fe::ModalDamping::Adams);
     }
 
     fn inline_tables(stiff: &str, damp: &str) -> String {

@@ -230,7 +230,7 @@ use ParamType::{Boolean as B, Integer as I, Real as R, String as S};
 
 static PARAMS: [ParamInfo; 41] = [
     p("case", I, "", "0", "0 = custom; 1..6 = the paper's case: its values become the defaults of init.*, thrust.mode, wind.enable and modes", Slot::Case),
-    p("modes", I, "", "3", "deformation modes retained per flexible body (0 = rigid), 0..20", Slot::Modes),
+    p("modes", I, "", "3", "modes per flexible body (0 = rigid), 0..20: fixed-interface normal modes on top of its interface constraint modes (flex.basis = craig_bampton, the default), or its lowest modes (flex.basis = lowest)", Slot::Modes),
     p("init.vx", R, "m/s", "0.0", "CoM velocity at t = 0 in G, x", Slot::InitV(0)),
     p("init.vy", R, "m/s", "0.0", "CoM velocity at t = 0 in G, y", Slot::InitV(1)),
     p("init.vz", R, "m/s", "-1.8", "CoM velocity at t = 0 in G, z (negative: descending)", Slot::InitV(2)),

@@ -8,7 +8,9 @@ use touchdown_model::vehicle::Vehicle;
 use touchdown_sim::{Inputs, SimOptions, Simulation};
 
 /// Dependent rows per leg for N = 1, 3, 5, and the rank decision's robustness: the same count at
-/// relative pivot tolerances 1e-6 .. 1e-12 (a clear gap in the pivots).
+/// relative pivot tolerances 1e-6 .. 1e-12 (a clear gap in the pivots). With the Craig-Bampton
+/// basis none is left: the auxiliary frame's constraint modes move and turn A+ and A-
+/// independently (the lowest-modes basis left 6, 2, 1 per leg).
 #[test]
 fn flexible_aux_struts_remove_most_of_the_redundancy() {
     let veh = Vehicle::reference();
@@ -30,14 +32,18 @@ fn flexible_aux_struts_remove_most_of_the_redundancy() {
                     j[li * w + ci + c] += e.ev.ji[c];
                     j[li * w + cj + c] += e.ev.jj[c];
                 }
-                for c in 0..n {
-                    j[li * w + ci + 6 + c] += if fr.bi == 0 { 0.0 } else { e.mi[c] };
+                // modal columns: each body's own count (Craig-Bampton: 6 + N, 6 + N, 12 + N)
+                let nmodes = |b: usize| l.coords(b).len() - 6;
+                for c in 0..nmodes(fr.bi) {
+                    j[li * w + ci + 6 + c] += e.mi[c];
+                }
+                for c in 0..nmodes(fr.bj) {
                     j[li * w + cj + 6 + c] += e.mj[c];
                 }
             }
             let counts: Vec<usize> = [1e-6, 1e-9, 1e-12].iter().map(|&tol| independent_rows(&j, nr, w, tol).1.len()).collect();
             assert!(counts.iter().all(|&c| c == per_leg[k]), "N = {n} leg {}: dependent rows {counts:?} at tolerances 1e-6/1e-9/1e-12 vs {}", k + 1, per_leg[k]);
-            assert!(per_leg[k] < 7, "flexible aux struts must remove part of the A+/A- redundancy");
+            assert_eq!(per_leg[k], 0, "the constraint modes remove the A+/A- redundancy");
         }
     }
 }
@@ -122,8 +128,8 @@ fn spring_and_contact_gradients_match_finite_differences() {
     let cols: Vec<(usize, f64)> = (0..6)
         .map(|c| (l.coords(im).start + c, sp.grad[c]))
         .chain((0..6).map(|c| (l.coords(ir).start + c, sp.grad[6 + c])))
-        .chain((0..n).map(|j| (l.coords(im).start + 6 + j, sp.gm[j])))
-        .chain((0..n).map(|j| (l.coords(ir).start + 6 + j, sp.gr[j])))
+        .chain((0..l.coords(im).len() - 6).map(|j| (l.coords(im).start + 6 + j, sp.gm[j])))
+        .chain((0..l.coords(ir).len() - 6).map(|j| (l.coords(ir).start + 6 + j, sp.gr[j])))
         .collect();
     for (i, an) in cols {
         let (mut qp, mut qm) = (q.clone(), q.clone());
@@ -132,7 +138,7 @@ fn spring_and_contact_gradients_match_finite_differences() {
         let d = (s_at(&mut l, &qp).0 - s_at(&mut l, &qm).0) / (2.0 * h);
         assert!((d + an).abs() < 1e-6, "spring gradient at q[{i}]: {} vs {}", -an, d);
     }
-    for j in 0..n {
+    for j in 0..l.coords(ia).len() - 6 {
         let i = l.coords(ia).start + 6 + j;
         let (mut qp, mut qm) = (q.clone(), q.clone());
         qp[i] += h;

@@ -119,8 +119,13 @@ impl DaeModel for Pendulum {
 
 #[test]
 fn flexible_pendulum_without_damping_conserves_energy() {
-    let veh = Vehicle::reference();
+    // The main strut's 3 lowest modes (`flex.basis = "lowest"`): the test is about the floating
+    // frame's energy consistency, for which any modes do; these keep it cheap (the default
+    // Craig-Bampton basis adds the 6 constraint modes, up to 2.8 kHz).
+    let mut veh = Vehicle::reference();
+    veh.flex.basis = touchdown_model::vehicle::FlexBasis::Lowest;
     let parts = flexible_parts(&veh, N).expect("modal parts");
+    assert_eq!(parts[0].n_modes(), N);
     let main = &parts[0];
     let mut fl = flex_inertia(main, &M3::identity());
     fl.c.iter_mut().for_each(|c| *c = 0.0);

@@ -22,6 +22,7 @@
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 
 use super::assembly::{mass_properties_of, FeModel};
+use super::basis::ModalDamping;
 use super::modal::{reduce, Reduction};
 use super::{skew, FeError};
 
@@ -108,10 +109,10 @@ pub struct ModalBody {
     pub m_modal: DVector<f64>,
     /// Modal stiffness `omega^2`, N/m per kg (unit modal coordinate).
     pub k_modal: DVector<f64>,
-    /// Modal damping `2 zeta omega`, per unit modal coordinate.
+    /// Modal damping `2 zeta omega m_modal`, per unit modal coordinate.
     pub c_modal: DVector<f64>,
-    /// Modal damping ratio zeta used for `c_modal`.
-    pub damping_ratio: f64,
+    /// The damping model `c_modal` was computed with (informative for data read from a file).
+    pub damping: ModalDamping,
     /// Interface points.
     pub interface: Vec<InterfacePoint>,
     /// Inertia invariants.
@@ -149,7 +150,7 @@ impl ModalBody {
             m_modal: self.m_modal.rows(0, n).into_owned(),
             k_modal: self.k_modal.rows(0, n).into_owned(),
             c_modal: self.c_modal.rows(0, n).into_owned(),
-            damping_ratio: self.damping_ratio,
+            damping: self.damping,
             interface: self
                 .interface
                 .iter()
@@ -302,22 +303,18 @@ fn add_point_mass_deformation_terms(
 
 /// Builds the modal body of `model`: assembles K and M, reduces by `reduction` with the given
 /// interface nodes (also the points reported in `interface`), keeps `n_modes` deformation
-/// modes, expresses everything in `frame` and applies modal damping ratio `damping_ratio`
-/// (e.g. 0.02). `n_modes = 0` gives the rigid body.
+/// modes, expresses everything in `frame` and applies modal damping `damping`
+/// ([`ModalBody::with_damping`]). `n_modes = 0` gives the rigid body.
 pub fn build_modal_body(
     model: &FeModel,
     frame: &BodyFrame,
     interface_nodes: &[usize],
     reduction: Reduction,
     n_modes: usize,
-    damping_ratio: f64,
+    damping: ModalDamping,
 ) -> Result<ModalBody, FeError> {
     frame.validate()?;
-    if !(damping_ratio.is_finite() && damping_ratio >= 0.0) {
-        return Err(FeError::InvalidInput(format!(
-            "damping ratio must be >= 0, got {damping_ratio}"
-        )));
-    }
+    damping.validate()?;
     let (k, m) = model.assemble()?;
     let basis = reduce(model, &k, &m, interface_nodes, reduction, n_modes)?;
     let m_body = {
@@ -361,7 +358,6 @@ pub fn build_modal_body(
     let inertia = frame.axes.transpose() * inertia_model * frame.axes;
     let n = basis.omega2.len();
     let k_modal = DVector::from_iterator(n, basis.omega2.iter().copied());
-    let c_modal = k_modal.map(|w2| 2.0 * damping_ratio * w2.max(0.0).sqrt());
     let m_modal = DVector::from_iterator(n, (0..n).map(|j| inv.i6[(j, j)]));
     let mut interface = Vec::with_capacity(interface_nodes.len());
     for &nd in interface_nodes {
@@ -375,18 +371,19 @@ pub fn build_modal_body(
             psi: phi.rows(6 * nd + 3, 3).into_owned(),
         });
     }
-    Ok(ModalBody {
+    ModalBody {
         mass,
         com,
         inertia,
         freqs_hz: basis.freqs_hz(),
         m_modal,
         k_modal,
-        c_modal,
-        damping_ratio,
+        c_modal: DVector::zeros(n),
+        damping,
         interface,
         inv,
-    })
+    }
+    .with_damping(damping)
 }
 
 #[cfg(test)]
@@ -420,7 +417,7 @@ mod truncation_tests {
             axes: Matrix3::new(c, -c, 0.0, c, c, 0.0, 0.0, 0.0, 1.0),
         };
         let iface = [an.a_plus, an.a_minus, an.c];
-        build_modal_body(&model, &frame, &iface, Reduction::default(), n, 0.02).unwrap()
+        build_modal_body(&model, &frame, &iface, Reduction::default(), n, ModalDamping::Constant(0.02)).unwrap()
     }
 
     #[test]

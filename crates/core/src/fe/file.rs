@@ -4,13 +4,14 @@ use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 
 use super::assembly::{arr3, mat3};
+use super::basis::ModalDamping;
 use super::body::{InterfacePoint, Invariants, ModalBody};
 use super::FeError;
 
 /// Format tag written in every file.
 pub const FORMAT: &str = "touchdown-modal";
-/// Format version.
-pub const VERSION: u32 = 1;
+/// Format version written (version 1 files, whose damping is a `damping_ratio`, are read too).
+pub const VERSION: u32 = 2;
 
 /// Relative decrease of `freqs_hz` tolerated between consecutive modes (the members of a
 /// degenerate pair, e.g. the two bending planes of a tube, may be ordered either way by rounding).
@@ -65,7 +66,7 @@ pub struct InvariantsRecord {
 pub struct ModalFile {
     /// Must be "touchdown-modal".
     pub format: String,
-    /// Must be 1.
+    /// 1 or 2.
     pub version: u32,
     /// Mass, kg.
     pub mass: f64,
@@ -73,8 +74,13 @@ pub struct ModalFile {
     pub com: [f64; 3],
     /// Inertia about the CoM, body axes, kg m^2.
     pub inertia: [[f64; 3]; 3],
-    /// Modal damping ratio.
-    pub damping_ratio: f64,
+    /// The damping model `c_modal` was computed with (informative; version 2): `"adams"` or
+    /// `"constant"` (then with `damping_ratio`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub damping: Option<String>,
+    /// Modal damping ratio of a constant-ratio model (informative; required in version 1).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub damping_ratio: Option<f64>,
     /// Frequencies, Hz.
     pub freqs_hz: Vec<f64>,
     /// Modal masses.
@@ -118,7 +124,17 @@ pub fn to_toml_string(b: &ModalBody) -> Result<String, FeError> {
         mass: b.mass,
         com: b.com.into(),
         inertia: arr3(&b.inertia),
-        damping_ratio: b.damping_ratio,
+        damping: Some(
+            match b.damping {
+                ModalDamping::Adams => "adams",
+                ModalDamping::Constant(_) => "constant",
+            }
+            .into(),
+        ),
+        damping_ratio: match b.damping {
+            ModalDamping::Adams => None,
+            ModalDamping::Constant(z) => Some(z),
+        },
         freqs_hz: b.freqs_hz.clone(),
         m_modal: b.m_modal.iter().copied().collect(),
         k_modal: b.k_modal.iter().copied().collect(),
@@ -165,11 +181,44 @@ pub fn from_toml_str(s: &str) -> Result<ModalBody, FeError> {
             f.format
         )));
     }
-    if f.version != VERSION {
+    if f.version != 1 && f.version != VERSION {
         return Err(FeError::File(format!(
-            "version {} not supported (expected {VERSION})",
+            "version {} not supported (expected 1 or {VERSION})",
             f.version
         )));
+    }
+    let damping = match (f.version, f.damping.as_deref(), f.damping_ratio) {
+        (1, None, Some(z)) => ModalDamping::Constant(z),
+        (1, Some(_), _) => {
+            return Err(FeError::File(
+                "`damping` is a version 2 key (version 1 gives `damping_ratio`)".into(),
+            ))
+        }
+        (1, None, None) => return Err(FeError::File("missing `damping_ratio`".into())),
+        (_, Some("adams"), None) => ModalDamping::Adams,
+        (_, Some("adams"), Some(_)) => {
+            return Err(FeError::File(
+                "`damping_ratio` is given with damping = \"adams\"".into(),
+            ))
+        }
+        (_, Some("constant"), Some(z)) => ModalDamping::Constant(z),
+        (_, Some("constant"), None) => {
+            return Err(FeError::File(
+                "damping = \"constant\" needs `damping_ratio`".into(),
+            ))
+        }
+        (_, Some(other), _) => {
+            return Err(FeError::File(format!(
+                "damping = \"{other}\": expected \"adams\" or \"constant\""
+            )))
+        }
+        (_, None, _) => return Err(FeError::File("missing `damping` (\"adams\" or \"constant\")".into())),
+    };
+    if let ModalDamping::Constant(z) = damping {
+        check_finite([z].iter(), "damping_ratio")?;
+        if z < 0.0 {
+            return Err(FeError::File(format!("damping_ratio {z} must be >= 0")));
+        }
     }
     let n = f.k_modal.len();
     for (len, what) in [
@@ -194,7 +243,7 @@ pub fn from_toml_str(s: &str) -> Result<ModalBody, FeError> {
             "invariants I6 and I9 must be {n} x {n}"
         )));
     }
-    check_finite([f.mass, f.damping_ratio, iv.i1].iter(), "mass/damping/I1")?;
+    check_finite([f.mass, iv.i1].iter(), "mass/I1")?;
     check_finite(
         f.com
             .iter()
@@ -231,7 +280,6 @@ pub fn from_toml_str(s: &str) -> Result<ModalBody, FeError> {
     if f.m_modal.iter().any(|&x| x <= 0.0)
         || f.k_modal.iter().any(|&x| x < 0.0)
         || f.c_modal.iter().any(|&x| x < 0.0)
-        || f.damping_ratio < 0.0
     {
         return Err(FeError::File(
             "modal masses must be > 0, stiffness and damping >= 0".into(),
@@ -311,7 +359,7 @@ pub fn from_toml_str(s: &str) -> Result<ModalBody, FeError> {
         m_modal: DVector::from_vec(f.m_modal),
         k_modal: DVector::from_vec(f.k_modal),
         c_modal: DVector::from_vec(f.c_modal),
-        damping_ratio: f.damping_ratio,
+        damping,
         interface,
         inv,
     })
@@ -321,7 +369,8 @@ pub fn from_toml_str(s: &str) -> Result<ModalBody, FeError> {
 mod tests {
     use super::*;
     use crate::fe::{
-        aux_frame, build_modal_body, BeamTheory, BodyFrame, Material, Reduction, Tube,
+        aux_frame, build_modal_body, BeamTheory, BodyFrame, Material, ModalDamping, Reduction,
+        Tube,
     };
 
     fn body() -> ModalBody {
@@ -349,7 +398,7 @@ mod tests {
             &[an.a_plus, an.a_minus, an.c],
             Reduction::default(),
             4,
-            0.02,
+            ModalDamping::Constant(0.02),
         )
         .unwrap()
     }

@@ -8,6 +8,7 @@
 // `!(x > 0.0)` is deliberate throughout: it also rejects NaN.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 pub mod assembly;
+pub mod basis;
 pub mod beam;
 pub mod body;
 pub mod file;
@@ -16,6 +17,7 @@ pub mod parts;
 pub mod tuning;
 
 pub use assembly::{BeamElement, FeModel, Fixity, PointMass};
+pub use basis::{interface_basis, ModalDamping};
 pub use beam::{tube_section, BeamTheory, Material, Section};
 pub use body::{build_modal_body, BodyFrame, InterfacePoint, Invariants, ModalBody};
 pub use modal::{ModalBasis, Reduction};

@@ -53,7 +53,8 @@ impl ModalBasis {
 /// Relative gap below which the 6 lowest eigenvalues count as rigid-body modes.
 const RIGID_RATIO: f64 = 1e-3;
 
-fn split_rigid(values: &[f64]) -> Result<(), FeError> {
+/// Checks the 6 lowest eigenvalues are rigid-body modes (near zero against the 7th).
+pub(crate) fn split_rigid(values: &[f64]) -> Result<(), FeError> {
     if values.len() < 7 {
         return Err(FeError::RigidModes(format!(
             "only {} modes in the basis, need more than 6",
@@ -199,9 +200,20 @@ pub fn reduce(
                 if nfi > 0 {
                     let mii = select(m, &i, &i);
                     let e = sym_generalized_eigen_blocked(&kii, &mii, 3)?;
+                    // Fixed-interface modes resolved within degenerate clusters by their
+                    // rigid-body momentum (see `momentum_clusters`), looking past the cut.
+                    let n_ext = (nfi + 4).min(ni);
+                    let mut full = DMatrix::zeros(ndof, n_ext);
                     for (rr, &row) in i.iter().enumerate() {
+                        for c in 0..n_ext {
+                            full[(row, c)] = e.vectors[(rr, c)];
+                        }
+                    }
+                    let h = r.transpose() * m * &full;
+                    momentum_clusters(&e.values.as_slice()[..n_ext], &mut full, &h);
+                    for &row in &i {
                         for c in 0..nfi {
-                            t[(row, nb + c)] = e.vectors[(rr, c)];
+                            t[(row, nb + c)] = full[(row, c)];
                         }
                     }
                 }
@@ -221,7 +233,43 @@ pub fn reduce(
 }
 
 /// Relative eigenvalue gap below which modes count as one (degenerate) cluster.
-const CLUSTER_TOL: f64 = 1e-6;
+pub(crate) const CLUSTER_TOL: f64 = 1e-6;
+
+/// Resolves the basis within each cluster of (nearly) equal eigenvalues `values` of the vectors
+/// `vecs` (columns) by their rigid-body momenta `h` (6 x n: the M-products with the unit rigid
+/// translations and rotations): the cluster is rotated to diagonalise `H_c^T W H_c`, `W` weighting
+/// the six components by 1..6, ascending. Used for the fixed-interface modes of Craig-Bampton,
+/// which have no interface displacement to tell them apart: when `N` cuts a degenerate pair (the
+/// two bending planes of a tube), the mode kept is set by the data, and the same by the FE
+/// reduction and by [`interface_basis`](super::basis::interface_basis) on modal data (the
+/// momentum is a physical quantity both can compute). For a strut in the leg plane the in-plane
+/// member comes first.
+pub(crate) fn momentum_clusters(values: &[f64], vecs: &mut DMatrix<f64>, h: &DMatrix<f64>) {
+    let total = values.len();
+    let mut start = 0;
+    while start < total {
+        let mut end = start + 1;
+        while end < total
+            && (values[end] - values[start]).abs() <= CLUSTER_TOL * values[start].abs().max(1e-300)
+        {
+            end += 1;
+        }
+        let k = end - start;
+        if k > 1 {
+            let hc = h.columns(start, k);
+            let b = DMatrix::from_fn(k, k, |i, j| {
+                (0..6).map(|d| (d + 1) as f64 * hc[(d, i)] * hc[(d, j)]).sum::<f64>()
+            });
+            let se = nalgebra::SymmetricEigen::new(b);
+            let mut order: Vec<usize> = (0..k).collect();
+            order.sort_by(|&a, &c| se.eigenvalues[a].total_cmp(&se.eigenvalues[c]));
+            let q = DMatrix::from_fn(k, k, |i, j| se.eigenvectors[(i, order[j])]);
+            let rotated = vecs.columns(start, k) * q;
+            vecs.columns_mut(start, k).copy_from(&rotated);
+        }
+        start = end;
+    }
+}
 
 /// Makes the basis deterministic: within each cluster of (nearly) equal eigenvalues — e.g. the
 /// two bending planes of a tube — the eigenvectors are rotated to diagonalise

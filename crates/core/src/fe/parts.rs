@@ -6,6 +6,7 @@ use nalgebra::Vector3;
 use super::assembly::FeModel;
 use super::beam::{tube_section, BeamTheory, Material};
 use super::body::{build_modal_body, BodyFrame, ModalBody};
+use super::basis::ModalDamping;
 use super::modal::Reduction;
 use super::tuning::{tune_mass, DensityScale, MassTarget, TuneReport};
 use super::FeError;
@@ -99,7 +100,7 @@ pub fn aux_frame(
 }
 
 /// Tunes `model` to `target` (see [`tune_mass`]) and builds its modal body in `frame` with
-/// `n_modes` modes, modal damping ratio `zeta`.
+/// `n_modes` modes, modal damping `damping`.
 #[allow(clippy::too_many_arguments)]
 pub fn tuned_modal_body(
     model: &FeModel,
@@ -110,9 +111,9 @@ pub fn tuned_modal_body(
     interface_nodes: &[usize],
     reduction: Reduction,
     n_modes: usize,
-    zeta: f64,
+    damping: ModalDamping,
 ) -> Result<(ModalBody, FeModel, TuneReport), FeError> {
     let (tuned, rep) = tune_mass(model, target, scale, attach)?;
-    let body = build_modal_body(&tuned, frame, interface_nodes, reduction, n_modes, zeta)?;
+    let body = build_modal_body(&tuned, frame, interface_nodes, reduction, n_modes, damping)?;
     Ok((body, tuned, rep))
 }

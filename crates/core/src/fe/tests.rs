@@ -271,7 +271,14 @@ fn sample_struts(theory: BeamTheory) -> Vec<Strut> {
     };
     let (main, _) = tube_strut(b, b + u * 2.0, 20, &tube(0.120, 0.008), theory).unwrap();
     let (rod, _) = tube_strut(c, c - u * 1.6, 16, &tube(0.090, 0.008), theory).unwrap();
-    let (aux, an) = aux_frame(ap, am, c, 20, &tube(0.110, 0.010), theory).unwrap();
+    let (mut aux, an) = aux_frame(ap, am, c, 20, &tube(0.110, 0.010), theory).unwrap();
+    // the footpad: a lumped mass with rotary inertia at C (a 0.5 m disc, axis along z)
+    aux.masses.push(PointMass {
+        node: an.c,
+        offset: [0.0; 3],
+        mass: 20.0,
+        inertia: [[0.31, 0.0, 0.0], [0.0, 0.31, 0.0], [0.0, 0.0, 0.63]],
+    });
     let uac = (c - a).normalize();
     let pair = an.mirror_pair_nearest(&aux, &(a + uac * 1.45)).unwrap();
     vec![
@@ -392,7 +399,7 @@ fn invariants_match_rigid_properties_and_orthogonality() {
         axes,
     };
     for red in [Reduction::FreeFree, Reduction::default()] {
-        let body = build_modal_body(&tuned, &frame, &st.interface, red, 5, 0.02).unwrap();
+        let body = build_modal_body(&tuned, &frame, &st.interface, red, 5, ModalDamping::Constant(0.02)).unwrap();
         let inv = &body.inv;
         let com_b = axes.transpose() * (st.target.com - frame.origin);
         let j_b = axes.transpose() * st.target.inertia * axes;
@@ -430,7 +437,7 @@ fn invariants_match_rigid_properties_and_orthogonality() {
     }
     // N = 0: the rigid body exactly
     let rigid =
-        build_modal_body(&tuned, &frame, &st.interface, Reduction::default(), 0, 0.02).unwrap();
+        build_modal_body(&tuned, &frame, &st.interface, Reduction::default(), 0, ModalDamping::Constant(0.02)).unwrap();
     assert_eq!(rigid.n_modes(), 0);
     assert!((rigid.mass - st.target.mass).abs() < 1e-9 * st.target.mass);
 }
@@ -520,7 +527,7 @@ fn modal_file_round_trip_and_errors() {
         axes: Matrix3::identity(),
     };
     let body =
-        build_modal_body(&tuned, &frame, &st.interface, Reduction::default(), 3, 0.02).unwrap();
+        build_modal_body(&tuned, &frame, &st.interface, Reduction::default(), 3, ModalDamping::Constant(0.02)).unwrap();
     let text = to_toml_string(&body).unwrap();
     let back = from_toml_str(&text).unwrap();
     assert_eq!(back, body);
@@ -529,7 +536,7 @@ fn modal_file_round_trip_and_errors() {
         Err(FeError::File(_))
     ));
     assert!(matches!(
-        from_toml_str(&text.replace("version = 1", "version = 7")),
+        from_toml_str(&text.replace("version = 2", "version = 7")),
         Err(FeError::File(_))
     ));
     assert!(matches!(from_toml_str("mass = 1.0"), Err(FeError::File(_))));
@@ -541,7 +548,7 @@ fn modal_file_round_trip_and_errors() {
     };
     assert!(matches!(from_toml_str(&bad), Err(FeError::File(_))));
     let rigid =
-        build_modal_body(&tuned, &frame, &st.interface, Reduction::default(), 0, 0.02).unwrap();
+        build_modal_body(&tuned, &frame, &st.interface, Reduction::default(), 0, ModalDamping::Constant(0.02)).unwrap();
     assert_eq!(
         from_toml_str(&to_toml_string(&rigid).unwrap()).unwrap(),
         rigid
@@ -576,12 +583,12 @@ fn reference_strut_frequencies() {
             &st.interface,
             Reduction::default(),
             5,
-            0.02,
+            ModalDamping::Constant(0.02),
         )
         .unwrap();
         assert_eq!(tuned2, tuned);
         let ff =
-            build_modal_body(&tuned, &frame, &st.interface, Reduction::FreeFree, 5, 0.02).unwrap();
+            build_modal_body(&tuned, &frame, &st.interface, Reduction::FreeFree, 5, ModalDamping::Constant(0.02)).unwrap();
         println!(
             "{}: alpha {:.4} (max {:.4}), beams {:.3} kg, point masses {:.3} kg at nodes {:?} offset {:?} J {:?} realisability {:.4}; CB f = {:?} Hz; free-free f = {:?} Hz",
             st.name, rep.alpha, rep.alpha_max, rep.beam_mass, rep.point_masses.iter().map(|p| p.mass).sum::<f64>(), rep.point_masses.iter().map(|p| p.node).collect::<Vec<_>>(), rep.point_masses[0].offset, rep.point_masses[0].inertia, rep.point_mass_realisability,
@@ -786,7 +793,7 @@ fn point_mass_deformation_invariants_follow_their_node_rotation() {
         axes,
     };
     let body =
-        build_modal_body(&model, &frame, &st.interface, Reduction::FreeFree, 3, 0.02).unwrap();
+        build_modal_body(&model, &frame, &st.interface, Reduction::FreeFree, 3, ModalDamping::Constant(0.02)).unwrap();
     let (k, m) = model.assemble().unwrap();
     let basis = reduce(&model, &k, &m, &st.interface, Reduction::FreeFree, 3).unwrap();
     let n = 3;
@@ -840,4 +847,174 @@ fn point_mass_deformation_invariants_follow_their_node_rotation() {
             );
         }
     }
+}
+
+/// The full Craig-Bampton data of a tuned sample strut (20 fixed-interface modes, all modes kept)
+/// in a frame at its centre of mass.
+fn full_cb_body(st: &Strut) -> (ModalBody, FeModel, BodyFrame) {
+    let (tuned, _) = tune_mass(&st.model, &st.target, DensityScale::default(), &st.attach).unwrap();
+    let frame = BodyFrame {
+        origin: st.target.com,
+        axes: Matrix3::identity(),
+    };
+    let n_all = 6 * st.interface.len() - 6 + 20;
+    let body = build_modal_body(
+        &tuned,
+        &frame,
+        &st.interface,
+        Reduction::default(),
+        n_all,
+        ModalDamping::Adams,
+    )
+    .unwrap();
+    (body, tuned, frame)
+}
+
+/// Interface flexibility `B K^-1 B^T` of a body's modes (B: the interface DOF of the modes):
+/// independent of the basis chosen within the span (rotations of degenerate pairs, signs).
+fn interface_flexibility(b: &ModalBody) -> DMatrix<f64> {
+    let bm = basis::interface_matrix(b);
+    let kinv = DMatrix::from_diagonal(&b.k_modal.map(|k| 1.0 / k));
+    &bm * kinv * bm.transpose()
+}
+
+#[test]
+fn interface_basis_equals_a_direct_craig_bampton_reduction() {
+    // Oracle: the FE model reduced directly by Craig-Bampton with N fixed-interface modes, all
+    // modes kept (`reduce`, which works on K and M of the FE model). `interface_basis` works on
+    // the 20-fixed-interface-mode data alone (slices, modal stiffness, invariants).
+    for st in sample_struts(BeamTheory::Timoshenko) {
+        let (full, tuned, frame) = full_cb_body(&st);
+        let nb = 6 * st.interface.len();
+        for n in [0, 1, 2, 5, 20] {
+            let sub = interface_basis(&full, n, ModalDamping::Adams).unwrap();
+            let direct = build_modal_body(
+                &tuned,
+                &frame,
+                &st.interface,
+                Reduction::CraigBampton {
+                    fixed_interface_modes: n,
+                },
+                nb - 6 + n,
+                ModalDamping::Adams,
+            )
+            .unwrap();
+            assert_eq!(sub.n_modes(), nb - 6 + n, "{} N = {n}", st.name);
+            let fe = sub
+                .freqs_hz
+                .iter()
+                .zip(&direct.freqs_hz)
+                .map(|(a, b)| (a - b).abs() / b)
+                .fold(0.0, f64::max);
+            let (gs, gd) = (interface_flexibility(&sub), interface_flexibility(&direct));
+            let ge = (&gs - &gd).amax() / gd.amax();
+            // invariants are basis-dependent; their basis-free content: I6 = E, I3 = I4 = 0,
+            // and the rigid data unchanged
+            let i6e = (&sub.inv.i6 - DMatrix::identity(sub.n_modes(), sub.n_modes())).amax();
+            println!(
+                "{} N = {n}: {} modes, f = {:.1}..{:.1} Hz; max rel. frequency difference {fe:.2e}, interface flexibility {ge:.2e}, |I6 - E| {i6e:.1e}",
+                st.name,
+                sub.n_modes(),
+                sub.freqs_hz[0],
+                sub.freqs_hz[sub.n_modes() - 1]
+            );
+            // measured: frequencies within 5e-13, except a pair at 18 kHz split by 5e-7 in the
+            // FE data, whose members the clustering (1e-6) mixes: 2.5e-7; flexibility 5e-13
+            assert!(fe < 1e-6, "{} N = {n}: frequencies differ by {fe:e}", st.name);
+            assert!(ge < 1e-10, "{} N = {n}: flexibility differs by {ge:e}", st.name);
+            assert!(i6e < 1e-9, "{} N = {n}", st.name);
+            assert!(sub.inv.i3.amax() < 1e-9 && sub.inv.i4.amax() < 1e-9);
+            assert_eq!((sub.inv.i1, sub.inv.i2, sub.inv.i7), (full.inv.i1, full.inv.i2, full.inv.i7));
+            // Adams' damping on the new frequencies
+            for j in 0..sub.n_modes() {
+                let w = 2.0 * PI * sub.freqs_hz[j];
+                let z = ModalDamping::Adams.ratio(sub.freqs_hz[j]);
+                assert!((sub.c_modal[j] - 2.0 * z * w).abs() <= 1e-9 * 2.0 * z * w);
+            }
+        }
+        // The spans are the same and the transformed deformation invariants are the direct
+        // reduction's: with the full mode shapes S of the 20-mode data (the same `reduce` call
+        // as `build_modal_body`; frame axes = model axes) the sub-basis is S X, the direct one D,
+        // both M-orthonormal, so Q = (S X)^T M D must be orthogonal and D = S X Q.
+        let n = 5;
+        let (k, m) = tuned.assemble().unwrap();
+        let s_full = reduce(&tuned, &k, &m, &st.interface, Reduction::default(), nb - 6 + 20).unwrap().shapes;
+        let d = reduce(&tuned, &k, &m, &st.interface, Reduction::CraigBampton { fixed_interface_modes: n }, nb - 6 + n).unwrap().shapes;
+        let (x, _) = basis::interface_transform(&full, n).unwrap();
+        let q = (&s_full * &x).transpose() * &m * &d;
+        let qe = (q.transpose() * &q - DMatrix::identity(q.ncols(), q.ncols())).amax();
+        assert!(qe < 1e-8, "{}: the spans differ: |Q^T Q - E| = {qe:e}", st.name);
+        let sub = interface_basis(&full, n, ModalDamping::Adams).unwrap();
+        let direct = build_modal_body(&tuned, &frame, &st.interface, Reduction::CraigBampton { fixed_interface_modes: n }, nb - 6 + n, ModalDamping::Adams).unwrap();
+        let moved = basis_change(&sub, &q);
+        let (mut d5, mut d8, mut d9) = (0.0f64, 0.0f64, 0.0f64);
+        for j in 0..sub.n_modes() {
+            d8 = d8.max((moved.inv.i8[j] - direct.inv.i8[j]).amax() / direct.inv.i7.amax().sqrt());
+            d5 = d5.max((&moved.inv.i5[j] - &direct.inv.i5[j]).amax());
+            for kk in 0..sub.n_modes() {
+                d9 = d9.max((moved.inv.i9[j][kk] - direct.inv.i9[j][kk]).amax());
+            }
+        }
+        println!("{}: |Q^T Q - E| = {qe:.1e}; I5, I8, I9 of the sub-basis vs the direct one: {d5:.1e}, {d8:.1e}, {d9:.1e}", st.name);
+        assert!(d5 < 1e-6 && d8 < 1e-6 && d9 < 1e-6, "{}", st.name);
+    }
+}
+
+/// `b`'s deformation invariants in the basis `b.modes * q` (for comparisons only).
+fn basis_change(b: &ModalBody, q: &DMatrix<f64>) -> ModalBody {
+    let n = q.ncols();
+    let inv = &b.inv;
+    let i5 = (0..n)
+        .map(|j| (0..b.n_modes()).fold(DMatrix::zeros(3, n), |acc, a| acc + &inv.i5[a] * q * q[(a, j)]))
+        .collect();
+    let i8 = (0..n)
+        .map(|j| (0..b.n_modes()).fold(Matrix3::zeros(), |acc, a| acc + inv.i8[a] * q[(a, j)]))
+        .collect();
+    let i9 = (0..n)
+        .map(|j| {
+            (0..n)
+                .map(|k| {
+                    let mut acc = Matrix3::zeros();
+                    for a in 0..b.n_modes() {
+                        for c in 0..b.n_modes() {
+                            acc += inv.i9[a][c] * (q[(a, j)] * q[(c, k)]);
+                        }
+                    }
+                    acc
+                })
+                .collect()
+        })
+        .collect();
+    ModalBody {
+        inv: Invariants { i5, i8, i9, ..inv.clone() },
+        ..b.clone()
+    }
+}
+
+#[test]
+fn interface_basis_errors_name_the_problem() {
+    let st = sample_struts(BeamTheory::Timoshenko).remove(0);
+    let (full, _, _) = full_cb_body(&st);
+    // 26 modes = 6 constraint-mode directions + 20 fixed-interface modes
+    let e = interface_basis(&full, 21, ModalDamping::Adams).unwrap_err().to_string();
+    assert!(e.contains("21 fixed-interface modes requested") && e.contains("only 20"), "{e}");
+    // the 4 lowest modes cannot represent the 12 interface DOF
+    let e = interface_basis(&full.truncated(4).unwrap(), 0, ModalDamping::Adams).unwrap_err().to_string();
+    assert!(e.contains("represent only 10 of the 12 interface displacements"), "{e}");
+    let mut bad = full.clone();
+    bad.inv.i3[(0, 0)] = 0.5;
+    let e = interface_basis(&bad, 2, ModalDamping::Adams).unwrap_err().to_string();
+    assert!(e.contains("not orthogonal to rigid-body motion"), "{e}");
+    let mut none = full.clone();
+    none.interface.clear();
+    assert!(interface_basis(&none, 2, ModalDamping::Adams).is_err());
+}
+
+#[test]
+fn adams_damping_bands() {
+    let d = ModalDamping::Adams;
+    assert_eq!([d.ratio(20.0), d.ratio(99.9), d.ratio(100.0), d.ratio(999.0), d.ratio(1000.0), d.ratio(5e3)], [0.01, 0.01, 0.1, 0.1, 1.0, 1.0]);
+    assert_eq!(ModalDamping::Constant(0.02).ratio(5e3), 0.02);
+    assert!(ModalDamping::Constant(-0.1).validate().is_err());
+    assert!(ModalDamping::Constant(f64::NAN).validate().is_err());
 }

@@ -1,6 +1,7 @@
 //! Building the lander from a vehicle: bodies, the joints of each leg, redundancy detection.
 use super::*;
-use touchdown_core::body::{BodyKin, FlexInertia, ModalCoords, ModalVec, RigidInertia, MAX_MODES};
+use touchdown_core::body::{BodyKin, FlexInertia, FlexTerms, ModalCoords, ModalVec, RigidInertia, MAX_MODES};
+use super::flex::FIXED_INTERFACE_MODES;
 use touchdown_core::joint::{Joint, Row, RowModes, RIGID_SLOT};
 use touchdown_core::linalg::{independent_rows, MinNormProjector};
 use touchdown_core::math::{rot_z, M3, V3};
@@ -15,23 +16,31 @@ impl Lander {
         Self::with_modes(veh, topology, 0)
     }
 
-    /// Build with `modes` deformation modes per flexible body (main strut, spring rod, auxiliary
-    /// struts + footpad of every leg; vehicle.md section 9); `modes = 0` is exactly [`Lander::new`].
-    /// Flexible bodies need the paper's (redundant) joint set: their joints sit on FE nodes.
+    /// Build with `modes = N` per flexible body (main strut, spring rod, auxiliary struts +
+    /// footpad of every leg; vehicle.md section 9): with `flex.basis = "craig_bampton"` its
+    /// interface constraint modes plus `N` fixed-interface modes (`6 + N`, `6 + N`, `12 + N`
+    /// modal coordinates), with `"lowest"` its `N` lowest modes ([`flexible_parts`]); `modes = 0`
+    /// is exactly [`Lander::new`]. Flexible bodies need the paper's (redundant) joint set: their
+    /// joints sit on FE nodes.
     pub fn with_modes(veh: &Vehicle, topology: Topology, modes: usize) -> Result<(Lander, Vec<f64>), ModelError> {
-        if modes > MAX_MODES {
-            return Err(ModelError::TooManyModes { modes, max: MAX_MODES });
+        if modes > FIXED_INTERFACE_MODES {
+            return Err(ModelError::TooManyModes { modes, max: FIXED_INTERFACE_MODES });
         }
         if modes > 0 && topology != Topology::Redundant {
             return Err(ModelError::FlexNeedsRedundant);
         }
         let parts = if modes > 0 { flexible_parts(veh, modes)? } else { Vec::new() };
+        // Modal coordinates per part (main strut, spring rod, auxiliary frame).
+        let nm: [usize; 3] = std::array::from_fn(|i| parts.get(i).map_or(0, |p| p.n_modes()));
+        if let Some(i) = (0..3).find(|&i| nm[i] > MAX_MODES) {
+            return Err(ModelError::part(FlexPart::ALL[i].name(), format!("{} modal coordinates, at most {MAX_MODES} per body", nm[i])));
+        }
         let cab_com = V3::from(veh.cabin.com);
         let mut inertia = vec![RigidInertia::from_com(veh.cabin.mass, V3::zeros(), M3::from_diagonal(&V3::from(veh.cabin.inertia)))];
         let mut flex: Vec<Option<FlexInertia>> = vec![None];
         let mut off = vec![0usize; BODIES + 1];
         for b in 0..BODIES {
-            let nb = if b == 0 { 6 } else { 6 + modes };
+            let nb = if b == 0 { 6 } else { 6 + nm[(b - 1) % 3] };
             off[b + 1] = off[b] + nb;
         }
         let mut q_ref = vec![0.0; off[BODIES]];
@@ -93,8 +102,9 @@ impl Lander {
                     return RIGID_SLOT;
                 }
                 let f = &parts[pi.index()].interface[ip];
-                let mut mv = ModalVec { n: modes, cols: [V3::zeros(); MAX_MODES] };
-                for j in 0..modes {
+                let n = nm[pi.index()];
+                let mut mv = ModalVec { n, cols: [V3::zeros(); MAX_MODES] };
+                for j in 0..n {
                     mv.cols[j] = rot * V3::new(f.phi[(0, j)], f.phi[(1, j)], f.phi[(2, j)]);
                 }
                 mvec.push(mv);
@@ -113,8 +123,9 @@ impl Lander {
             if modes > 0 {
                 let push_dir = |(pi, ip): (FlexPart, usize), v0: V3, mvec: &mut Vec<ModalVec>| -> u16 {
                     let f = &parts[pi.index()].interface[ip];
-                    let mut mv = ModalVec { n: modes, cols: [V3::zeros(); MAX_MODES] };
-                    for j in 0..modes {
+                    let n = nm[pi.index()];
+                    let mut mv = ModalVec { n, cols: [V3::zeros(); MAX_MODES] };
+                    for j in 0..n {
                         mv.cols[j] = (rot * V3::new(f.psi[(0, j)], f.psi[(1, j)], f.psi[(2, j)])).cross(&v0);
                     }
                     mvec.push(mv);
@@ -144,7 +155,7 @@ impl Lander {
                 q_slot = push_pt((FlexPart::SpringRod, 1), &mut mvec);
                 c_slot = push_pt((FlexPart::AuxStruts, 2), &mut mvec);
             }
-            let nb = 6 + modes;
+            let nb = nm.map(|n| 6 + n);
             legs.push(LegDef {
                 bodies: [im, ir, ia],
                 p_main: p_node - com_m,
@@ -161,13 +172,13 @@ impl Lander {
                 u_slot,
                 q_slot,
                 c_slot,
-                cols: [0, 6, 6 + nb, 6 + 2 * nb],
-                ncols: 6 + 3 * nb,
+                cols: [0, 6, 6 + nb[0], 6 + nb[0] + nb[1]],
+                ncols: 6 + nb[0] + nb[1] + nb[2],
             });
         }
         let stiffness = Akima::new(&veh.spring.stiffness.x, &veh.spring.stiffness.y).map_err(|e| ModelError::part("spring.stiffness", e))?;
         let damping = Akima::new(&veh.spring.damping.x, &veh.spring.damping.y).map_err(|e| ModelError::part("spring.damping", e))?;
-        let nbmax = 6 + modes;
+        let nbmax = 6 + nm.iter().copied().max().unwrap_or(0);
         let mut lander = Lander {
             gravity: veh.gravity,
             inertia,
@@ -203,6 +214,8 @@ impl Lander {
             kin: vec![BodyKin::new(&[0.0; 6], &[0.0; 6]); BODIES],
             kin_at: (Vec::new(), Vec::new()),
             mc: vec![ModalCoords::none(); BODIES],
+            fterms: vec![FlexTerms::zero(); if modes > 0 { BODIES } else { 0 }],
+            terms_ok: false,
             mbuf: vec![0.0; nbmax * nbmax],
             projectors: Vec::new(),
             jleg: Vec::new(),

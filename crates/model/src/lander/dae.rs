@@ -37,7 +37,7 @@ impl DaeModel for Lander {
             let o = self.off[b];
             if let Some(fl) = &self.flex[b] {
                 let nb = 6 + fl.n;
-                fl.mass_matrix(&self.kin[b], &self.mc[b], &mut mbuf);
+                fl.mass_matrix_with(&self.kin[b], &self.fterms[b], &mut mbuf);
                 for rr in 0..nb {
                     let mut acc = 0.0;
                     for c in 0..nb {
@@ -83,7 +83,7 @@ impl DaeModel for Lander {
         }
     }
     fn constraints(&mut self, _t: f64, q: &[f64], v: &[f64], out: &mut [f64]) {
-        self.update_kin(q, v);
+        self.update_kin_with(q, v, false);
         let mut fe = FlexRowEval::zero();
         for (j, o) in out.iter_mut().enumerate() {
             let fr = &self.full_rows[self.active[j]];
@@ -113,7 +113,7 @@ impl DaeModel for Lander {
             if let Some(fl) = &self.flex[b] {
                 let nb = 6 + fl.n;
                 let o = off[b];
-                fl.mass_matrix(&self.kin[b], &self.mc[b], &mut mbuf);
+                fl.mass_matrix_with(&self.kin[b], &self.fterms[b], &mut mbuf);
                 for r in 0..nb {
                     for c in 0..nb {
                         mat[(o + r) * nt + o + c] += mbuf[r * nb + c];

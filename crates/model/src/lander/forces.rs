@@ -211,7 +211,7 @@ impl Lander {
                 let nb = 6 + fl.n;
                 let mc = &self.mc[b];
                 let mut qg = [0.0; 6 + MAX_MODES];
-                fl.quadratic_velocity(kin, mc, &mut out[o..o + nb]);
+                fl.quadratic_velocity_with(kin, mc, &self.fterms[b], &mut out[o..o + nb]);
                 fl.gravity(kin, mc, &gvec, &mut qg);
                 for c in 0..nb {
                     out[o + c] += qg[c];

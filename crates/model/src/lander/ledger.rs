@@ -54,7 +54,7 @@ impl Lander {
         let kin = &self.kin[b];
         if let Some(fl) = &self.flex[b] {
             let mc = &self.mc[b];
-            (fl.kinetic_energy(kin, mc), fl.rigid.mass * self.gravity * fl.com(kin, mc).z, fl.strain_energy(mc))
+            (self.flex_kinetic_energy(b, fl), fl.rigid.mass * self.gravity * fl.com(kin, mc).z, fl.strain_energy(mc))
         } else {
             let ine = &self.inertia[b];
             (ine.kinetic_energy(kin), ine.mass * self.gravity * ine.com(kin).z, 0.0)

@@ -13,7 +13,7 @@
 //!   dependent rows are implied (constant rank: all hinge axes of a leg stay parallel);
 //! - the Newton matrix is block-arrow: a leg couples only to itself and to the cabin.
 
-use touchdown_core::body::{BodyKin, FlexInertia, ModalCoords, ModalVec, RigidInertia};
+use touchdown_core::body::{BodyKin, FlexInertia, FlexTerms, ModalCoords, ModalVec, RigidInertia};
 use touchdown_core::fe::ModalBody;
 use touchdown_core::forces::{ContactParams, FrictionParams, ThrustProfile, WindParams};
 use touchdown_core::joint::{FlexRowEval, Joint, Row, RowEval, RowModes, RIGID_SLOT};
@@ -33,7 +33,7 @@ mod stability;
 pub use crate::error::ModelError;
 pub use crate::leg::Topology;
 pub use environment::{Deck, ThrustState};
-pub use flex::{flex_inertia, flexible_parts};
+pub use flex::{flex_inertia, flexible_parts, full_modal_parts, part_models, PartModel, FIXED_INTERFACE_MODES};
 pub use forces::{ContactEval, SpringEval};
 pub use ledger::Ledger;
 use ledger::{LedgerMemo, STEP_ENERGY_FACTOR};
@@ -132,7 +132,9 @@ pub struct Lander {
     /// The environment in force (deck, thrust, wind force) and the energy ledger: the model's
     /// part of the simulation state besides the coordinates.
     st: LanderState,
-    /// Deformation modes per flexible body (0: the rigid model).
+    /// The `modes` parameter N (0: the rigid model): fixed-interface modes per flexible body on
+    /// top of its constraint modes (Craig-Bampton basis), or its lowest modes (`lowest`); the
+    /// bodies' modal coordinates are `off`'s slices.
     modes: usize,
     /// Coordinate offsets: body `b` owns `q[off[b]..off[b + 1]]` (`[r, theta, a]`).
     off: Vec<usize>,
@@ -149,6 +151,11 @@ pub struct Lander {
     /// the ledger) skip the recomputation.
     kin_at: (Vec<u64>, Vec<u64>),
     mc: Vec<ModalCoords>,
+    /// The flexible bodies' deformation-dependent inertia at the current state (computed with
+    /// `kin` and `mc`).
+    fterms: Vec<FlexTerms>,
+    /// Whether `fterms` belong to the state of `kin` and `mc`.
+    terms_ok: bool,
     mbuf: Vec<f64>,
     projectors: Vec<MinNormProjector>,
     jleg: Vec<f64>,
@@ -219,8 +226,17 @@ impl Lander {
     }
 
     fn update_kin(&mut self, q: &[f64], v: &[f64]) {
+        self.update_kin_with(q, v, true);
+    }
+
+    /// Kinematics of every body at `(q, v)`, and with `terms` the flexible bodies' inertia terms
+    /// (`fterms`; not needed by the constraints alone, so Newton's constraint check skips them).
+    fn update_kin_with(&mut self, q: &[f64], v: &[f64], terms: bool) {
         let same = |a: &[u64], x: &[f64]| a.len() == x.len() && a.iter().zip(x).all(|(b, y)| *b == y.to_bits());
         if same(&self.kin_at.0, q) && same(&self.kin_at.1, v) {
+            if terms && !self.terms_ok {
+                self.compute_terms();
+            }
             return;
         }
         self.kin_at.0.clear();
@@ -234,6 +250,28 @@ impl Lander {
                 let e = self.off[b + 1];
                 self.mc[b].set(&q[o..e], &v[o..e]);
             }
+        }
+        self.terms_ok = false;
+        if terms {
+            self.compute_terms();
+        }
+    }
+
+    fn compute_terms(&mut self) {
+        for b in 0..BODIES {
+            if let Some(fl) = &self.flex[b] {
+                fl.terms(&self.mc[b], &mut self.fterms[b]);
+            }
+        }
+        self.terms_ok = true;
+    }
+
+    /// Kinetic energy of flexible body `b` at the current state (the cached terms when computed).
+    pub(super) fn flex_kinetic_energy(&self, b: usize, fl: &FlexInertia) -> f64 {
+        if self.terms_ok {
+            fl.kinetic_energy_with(&self.kin[b], &self.mc[b], &self.fterms[b])
+        } else {
+            fl.kinetic_energy(&self.kin[b], &self.mc[b])
         }
     }
 
@@ -334,7 +372,9 @@ impl Lander {
     pub fn topology(&self) -> Topology {
         self.topology
     }
-    /// Deformation modes per flexible body (0: the rigid model).
+    /// The `modes` parameter N (0: the rigid model). A flexible body's modal coordinates are
+    /// `coords(b).len() - 6` (Craig-Bampton basis: `6 + N` for the main strut and spring rod,
+    /// `12 + N` for the auxiliary frame).
     pub fn modes(&self) -> usize {
         self.modes
     }
