@@ -191,6 +191,9 @@ pub struct BlockArrowLu {
     border: Vec<usize>,
     /// Group index of each unknown (`usize::MAX` = border).
     owner: Vec<usize>,
+    /// Per group: the column ranges of the other groups (sorted, merged), where the group's rows
+    /// must be zero.
+    foreign: Vec<Vec<std::ops::Range<usize>>>,
     blocks: Vec<DenseLu>,
     /// Per group: `D_g^{-1} A[g, border]`, column-major `n_g x n_b`.
     x: Vec<Vec<f64>>,
@@ -210,6 +213,21 @@ impl BlockArrowLu {
                 owner[i] = g;
             }
         }
+        let foreign = (0..groups.len())
+            .map(|g| {
+                let mut ranges: Vec<std::ops::Range<usize>> = Vec::new();
+                for (col, &o) in owner.iter().enumerate() {
+                    if o == usize::MAX || o == g {
+                        continue;
+                    }
+                    match ranges.last_mut() {
+                        Some(r) if r.end == col => r.end = col + 1,
+                        _ => ranges.push(col..col + 1),
+                    }
+                }
+                ranges
+            })
+            .collect();
         let nb = border.len();
         let blocks = groups.iter().map(|g| DenseLu::new(g.len(), nb.max(1))).collect();
         let x = groups.iter().map(|g| vec![0.0; g.len() * nb]).collect();
@@ -220,6 +238,7 @@ impl BlockArrowLu {
             groups,
             border,
             owner,
+            foreign,
             blocks,
             x,
             r,
@@ -237,16 +256,17 @@ impl BlockArrowLu {
     pub fn factor(&mut self, a: &[f64]) -> Result<(), LinalgError> {
         let n = self.n;
         debug_assert_eq!(a.len(), n * n);
-        // Pattern check: no coupling between two different groups.
+        // Pattern check: no coupling between two different groups (each group's rows are zero in
+        // the other groups' column ranges).
         for (row, &gr) in self.owner.iter().enumerate() {
             if gr == usize::MAX {
                 continue;
             }
             let arow = &a[row * n..(row + 1) * n];
-            for (col, &v) in arow.iter().enumerate() {
-                let gc = self.owner[col];
-                if v != 0.0 && gc != usize::MAX && gc != gr {
-                    return Err(LinalgError::Pattern { row, col, value: v });
+            for r in &self.foreign[gr] {
+                if arow[r.clone()].iter().any(|&v| v != 0.0) {
+                    let col = r.start + arow[r.clone()].iter().position(|&v| v != 0.0).expect("found");
+                    return Err(LinalgError::Pattern { row, col, value: arow[col] });
                 }
             }
         }
