@@ -297,9 +297,43 @@ pub struct FlexInertia {
     pub k: Vec<f64>,
     /// Modal damping (diagonal).
     pub c: Vec<f64>,
+    /// The invariants rearranged for [`terms`](Self::terms) (built by [`new`](Self::new)).
+    lay: FlexLayout,
+}
+
+/// Invariants rearranged for the per-state terms: `I8_j + I8_j^T`, the symmetric
+/// `I9_jk + I9_jk^T` as 6 entries (`xx, yy, zz, xy, xz, yz`) contiguous over `k`, and `I5`
+/// transposed (`i5t[k * n + j]` = column k of `I5_j`), so that every sum of the terms runs over
+/// contiguous data.
+#[derive(Clone, Debug, PartialEq, Default)]
+struct FlexLayout {
+    i8s: Vec<M3>,
+    s9: Vec<[f64; 6]>,
+    i5t: Vec<V3>,
 }
 
 impl FlexInertia {
+    /// A flexible body from its invariants (layouts in the doc of each field), modal stiffness
+    /// and damping. `I9_kj = I9_jk^T` is required (true for the invariants' definition).
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(rigid: RigidInertia, n: usize, i3: Vec<V3>, i4: Vec<V3>, i5: Vec<V3>, i6: Vec<f64>, i8: Vec<M3>, i9: Vec<M3>, k: Vec<f64>, c: Vec<f64>) -> Self {
+        let i8s = i8.iter().map(|m| m + m.transpose()).collect();
+        let s9 = i9
+            .iter()
+            .map(|m| {
+                let x = m + m.transpose();
+                [x[(0, 0)], x[(1, 1)], x[(2, 2)], x[(0, 1)], x[(0, 2)], x[(1, 2)]]
+            })
+            .collect();
+        let mut i5t = vec![V3::zeros(); n * n];
+        for j in 0..n {
+            for kk in 0..n {
+                i5t[kk * n + j] = i5[j * n + kk];
+            }
+        }
+        FlexInertia { rigid, n, i3, i4, i5, i6, i8, i9, k, c, lay: FlexLayout { i8s, s9, i5t } }
+    }
+
     /// First moment `S(a)`.
     #[inline]
     pub fn s(&self, m: &ModalCoords) -> V3 {
@@ -343,28 +377,34 @@ impl FlexInertia {
     }
 
     /// The deformation-dependent inertia terms at `m` into `t` (see [`FlexTerms`]): `S(a)`,
-    /// `J(a)`, the columns of `N(a)` and `dJ/da_j`, with `G_j = sum_k I9_jk a_k` so that
-    /// `dJ/da_j = -(I8_j + I8_j^T) - (G_j + G_j^T)` (using `I9_kj = I9_jk^T`) and
-    /// `J = I7 - sum_j a_j (I8_j + I8_j^T + G_j)`: `n^2` 3x3 and `n^2` 3-vector products.
+    /// `J(a)`, the columns of `N(a)` and `dJ/da_j`. With `H_j = sum_k (I9_jk + I9_jk^T) a_k`
+    /// (using `I9_kj = I9_jk^T`): `dJ/da_j = -(I8_j + I8_j^T) - H_j` and
+    /// `J = I7 - sum_j a_j (I8_j + I8_j^T + H_j / 2)` (exactly symmetric): `n^2` symmetric 3x3 and
+    /// `n^2` 3-vector products over contiguous data.
     pub fn terms(&self, m: &ModalCoords, t: &mut FlexTerms) {
         let n = self.n;
+        let lay = &self.lay;
+        debug_assert_eq!(lay.s9.len(), n * n, "FlexInertia built by FlexInertia::new");
         t.s = self.s(m);
+        let a = &m.a[..n];
         let mut jm = self.rigid.inertia;
         for j in 0..n {
-            let mut g = M3::zeros();
-            let row = &self.i9[j * n..(j + 1) * n];
-            for (i9, &ak) in row.iter().zip(&m.a[..n]) {
-                g += i9 * ak;
+            let mut h = [0.0; 6];
+            for (s, &ak) in lay.s9[j * n..(j + 1) * n].iter().zip(a) {
+                for e in 0..6 {
+                    h[e] += s[e] * ak;
+                }
             }
-            let i8s = self.i8[j] + self.i8[j].transpose();
-            t.dj[j] = -(i8s + g + g.transpose());
-            jm -= (i8s + g) * m.a[j];
+            let hm = M3::new(h[0], h[3], h[4], h[3], h[1], h[5], h[4], h[5], h[2]);
+            let i8s = lay.i8s[j];
+            t.dj[j] = -(i8s + hm);
+            jm -= (i8s + hm * 0.5) * a[j];
         }
         t.j = jm;
         for k in 0..n {
             let mut c = self.i4[k];
-            for j in 0..n {
-                c += self.i5[j * n + k] * m.a[j];
+            for (i5, &aj) in lay.i5t[k * n..(k + 1) * n].iter().zip(a) {
+                c += i5 * aj;
             }
             t.ncol[k] = c;
         }
@@ -435,6 +475,38 @@ impl FlexInertia {
         }
     }
 
+    /// `out += M x` for the generalized mass matrix `M` ([`mass_matrix`](Self::mass_matrix)) with
+    /// the terms `t` of the state, without forming `M` (`x`, `out`: 6 + N entries).
+    pub fn mass_times_with(&self, kin: &BodyKin, t: &FlexTerms, x: &[f64], out: &mut [f64]) {
+        let n = self.n;
+        let xt = V3::new(x[0], x[1], x[2]);
+        let xr = V3::new(x[3], x[4], x[5]);
+        let xa = &x[6..6 + n];
+        let mut i3x = V3::zeros();
+        let mut nx = V3::zeros();
+        for k in 0..n {
+            i3x += self.i3[k] * xa[k];
+            nx += t.ncol[k] * xa[k];
+        }
+        let mtr = -kin.a * skew(&t.s) * kin.b;
+        let bxr = kin.b * xr;
+        let ot = xt * self.rigid.mass + mtr * xr + kin.a * i3x;
+        let or = mtr.transpose() * xt + kin.b.transpose() * (t.j * bxr + nx);
+        for c in 0..3 {
+            out[c] += ot[c];
+            out[3 + c] += or[c];
+        }
+        let atx = kin.a.transpose() * xt;
+        for k in 0..n {
+            let row = &self.i6[k * n..(k + 1) * n];
+            let mut acc = self.i3[k].dot(&atx) + t.ncol[k].dot(&bxr);
+            for (m, &xl) in row.iter().zip(xa) {
+                acc += m * xl;
+            }
+            out[6 + k] += acc;
+        }
+    }
+
     /// Quadratic velocity vector (6+N) into `out` (added to the applied forces):
     /// translation `-A (w x (w x S) + c x S + 2 w x I3 a_dot)`,
     /// rotation `-B^T (J_dot w + J c + N_dot a_dot + w x (J w) + w x (N a_dot))`,
@@ -477,8 +549,8 @@ impl FlexInertia {
         out[3..6].copy_from_slice(qr.as_slice());
         for j in 0..n {
             let mut back = V3::zeros();
-            for k in 0..n {
-                back += self.i5[k * n + j] * m.ad[k];
+            for (i5, &ak) in self.lay.i5t[j * n..(j + 1) * n].iter().zip(&m.ad[..n]) {
+                back += i5 * ak;
             }
             out[6 + j] = 0.5 * w.dot(&(t.dj[j] * w)) + w.dot(&i5ad[j]) - back.dot(&w) - t.ncol[j].dot(&c);
         }
@@ -631,10 +703,31 @@ mod tests {
             }
             i9[j * n + j] = i9[j * n + j] + i9[j * n + j].transpose();
         }
-        FlexInertia { rigid: body(), n, i3, i4, i5, i6, i8, i9, k: vec![1.0; n], c: vec![0.0; n] }
+        FlexInertia::new(body(), n, i3, i4, i5, i6, i8, i9, vec![1.0; n], vec![0.0; n])
     }
 
     /// Full-coupling mass matrix and quadratic velocity vector vs Lagrange's equations of T.
+    #[test]
+    fn mass_times_equals_the_mass_matrix_product() {
+        let n = 4;
+        let fl = flex_body(n);
+        let q: Vec<f64> = (0..6 + n).map(|i| 0.07 * (i as f64 - 3.0)).collect();
+        let v: Vec<f64> = (0..6 + n).map(|i| 0.2 - 0.05 * i as f64).collect();
+        let (kin, m) = (BodyKin::new(&q, &v), ModalCoords::new(&q, &v));
+        let mut t = FlexTerms::zero();
+        fl.terms(&m, &mut t);
+        let nb = 6 + n;
+        let mut mm = vec![0.0; nb * nb];
+        fl.mass_matrix_with(&kin, &t, &mut mm);
+        let x: Vec<f64> = (0..nb).map(|i| (i as f64 * 0.37).sin()).collect();
+        let mut y = vec![0.5; nb];
+        fl.mass_times_with(&kin, &t, &x, &mut y);
+        for r in 0..nb {
+            let want = 0.5 + (0..nb).map(|c| mm[r * nb + c] * x[c]).sum::<f64>();
+            assert!((y[r] - want).abs() < 1e-13, "row {r}: {} vs {want}", y[r]);
+        }
+    }
+
     #[test]
     fn terms_equal_the_direct_formulas() {
         let n = 5;

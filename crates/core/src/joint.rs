@@ -145,12 +145,15 @@ struct DefVec<'a> {
     cols: Option<&'a ModalVec>,
 }
 
-fn def_vec<'a>(slot: u16, v0: V3, m: &ModalCoords, table: &'a [ModalVec]) -> DefVec<'a> {
+fn def_vec<'a>(slot: u16, v0: V3, m: &ModalCoords, table: &'a [ModalVec], offsets: Option<&[(V3, V3)]>) -> DefVec<'a> {
     if slot == RIGID_SLOT {
         DefVec { v: v0, vd: V3::zeros(), cols: None }
     } else {
         let mv = &table[slot as usize];
-        let (d, dd) = mv.offset(m);
+        let (d, dd) = match offsets {
+            Some(o) => o[slot as usize],
+            None => mv.offset(m),
+        };
         DefVec { v: v0 + d, vd: dd, cols: Some(mv) }
     }
 }
@@ -200,6 +203,41 @@ impl Row {
         with_gamma: bool,
         out: &mut FlexRowEval,
     ) {
+        self.eval_flex_impl(modes, ki, mi, kj, mj, table, None, with_gamma, out)
+    }
+
+    /// As [`eval_flex_into`](Self::eval_flex_into), with every table vector's deformation
+    /// `offsets[slot] = table[slot].offset(m)` of its body already computed (once per state for
+    /// all rows sharing the vector): the same numbers.
+    #[allow(clippy::too_many_arguments)]
+    pub fn eval_flex_offsets_into(
+        &self,
+        modes: &RowModes,
+        ki: &BodyKin,
+        mi: &ModalCoords,
+        kj: &BodyKin,
+        mj: &ModalCoords,
+        table: &[ModalVec],
+        offsets: &[(V3, V3)],
+        with_gamma: bool,
+        out: &mut FlexRowEval,
+    ) {
+        self.eval_flex_impl(modes, ki, mi, kj, mj, table, Some(offsets), with_gamma, out)
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn eval_flex_impl(
+        &self,
+        modes: &RowModes,
+        ki: &BodyKin,
+        mi: &ModalCoords,
+        kj: &BodyKin,
+        mj: &ModalCoords,
+        table: &[ModalVec],
+        offsets: Option<&[(V3, V3)]>,
+        with_gamma: bool,
+        out: &mut FlexRowEval,
+    ) {
         out.mi[..mi.n].fill(0.0);
         out.mj[..mj.n].fill(0.0);
         if modes.is_rigid() {
@@ -216,8 +254,8 @@ impl Row {
         let ev = match *self {
             Row::Point { axis, ui, uj } => {
                 let n = e(axis);
-                let di = def_vec(modes.i[0], ui, mi, table);
-                let dj = def_vec(modes.j, uj, mj, table);
+                let di = def_vec(modes.i[0], ui, mi, table, offsets);
+                let dj = def_vec(modes.j, uj, mj, table, offsets);
                 let pi = ki.point(&di.v);
                 let pj = kj.point(&dj.v);
                 ji[axis] = 1.0;
@@ -230,8 +268,8 @@ impl Row {
                 RowEval { phi: (pi - pj)[axis], ji, jj, gamma }
             }
             Row::Perp { a, b } => {
-                let da = def_vec(modes.i[0], a, mi, table);
-                let db = def_vec(modes.j, b, mj, table);
+                let da = def_vec(modes.i[0], a, mi, table, offsets);
+                let db = def_vec(modes.j, b, mj, table, offsets);
                 let ag = ki.a * da.v;
                 let bg = kj.a * db.v;
                 set_rot(&mut ji, ki.rot_row(&bg, &da.v), 1.0);
@@ -248,9 +286,9 @@ impl Row {
                 RowEval { phi: ag.dot(&bg), ji, jj, gamma }
             }
             Row::Offset { f, ui, uj } => {
-                let df = def_vec(modes.i[0], f, mi, table);
-                let di = def_vec(modes.i[1], ui, mi, table);
-                let dj = def_vec(modes.j, uj, mj, table);
+                let df = def_vec(modes.i[0], f, mi, table, offsets);
+                let di = def_vec(modes.i[1], ui, mi, table, offsets);
+                let dj = def_vec(modes.j, uj, mj, table, offsets);
                 let fg = ki.a * df.v;
                 let d = kj.point(&dj.v) - ki.point(&di.v);
                 for c in 0..3 {

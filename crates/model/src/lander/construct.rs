@@ -48,7 +48,8 @@ impl Lander {
         let mut joints = Vec::new();
         let mut full_rows = Vec::new();
         let mut legs = Vec::new();
-        let mut mvec: Vec<ModalVec> = Vec::new();
+        // modal vectors with their body (one per distinct vector of a leg: rows share them)
+        let mut mvec: Vec<(ModalVec, usize)> = Vec::new();
         let part = |pm: &crate::vehicle::PartMass, frame: M3| {
             let j = frame * M3::from_diagonal(&V3::from(pm.inertia)) * frame.transpose();
             RigidInertia::from_com(pm.mass, V3::zeros(), j)
@@ -97,7 +98,8 @@ impl Lander {
             }
             // Modal vectors: a point on interface `ip` of part `pi`, or a direction `v0` rotating
             // with that node.
-            let push_pt = |(pi, ip): (FlexPart, usize), mvec: &mut Vec<ModalVec>| -> u16 {
+            let first_slot = mvec.len();
+            let push_pt = |(pi, ip): (FlexPart, usize), mvec: &mut Vec<(ModalVec, usize)>| -> u16 {
                 if modes == 0 {
                     return RIGID_SLOT;
                 }
@@ -107,8 +109,7 @@ impl Lander {
                 for j in 0..n {
                     mv.cols[j] = rot * V3::new(f.phi[(0, j)], f.phi[(1, j)], f.phi[(2, j)]);
                 }
-                mvec.push(mv);
-                (mvec.len() - 1) as u16
+                intern(mvec, first_slot, mv, [im, ir, ia][pi.index()])
             };
             let mut slots = Vec::new();
             let r0 = full_rows.len();
@@ -121,15 +122,14 @@ impl Lander {
             }
             let (mut p_slot, mut u_slot, mut q_slot, mut c_slot) = (RIGID_SLOT, RIGID_SLOT, RIGID_SLOT, RIGID_SLOT);
             if modes > 0 {
-                let push_dir = |(pi, ip): (FlexPart, usize), v0: V3, mvec: &mut Vec<ModalVec>| -> u16 {
+                let push_dir = |(pi, ip): (FlexPart, usize), v0: V3, mvec: &mut Vec<(ModalVec, usize)>| -> u16 {
                     let f = &parts[pi.index()].interface[ip];
                     let n = nm[pi.index()];
                     let mut mv = ModalVec { n, cols: [V3::zeros(); MAX_MODES] };
                     for j in 0..n {
                         mv.cols[j] = (rot * V3::new(f.psi[(0, j)], f.psi[(1, j)], f.psi[(2, j)])).cross(&v0);
                     }
-                    mvec.push(mv);
-                    (mvec.len() - 1) as u16
+                    intern(mvec, first_slot, mv, [im, ir, ia][pi.index()])
                 };
                 for (fi, row, si, sj) in slots {
                     let m = match row {
@@ -209,7 +209,9 @@ impl Lander {
             modes,
             off,
             flex,
-            mvec,
+            moff: vec![(V3::zeros(), V3::zeros()); mvec.len()],
+            mvec_body: mvec.iter().map(|m| m.1).collect(),
+            mvec: mvec.into_iter().map(|m| m.0).collect(),
             modal_parts: parts,
             kin: vec![BodyKin::new(&[0.0; 6], &[0.0; 6]); BODIES],
             kin_at: (Vec::new(), Vec::new()),
@@ -279,4 +281,17 @@ impl Lander {
         self.trial_memo = self.ledger_memo.clone();
         Ok(())
     }
+}
+
+/// The slot of modal vector `mv` of body `body` in `mvec`: an equal one of the same leg (from
+/// `first`) is shared (rows on the same node and vector then share its per-state deformation).
+fn intern(mvec: &mut Vec<(ModalVec, usize)>, first: usize, mv: ModalVec, body: usize) -> u16 {
+    let slot = match (first..mvec.len()).find(|&i| mvec[i].1 == body && mvec[i].0 == mv) {
+        Some(i) => i,
+        None => {
+            mvec.push((mv, body));
+            mvec.len() - 1
+        }
+    };
+    u16::try_from(slot).expect("fewer than 65535 modal vectors")
 }

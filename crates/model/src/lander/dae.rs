@@ -32,19 +32,11 @@ impl DaeModel for Lander {
         for x in r[..n].iter_mut() {
             *x = -*x;
         }
-        let mut mbuf = std::mem::take(&mut self.mbuf);
         for b in 0..BODIES {
             let o = self.off[b];
             if let Some(fl) = &self.flex[b] {
-                let nb = 6 + fl.n;
-                fl.mass_matrix_with(&self.kin[b], &self.fterms[b], &mut mbuf);
-                for rr in 0..nb {
-                    let mut acc = 0.0;
-                    for c in 0..nb {
-                        acc += mbuf[rr * nb + c] * qdd[o + c];
-                    }
-                    r[o + rr] += acc;
-                }
+                let e = self.off[b + 1];
+                fl.mass_times_with(&self.kin[b], &self.fterms[b], &qdd[o..e], &mut r[o..e]);
                 continue;
             }
             let m = self.inertia[b].mass_matrix(&self.kin[b]);
@@ -54,7 +46,6 @@ impl DaeModel for Lander {
                 r[o + c] += ma[c];
             }
         }
-        self.mbuf = mbuf;
         let mut fe = FlexRowEval::zero();
         for j in 0..self.active.len() {
             let fr = self.full_rows[self.active[j]];
@@ -98,7 +89,29 @@ impl DaeModel for Lander {
     fn iteration_matrix(&mut self, t: f64, q: &[f64], v: &[f64], _qdd: &[f64], _lam: &[f64], cv: f64, ck: f64, mat: &mut [f64]) {
         let n = self.n();
         let nt = n + self.m();
-        mat.fill(0.0);
+        // Zero the block-arrow pattern only (the cabin's rows and columns, each leg's block): the
+        // rest of `mat` is never written, so it stays as the caller allocated it (zero); a
+        // nonzero there would be reported by the factorization's pattern check.
+        for r in 0..6 {
+            mat[r * nt..(r + 1) * nt].fill(0.0);
+        }
+        let mut j0 = 0;
+        for (k, leg) in self.legs.iter().enumerate() {
+            let coords = self.off[leg.bodies[0]]..self.off[leg.bodies[2] + 1];
+            let mut j1 = j0;
+            while j1 < self.active.len() && self.full_rows[self.active[j1]].leg == k {
+                j1 += 1;
+            }
+            let rows = n + j0..n + j1;
+            for r in coords.clone().chain(rows.clone()) {
+                let row = &mut mat[r * nt..(r + 1) * nt];
+                row[..6].fill(0.0);
+                row[coords.clone()].fill(0.0);
+                row[rows.clone()].fill(0.0);
+            }
+            j0 = j1;
+        }
+        debug_assert_eq!(j0, self.active.len(), "active rows in leg order");
         self.update_kin(q, v);
         let off = &self.off;
         let add6 = |mat: &mut [f64], bi: usize, bj: usize, blk: &Matrix6<f64>, s: f64| {

@@ -148,16 +148,16 @@ pub fn flex_inertia(p: &ModalBody, rot: &M3) -> FlexInertia {
         }
     }
     let rigid = RigidInertia { mass: inv.i1, first_moment: rot * inv.i2, inertia: rr(&((inv.i7 + inv.i7.transpose()) * 0.5)) };
-    FlexInertia {
+    FlexInertia::new(
         rigid,
         n,
-        i3: (0..n).map(|j| col(&inv.i3, j)).collect(),
-        i4: (0..n).map(|j| col(&inv.i4, j)).collect(),
-        i5: (0..n * n).map(|jk| col(&inv.i5[jk / n], jk % n)).collect(),
-        i6: (0..n * n).map(|jk| 0.5 * (inv.i6[(jk / n, jk % n)] + inv.i6[(jk % n, jk / n)])).collect(),
-        i8: (0..n).map(|j| rr(&inv.i8[j])).collect(),
+        (0..n).map(|j| col(&inv.i3, j)).collect(),
+        (0..n).map(|j| col(&inv.i4, j)).collect(),
+        (0..n * n).map(|jk| col(&inv.i5[jk / n], jk % n)).collect(),
+        (0..n * n).map(|jk| 0.5 * (inv.i6[(jk / n, jk % n)] + inv.i6[(jk % n, jk / n)])).collect(),
+        (0..n).map(|j| rr(&inv.i8[j])).collect(),
         i9,
-        k: p.k_modal.iter().copied().collect(),
-        c: p.c_modal.iter().copied().collect(),
-    }
+        p.k_modal.iter().copied().collect(),
+        p.c_modal.iter().copied().collect(),
+    )
 }

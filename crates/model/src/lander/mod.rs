@@ -142,6 +142,10 @@ pub struct Lander {
     flex: Vec<Option<FlexInertia>>,
     /// Modal vectors of the joint/force points (rows' and legs' slots index into it).
     mvec: Vec<ModalVec>,
+    /// The body whose modal coordinates move each modal vector.
+    mvec_body: Vec<usize>,
+    /// Each modal vector's deformation `sum cols_j a_j` and its rate at the current state.
+    moff: Vec<(V3, V3)>,
     /// Modal data of the three flexible parts (leg 1 frame), when flexible: main, rod, aux.
     modal_parts: Vec<ModalBody>,
     // Workspaces.
@@ -193,13 +197,15 @@ impl Lander {
     /// Evaluate a full row at the current kinematics (deformed vectors on flexible bodies).
     #[inline]
     pub fn row_eval(&self, fr: &FullRow, with_gamma: bool) -> FlexRowEval {
-        fr.row.eval_flex(&fr.modes, &self.kin[fr.bi], &self.mc[fr.bi], &self.kin[fr.bj], &self.mc[fr.bj], &self.mvec, with_gamma)
+        let mut out = FlexRowEval::zero();
+        self.row_eval_into(fr, with_gamma, &mut out);
+        out
     }
 
     /// [`row_eval`](Self::row_eval) into a reused `out` (only the bodies' first `n` modal entries
     /// are written).
     fn row_eval_into(&self, fr: &FullRow, with_gamma: bool, out: &mut FlexRowEval) {
-        fr.row.eval_flex_into(&fr.modes, &self.kin[fr.bi], &self.mc[fr.bi], &self.kin[fr.bj], &self.mc[fr.bj], &self.mvec, with_gamma, out)
+        fr.row.eval_flex_offsets_into(&fr.modes, &self.kin[fr.bi], &self.mc[fr.bi], &self.kin[fr.bj], &self.mc[fr.bj], &self.mvec, &self.moff, with_gamma, out)
     }
 
     fn fill_leg_jacobian(&mut self, k: usize) {
@@ -251,6 +257,9 @@ impl Lander {
                 self.mc[b].set(&q[o..e], &v[o..e]);
             }
         }
+        for (o, (mv, &b)) in self.moff.iter_mut().zip(self.mvec.iter().zip(&self.mvec_body)) {
+            *o = mv.offset(&self.mc[b]);
+        }
         self.terms_ok = false;
         if terms {
             self.compute_terms();
@@ -281,7 +290,8 @@ impl Lander {
         if slot == RIGID_SLOT {
             (*v0, V3::zeros())
         } else {
-            let (d, dd) = self.mvec[slot as usize].offset(&self.mc[b]);
+            debug_assert_eq!(self.mvec_body[slot as usize], b);
+            let (d, dd) = self.moff[slot as usize];
             (v0 + d, dd)
         }
     }
