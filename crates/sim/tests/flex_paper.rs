@@ -1,33 +1,48 @@
 //! The paper's findings on flexibility (vehicle.md section 11, issue 4), as tests:
 //! 1. cases 1 (rigid) and 2 (flexible, 5 modes) give nearly the same vertical displacement and
-//!    velocity (< 1 % of the peak) but clearly different accelerations (RMS difference of
-//!    `body.az` over 0-0.2 s > 2 % of the rigid RMS), whose spectrum peaks at the struts' computed
-//!    frequencies: the assembled vehicle's linearised modes (`model::linear`) in which the main
-//!    struts and spring rods move;
-//! 2. the mode study of case 2 (N = 1, 3, 5; and beyond, as a report).
+//!    velocity (within a few % of the peak) but clearly different accelerations (RMS difference of
+//!    `body.az` over 0-0.2 s, in % of the rigid RMS), whose spectrum peaks at the assembled
+//!    vehicle's linearised modes (`model::linear`), reported with the parts that carry them;
+//! 2. the mode study of case 2 (N = 0, 1, 3, 5 against N = 5, the paper's comparison, and against
+//!    the converged Craig-Bampton N = 10), for both bases (`flex.basis`): the RMS of the difference
+//!    of `body.az` low-passed at 100 Hz (zero-phase Butterworth, `core::signal`) over 0-0.5 s, in
+//!    % of the reference's RMS (the RMS, not the standard deviation); and the assembled struts'
+//!    bending frequency against N.
 //! The runs use tolerance 1e-8, where the numerical error of `body.az` is checked to be far below
 //! the differences measured (at the default 1e-6 it is ~3 % of the RMS: phase errors of the
 //! ringing, which the position error test admits).
 //!
 //! Run: `cargo test --release --test flex_paper -- --nocapture` (the figures are printed; the
 //! numbers are quoted in docs/reproduction.md).
-use touchdown_sim::config::{Config, ParamValue};
+use touchdown_core::signal::lowpass_zero_phase;
 use touchdown_model::linear::{part_shares, system_modes, SystemModes};
+use touchdown_model::vehicle::FlexBasis;
+use touchdown_sim::config::{Config, ParamValue};
 use touchdown_sim::Simulation;
 
 const DT: f64 = 5e-4;
 
 fn setup(case: i32, modes: i32, tol: f64) -> touchdown_sim::config::Setup {
+    setup_basis(case, modes, tol, FlexBasis::CraigBampton)
+}
+
+fn setup_basis(case: i32, modes: i32, tol: f64, basis: FlexBasis) -> touchdown_sim::config::Setup {
     let mut c = Config::reference();
     c.set("case", ParamValue::Integer(case)).unwrap();
     c.set("modes", ParamValue::Integer(modes)).unwrap();
     c.set("solver.tolerance", ParamValue::Real(tol)).unwrap();
-    c.resolve().unwrap()
+    let mut s = c.resolve().unwrap();
+    s.vehicle.flex.basis = basis;
+    s
 }
 
 /// (t, z, vz, az) every `DT` up to `t_end`.
 fn run(case: i32, modes: i32, tol: f64, t_end: f64) -> [Vec<f64>; 4] {
-    let mut sim = Simulation::new(&setup(case, modes, tol)).unwrap();
+    run_basis(case, modes, tol, t_end, FlexBasis::CraigBampton)
+}
+
+fn run_basis(case: i32, modes: i32, tol: f64, t_end: f64, basis: FlexBasis) -> [Vec<f64>; 4] {
+    let mut sim = Simulation::new(&setup_basis(case, modes, tol, basis)).unwrap();
     let mut out: [Vec<f64>; 4] = Default::default();
     let n = (t_end / DT).round() as usize;
     for i in 0..=n {
@@ -42,7 +57,11 @@ fn run(case: i32, modes: i32, tol: f64, t_end: f64) -> [Vec<f64>; 4] {
 }
 
 fn modes_at(case: i32, modes: i32, t: f64) -> SystemModes {
-    let mut sim = Simulation::new(&setup(case, modes, 1e-6)).unwrap();
+    modes_at_basis(case, modes, t, FlexBasis::CraigBampton)
+}
+
+fn modes_at_basis(case: i32, modes: i32, t: f64, basis: FlexBasis) -> SystemModes {
+    let mut sim = Simulation::new(&setup_basis(case, modes, 1e-6, basis)).unwrap();
     sim.advance_to(t).unwrap();
     system_modes(sim.lander(), sim.step_state()).unwrap()
 }
@@ -85,7 +104,7 @@ fn peaks(freqs: &[f64], amp: &[f64], k: usize) -> Vec<(f64, f64)> {
 }
 
 #[test]
-fn rigid_and_flexible_differ_in_acceleration_at_the_struts_frequencies() {
+fn rigid_and_flexible_differ_in_acceleration_at_the_vehicles_modes() {
     let t_end = 1.0;
     let r = run(1, 0, 1e-8, t_end);
     let f = run(2, 5, 1e-8, t_end);
@@ -99,14 +118,20 @@ fn rigid_and_flexible_differ_in_acceleration_at_the_struts_frequencies() {
     let dv = r[2].iter().zip(&f[2]).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max) / vz_peak;
     // Acceleration: clearly different over 0-0.2 s.
     let d_az: Vec<f64> = r[3][..n02].iter().zip(&f[3][..n02]).map(|(a, b)| b - a).collect();
-    let rel_az = rms(&d_az) / rms(&demean(&r[3][..n02]));
+    let rel_az = rms(&d_az) / rms(&r[3][..n02]);
     let num_az: Vec<f64> = f[3][..n02].iter().zip(&f9[3]).map(|(a, b)| a - b).collect();
-    let rel_num = rms(&num_az) / rms(&demean(&f[3][..n02]));
+    let rel_num = rms(&num_az) / rms(&f[3][..n02]);
+    // the same low-passed at 100 Hz (the structural vibration below 100 Hz)
+    let (lr, lf) = (lowpass_zero_phase(&r[3], DT, 100.0, 4), lowpass_zero_phase(&f[3], DT, 100.0, 4));
+    let d_lp: Vec<f64> = lr[..n02].iter().zip(&lf[..n02]).map(|(a, b)| b - a).collect();
+    let rel_lp = rms(&d_lp) / rms(&lr[..n02]);
     println!("cases 1 vs 2 (N = 5), tol 1e-8, {DT} s samples, 0-{t_end} s:");
     println!("  max |z2 - z1| = {:.3} % of the peak displacement ({dz_peak:.4} m); max |vz2 - vz1| = {:.3} % of the peak speed ({vz_peak:.3} m/s)", 100.0 * dz, 100.0 * dv);
-    println!("  body.az over 0-0.2 s: RMS difference = {:.1} % of the rigid RMS; numerical error of case 2 (1e-8 vs 1e-9) {:.2} %", 100.0 * rel_az, 100.0 * rel_num);
-    assert!(dz < 0.01 && dv < 0.01, "displacement and velocity nearly equal: {dz:e}, {dv:e} of the peaks");
-    assert!(rel_az > 0.02, "accelerations clearly differ: {rel_az:e}");
+    println!("  body.az over 0-0.2 s: RMS difference = {:.1} % of the rigid RMS ({:.1} % low-passed at 100 Hz); numerical error of case 2 (1e-8 vs 1e-9) {:.2} %", 100.0 * rel_az, 100.0 * rel_lp, 100.0 * rel_num);
+    // Measured 1.2 % and 4.3 % (the Craig-Bampton basis carries the legs' static flexibility:
+    // the flexible vehicle rides ~2 mm lower), against 64 % for the acceleration: bounds ~2x.
+    assert!(dz < 0.025 && dv < 0.08, "displacement and velocity nearly equal: {dz:e}, {dv:e} of the peaks");
+    assert!(rel_az > 0.3 && rel_az > 10.0 * dv, "accelerations clearly differ: {rel_az:e}");
     assert!(rel_num < 0.1 * rel_az, "the difference is physics, not integration error: {rel_num:e} vs {rel_az:e}");
 
     // Spectrum of the difference over 0-1 s (1 Hz resolution) against the system modes of the
@@ -117,22 +142,22 @@ fn rigid_and_flexible_differ_in_acceleration_at_the_struts_frequencies() {
     let pk = peaks(&freqs, &amp, 4);
     assert!(pk.iter().filter(|p| p.1 >= 0.25).count() >= 2, "at least two strong peaks: {pk:?}");
     let sm = modes_at(2, 5, 5.0);
-    println!("  system modes of case 2 at 5 s ({} dof; f Hz, damping, share in main struts + spring rods):", sm.dof);
-    for m in sm.modes.iter().filter(|m| m.freq_hz < 400.0) {
+    println!("  system modes of case 2 at 5 s ({} dof; f Hz, damping, kinetic-energy share cabin / main struts / spring rods / aux parts):", sm.dof);
+    for m in sm.modes.iter().filter(|m| m.freq_hz < 120.0) {
         let (p, _) = part_shares(m);
-        println!("    {:8.2} {:.4} {:.2}", m.freq_hz, m.damping_ratio, p[1] + p[2]);
+        println!("    {:8.2} {:.4} {:.2} {:.2} {:.2} {:.2}", m.freq_hz, m.damping_ratio, p[0], p[1], p[2], p[3]);
     }
-    let strut_modes: Vec<f64> = sm.modes.iter().filter(|m| {
-        let (p, _) = part_shares(m);
-        p[1] + p[2] >= 0.5
-    }).map(|m| m.freq_hz).collect();
+    let vib: Vec<_> = sm.modes.iter().filter(|m| m.freq_hz > 5.0).collect();
     for &(fp, a) in &pk {
-        let near = strut_modes.iter().copied().min_by(|x, y| (x - fp).abs().total_cmp(&(y - fp).abs())).unwrap();
-        println!("  spectral peak {fp:.1} Hz (relative amplitude {a:.2}): nearest strut mode {near:.2} Hz ({:+.1} %)", 100.0 * (fp - near) / near);
-        // The strong peaks (a quarter of the strongest or more) within 10 % (they are within
-        // 1 %); weaker ones (side lobes of the decaying, slightly detuning ringing) are reported.
+        let near = vib.iter().min_by(|x, y| (x.freq_hz - fp).abs().total_cmp(&(y.freq_hz - fp).abs())).unwrap();
+        let (p, _) = part_shares(near);
+        let rel = (fp - near.freq_hz) / near.freq_hz;
+        println!("  spectral peak {fp:.1} Hz (relative amplitude {a:.2}): nearest system mode {:.2} Hz ({:+.1} %), kinetic energy cabin / main / rod / aux {:.0} / {:.0} / {:.0} / {:.0} %", near.freq_hz, 100.0 * rel, 100.0 * p[0], 100.0 * p[1], 100.0 * p[2], 100.0 * p[3]);
+        // The strong peaks (a quarter of the strongest or more) within 5 % of a mode of the
+        // settled vehicle (the landing's state differs: measured within 3.4 %); weaker ones
+        // (side lobes of the decaying ringing) are reported.
         if a >= 0.25 {
-            assert!(((fp - near) / near).abs() < 0.1, "peak at {fp} Hz is not within 10 % of a strut mode (nearest {near} Hz)");
+            assert!(rel.abs() < 0.05, "peak at {fp} Hz is not within 5 % of a system mode (nearest {} Hz)", near.freq_hz);
         }
     }
     // Component (free-free) FE frequencies of the parts, for the record.
@@ -142,37 +167,83 @@ fn rigid_and_flexible_differ_in_acceleration_at_the_struts_frequencies() {
     }
 }
 
+/// RMS of `x - reference` over the first `n` samples, both low-passed at 100 Hz, relative to the
+/// reference's (low-passed) RMS.
+fn rel_lp(x: &[f64], reference: &[f64], n: usize) -> f64 {
+    let (a, b) = (lowpass_zero_phase(x, DT, 100.0, 4), lowpass_zero_phase(reference, DT, 100.0, 4));
+    let d: Vec<f64> = a[..n].iter().zip(&b[..n]).map(|(p, q)| p - q).collect();
+    rms(&d) / rms(&b[..n])
+}
+
+/// The lowest system mode carried by the main struts and spring rods (> 5 Hz), Hz.
+fn strut_bending(sm: &SystemModes) -> f64 {
+    sm.modes.iter().find(|m| {
+        let (p, _) = part_shares(m);
+        m.freq_hz > 5.0 && p[1] + p[2] >= 0.5
+    }).unwrap().freq_hz
+}
+
 #[test]
 fn mode_study_of_case_2() {
-    let t_end = 0.2;
-    let az = |modes: i32, tol: f64| { let [_, _, _, a] = run(2, modes, tol, t_end); a };
-    let ns = [0, 1, 3, 4, 5, 7];
-    let runs: Vec<Vec<f64>> = ns.iter().map(|&n| az(n, 1e-8)).collect();
-    let ref5 = &runs[4];
-    let s5 = rms(&demean(ref5));
-    let err = |x: &[f64]| rms(&x.iter().zip(ref5).map(|(a, b)| a - b).collect::<Vec<_>>()) / s5;
-    let num = err(&az(5, 1e-9));
-    println!("case 2, body.az over 0-{t_end} s, tol 1e-8: RMS difference against N = 5, in % of the N = 5 RMS (numerical error of N = 5: {:.2} %)", 100.0 * num);
-    for (n, x) in ns.iter().zip(&runs) {
-        println!("  N = {n}: {:.2} %", 100.0 * err(x));
+    // Tolerance 1e-7 (the literal basis fails to start the first contact at 1e-8 with N = 5: the
+    // step falls below 1e-12 s; see docs/flexible-bodies.md); its numerical error is measured.
+    let (t_end, tol) = (0.5, 1e-7);
+    let n = (t_end / DT).round() as usize + 1;
+    let az = |modes: i32, tol: f64, basis: FlexBasis| { let [_, _, _, a] = run_basis(2, modes, tol, t_end, basis); a };
+    let (cb, lo) = (FlexBasis::CraigBampton, FlexBasis::Lowest);
+    let cb10 = az(10, tol, cb);
+    let cb5 = az(5, tol, cb);
+    let num = rel_lp(&cb5, &az(5, 1e-8, cb), n);
+    println!("case 2, body.az low-passed at 100 Hz over 0-{t_end} s, tol {tol:e}: RMS of the difference in % of the reference's RMS (numerical error of CB N = 5, {tol:e} vs 1e-8: {:.3} %)", 100.0 * num);
+    let mut table = Vec::new();
+    for basis in [cb, lo] {
+        let ns: &[i32] = match basis { FlexBasis::CraigBampton => &[0, 1, 3, 5, 10, 14, 20], FlexBasis::Lowest => &[1, 3, 5, 10, 20] };
+        let ref5 = if basis == cb { cb5.clone() } else { az(5, tol, basis) };
+        for &m in ns {
+            let x = match (basis, m) { (FlexBasis::CraigBampton, 5) => cb5.clone(), (FlexBasis::CraigBampton, 10) => cb10.clone(), _ => az(m, tol, basis) };
+            let (e5, e10) = (rel_lp(&x, &ref5, n), rel_lp(&x, &cb10, n));
+            println!("  {basis:?} N = {m:2}: vs N = 5 of the basis {:6.2} %, vs Craig-Bampton N = 10 {:6.2} %", 100.0 * e5, 100.0 * e10);
+            table.push((basis, m, e5, e10));
+        }
     }
-    let (e1, e3, e4) = (err(&runs[1]), err(&runs[2]), err(&runs[3]));
-    // What the paper reports is N >= 3 consistent; here (assumed sections and mass tuning,
-    // docs/reproduction.md) N = 1 and N = 3 coincide and N = 4 is the step: assert what we find.
-    assert!(num < 0.1 * e1, "numerical error {num:e} must be far below the truncation error {e1:e}");
-    assert!(e1 > 0.02 && e3 > 0.02, "N = 1, 3 differ from N = 5: {e1:e}, {e3:e}");
-    assert!(e4 < 0.1 * e3, "N = 4 is close to N = 5: {e4:e}");
+    let get = |b: FlexBasis, m: i32| table.iter().find(|r| r.0 == b && r.1 == m).map(|r| (r.2, r.3)).unwrap();
+    // measured 0.17 %: a tenth of N = 5's difference from N = 10, half of N = 14's
+    assert!(num < 0.1 * get(cb, 5).1 && num < 0.5 * get(cb, 14).1, "numerical error {num:e} below the differences");
+    // Findings (measured figures in docs/reproduction.md; bounds about twice them):
+    // - N = 1 and 3 coincide in both bases (the added modes are out of the leg plane or
+    //   torsion, which the symmetric landing does not excite);
+    // - Craig-Bampton: N = 1-3 are 33 % off N = 5 and N = 5 is 11 % off N = 10; N = 14 and 20
+    //   are within 0.8 % and 1.7 % of N = 10: the auxiliary frame's own modes (80-150 Hz: the
+    //   73 kg tuning masses with their rotary inertia on the tubes' mid-spans) need about ten
+    //   fixed-interface modes, the struts' bending one;
+    // - lowest modes: N = 1-5 agree with each other within 5 % (the paper's "consistent"), but
+    //   all are 34 % off the converged response, and N = 10 changes the answer by 35 %.
+    for basis in [cb, lo] {
+        let (e1, e3) = (get(basis, 1), get(basis, 3));
+        assert!((e1.0 - e3.0).abs() < 0.1 * e1.0, "{basis:?}: N = 1 and 3 coincide ({e1:?}, {e3:?})");
+    }
+    assert!(get(cb, 1).0 > 0.15 && (0.05..0.2).contains(&get(cb, 5).1), "Craig-Bampton N = 1, 5");
+    assert!(get(cb, 14).1 < 0.02 && get(cb, 20).1 < 0.04, "Craig-Bampton N = 14, 20 near N = 10");
+    assert!(get(lo, 1).0 < 0.1 && get(lo, 5).1 > 0.2 && get(lo, 10).0 > 0.2, "lowest: consistent among N = 1-5, far from converged");
     // Rayleigh-Ritz: each added mode enlarges the basis, so the assembled strut-bending frequency
-    // (the lowest mode carried by the main struts and spring rods) can only fall.
-    let mut last = f64::INFINITY;
-    for n in [1, 3, 5, 7, 10] {
-        let sm = modes_at(2, n, 5.0);
-        let f = sm.modes.iter().find(|m| {
-            let (p, _) = part_shares(m);
-            m.freq_hz > 5.0 && p[1] + p[2] >= 0.5
-        }).unwrap().freq_hz;
-        println!("  N = {n}: lowest strut-bending system mode {f:.2} Hz");
-        assert!(f <= last * (1.0 + 1e-6), "N = {n}: {f} Hz above the previous {last} Hz");
-        last = f;
+    // can only fall; with the Craig-Bampton basis it is converged from N = 1.
+    for basis in [cb, lo] {
+        let mut last = f64::INFINITY;
+        let mut first = 0.0;
+        for m in [1, 3, 5, 10] {
+            let f = strut_bending(&modes_at_basis(2, m, 5.0, basis));
+            println!("  {basis:?} N = {m}: lowest strut-bending system mode {f:.2} Hz");
+            // (each N is linearised at its own settled state: 2e-5 apart for the Craig-Bampton basis)
+            assert!(f <= last * (1.0 + 1e-4), "{basis:?} N = {m}: {f} Hz above the previous {last} Hz");
+            if m == 1 {
+                first = f;
+            }
+            last = f;
+        }
+        if basis == cb {
+            assert!(first / last - 1.0 < 0.01, "Craig-Bampton: N = 1 within 1 % of N = 10 ({first}, {last})");
+        } else {
+            assert!(first / last - 1.0 > 0.05, "lowest: N = 1 far above N = 10 ({first}, {last})");
+        }
     }
 }
