@@ -144,21 +144,55 @@ impl DenseLu {
             y[i] = b[self.perm[i]];
         }
         // L y = P b, unit lower (column-major factors: a[(i, j)], i > j).
-        // (Columns as slices: contiguous, bounds checked once, vectorised.)
-        for j in 0..n {
+        // (Columns as slices: contiguous, bounds checked once, vectorised.) Two columns per pass
+        // where both multipliers are nonzero: every y[i] receives the same operations in the
+        // same order as one column at a time, so the result is bitwise the same.
+        let mut j = 0;
+        while j < n {
             let yj = y[j];
+            if j + 1 < n && yj != 0.0 {
+                let c0 = self.a.col_as_slice(j);
+                y[j + 1] += -yj * c0[j + 1];
+                let yk = y[j + 1];
+                if yk != 0.0 {
+                    axpy2(&mut y[j + 2..n], &c0[j + 2..n], -yj, &self.a.col_as_slice(j + 1)[j + 2..n], -yk);
+                    j += 2;
+                    continue;
+                }
+                axpy(&mut y[j + 2..n], &c0[j + 2..n], -yj);
+                j += 2;
+                continue;
+            }
             if yj != 0.0 {
                 axpy(&mut y[j + 1..n], &self.a.col_as_slice(j)[j + 1..n], -yj);
             }
+            j += 1;
         }
-        // U x = y
-        for j in (0..n).rev() {
-            let col = self.a.col_as_slice(j);
-            y[j] /= col[j];
-            let yj = y[j];
-            if yj != 0.0 {
-                axpy(&mut y[..j], &col[..j], -yj);
+        // U x = y, two columns per pass likewise
+        let mut j = n;
+        while j > 0 {
+            let jj = j - 1;
+            let col = self.a.col_as_slice(jj);
+            y[jj] /= col[jj];
+            let yj = y[jj];
+            if jj >= 1 && yj != 0.0 {
+                let km = jj - 1;
+                y[km] += -yj * col[km];
+                let c1 = self.a.col_as_slice(km);
+                y[km] /= c1[km];
+                let yk = y[km];
+                if yk != 0.0 {
+                    axpy2(&mut y[..km], &col[..km], -yj, &c1[..km], -yk);
+                } else {
+                    axpy(&mut y[..km], &col[..km], -yj);
+                }
+                j -= 2;
+                continue;
             }
+            if yj != 0.0 {
+                axpy(&mut y[..jj], &col[..jj], -yj);
+            }
+            j -= 1;
         }
         b[..n].copy_from_slice(y);
     }
@@ -179,6 +213,26 @@ fn axpy(y: &mut [f64], x: &[f64], s: f64) {
     }
     for (yy, xx) in yc.into_remainder().iter_mut().zip(xc.remainder()) {
         *yy += s * xx;
+    }
+}
+
+/// `y += s x + t z` over equal-length slices, each element as `(y + s x) + t z` (the order of two
+/// [`axpy`] calls), in chunks of four.
+#[inline]
+fn axpy2(y: &mut [f64], x: &[f64], s: f64, z: &[f64], t: f64) {
+    let n = y.len().min(x.len()).min(z.len());
+    let (y, x, z) = (&mut y[..n], &x[..n], &z[..n]);
+    let mut yc = y.chunks_exact_mut(4);
+    let mut xc = x.chunks_exact(4);
+    let mut zc = z.chunks_exact(4);
+    for ((yy, xx), zz) in (&mut yc).zip(&mut xc).zip(&mut zc) {
+        yy[0] = (yy[0] + s * xx[0]) + t * zz[0];
+        yy[1] = (yy[1] + s * xx[1]) + t * zz[1];
+        yy[2] = (yy[2] + s * xx[2]) + t * zz[2];
+        yy[3] = (yy[3] + s * xx[3]) + t * zz[3];
+    }
+    for ((yy, xx), zz) in yc.into_remainder().iter_mut().zip(xc.remainder()).zip(zc.remainder()) {
+        *yy = (*yy + s * xx) + t * zz;
     }
 }
 
