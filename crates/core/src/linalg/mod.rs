@@ -98,14 +98,16 @@ impl DenseLu {
     pub fn factor(&mut self) -> Result<(), LinalgError> {
         let n = self.n;
         let mut amax = 0.0f64;
+        let mut finite = true;
         for j in 0..n {
-            for i in 0..n {
-                let v = self.a[(i, j)];
-                if !v.is_finite() {
-                    return Err(LinalgError::NonFinite);
-                }
+            // branch-free over the column (NaN fails `abs <= MAX`)
+            for &v in self.a.col_as_slice(j) {
+                finite &= v.abs() <= f64::MAX;
                 amax = amax.max(v.abs());
             }
+        }
+        if !finite {
+            return Err(LinalgError::NonFinite);
         }
         let stack = MemStack::new(&mut self.buf);
         lu_factor::lu_in_place(
@@ -216,6 +218,24 @@ fn axpy(y: &mut [f64], x: &[f64], s: f64) {
     }
 }
 
+/// Whether any entry is nonzero (or NaN): `-0.0` counts as zero, as for `v != 0.0`. The
+/// magnitudes' bits are OR-ed in chunks of eight (which the compiler vectorises).
+#[inline]
+fn any_nonzero(x: &[f64]) -> bool {
+    const MAG: u64 = !(1u64 << 63);
+    let mut c = x.chunks_exact(8);
+    for ch in &mut c {
+        let mut acc = 0u64;
+        for v in ch {
+            acc |= v.to_bits() & MAG;
+        }
+        if acc != 0 {
+            return true;
+        }
+    }
+    c.remainder().iter().any(|v| v.to_bits() & MAG != 0)
+}
+
 /// `y += s x + t z` over equal-length slices, each element as `(y + s x) + t z` (the order of two
 /// [`axpy`] calls), in chunks of four.
 #[inline]
@@ -318,7 +338,7 @@ impl BlockArrowLu {
             }
             let arow = &a[row * n..(row + 1) * n];
             for r in &self.foreign[gr] {
-                if arow[r.clone()].iter().any(|&v| v != 0.0) {
+                if any_nonzero(&arow[r.clone()]) {
                     let col = r.start + arow[r.clone()].iter().position(|&v| v != 0.0).expect("found");
                     return Err(LinalgError::Pattern { row, col, value: arow[col] });
                 }
