@@ -82,6 +82,43 @@ def test_serialize_round_trip_is_bit_identical(md, unzipdir, case):
     s.freeInstance()
 
 
+# The flexible model (Craig-Bampton basis: 6 + N, 6 + N and 12 + N modal coordinates per leg
+# part) in the cases' own mode counts: a state taken mid-impact, through the FMI ABI.
+FLEX = [(2, 5), (4, 3)]
+
+
+@pytest.mark.parametrize("case,modes", FLEX)
+def test_flexible_state_round_trips_are_bit_identical(md, unzipdir, case, modes):
+    outs = real_outputs(md)
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    s = start(md, unzipdir, "flex", case=case, modes=modes)
+    assert s.getInteger([vr["modes"]])[0] == modes
+    run(s, outs, 0.0, 20)
+    st = s.getFMUstate()
+    data = s.serializeFMUstate(st)
+    a = run(s, outs, 0.02, 30)
+    defl = s.getReal([vr[f"leg[{k}].peakDeflection"] for k in range(1, 5)])
+    assert max(defl) > 1e-4, f"the struts deform ({defl})"
+    s.setFMUstate(st)
+    b = run(s, outs, 0.02, 30)
+    assert np.array_equal(bits(a), bits(b)), "get/set"
+    st2 = s.deSerializeFMUstate(data)
+    s.setFMUstate(st2)
+    c = run(s, outs, 0.02, 30)
+    assert np.array_equal(bits(a), bits(c)), "serialize/deserialize"
+    assert s.serializeFMUstate(st2) == data
+    # into a fresh instance of the same model
+    t = start(md, unzipdir, "flex2", case=case, modes=modes)
+    st3 = t.deSerializeFMUstate(data)
+    t.setFMUstate(st3)
+    d = run(t, outs, 0.02, 30)
+    assert np.array_equal(bits(a), bits(d)), "another instance"
+    for x, y in ((s, st), (s, st2), (t, st3)):
+        x.freeFMUstate(y)
+    s.freeInstance()
+    t.freeInstance()
+
+
 def test_state_serialized_in_another_process_restores_here(md, unzipdir, tmp_path):
     out = tmp_path / "state.bin"
     ref = tmp_path / "ref.json"

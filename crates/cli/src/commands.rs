@@ -465,11 +465,12 @@ pub fn cases(opts: &CasesOptions) -> Result<String, CmdError> {
             opts.out_dir.display()
         ))
     })?;
-    // The mode study of case 2 (paper Fig. 9): N = 1 and 3 beside case 2's own N = 5 (and the
-    // rigid case 1 as N = 0); only when each case runs its own model (no --modes).
+    // The mode study of case 2 (paper Fig. 9): N = 1, 3 and 10 (the converged reference of the
+    // Craig-Bampton basis) beside case 2's own N = 5 (and the rigid case 1 as N = 0); only when
+    // each case runs its own model (no --modes).
     let mut study_setups = Vec::new();
     if opts.modes.is_none() {
-        for n in [1, 3] {
+        for n in [1, 3, 10] {
             study_setups.push(build_setup(&ModelSpec {
                 case: 2,
                 modes: Some(n),

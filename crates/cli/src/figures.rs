@@ -88,8 +88,22 @@ pub fn rigid_vs_flexible<'a>(
     ))
 }
 
-/// Fig. 9: vertical acceleration of runs with different mode counts, and each run's error against
-/// `runs[reference]` (interpolated at that run's times).
+/// The low-pass of Fig. 9, Hz: the mode study compares `body.az` below the structural ringing of
+/// the kHz constraint modes (docs/reproduction.md, row 2).
+pub const MODE_STUDY_LOWPASS_HZ: f64 = 100.0;
+
+/// `a` sampled at `t` low-passed at [`MODE_STUDY_LOWPASS_HZ`] (zero-phase Butterworth, order 4,
+/// `touchdown_core::signal`), on the grid's first interval (the outputs' fixed interval); `None`
+/// when the interval is too coarse for the filter (`>= 1 / (2 fc)`).
+fn mode_study_lowpass(t: &[f64], a: &[f64]) -> Option<Vec<f64>> {
+    let dt = if t.len() >= 2 { t[1] - t[0] } else { 0.0 };
+    (dt > 0.0 && MODE_STUDY_LOWPASS_HZ * dt < 0.5)
+        .then(|| touchdown_core::signal::lowpass_zero_phase(a, dt, MODE_STUDY_LOWPASS_HZ, 4))
+}
+
+/// Fig. 9: vertical acceleration of runs with different mode counts, low-passed at
+/// [`MODE_STUDY_LOWPASS_HZ`], and each run's difference from `runs[reference]` (interpolated at
+/// that run's times).
 pub fn mode_study<'a>(
     runs: &[(&str, &'a Table)],
     reference: usize,
@@ -101,17 +115,27 @@ pub fn mode_study<'a>(
             format!("reference run {reference} out of range"),
         ));
     };
-    let (t_ref, a_ref) = (ref_table.time()?, ref_table.column("body.az")?);
-    let mut top = Panel::new(axis_label("vertical acceleration", "m/s^2"));
-    let mut bottom = Panel::new(axis_label(&format!("error against {ref_label}"), "m/s^2"));
+    let t_ref = ref_table.time()?;
+    // every run low-passed, or (outputs too coarse for the filter) none, said in the labels
+    let mut filtered = Vec::with_capacity(runs.len());
+    for (_, tab) in runs {
+        filtered.push(mode_study_lowpass(tab.time()?, tab.column("body.az")?));
+    }
+    let all = filtered.iter().all(Option::is_some);
+    let lp = if all { format!("{MODE_STUDY_LOWPASS_HZ} Hz low-pass") } else { "raw (outputs too coarse for the low-pass)".to_string() };
+    let pick = |i: usize, raw: &[f64]| if all { filtered[i].clone().expect("all filtered") } else { raw.to_vec() };
+    let a_ref = pick(reference, ref_table.column("body.az")?);
+    let mut top = Panel::new(axis_label(&format!("vertical acceleration, {lp}"), "m/s^2"));
+    let mut bottom = Panel::new(axis_label(&format!("difference from {ref_label}, {lp}"), "m/s^2"));
     for (i, (label, tab)) in runs.iter().enumerate() {
-        let (t, a) = (tab.time()?, tab.column("body.az")?);
-        top = top.with(Series::new(*label, t, a));
+        let t = tab.time()?;
+        let a = pick(i, tab.column("body.az")?);
         if i != reference {
-            let r = resample(t_ref, a_ref, t)?;
+            let r = resample(t_ref, &a_ref, t)?;
             let e = a.iter().zip(&r).map(|(x, y)| x - y).collect();
             bottom = bottom.with(Series::with_y(format!("{label} - {ref_label}"), t, e));
         }
+        top = top.with(Series::with_y(label.to_string(), t, a));
     }
     Ok(Figure::new(
         "Vertical acceleration and mode truncation",
@@ -326,7 +350,7 @@ mod tests {
         assert_eq!(f.panels[1].series.len(), 1);
         assert!(render_svg(&f)
             .unwrap()
-            .contains("error against N = 5 (m/s^2)"));
+            .contains("difference from N = 5, 100 Hz low-pass (m/s^2)"));
         let f = speed_comparison(
             &[("1.8 m/s", &rigid), ("2.45 m/s", &fast)],
             1,

@@ -50,8 +50,8 @@ enum Command {
                       progress bar, and write into the output folder: case<N>.csv for each run, \
                       summary.md (the model each run used, landing mode, peak loads, settling) and \
                       the paper's figures (SVG and PNG) that the runs allow. Each case uses its own \
-                      mode count unless --modes is given (and case 2 also runs with N = 1, 3 for \
-                      the mode study). Cases that cannot run are reported (exit code 1) and the \
+                      mode count unless --modes is given (and case 2 also runs with N = 1, 3, 10 \
+                      for the mode study). Cases that cannot run are reported (exit code 1) and the \
                       others are still written.",
         after_help = "Examples:\n  touchdown cases --modes 0\n  touchdown cases --modes 0 --t-end 2 --dt 0.002 --out-dir out/short --quiet"
     )]
@@ -95,12 +95,15 @@ enum Command {
     #[command(
         long_about = "Write the modal data touchdown computes for the three flexible parts of a leg \
                       (FE models of vehicle.md section 9, mass-tuned to the vehicle's legs.*, \
-                      Craig-Bampton reduction) as modal data files (docs/modal-file.md): \
+                      Craig-Bampton reduction keeping every interface constraint mode and --modes \
+                      fixed-interface modes, orthonormalised: 6 + N, 6 + N and 12 + N modes) as \
+                      modal data files (docs/modal-file.md): \
                       main_strut.toml, spring_rod.toml and aux_strut.toml in --out-dir. Each is in \
                       the frame the lander uses (origin at the part's centre of mass, axes of B for \
                       the leg at azimuth 0), so a vehicle file whose [flex.main_strut], \
                       [flex.spring_rod] and [flex.aux_strut] tables set modal_file to them \
-                      reproduces the built-in model; a run with fewer modes uses the first ones. \
+                      reproduces the built-in model (with the default 20 for every modes and basis; \
+                      with --modes N for modes = N). \
                       Prints the parts' natural frequencies. modal_file keys of --vehicle are \
                       ignored (the FE models are always used).",
         after_help = "Examples:\n  touchdown modal --out-dir modal\n  touchdown modal --out-dir modal5 --modes 5 --vehicle my_vehicle.toml"
@@ -136,7 +139,7 @@ struct ModelArgs {
 /// Model and time options shared by `run` and `cases`.
 #[derive(Args, Debug)]
 struct SimArgs {
-    /// Deformation modes per flexible body (0 = rigid). Default: each case's own.
+    /// Modes per flexible body (0 = rigid): fixed-interface modes on top of the interface constraint modes (or the lowest modes with flex.basis = "lowest"). Default: each case's own.
     #[arg(long, value_name = "M", allow_negative_numbers = true)]
     modes: Option<i32>,
     /// End time of the simulation, s.
@@ -196,7 +199,7 @@ struct SystemModesArgs {
     /// Case: 0 = custom (interface.md defaults), 1..6 = the paper's cases (vehicle.md section 10).
     #[arg(long, value_name = "N", allow_negative_numbers = true)]
     case: i32,
-    /// Deformation modes per flexible body (0 = rigid). Default: the case's own.
+    /// Modes per flexible body (0 = rigid): fixed-interface modes on top of the interface constraint modes (or the lowest modes with flex.basis = "lowest"). Default: the case's own.
     #[arg(long, value_name = "M", allow_negative_numbers = true)]
     modes: Option<i32>,
     /// Time of the linearisation, s (the landing is simulated up to it).
@@ -227,7 +230,7 @@ struct ModalArgs {
     /// Output folder for main_strut.toml, spring_rod.toml, aux_strut.toml (created if missing).
     #[arg(long = "out-dir", value_name = "DIR")]
     out_dir: PathBuf,
-    /// Deformation modes per part, 1 to 20.
+    /// Fixed-interface modes per part (on top of its interface constraint modes), 1 to 20.
     #[arg(long, value_name = "N", default_value_t = modal::DEFAULT_MODES as i32, allow_negative_numbers = true)]
     modes: i32,
     /// Vehicle description file (TOML, docs/vehicle-file.md) instead of the compiled-in

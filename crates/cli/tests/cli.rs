@@ -376,8 +376,8 @@ fn help_and_version() {
 
 #[test]
 fn system_modes_lists_the_struts_bending_and_rejects_bad_input() {
-    // Case 2 with 1 mode per flexible body, linearised after 0.5 s: the assembled strut bending
-    // near 24 Hz is listed, carried by the main struts and spring rods.
+    // Case 2 with N = 1 (Craig-Bampton basis), linearised after 0.5 s: the assembled strut
+    // bending near 19 Hz is listed, carried by the main struts and spring rods.
     let o = td(&["system-modes", "--case", "2", "--modes", "1", "--at", "0.5", "--max-freq", "100"]);
     assert_eq!(code(&o), 0, "{}", stderr(&o));
     let out = stdout(&o);
@@ -388,14 +388,14 @@ fn system_modes_lists_the_struts_bending_and_rejects_bad_input() {
         .map(|l| l.split('|').map(|c| c.trim().to_string()).collect())
         .collect();
     assert!(!rows.is_empty(), "{out}");
+    // "cabin / main / rod / aux %": a mode between 15 and 25 Hz that the struts carry.
+    let shares = |r: &Vec<String>| -> Vec<f64> { r[4].trim_end_matches('%').split('/').map(|x| x.trim().parse().unwrap()).collect() };
     let bending = rows.iter().find(|r| {
         let f: f64 = r[2].parse().unwrap();
-        (20.0..30.0).contains(&f)
+        let sh = shares(r);
+        (15.0..25.0).contains(&f) && sh[1] + sh[2] > 90.0
     });
-    let b = bending.unwrap_or_else(|| panic!("no mode between 20 and 30 Hz: {out}"));
-    // "cabin / main / rod / aux %": the struts carry most of it.
-    let shares: Vec<f64> = b[4].trim_end_matches('%').split('/').map(|x| x.trim().parse().unwrap()).collect();
-    assert!(shares[1] + shares[2] > 90.0, "{b:?}");
+    assert!(bending.is_some(), "no strut mode between 15 and 25 Hz: {out}");
     for bad in [["--at", "-1"], ["--max-freq", "0"]] {
         let o = td(&["system-modes", "--case", "1", bad[0], bad[1]]);
         assert_eq!(code(&o), 2, "{}", stderr(&o));

@@ -918,8 +918,8 @@ fn interface_basis_equals_a_direct_craig_bampton_reduction() {
                 sub.freqs_hz[0],
                 sub.freqs_hz[sub.n_modes() - 1]
             );
-            // measured: frequencies within 5e-13, except a pair at 18 kHz split by 5e-7 in the
-            // FE data, whose members the clustering (1e-6) mixes: 2.5e-7; flexibility 5e-13
+            // measured: frequencies within 1.2e-11, except a pair at 18 kHz split by 5e-7 in the
+            // FE data, whose members the clustering (1e-6) mixes: 2.5e-7; flexibility 4e-12
             assert!(fe < 1e-6, "{} N = {n}: frequencies differ by {fe:e}", st.name);
             assert!(ge < 1e-10, "{} N = {n}: flexibility differs by {ge:e}", st.name);
             assert!(i6e < 1e-9, "{} N = {n}", st.name);
