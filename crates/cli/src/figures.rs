@@ -125,8 +125,8 @@ pub fn mode_study<'a>(
     let lp = if all { format!("{MODE_STUDY_LOWPASS_HZ} Hz low-pass") } else { "raw (outputs too coarse for the low-pass)".to_string() };
     let pick = |i: usize, raw: &[f64]| if all { filtered[i].clone().expect("all filtered") } else { raw.to_vec() };
     let a_ref = pick(reference, ref_table.column("body.az")?);
-    let mut top = Panel::new(axis_label(&format!("vertical acceleration, {lp}"), "m/s^2"));
-    let mut bottom = Panel::new(axis_label(&format!("difference from {ref_label}, {lp}"), "m/s^2"));
+    let mut top = Panel::new(axis_label(&format!("vertical acc., {lp}"), "m/s^2"));
+    let mut bottom = Panel::new(axis_label(&format!("difference from {ref_label}"), "m/s^2"));
     for (i, (label, tab)) in runs.iter().enumerate() {
         let t = tab.time()?;
         let a = pick(i, tab.column("body.az")?);
@@ -350,7 +350,8 @@ mod tests {
         assert_eq!(f.panels[1].series.len(), 1);
         assert!(render_svg(&f)
             .unwrap()
-            .contains("difference from N = 5, 100 Hz low-pass (m/s^2)"));
+            .contains("difference from N = 5 (m/s^2)"));
+        assert!(render_svg(&f).unwrap().contains("vertical acc., 100 Hz low-pass (m/s^2)"));
         let f = speed_comparison(
             &[("1.8 m/s", &rigid), ("2.45 m/s", &fast)],
             1,
