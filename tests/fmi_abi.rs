@@ -77,6 +77,7 @@ type DoStepFn = unsafe extern "C" fn(Comp, f64, f64, c_int) -> Status;
 type GetStateFn = unsafe extern "C" fn(Comp, *mut *mut c_void) -> Status;
 type SetStateFn = unsafe extern "C" fn(Comp, *mut c_void) -> Status;
 type SizeFn = unsafe extern "C" fn(Comp, *mut c_void, *mut usize) -> Status;
+type FreeStateFn = unsafe extern "C" fn(Comp, *mut *mut c_void) -> Status;
 type SerFn = unsafe extern "C" fn(Comp, *mut c_void, *mut c_char, usize) -> Status;
 type DeserFn = unsafe extern "C" fn(Comp, *const c_char, usize, *mut *mut c_void) -> Status;
 type RealStatusFn = unsafe extern "C" fn(Comp, c_int, *mut f64) -> Status;
@@ -362,6 +363,27 @@ fn a_foreign_pointer_is_refused_without_dereference() {
         assert_eq!(a.call("fmi2Reset"), OK);
         a.init();
     }
+    // A state another instance made is not this instance's (the registry decides, on every
+    // platform: the win64 harness caught a pointer probe that is unix-only), nor is a freed one.
+    let b = Inst::new(&fmu, GUID).unwrap();
+    b.init();
+    let get_state = sym!(fmu, "fmi2GetFMUstate", GetStateFn);
+    let free_state = sym!(fmu, "fmi2FreeFMUstate", FreeStateFn);
+    let mut sb: *mut c_void = std::ptr::null_mut();
+    assert_eq!(unsafe { get_state(b.c, &mut sb) }, OK);
+    assert_eq!(unsafe { size(b.c, sb, &mut n) }, OK);
+    assert!(n > 0);
+    assert_eq!(unsafe { size(a.c, sb, &mut n) }, ERROR, "a state of another instance");
+    assert_eq!(a.call("fmi2Reset"), OK);
+    a.init();
+    let freed = sb;
+    assert_eq!(unsafe { free_state(b.c, &mut sb) }, OK);
+    assert!(sb.is_null());
+    assert_eq!(unsafe { set_state(b.c, freed) }, ERROR, "a freed state");
+    // An instance freed with its states still live frees them (no use after, no crash).
+    let mut sa: *mut c_void = std::ptr::null_mut();
+    assert_eq!(unsafe { get_state(a.c, &mut sa) }, OK);
     drop(a);
+    drop(b);
     unsafe { libc::munmap(base, len) };
 }

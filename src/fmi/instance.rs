@@ -122,6 +122,10 @@ pub struct Instance {
     last_successful_time: f64,
     strings: Vec<CString>,
     scratch: Option<SimState>,
+    /// Addresses of the FMU states this instance made (fmi2GetFMUstate/fmi2DeSerializeFMUstate)
+    /// and has not freed: a state is recognised by this list alone, never by dereferencing a
+    /// pointer first, on every platform; the instance frees what is left when it is freed.
+    pub(crate) states: Vec<usize>,
 }
 
 type R = Result<fmi2Status, String>;
@@ -154,6 +158,7 @@ impl Instance {
             last_successful_time: 0.0,
             strings: Vec::new(),
             scratch: None,
+            states: Vec::new(),
         })
     }
 

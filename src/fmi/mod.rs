@@ -201,27 +201,31 @@ unsafe fn slice_out<'a, T>(p: *mut T, n: usize, what: &str) -> Result<&'a mut [T
     Ok(unsafe { std::slice::from_raw_parts_mut(p, n) })
 }
 
-/// A saved state behind `s`, if it is one of ours.
-unsafe fn state_mut<'a>(s: fmi2FMUstate) -> Result<&'a mut FmuState, String> {
+/// The saved state behind `s`, if instance `i` made it and has not freed it. The instance's list
+/// of its states decides before any dereference, so a NULL, foreign or freed pointer is refused
+/// the same way on every platform.
+unsafe fn state_mut<'a>(i: &Instance, s: fmi2FMUstate) -> Result<&'a mut FmuState, String> {
     if s.is_null() {
         return Err("FMUstate is NULL".into());
     }
-    if (s as usize) % std::mem::align_of::<FmuState>() != 0 {
-        return Err("FMUstate is not a state of this FMU".into());
+    if !i.states.contains(&(s as usize)) {
+        return Err("FMUstate is not a state of this instance (or was freed)".into());
     }
-    // A foreign pointer is refused without a dereference (as a foreign component): its magic is
-    // read through a pipe first.
-    let magic_at = (s as usize).checked_add(std::mem::offset_of!(FmuState, magic));
-    if magic_at.and_then(probe_u64) != Some(STATE_MAGIC) {
-        return Err("FMUstate is not a state of this FMU (or was freed)".into());
-    }
-    // SAFETY: a pointer returned by fmi2GetFMUstate/fmi2DeSerializeFMUstate and not yet freed
-    // (its magic number, cleared when it is freed, is there).
+    // SAFETY: a pointer this instance returned from fmi2GetFMUstate/fmi2DeSerializeFMUstate
+    // (Box::into_raw) and has not freed (fmi2FreeFMUstate removes it from the list).
     let st = unsafe { &mut *(s as *mut FmuState) };
     if st.magic != STATE_MAGIC {
-        return Err("FMUstate is not a state of this FMU (or was freed)".into());
+        return Err("FMUstate is not a state of this FMU".into());
     }
     Ok(st)
+}
+
+/// Hand a new state to the importer: `*out` points to it and the instance lists it as its own.
+unsafe fn give_state(i: &mut Instance, st: Box<FmuState>, out: *mut fmi2FMUstate) {
+    let p = Box::into_raw(st);
+    i.states.push(p as usize);
+    // SAFETY: `out` was checked non-NULL by the caller.
+    unsafe { *out = p as fmi2FMUstate };
 }
 
 unsafe fn c_string(p: fmi2String, what: &str) -> Result<String, String> {
@@ -368,6 +372,13 @@ pub unsafe extern "C" fn fmi2FreeInstance(c: fmi2Component) {
         if let Some(inst) = instance_mut(c) {
             inst.magic = 0;
             unregister_instance(c);
+            for &p in &inst.states {
+                // SAFETY: states this instance made and the importer has not freed; their
+                // pointers die with the instance (FMI 2.0: fmi2FreeInstance frees all memory).
+                let mut st = Box::from_raw(p as *mut FmuState);
+                st.magic = 0;
+                drop(st);
+            }
             // SAFETY: allocated by Box::into_raw in fmi2Instantiate; freed once (it has left the
             // registry and its magic is cleared, so no later call reaches it).
             drop(Box::from_raw(c as *mut Instance));
@@ -561,10 +572,11 @@ pub unsafe extern "C" fn fmi2GetFMUstate(c: fmi2Component, FMUstate: *mut fmi2FM
             if (*FMUstate).is_null() {
                 let mut st = Box::new(FmuState::empty());
                 let s = i.get_state(&mut st)?;
-                *FMUstate = Box::into_raw(st) as fmi2FMUstate;
+                give_state(i, st, FMUstate);
                 Ok(s)
             } else {
-                i.get_state(state_mut(*FMUstate)?)
+                let st = state_mut(i, *FMUstate)?;
+                i.get_state(st)
             }
         })
     }
@@ -572,21 +584,25 @@ pub unsafe extern "C" fn fmi2GetFMUstate(c: fmi2Component, FMUstate: *mut fmi2FM
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2SetFMUstate(c: fmi2Component, FMUstate: fmi2FMUstate) -> fmi2Status {
-    unsafe { guard(c, "fmi2SetFMUstate", mask::FMU_STATE, |i| i.set_state(state_mut(FMUstate)?)) }
+    unsafe { guard(c, "fmi2SetFMUstate", mask::FMU_STATE, |i| {
+            let st = state_mut(i, FMUstate)?;
+            i.set_state(st)
+        }) }
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2FreeFMUstate(c: fmi2Component, FMUstate: *mut fmi2FMUstate) -> fmi2Status {
     unsafe {
-        guard(c, "fmi2FreeFMUstate", mask::FMU_STATE | FATAL, |_| {
+        guard(c, "fmi2FreeFMUstate", mask::FMU_STATE | FATAL, |i| {
             if FMUstate.is_null() {
                 return Err("FMUstate is NULL".into());
             }
             if (*FMUstate).is_null() {
                 return Ok(fmi2OK);
             }
-            let st = state_mut(*FMUstate)?;
+            let st = state_mut(i, *FMUstate)?;
             st.magic = 0;
+            i.states.retain(|&a| a != *FMUstate as usize);
             // SAFETY: allocated by Box::into_raw in fmi2GetFMUstate/fmi2DeSerializeFMUstate.
             drop(Box::from_raw(*FMUstate as *mut FmuState));
             *FMUstate = ptr::null_mut();
@@ -602,7 +618,7 @@ pub unsafe extern "C" fn fmi2SerializedFMUstateSize(c: fmi2Component, FMUstate: 
             if size.is_null() {
                 return Err("size is NULL".into());
             }
-            let st = state_mut(FMUstate)?;
+            let st = state_mut(i, FMUstate)?;
             i.serialize_state(st)?;
             *size = st.cache.len();
             Ok(fmi2OK)
@@ -619,7 +635,7 @@ pub unsafe extern "C" fn fmi2SerializeFMUstate(
 ) -> fmi2Status {
     unsafe {
         guard(c, "fmi2SerializeFMUstate", mask::FMU_STATE, |i| {
-            let st = state_mut(FMUstate)?;
+            let st = state_mut(i, FMUstate)?;
             i.serialize_state(st)?;
             let n = st.cache.len();
             if size < n {
@@ -648,10 +664,11 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
             if (*FMUstate).is_null() {
                 let mut st = Box::new(FmuState::empty());
                 let s = i.deserialize_state(bytes, &mut st)?;
-                *FMUstate = Box::into_raw(st) as fmi2FMUstate;
+                give_state(i, st, FMUstate);
                 Ok(s)
             } else {
-                i.deserialize_state(bytes, state_mut(*FMUstate)?)
+                let st = state_mut(i, *FMUstate)?;
+                i.deserialize_state(bytes, st)
             }
         })
     }
