@@ -320,6 +320,22 @@ pub fn simulate_paced(
             _ => runtime(m),
         }
     })?;
+    let (table, failure) = record_outputs(&mut sim, &times, exact_grid, on_sample);
+    let dependent_equations = sim.lander().dependent_rows();
+    Ok(RunRecord {
+        table,
+        stats: sim.stats(),
+        wall: start.elapsed(),
+        modes: setup.run.modes,
+        dependent_equations,
+        failure,
+    })
+}
+
+/// Record the outputs of `sim` at `times` (the first one its current time), advancing to each at
+/// the integrator's own pace or, with `exact_grid`, landing on it; `on_sample` after each. An
+/// integration failure ends the table early and is returned.
+pub fn record_outputs(sim: &mut Simulation, times: &[f64], exact_grid: bool, on_sample: &mut dyn FnMut()) -> (Table, Option<String>) {
     let mut rec = Recorder::with_capacity(times.len());
     rec.record(sim.outputs());
     on_sample();
@@ -333,14 +349,7 @@ pub fn simulate_paced(
         rec.record(sim.outputs());
         on_sample();
     }
-    Ok(RunRecord {
-        table: rec.into_table(),
-        stats: sim.stats(),
-        wall: start.elapsed(),
-        modes: setup.run.modes,
-        dependent_equations: sim.lander().dependent_rows(),
-        failure,
-    })
+    (rec.into_table(), failure)
 }
 
 /// Options of `touchdown run`.
@@ -422,7 +431,7 @@ mod cases;
 mod fit;
 mod tables;
 
-pub use bench::{bench, BenchOptions};
+pub use bench::{bench, pace_bench, BenchOptions, PaceBenchOptions};
 pub use cases::{cases, CasesOptions};
 pub use fit::{fit, fit_figure, profile_toml, read_two_columns, FitOptions, FitReport};
 pub use tables::{outputs_table, params_table};

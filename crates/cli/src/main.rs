@@ -266,6 +266,11 @@ struct BenchArgs {
     /// (case 1 rigid, case 2 five modes, cases 3-6 three).
     #[arg(long, value_name = "M", allow_negative_numbers = true)]
     modes: Option<i32>,
+    /// Co-simulation pace (issue 12): for one case (default 4), rigid and with 3 modes unless
+    /// --modes is given, time the free run, the CLI with 1 ms outputs, a master's loop at 1 ms and
+    /// 10 ms communication steps, and the 1 ms runs landing on every point (the pace before).
+    #[arg(long)]
+    pace: bool,
     /// Simulated time per run, s.
     #[arg(
         long = "t-end",
@@ -330,12 +335,26 @@ fn dispatch(cmd: Command) -> Result<(), CmdError> {
             }
         }
         Command::Bench(a) => {
-            let t = commands::bench(&commands::BenchOptions {
-                cases: a.cases,
-                repeat: a.repeat,
-                modes: a.modes,
-                t_end: a.t_end,
-            })?;
+            let t = if a.pace {
+                // One case: the one given, case 4 by default (the --cases default is all six).
+                let cases = if a.cases == [1, 2, 3, 4, 5, 6] { vec![4] } else { a.cases };
+                commands::pace_bench(&commands::PaceBenchOptions {
+                    cases,
+                    modes: match a.modes {
+                        Some(m) => vec![m],
+                        None => vec![0, 3],
+                    },
+                    repeat: a.repeat,
+                    t_end: a.t_end,
+                })?
+            } else {
+                commands::bench(&commands::BenchOptions {
+                    cases: a.cases,
+                    repeat: a.repeat,
+                    modes: a.modes,
+                    t_end: a.t_end,
+                })?
+            };
             print!("{t}");
         }
         Command::SystemModes(a) => {

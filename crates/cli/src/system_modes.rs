@@ -30,7 +30,7 @@ pub fn run(opts: &SystemModesOptions) -> Result<String, CmdError> {
     let mut sim = Simulation::with_inputs(&setup, inputs).map_err(|e| runtime(format!("cannot build the model: {e}")))?;
     // Land exactly on `at`: the linearisation needs the integrator's (consistent) state there.
     sim.advance_exactly_to(opts.at).map_err(|e| runtime(format!("case {}: {e}", setup.run.case)))?;
-    let sm = system_modes(sim.lander(), sim.step_state()).map_err(|e| runtime(format!("linearisation at t = {} s: {e}", opts.at)))?;
+    let sm = system_modes(&sim.lander(), sim.step_state()).map_err(|e| runtime(format!("linearisation at t = {} s: {e}", opts.at)))?;
     let mut s = String::new();
     let _ = writeln!(
         s,

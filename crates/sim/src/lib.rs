@@ -17,11 +17,11 @@ pub use touchdown_model::lander::Topology;
 pub use io::{Energy, Inputs, LegOutputs, Outputs, RunParams, TOLERANCE_RANGE};
 
 use touchdown_core::bytes::{ByteReader, ByteWriter};
-use std::cell::{OnceCell, RefCell};
+use std::cell::{Cell, OnceCell, RefCell};
 use touchdown_core::integrator::{interpolate, GaSettings, GaState, GenAlpha, StepState};
 use touchdown_core::math::{cardan_from_matrix, rot_x, rot_y, rot_z, V3};
 use crate::config::Setup;
-use touchdown_model::lander::{BodyFrames, Deck, Lander, LanderState, LedgerAt, StepBooking, ThrustState, CABIN_CONTACTS, LEGS};
+use touchdown_model::lander::{BodyFrames, ContactEval, Deck, Lander, SpringEval, LanderState, LedgerAt, StepBooking, ThrustState, CABIN_CONTACTS, LEGS};
 
 /// Errors of the simulation API. Every message names the offending item.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -176,6 +176,11 @@ pub struct Simulation {
     serialized_len: usize,
     eval: RefCell<Evaluator>,
     out: OnceCell<Outputs>,
+    /// The lander with its kinematics at the current time ([`lander`](Simulation::lander)),
+    /// synchronised on first use after a change (`now_ok`; a change needs `&mut self`, so no
+    /// guard of it is alive then).
+    now_lander: RefCell<Lander>,
+    now_ok: Cell<bool>,
 }
 
 const STATE_MAGIC: u64 = 0x5344_4e57_4f44_4854; // "THDOWNDS" little-endian-ish tag
@@ -256,7 +261,8 @@ impl Simulation {
             inputs,
         };
         let eval = Evaluator { lander: lander.clone(), state: StepState::new(n, m), react: [None, None] };
-        let mut s = Simulation { setup: setup.clone(), lander, ga, backup: st.clone(), st, serialized_len: 0, eval: RefCell::new(eval), out: OnceCell::new() };
+        let now_lander = RefCell::new(lander.clone());
+        let mut s = Simulation { setup: setup.clone(), lander, ga, backup: st.clone(), st, serialized_len: 0, eval: RefCell::new(eval), out: OnceCell::new(), now_lander, now_ok: Cell::new(false) };
         // No step yet: the mean forces are the instantaneous ones.
         let o = *s.outputs();
         if let Some(n) = o.first_non_finite() {
@@ -266,7 +272,7 @@ impl Simulation {
             s.st.fn_mean[k] = o.legs[k].fn_;
         }
         s.st.fn_total_mean = o.fn_total;
-        s.out = OnceCell::new();
+        s.invalidate();
         let mut image = Vec::new();
         s.serialize_state(&mut image);
         s.serialized_len = image.len();
@@ -288,24 +294,35 @@ impl Simulation {
     pub fn inputs(&self) -> &Inputs {
         &self.st.inputs
     }
-    /// The lander model (read-only: bodies, joints, the redundancy found), with its kinematics at
-    /// the integrator's last accepted state (see [`frontier_time`](Self::frontier_time)); for the
-    /// kinematics at the current time, [`lander_now`](Self::lander_now).
-    pub fn lander(&self) -> &Lander {
-        &self.lander
-    }
-    /// The lander with its kinematics (bodies' positions, velocities) at the current time: the
-    /// interpolated state when the current time lies inside an internal step. The returned guard
-    /// must be dropped before [`outputs`](Self::outputs) is called again.
-    pub fn lander_now(&self) -> std::cell::Ref<'_, Lander> {
-        {
+    /// The lander model (read-only: bodies, joints, the redundancy found), with its kinematics
+    /// (bodies' positions, velocities) and environment at the current time [`time`](Self::time):
+    /// the interpolated state when the current time lies inside an internal step (the
+    /// constraints hold there to the interpolation error only). The guard may be kept while
+    /// [`outputs`](Self::outputs) is read. For the integrator's own state at the end of its last
+    /// step, [`lander_frontier`](Self::lander_frontier).
+    pub fn lander(&self) -> std::cell::Ref<'_, Lander> {
+        if !self.now_ok.get() {
+            // No guard is alive here: `now_ok` is reset only through `&mut self`.
+            let mut l = self.now_lander.borrow_mut();
             let mut ev = self.eval.borrow_mut();
             let ev = &mut *ev;
-            self.sync_view(&mut ev.lander, &mut ev.state);
+            self.sync_view(&mut l, &mut ev.state);
             let s = self.view_state(&ev.state);
-            ev.lander.set_state(&s.q, &s.v);
+            l.set_state(&s.q, &s.v);
+            self.now_ok.set(true);
         }
-        std::cell::Ref::map(self.eval.borrow(), |e| &e.lander)
+        self.now_lander.borrow()
+    }
+    /// The lander with its kinematics at the integrator's last accepted state, at
+    /// [`frontier_time`](Self::frontier_time) (`>= time()`): a consistent state, the constraints
+    /// hold to the integrator's tolerance.
+    pub fn lander_frontier(&self) -> &Lander {
+        &self.lander
+    }
+    /// Drop what was evaluated at the current time (outputs, the lander's view).
+    fn invalidate(&mut self) {
+        self.out = OnceCell::new();
+        self.now_ok.set(false);
     }
     /// The integrator's current state (coordinates, velocities, accelerations, multipliers): the
     /// end of its last accepted step, at [`frontier_time`](Self::frontier_time) (a consistent
@@ -326,7 +343,7 @@ impl Simulation {
     /// penetration). At t = 0 the smallest is `init.clearance` (see [`with_inputs`](Self::with_inputs)).
     pub fn footpad_gaps(&mut self) -> [f64; LEGS] {
         let t = self.time();
-        let l = self.lander_now();
+        let l = self.lander();
         std::array::from_fn(|k| -l.contact_eval(k, t).delta)
     }
     /// Integrator statistics (the steps taken so far, including those past the current time).
@@ -357,7 +374,7 @@ impl Simulation {
         }
         self.apply_inputs(inputs);
         self.st.land = true;
-        self.out = OnceCell::new();
+        self.invalidate();
         if let Some(n) = self.outputs().first_non_finite() {
             self.restore_backup();
             return Err(SimError::InvalidValue { name: "inputs".into(), reason: format!("at these inputs `{n}` would not be finite; nothing changed") });
@@ -465,7 +482,7 @@ impl Simulation {
             self.finish_means();
             self.st.now = t;
             self.st.kind = if t == front { ViewKind::Frontier } else { ViewKind::Interpolated };
-            self.out = OnceCell::new();
+            self.invalidate();
             return Ok(());
         }
         self.save_into_backup();
@@ -473,7 +490,7 @@ impl Simulation {
             Ok(()) => {
                 self.st.now = t;
                 self.st.land = false;
-                self.out = OnceCell::new();
+                self.invalidate();
                 Ok(())
             }
             Err(e) => {
@@ -598,7 +615,7 @@ impl Simulation {
     /// Drop the outputs and the reactions cached for a trajectory that is no longer the one.
     fn forget_evaluations(&mut self) {
         self.eval.get_mut().react = [None, None];
-        self.out = OnceCell::new();
+        self.invalidate();
     }
 
     /// The outputs at the current time (evaluated on first use after a change).
@@ -863,12 +880,16 @@ impl Simulation {
         let zb = kc.a * V3::z();
         o.body_tilt_deg = zb.z.clamp(-1.0, 1.0).acos().to_degrees();
         o.body_omega = kc.omega().into();
-        o.body_contact_fn = (0..CABIN_CONTACTS).map(|e| lander.cabin_contact_eval(e, t).fn_).sum();
+        // Each force element evaluated once (outputs, deck wrench, energies).
+        let springs: [SpringEval; LEGS] = std::array::from_fn(|k| lander.spring_eval(k));
+        let contacts: [ContactEval; LEGS] = std::array::from_fn(|k| lander.contact_eval(k, t));
+        let cabin: [ContactEval; CABIN_CONTACTS] = std::array::from_fn(|e| lander.cabin_contact_eval(e, t));
+        o.body_contact_fn = cabin.iter().map(|c| c.fn_).sum();
         let mut fn_total = 0.0;
         let s_bottom = lander.bottoming_stroke();
         for k in 0..LEGS {
-            let sp = lander.spring_eval(k);
-            let ce = lander.contact_eval(k, t);
+            let sp = &springs[k];
+            let ce = &contacts[k];
             let [fb, fa, fc] = reactions[k].map(V3::from);
             let lo = &mut o.legs[k];
             lo.fn_ = ce.fn_;
@@ -890,14 +911,14 @@ impl Simulation {
         }
         o.fn_total = fn_total;
         o.fn_total_mean = self.st.fn_total_mean;
-        let (df, dm) = lander.deck_wrench(t);
+        let (df, dm) = lander.deck_wrench_from(t, contacts.iter().chain(&cabin));
         o.deck_force = df.into();
         o.deck_moment = dm.into();
         o.thrust = lander.thrust().thrust(lander.profile(), t);
         o.stability_margin = lander.stability_margin(t);
         o.tipped_over = led.tipped || o.stability_margin < 0.0;
         o.tipped_over_time = if led.tipped { led.tipped_time } else if o.tipped_over { t } else { -1.0 };
-        let (ke, pe, se) = lander.energies(t);
+        let (ke, pe, se) = lander.energies_from(&springs, &contacts, &cabin);
         let dissipated = led.dissipated(se);
         let initial_total = lander.ledger().initial_total;
         o.energy = Energy { kinetic: ke, potential: pe, strain: se, dissipated, work: led.work, residual: initial_total + led.work - (ke + pe + se + dissipated) };

@@ -26,7 +26,8 @@ fn setup(case: i32) -> Setup {
 /// dissipated, steps) at t = 0.6 s.
 fn probe(opts: &SimOptions) -> [f64; 9] {
     let mut sim = Simulation::build(&setup(1), Inputs::default(), opts).unwrap();
-    sim.advance_to(0.6).unwrap();
+    // Landing on 0.6 s (the pinned code path: the steps as the rigid model took them).
+    sim.advance_exactly_to(0.6).unwrap();
     let o = sim.outputs();
     [
         o.legs[0].stroke,

@@ -47,7 +47,11 @@ fn run_basis(case: i32, modes: i32, tol: f64, t_end: f64, basis: FlexBasis) -> [
     let n = (t_end / DT).round() as usize;
     for i in 0..=n {
         let t = i as f64 * DT;
-        sim.advance_to(t).unwrap();
+        // Landing on the samples: body.az at the integrator's states. (At the default pace,
+        // interpolated inside the steps, the numerical error of the low-passed az of CB N = 5,
+        // tol 1e-7 vs 1e-8, is 0.53 % instead of 0.17 %: the interpolant's acceleration is
+        // less accurate than the integrator's own at the steps' ends.)
+        sim.advance_exactly_to(t).unwrap();
         let o = sim.outputs();
         for (v, x) in out.iter_mut().zip([t, o.body_pos[2], o.body_vel[2], o.body_acc[2]]) {
             v.push(x);
@@ -62,8 +66,9 @@ fn modes_at(case: i32, modes: i32, t: f64) -> SystemModes {
 
 fn modes_at_basis(case: i32, modes: i32, t: f64, basis: FlexBasis) -> SystemModes {
     let mut sim = Simulation::new(&setup_basis(case, modes, 1e-6, basis)).unwrap();
-    sim.advance_to(t).unwrap();
-    system_modes(sim.lander(), sim.step_state()).unwrap()
+    sim.advance_exactly_to(t).unwrap(); // the linearisation needs the integrator's state at t
+    let sm = system_modes(&sim.lander(), sim.step_state()).unwrap();
+    sm
 }
 
 fn rms(x: &[f64]) -> f64 {

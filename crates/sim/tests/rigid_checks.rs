@@ -107,7 +107,9 @@ fn leg_kinematics_measured_on_the_3d_model() {
     let mut worst: f64 = 0.0;
     let mut worst_t: f64 = 0.0;
     let mut samples: Vec<(f64, f64, f64)> = Vec::new();
-    run(&mut sim, &grid(1e-3, 0.3), |sim| {
+    // The integrator's states (landing on the samples): the closure holds there to the
+    // constraint tolerance (at an interpolated state only to the interpolation error, 1.6e-7 m).
+    run_exact(&mut sim, &grid(1e-3, 0.3), |sim| {
         for k in 0..4 {
             let st = sim.outputs().legs[k].stroke;
             let (r, t, z) = foot_in_leg_plane(sim, k);

@@ -407,7 +407,8 @@ fn vehicle_tumble(modes: i32) -> (f64, f64, u64, u64) {
         de = de.max(sim.outputs().energy.residual.abs() / ke0);
         assert!(sim.outputs().legs.iter().all(|l| !l.in_contact) && sim.outputs().body_contact_fn == 0.0);
     }
-    (dh, de, sim.lander().frames().switches, sim.stats().steps)
+    let switches = sim.lander().frames().switches;
+    (dh, de, switches, sim.stats().steps)
 }
 
 #[test]

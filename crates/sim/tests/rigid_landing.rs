@@ -89,7 +89,8 @@ fn two_two(case: i32, dt: f64) {
     assert!((t[0] - t[3]).abs() < 5e-3, "legs 1 and 4 within a few ms");
     if case == 5 {
         // Mirror-symmetric about the vertical plane through the velocity: pairs exactly together.
-        assert!((t[0] - t[3]).abs() <= 1e-5 && (t[1] - t[2]).abs() <= dt, "case 5 pairs together");
+        // (Within one sample: `dt` up to the rounding of the difference of two sample times.)
+        assert!((t[0] - t[3]).abs() <= 1e-5 && (t[1] - t[2]).abs() <= dt * (1.0 + 1e-9), "case 5 pairs together");
     }
 }
 

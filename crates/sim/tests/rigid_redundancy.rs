@@ -78,8 +78,9 @@ fn compare(extra: &[(&str, &str)], opts_red: SimOptions, opts_min: SimOptions, t
     let mut vmax = 0.0f64;
     let (mut pk_sf, mut pk_fn) = (0.0f64, 0.0f64);
     for &t in times {
-        a.advance_to(t).unwrap();
-        b.advance_to(t).unwrap();
+        // Both land on the samples (the topologies compared on their integrators' states).
+        a.advance_exactly_to(t).unwrap();
+        b.advance_exactly_to(t).unwrap();
         let (xa, xb) = (body_state(&a), body_state(&b));
         dq = dq.max(rel_diff(&xa, &xb));
         let (p, v) = split_diff(&xa, &xb);
@@ -87,8 +88,8 @@ fn compare(extra: &[(&str, &str)], opts_red: SimOptions, opts_min: SimOptions, t
             dpv = (dpv.0.max(p), dpv.1.max(v));
         }
         vmax = vmax.max(xa.iter().enumerate().filter(|(i, _)| i % 12 >= 6).map(|(_, x)| x.abs()).fold(0.0, f64::max));
-        va = va.max(a.lander().max_constraint_violation());
-        vb = vb.max(b.lander().max_constraint_violation());
+        va = va.max(a.lander_frontier().max_constraint_violation());
+        vb = vb.max(b.lander_frontier().max_constraint_violation());
         for k in 0..4 {
             let (la, lb) = (&a.outputs().legs[k], &b.outputs().legs[k]);
             ds = ds.max((la.stroke - lb.stroke).abs());
@@ -152,7 +153,7 @@ fn constraints_hold_at_every_sample_all_cases() {
     for case in 1..=6 {
         let mut sim = Simulation::new(&setup(case, &[])).unwrap();
         let mut worst: f64 = 0.0;
-        run(&mut sim, &grid(0.01, 10.0), |s| worst = worst.max(s.lander().max_constraint_violation()));
+        run(&mut sim, &grid(0.01, 10.0), |s| worst = worst.max(s.lander_frontier().max_constraint_violation()));
         println!("case {case}: max constraint violation (all 96 rows incl. dependent) over 10 s = {worst:.3e}");
         assert!(worst < 1e-9, "case {case}: {worst:e}");
     }

@@ -41,7 +41,7 @@ fn steps_from_1e_15_to_1e_7_succeed_in_and_out_of_contact_rigid_and_flexible() {
                 s.advance_to(t + h).unwrap_or_else(|e| panic!("modes {modes}, contact {contact}, h {h}: {e}"));
                 assert_eq!(s.time(), t + h);
                 // constraint tolerance of the integrator: 1e-10
-                let phi = s.lander().max_constraint_violation();
+                let phi = s.lander_frontier().max_constraint_violation();
                 assert!(phi < 1e-10, "modes {modes}, h {h}: constraint violation {phi}");
                 let dres = (s.outputs().energy.residual - res0).abs();
                 let (s_mean, s_fn) = (s.outputs().fn_total_mean, s.outputs().fn_total);
@@ -50,13 +50,28 @@ fn steps_from_1e_15_to_1e_7_succeed_in_and_out_of_contact_rigid_and_flexible() {
                 let dz = (s.outputs().body_pos[2] - direct.outputs().body_pos[2]).abs();
                 let dfn = (s.outputs().fn_total - direct.outputs().fn_total).abs();
                 if contact {
-                    // FnTotalMean over a one-step advance is the trapezoid of the forces at its
-                    // ends (the impulse of the step over its length: exact at h = 1e-15 s too,
-                    // where a difference of the running impulse would be lost to round-off)
+                    // FnTotalMean over the sliver is finite and the force there (exact at
+                    // h = 1e-15 s too, where a difference of the running impulse would be lost to
+                    // round-off). Inside an internal step the window's mean is the ledger's
+                    // force, linear between the step's ends (so that windows add up to the
+                    // booked impulse), while FnTotal is the force at the interpolated state:
+                    // they differ by the force's departure from linear within the step,
+                    // measured 4.3e-4 (rigid) and 1.2e-3 (3 modes) relative here (bound: 2.5x).
                     let f = 0.5 * (f0 + s_fn);
-                    assert!((s_mean - f).abs() <= 1e-9 * f, "modes {modes}, h {h}: FnTotalMean {s_mean} N, trapezoid {f} N");
+                    assert!((s_mean - f).abs() <= 3e-3 * f, "modes {modes}, h {h}: FnTotalMean {s_mean} N, trapezoid {f} N");
                 }
-                if h < H_TAYLOR {
+                if t + h <= base.frontier_time() {
+                    // Inside the integrator's current step (the pace of issue 12): nothing is
+                    // integrated, the sliver's state is the step's interpolant, and the motion
+                    // after it is the run without it bit for bit (the internal steps do not
+                    // depend on the communication grid). The ledger's residual there moves with
+                    // the interpolant inside the step (its powers linear between the step's
+                    // ends, the energies at the interpolated state): measured a drift of up to
+                    // 81 W rigid and 2.3e3 W with 3 modes (in contact; the modes' vibration within
+                    // the step), on energies of 1e4..1e5 J; bound about twice, plus round-off.
+                    assert!(dres < 5e-7 + 5e3 * h, "modes {modes}, contact {contact}, h {h}: residual changed by {dres} J (KE {ke} J)");
+                    assert!(dz == 0.0 && dfn == 0.0, "modes {modes}, contact {contact}, h {h}: dz {dz} m, dFn {dfn} N");
+                } else if h < H_TAYLOR {
                     // A Taylor sliver books no energy error and leaves the motion as it was:
                     // measured over the cases here dres <= 2.4e-8 J (of a kinetic energy of
                     // 1.5e3..1.5e4 J), dz <= 6e-13 m, dFn <= 1.2e-3 N one millisecond later.
@@ -86,5 +101,5 @@ fn an_accumulated_grid_and_its_final_sliver_reach_the_stop_time() {
     assert!(sliver > 0.0 && sliver < 1e-12, "sliver {sliver}");
     s.advance_to(3.0).unwrap();
     assert_eq!(s.time(), 3.0);
-    assert!(s.lander().max_constraint_violation() < 1e-10);
+    assert!(s.lander_frontier().max_constraint_violation() < 1e-10);
 }

@@ -261,19 +261,21 @@ impl Lander {
     /// ledger's external power (`p_ext`: each contact force times its deck point's velocity).
     /// Returns `(force N, moment N m)`.
     pub fn deck_wrench(&self, t: f64) -> (V3, V3) {
+        let contacts: [ContactEval; LEGS] = std::array::from_fn(|k| self.contact_eval(k, t));
+        let cabin: [ContactEval; CABIN_CONTACTS] = std::array::from_fn(|e| self.cabin_contact_eval(e, t));
+        self.deck_wrench_from(t, contacts.iter().chain(&cabin))
+    }
+
+    /// [`deck_wrench`](Self::deck_wrench) from the contacts' evaluations at time `t` (every
+    /// footpad and cabin contact, for a caller that has them already).
+    pub fn deck_wrench_from<'a>(&self, t: f64, contacts: impl Iterator<Item = &'a ContactEval>) -> (V3, V3) {
         let (o, _) = self.st.deck.plane(t);
         let (mut f, mut m) = (V3::zeros(), V3::zeros());
-        let mut add = |ce: &ContactEval| {
+        for ce in contacts {
             if ce.fn_ > 0.0 {
                 f -= ce.force;
                 m -= (ce.point - o).cross(&ce.force);
             }
-        };
-        for k in 0..LEGS {
-            add(&self.contact_eval(k, t));
-        }
-        for e in 0..CABIN_CONTACTS {
-            add(&self.cabin_contact_eval(e, t));
         }
         (f, m)
     }

@@ -198,6 +198,15 @@ impl Lander {
 
     /// Energy: kinetic, potential, stored (strain).
     pub fn energies(&self, t: f64) -> (f64, f64, f64) {
+        let springs: [SpringEval; LEGS] = std::array::from_fn(|k| self.spring_eval(k));
+        let contacts: [ContactEval; LEGS] = std::array::from_fn(|k| self.contact_eval(k, t));
+        let cabin: [ContactEval; CABIN_CONTACTS] = std::array::from_fn(|e| self.cabin_contact_eval(e, t));
+        self.energies_from(&springs, &contacts, &cabin)
+    }
+
+    /// [`energies`](Self::energies) from the springs', footpads' and cabin contacts' evaluations
+    /// at the current kinematics (for a caller that has them already).
+    pub fn energies_from(&self, springs: &[SpringEval; LEGS], contacts: &[ContactEval; LEGS], cabin: &[ContactEval; CABIN_CONTACTS]) -> (f64, f64, f64) {
         let mut ke = 0.0;
         let mut pe = 0.0;
         let mut se = 0.0;
@@ -208,10 +217,9 @@ impl Lander {
             se += s;
         }
         for k in 0..LEGS {
-            se += self.spring_eval(k).stored + self.contact_eval(k, t).stored;
+            se += springs[k].stored + contacts[k].stored;
         }
-        for e in 0..CABIN_CONTACTS {
-            let ce = self.cabin_contact_eval(e, t);
+        for ce in cabin {
             if ce.delta > 0.0 {
                 se += ce.stored;
             }

@@ -41,6 +41,18 @@ pub fn run(sim: &mut Simulation, times: &[f64], mut f: impl FnMut(&Simulation)) 
     }
 }
 
+/// [`run`] with the integrator landing on every time of `times` (`advance_exactly_to`): for
+/// checks of the integrator's own (consistent) states, where an interpolated state would hold
+/// the constraints to the interpolation error only.
+#[allow(dead_code)]
+pub fn run_exact(sim: &mut Simulation, times: &[f64], mut f: impl FnMut(&Simulation)) {
+    f(sim);
+    for &t in times {
+        sim.advance_exactly_to(t).unwrap_or_else(|e| panic!("advance_exactly_to({t}): {e}"));
+        f(sim);
+    }
+}
+
 /// Record the outputs at t = 0 and at every time of `times`.
 pub fn record(sim: &mut Simulation, times: &[f64]) -> Vec<Outputs> {
     let mut v = Vec::with_capacity(times.len() + 1);

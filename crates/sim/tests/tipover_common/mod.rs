@@ -69,7 +69,7 @@ pub fn tip_over(vx: f64, vy: f64, modes: i32, t_end: f64) -> TipOver {
         let zb = cardan_a(&V3::from(o.body_theta)) * V3::z();
         assert!((zb.z.clamp(-1.0, 1.0).acos().to_degrees() - o.body_tilt_deg).abs() < 1e-6, "theta vs tilt at {}", o.time);
     }
-    let f = sim.lander().frames();
+    let f = *sim.lander().frames();
     let mean = fns.iter().sum::<f64>() / fns.len() as f64;
     let swing = fns.iter().map(|x| (x - mean).abs()).fold(0.0, f64::max);
     TipOver { last: *sim.outputs(), worst_residual: worst, ke0, max_speed_last_s: vmax, fn_mean_last_s: mean, fn_swing_last_s: swing, switches: f.switches, cabin_based: f.based[0] }
