@@ -511,9 +511,12 @@ impl MinNormProjector {
         let dot = |a: usize, b: usize| -> f64 {
             j[a * cols..(a + 1) * cols].iter().zip(&j[b * cols..(b + 1) * cols]).map(|(x, y)| x * y).sum()
         };
+        // Symmetric: each dot once (dot(a, b) and dot(b, a) are the same sum, bit for bit).
         for (p, &a) in self.indep.iter().enumerate() {
-            for (q, &b) in self.indep.iter().enumerate() {
-                self.gram_i.set(p, q, dot(a, b));
+            for (q, &b) in self.indep.iter().enumerate().take(p + 1) {
+                let x = dot(a, b);
+                self.gram_i.set(p, q, x);
+                self.gram_i.set(q, p, x);
             }
         }
         self.gram_i.factor()?;
@@ -533,9 +536,11 @@ impl MinNormProjector {
         for c1 in 0..nd {
             let n1 = &self.nmat[c1 * self.rows..(c1 + 1) * self.rows];
             self.tmp2[c1] = n1.iter().zip(lambda.iter()).map(|(x, y)| x * y).sum();
-            for c2 in 0..nd {
+            for c2 in 0..=c1 {
                 let n2 = &self.nmat[c2 * self.rows..(c2 + 1) * self.rows];
-                self.gram_n.set(c1, c2, n1.iter().zip(n2).map(|(x, y)| x * y).sum());
+                let x: f64 = n1.iter().zip(n2).map(|(x, y)| x * y).sum();
+                self.gram_n.set(c1, c2, x);
+                self.gram_n.set(c2, c1, x);
             }
         }
         self.gram_n.factor()?;
