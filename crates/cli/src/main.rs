@@ -56,6 +56,22 @@ enum Command {
         after_help = "Examples:\n  touchdown cases --modes 0\n  touchdown cases --modes 0 --t-end 2 --dt 0.002 --out-dir out/short --quiet"
     )]
     Cases(CasesArgs),
+    /// Landing-stability envelope: many landings from a plan (grid, Monte Carlo, Latin
+    /// hypercube, boundary search), classified, tabulated, summarised and drawn.
+    #[command(
+        long_about = "Run the landings of a plan file (TOML, docs/envelope.md): a full-factorial grid, \
+                      a Monte Carlo or Latin-hypercube sample (seeded), or a boundary search by \
+                      bisection along one parameter at each point of a grid of the others. Each \
+                      landing is classified (stable, tipped_over, bottomed, leg_overload, \
+                      excessive_slide, solver_failure) and written as a row of landings.csv as it \
+                      finishes; a rerun skips the landings already in the table. At the end: \
+                      summary.md and summary.json (probability of a stable landing with its Wilson \
+                      95 % interval, counts, worst cases, parameter ranking) and the figures \
+                      (outcome maps with the stability boundary and margin contours, histograms, \
+                      ranking).",
+        after_help = "Examples:\n  touchdown envelope examples/envelope/velocity_level.toml --out-dir out/env --jobs 2\n  touchdown envelope examples/envelope/case4_monte_carlo.toml --out-dir out/mc --jobs 2"
+    )]
+    Envelope(EnvelopeArgs),
     /// Linearised vibration modes of the assembled vehicle at a time of a landing.
     #[command(
         name = "system-modes",
@@ -193,6 +209,29 @@ struct CasesArgs {
 }
 
 #[derive(Args, Debug)]
+struct EnvelopeArgs {
+    /// The plan file (TOML, docs/envelope.md).
+    #[arg(value_name = "PLAN.toml")]
+    plan: PathBuf,
+    /// Output folder (created if missing; an existing table of the same plan is resumed).
+    #[arg(long = "out-dir", value_name = "DIR")]
+    out_dir: PathBuf,
+    /// Landings in parallel, each worker thread with its own simulations (the table does not
+    /// depend on it).
+    #[arg(long, value_name = "N", default_value_t = 1)]
+    jobs: usize,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
+    /// Discard an existing table in the output folder instead of resuming it.
+    #[arg(long)]
+    restart: bool,
+    /// Simulate at most N new landings, then stop (rerun to continue).
+    #[arg(long, value_name = "N")]
+    limit: Option<usize>,
+}
+
+#[derive(Args, Debug)]
 struct SystemModesArgs {
     /// Case: 0 = custom (interface.md defaults), 1..6 = the paper's cases (vehicle.md section 10).
     #[arg(long, value_name = "N", allow_negative_numbers = true)]
@@ -300,6 +339,17 @@ fn dispatch(cmd: Command) -> Result<(), CmdError> {
                 vehicle: a.model.vehicle,
             })?;
             eprintln!("{report}");
+        }
+        Command::Envelope(a) => {
+            let r = commands::envelope(&commands::EnvelopeOptions {
+                plan: a.plan,
+                out_dir: a.out_dir,
+                jobs: a.jobs,
+                quiet: a.quiet,
+                restart: a.restart,
+                limit: a.limit,
+            })?;
+            eprintln!("{}", r.text);
         }
         Command::FitThrust(a) => {
             let to_stdout = a.out.is_none();

@@ -194,7 +194,7 @@ const COLORS: [RGBColor; 10] = [
     RGBColor(23, 190, 207),
 ];
 
-fn register_fonts() -> Result<(), CliError> {
+pub(crate) fn register_fonts() -> Result<(), CliError> {
     // plotters keeps its ab_glyph fonts in its own process-wide table; registering the same
     // embedded bytes again just replaces the entry.
     let err = |_| CliError::Plot {
