@@ -575,7 +575,10 @@ mod tests {
 
     #[test]
     fn splitmix_reference_values() {
-        // Reference sequence of SplitMix64 from seed 1234567 (Vigna's splitmix64.c).
+        // The first output for seed 0 is 0xE220A8397B1DCDAF, the value quoted with the
+        // algorithm's reference implementation (Vigna's splitmix64.c); the seed-1234567 sequence
+        // from an independent Python implementation (python/touchdown_envelope/design.py).
+        assert_eq!(Rng::new(0).next_u64(), 0xE220_A839_7B1D_CDAF);
         let mut r = Rng::new(1234567);
         assert_eq!(r.next_u64(), 6457827717110365317);
         assert_eq!(r.next_u64(), 3203168211198807973);
