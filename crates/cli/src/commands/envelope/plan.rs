@@ -145,9 +145,9 @@ impl Default for RunSection {
         RunSection {
             t_end: 10.0,
             dt: 1e-3,
-            dt_quiet: 1e-2,
-            impact_window: 0.1,
-            active_stroke_rate: 0.2,
+            dt_quiet: 2e-2,
+            impact_window: 0.05,
+            active_stroke_rate: 0.5,
             active_hold: 0.05,
             early_stop: true,
             settle_speed: 0.01,

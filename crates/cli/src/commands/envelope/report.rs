@@ -288,9 +288,9 @@ fn markdown(study: &Study, s: &Summary) -> String {
     for (st, (_, label)) in s.stats.iter().zip(KEY_METRICS.iter()) {
         let _ = writeln!(m, "| {label} | {} | {} | {} | {} |", st.n, sci(st.min), sci(st.median), sci(st.max));
     }
-    let vars = s.variables.join(", ");
+    let vars = s.variables.join(" | ");
     for (title, list, unit) in [("Worst cases: smallest stability margin", &s.worst_margin, "m"), ("Worst cases: largest leg load", &s.worst_leg_load, "N"), ("Worst cases: largest stroke", &s.worst_stroke, "m")] {
-        let _ = writeln!(m, "\n## {title}\n\n| index | value ({unit}) | outcome | {vars} |\n|---|---|---|{}", "---|".repeat(s.variables.len().max(1)));
+        let _ = writeln!(m, "\n## {title}\n\n| index | value ({unit}) | outcome | {vars} |\n|---|---|---|{}", "---|".repeat(s.variables.len()));
         for w in list {
             let vals = w.values.iter().map(|v| g(*v)).collect::<Vec<_>>().join(" | ");
             let _ = writeln!(m, "| {} | {} | {} | {vals} |", w.index, sci(w.value), w.outcome);
