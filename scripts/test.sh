@@ -8,3 +8,5 @@ cd "$root"
 bash fmu-tests/setup.sh
 cargo test --workspace --release --all-targets
 bash fmu-tests/run.sh -q
+# The envelope's Dask path against the CLI (needs the binary and the FMU built above).
+"$root/.venv/bin/python" -m pytest "$root/python/tests" -q
