@@ -255,7 +255,8 @@ fn draw_histograms<DB: DrawingBackend>(root: &DrawingArea<DB, plotters::coord::S
             .y_label_area_size(45)
             .build_cartesian_2d(lo..hi, 0u32..(top + top / 10 + 1))
             .map_err(|e| e.to_string())?;
-        ch.configure_mesh().x_desc(*label).y_desc("landings").x_labels(5).label_style(("sans-serif", 12)).draw().map_err(|e| e.to_string())?;
+        let short = |v: &f64| if v.abs() >= 1e4 { format!("{:.0}k", v / 1e3) } else { format!("{v:.3}") };
+        ch.configure_mesh().x_desc(*label).y_desc("landings").x_labels(5).x_label_formatter(&short).label_style(("sans-serif", 12)).draw().map_err(|e| e.to_string())?;
         let wbin = (hi - lo) / bins as f64;
         ch.draw_series(counts.iter().enumerate().map(|(i, &c)| {
             let x0 = lo + wbin * i as f64;
@@ -274,24 +275,29 @@ fn draw_ranking<DB: DrawingBackend>(root: &DrawingArea<DB, plotters::coord::Shif
         .margin(12)
         .x_label_area_size(48)
         .y_label_area_size(220)
-        .build_cartesian_2d(0.0..1.05f64, (0..n).into_segmented())
+        .build_cartesian_2d(0.0..1.05f64, 0.0..n as f64)
         .map_err(|e| e.to_string())?;
     let labels: Vec<String> = s.ranking.iter().map(|e| e.name.clone()).collect();
     ch.configure_mesh()
-        .x_desc("failure-rate spread over the parameter's groups (and |Spearman rho| with the min margin, hatched)")
-        .y_label_formatter(&|v| match v {
-            SegmentValue::CenterOf(i) => labels.get(n - 1 - *i).cloned().unwrap_or_default(),
-            _ => String::new(),
+        .x_desc("bar: failure-rate spread over the parameter's groups; line: |Spearman rho| with the min margin")
+        .y_labels(2 * n + 1)
+        .y_label_formatter(&|v| {
+            let k = (v - 0.5).round();
+            if (v - 0.5 - k).abs() < 1e-6 && k >= 0.0 && (k as usize) < n {
+                labels.get(n - 1 - k as usize).cloned().unwrap_or_default()
+            } else {
+                String::new()
+            }
         })
+        .disable_y_mesh()
         .label_style(("sans-serif", 14))
         .draw()
         .map_err(|e| e.to_string())?;
     for (k, e) in s.ranking.iter().enumerate() {
-        let row = n - 1 - k;
-        ch.draw_series(std::iter::once(Rectangle::new([(0.0, SegmentValue::Exact(row)), (e.spread, SegmentValue::Exact(row + 1))], RGBColor(214, 39, 40).mix(0.8).filled()))).map_err(|e| e.to_string())?;
+        let row = (n - 1 - k) as f64;
+        ch.draw_series(std::iter::once(Rectangle::new([(0.0, row + 0.2), (e.spread, row + 0.8)], RGBColor(214, 39, 40).mix(0.8).filled()))).map_err(|e| e.to_string())?;
         if e.rho_margin.is_finite() {
-            let y = SegmentValue::CenterOf(row);
-            ch.draw_series(std::iter::once(PathElement::new(vec![(0.0, y.clone()), (e.rho_margin.abs(), y)], BLACK.stroke_width(4)))).map_err(|e| e.to_string())?;
+            ch.draw_series(std::iter::once(PathElement::new(vec![(0.0, row + 0.5), (e.rho_margin.abs(), row + 0.5)], BLACK.stroke_width(4)))).map_err(|e| e.to_string())?;
         }
     }
     root.present().map_err(|e| e.to_string())
