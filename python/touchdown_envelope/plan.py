@@ -167,8 +167,16 @@ def load(path):
     """Read and check a plan file (the checks the Dask path needs; `touchdown envelope` checks
     more, and is the reference)."""
     path = Path(path)
-    with open(path, "rb") as f:
-        raw = tomllib.load(f)
+    return parse(path.read_text(), path)
+
+
+def parse(text, path):
+    """Check a plan given as text; `path` names it in messages and anchors its relative paths."""
+    path = Path(path)
+    try:
+        raw = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as e:
+        raise PlanError(f"plan `{path}`: {e}") from e
     known = {"title", "model", "fixed", "design", "vary", "run", "limits", "boundary", "plots"}
     for k in raw:
         if k not in known:

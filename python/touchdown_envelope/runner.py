@@ -8,6 +8,7 @@ so a killed run resumes where it stopped; at the end the table is rewritten in i
 summary.json / summary.md are written. The FMU starts no threads of its own: the parallelism is
 Dask's worker processes (one thread each by default)."""
 
+import hashlib
 import os
 import shutil
 import tempfile
@@ -22,25 +23,31 @@ from .landing import Instance, classify, run_landing
 _EXTRACTED = {}
 
 
-def _extract(fmu_path):
-    """The FMU unzipped once per process (cached by path and modification time)."""
+def _extract(fmu_bytes):
+    """The FMU (its bytes, scattered to every worker) unzipped once per worker process, cached by
+    its hash: workers need no shared file system."""
     from fmpy import extract
 
-    key = (fmu_path, os.path.getmtime(fmu_path))
+    key = hashlib.sha256(fmu_bytes).hexdigest()
     d = _EXTRACTED.get(key)
     if d is None or not os.path.isdir(d):
-        d = extract(fmu_path, unzipdir=tempfile.mkdtemp(prefix="touchdown-envelope-"))
+        tmp = tempfile.mkdtemp(prefix="touchdown-envelope-")
+        fmu = os.path.join(tmp, "touchdown.fmu")
+        with open(fmu, "wb") as f:
+            f.write(fmu_bytes)
+        d = extract(fmu, unzipdir=os.path.join(tmp, "fmu"))
         _EXTRACTED[key] = d
     return d
 
 
-def run_partition(fmu_path, plan_path, items):
+def run_partition(fmu_bytes, plan_text, plan_path, items):
     """One Dask task: landings `items` = [(index, values), ...] on one FMU instance. Returns their
-    row fields."""
+    row fields. The plan travels as text (`plan_path` only names it and anchors a relative
+    `[model] vehicle`, which the workers must then be able to read)."""
     from fmpy import read_model_description
 
-    p = planmod.load(plan_path)
-    unzipdir = _extract(fmu_path)
+    p = planmod.parse(plan_text, plan_path)
+    unzipdir = _extract(fmu_bytes)
     md = read_model_description(unzipdir)
     inst = Instance(unzipdir, md, name=f"envelope-{items[0][0] if items else 0}")
     rows = []
@@ -88,7 +95,9 @@ def run(plan_path, fmu_path, out_dir, scheduler=None, workers=2, partitions=None
     try:
         nparts = partitions or max(1, min(len(pending), 4 * max(1, len(client.scheduler_info()["workers"]))))
         chunks = [pending[k::nparts] for k in range(nparts)] if pending else []
-        futures = [client.submit(run_partition, fmu_path, str(plan_path), c, pure=False) for c in chunks if c]
+        fmu_data = client.scatter(Path(fmu_path).read_bytes(), broadcast=True)
+        text = plan_path.read_text()
+        futures = [client.submit(run_partition, fmu_data, text, str(plan_path), c, pure=False) for c in chunks if c]
         finished = len(done)
         with open(path, "a", newline="") as f:
             for fut in as_completed(futures):
