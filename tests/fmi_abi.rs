@@ -77,6 +77,7 @@ type DoStepFn = unsafe extern "C" fn(Comp, f64, f64, c_int) -> Status;
 type GetStateFn = unsafe extern "C" fn(Comp, *mut *mut c_void) -> Status;
 type SetStateFn = unsafe extern "C" fn(Comp, *mut c_void) -> Status;
 type SizeFn = unsafe extern "C" fn(Comp, *mut c_void, *mut usize) -> Status;
+type FreeStateFn = unsafe extern "C" fn(Comp, *mut *mut c_void) -> Status;
 type SerFn = unsafe extern "C" fn(Comp, *mut c_void, *mut c_char, usize) -> Status;
 type DeserFn = unsafe extern "C" fn(Comp, *const c_char, usize, *mut *mut c_void) -> Status;
 type RealStatusFn = unsafe extern "C" fn(Comp, c_int, *mut f64) -> Status;
@@ -317,4 +318,72 @@ fn state_round_trips_are_bit_identical_and_serialization_is_checked() {
         assert!(s.is_null());
     }
     assert_eq!(unsafe { freest(b.c, &mut st3) }, OK);
+}
+
+/// Non-NULL pointers that are not instances: a zeroed 256-byte buffer at the end of the one
+/// accessible page of a 64-page mapping, and a pointer into the inaccessible rest. Any read past
+/// the buffer faults (before the registry of live instances, the magic check dereferenced the
+/// pointer and read 12 kB past it: SIGSEGV, reproduced with this layout). Every function must
+/// refuse them with fmi2Error without dereferencing them.
+#[test]
+fn a_foreign_pointer_is_refused_without_dereference() {
+    let fmu = load();
+    let page = unsafe { libc::sysconf(libc::_SC_PAGESIZE) } as usize;
+    let len = 64 * page;
+    let base = unsafe { libc::mmap(std::ptr::null_mut(), len, libc::PROT_NONE, libc::MAP_PRIVATE | libc::MAP_ANONYMOUS, -1, 0) };
+    assert_ne!(base, libc::MAP_FAILED);
+    assert_eq!(unsafe { libc::mprotect(base, page, libc::PROT_READ | libc::PROT_WRITE) }, 0);
+    let buf = unsafe { (base as *mut u8).add(page - 256) } as Comp; // zero: a fresh anonymous mapping
+    let guard = unsafe { (base as *mut u8).add(page) } as Comp;
+    let get = sym!(fmu, "fmi2GetReal", GetRealFn);
+    let step = sym!(fmu, "fmi2DoStep", DoStepFn);
+    let free = sym!(fmu, "fmi2FreeInstance", unsafe extern "C" fn(Comp));
+    let mut x = 0.0;
+    let r = vr::BODY_Z;
+    for c in [buf, guard] {
+        for f in ["fmi2EnterInitializationMode", "fmi2ExitInitializationMode", "fmi2Terminate", "fmi2Reset"] {
+            let s: libloading::Symbol<CompFn> = unsafe { fmu.lib.get(CString::new(f).unwrap().as_bytes_with_nul()) }.unwrap();
+            assert_eq!(unsafe { s(c) }, ERROR, "{f}");
+        }
+        assert_eq!(unsafe { get(c, &r, 1, &mut x) }, ERROR);
+        assert_eq!(unsafe { step(c, 0.0, 1e-3, 1) }, ERROR);
+        unsafe { free(c) }; // ignored
+    }
+    // The same for a foreign pointer passed as an FMU state to a live instance.
+    let a = Inst::new(&fmu, GUID).unwrap();
+    a.init();
+    let set_state = sym!(fmu, "fmi2SetFMUstate", SetStateFn);
+    let size = sym!(fmu, "fmi2SerializedFMUstateSize", SizeFn);
+    let mut n = 0usize;
+    for s in [buf, guard] {
+        assert_eq!(unsafe { set_state(a.c, s) }, ERROR);
+        assert_eq!(a.call("fmi2Reset"), OK);
+        a.init();
+        assert_eq!(unsafe { size(a.c, s, &mut n) }, ERROR);
+        assert_eq!(a.call("fmi2Reset"), OK);
+        a.init();
+    }
+    // A state another instance made is not this instance's (the registry decides, on every
+    // platform: the win64 harness caught a pointer probe that is unix-only), nor is a freed one.
+    let b = Inst::new(&fmu, GUID).unwrap();
+    b.init();
+    let get_state = sym!(fmu, "fmi2GetFMUstate", GetStateFn);
+    let free_state = sym!(fmu, "fmi2FreeFMUstate", FreeStateFn);
+    let mut sb: *mut c_void = std::ptr::null_mut();
+    assert_eq!(unsafe { get_state(b.c, &mut sb) }, OK);
+    assert_eq!(unsafe { size(b.c, sb, &mut n) }, OK);
+    assert!(n > 0);
+    assert_eq!(unsafe { size(a.c, sb, &mut n) }, ERROR, "a state of another instance");
+    assert_eq!(a.call("fmi2Reset"), OK);
+    a.init();
+    let freed = sb;
+    assert_eq!(unsafe { free_state(b.c, &mut sb) }, OK);
+    assert!(sb.is_null());
+    assert_eq!(unsafe { set_state(b.c, freed) }, ERROR, "a freed state");
+    // An instance freed with its states still live frees them (no use after, no crash).
+    let mut sa: *mut c_void = std::ptr::null_mut();
+    assert_eq!(unsafe { get_state(a.c, &mut sa) }, OK);
+    drop(a);
+    drop(b);
+    unsafe { libc::munmap(base, len) };
 }

@@ -3,7 +3,7 @@
 use std::ffi::CString;
 use std::path::{Path, PathBuf};
 
-use super::state::{self, apply_params, Experiment, FmuState, ParamSet, Val};
+use super::state::{self, apply_params, is_fmu_parameter, tolerance_in_force, Experiment, FmuState, ParamSet, Val, ACCEPT_MASTER_TOLERANCE};
 use super::types::*;
 use touchdown_sim::config::{Config, ParamValue};
 use touchdown_sim::{Inputs, Outputs, SimError, SimState, Simulation};
@@ -122,6 +122,10 @@ pub struct Instance {
     last_successful_time: f64,
     strings: Vec<CString>,
     scratch: Option<SimState>,
+    /// Addresses of the FMU states this instance made (fmi2GetFMUstate/fmi2DeSerializeFMUstate)
+    /// and has not freed: a state is recognised by this list alone, never by dereferencing a
+    /// pointer first, on every platform; the instance frees what is left when it is freed.
+    pub(crate) states: Vec<usize>,
 }
 
 type R = Result<fmi2Status, String>;
@@ -154,6 +158,7 @@ impl Instance {
             last_successful_time: 0.0,
             strings: Vec::new(),
             scratch: None,
+            states: Vec::new(),
         })
     }
 
@@ -193,13 +198,28 @@ impl Instance {
             }
         }
         let exp = Experiment { start, stop, tolerance: tol };
-        if tol.is_some() && !self.params.is_explicit("solver.tolerance") {
-            // the experiment's tolerance replaces the parameter's default
+        if tol != self.exp.tolerance && !self.params.is_explicit("solver.tolerance") {
+            // the experiment's tolerance may replace the parameter's default (tolerance_in_force)
             let (config, _) = build_config(self.resources.as_deref(), &self.params, &exp)?;
             self.config = config;
+            self.sim = None;
         }
         self.exp = exp;
+        if self.log.enabled(CAT_EVENTS) {
+            let msg = self.tolerance_choice().1;
+            self.log.log(fmi2OK, CAT_EVENTS, &format!("fmi2SetupExperiment: {msg}"));
+        }
         Ok(fmi2OK)
+    }
+
+    /// The integrator tolerance in force and why (interface.md `solver.tolerance`).
+    fn tolerance_choice(&self) -> (f64, String) {
+        let explicit = self.params.explicit.iter().find(|(i, _)| VARIABLES[*i].name == "solver.tolerance").and_then(|(_, v)| match v {
+            Val::Real(x) => Some(*x),
+            _ => None,
+        });
+        let default = touchdown_sim::config::Config::reference().get("solver.tolerance").ok().and_then(|v| v.as_real()).unwrap_or(f64::NAN);
+        tolerance_in_force(default, explicit, &self.params, &self.exp)
     }
 
     pub fn enter_initialization_mode(&mut self) -> R {
@@ -212,6 +232,30 @@ impl Instance {
         self.phase = STEP_COMPLETE;
         self.last_successful_time = self.exp.start;
         if self.log.enabled(CAT_EVENTS) {
+            let sim = self.sim.as_mut().unwrap();
+            let gaps = sim.footpad_gaps();
+            let low = (0..4).min_by(|&a, &b| gaps[a].total_cmp(&gaps[b])).unwrap_or(0);
+            let (i, b) = (&self.inputs, sim.outputs().body_pos);
+            self.log.log(
+                fmi2OK,
+                CAT_EVENTS,
+                &format!(
+                    "vehicle placed on the deck pose in force: lowest footpad leg {} is {} m above the deck plane (init.clearance = {} m; deck origin ({}, {}, {}) m, roll {} rad, pitch {} rad, yaw {} rad); cabin CoM at ({}, {}, {}) m; initial velocities in G",
+                    low + 1,
+                    gaps[low],
+                    sim.setup().run.init_clearance,
+                    i.deck_pos[0],
+                    i.deck_pos[1],
+                    i.deck_pos[2],
+                    i.deck_rpy[0],
+                    i.deck_rpy[1],
+                    i.deck_rpy[2],
+                    b[0],
+                    b[1],
+                    b[2]
+                ),
+            );
+            self.log.log(fmi2OK, CAT_EVENTS, &format!("integrator tolerance: {}", self.tolerance_choice().1));
             let sim = self.sim.as_ref().unwrap();
             let r = &sim.setup().run;
             self.log.log(
@@ -250,12 +294,13 @@ impl Instance {
         Ok(fmi2OK)
     }
 
-    /// Build the simulation from the current configuration if there is none.
+    /// Build the simulation from the current configuration and inputs if there is none: the
+    /// vehicle is placed relative to the deck pose of the inputs in force (interface.md
+    /// `init.clearance`).
     fn ensure_sim(&mut self) -> Result<(), String> {
         if self.sim.is_none() {
-            let mut sim = make_sim(&self.config)?;
-            sim.set_inputs(self.inputs).map_err(|e| e.to_string())?;
-            self.sim = Some(sim);
+            let setup = self.config.resolve().map_err(|e| e.to_string())?;
+            self.sim = Some(Simulation::with_inputs(&setup, self.inputs).map_err(|e| e.to_string())?);
         }
         Ok(())
     }
@@ -279,6 +324,9 @@ impl Instance {
         let v = &VARIABLES[idx];
         if v.name == "vehicle" {
             return Ok(ParamValue::String(self.params.vehicle.clone()));
+        }
+        if v.name == ACCEPT_MASTER_TOLERANCE {
+            return Ok(ParamValue::Boolean(self.params.accept_master_tolerance()));
         }
         self.config.get(v.name).map_err(|e| e.to_string())
     }
@@ -377,12 +425,23 @@ impl Instance {
         }
         let old = self.params.clone();
         let mut failed = None;
+        let mut fmu_level = false;
         for (idx, v) in &new {
-            if let Err(e) = self.config.set(VARIABLES[*idx].name, v.to_param()) {
+            let name = VARIABLES[*idx].name;
+            if is_fmu_parameter(name) {
+                fmu_level = true;
+            } else if let Err(e) = self.config.set(name, v.to_param()) {
                 failed = Some(e.to_string());
                 break;
             }
             self.params.record(*idx, v.clone());
+        }
+        if failed.is_none() && fmu_level {
+            // an FMU-level parameter changes how the settings map onto the model: rebuild
+            match build_config(self.resources.as_deref(), &self.params, &self.exp) {
+                Ok((c, _)) => self.config = c,
+                Err(e) => failed = Some(e),
+            }
         }
         if let Some(e) = failed {
             // rebuild the configuration as it was before this call
@@ -392,15 +451,18 @@ impl Instance {
             }
             return Err(e);
         }
-        if self.exp.tolerance.is_some() && new.iter().any(|(i, _)| VARIABLES[*i].name == "solver.tolerance") {
-            // nothing more: an explicit solver.tolerance wins over the experiment's
-        }
         self.sim = None; // rebuilt from the new configuration when needed
         Ok(())
     }
 
     fn set_inputs_checked(&mut self, cand: Inputs) -> Result<(), String> {
-        if let Some(sim) = self.sim.as_mut() {
+        if self.phase & (INSTANTIATED | INIT_MODE) != 0 {
+            // Before the end of initialisation the inputs are initial values: a simulation built
+            // already (outputs read in initialisation mode) is built again with them, so the
+            // vehicle is placed on the deck pose in force when initialisation ends.
+            touchdown_sim::check_inputs(&cand).map_err(|e| e.to_string())?;
+            self.sim = None;
+        } else if let Some(sim) = self.sim.as_mut() {
             sim.set_inputs(cand).map_err(|e| e.to_string())?;
         }
         self.inputs = cand;
@@ -518,7 +580,12 @@ impl Instance {
         }
         let target = (t - start) + h;
         if target <= sim.time() {
-            return Err(format!("communicationStepSize = {h} is too small to advance from t = {now} s"));
+            // h is below the resolution of the time at t (e.g. 1e-17 s at t = 3 s): time cannot
+            // advance, so neither does the state. Every h > 0 succeeds (interface.md).
+            if self.log.enabled(CAT_SOLVER) {
+                self.log.log(fmi2OK, CAT_SOLVER, &format!("step of {h} s at t = {t} s is below the time resolution: nothing to integrate"));
+            }
+            return Ok(fmi2OK);
         }
         let contacts_before = contacts(sim.outputs());
         let steps_before = sim.outputs().solver_steps;
@@ -772,17 +839,45 @@ mod tests {
         x[0]
     }
 
+    /// interface.md's rule: a master's tolerance replaces the default only when tighter, or with
+    /// `solver.acceptMasterTolerance`; an explicit `solver.tolerance` always wins; a tolerance
+    /// outside the usable range is rejected at setup. (Before: OMSimulator's 1e-4 replaced 1e-6.)
     #[test]
-    fn experiment_tolerance_replaces_the_default_but_not_an_explicit_setting() {
+    fn a_master_tolerance_replaces_the_default_only_when_tighter_or_accepted() {
+        let tol_after = |explicit: Option<f64>, accept: bool, master: Option<f64>| {
+            let mut a = inst();
+            if accept {
+                a.set_boolean(&[vr::SOLVER_ACCEPT_MASTER_TOLERANCE], &[1]).unwrap();
+            }
+            if let Some(x) = explicit {
+                a.set_real(&[vr::SOLVER_TOLERANCE], &[x]).unwrap();
+            }
+            a.setup_experiment(master, 0.0, None).unwrap();
+            a.enter_initialization_mode().unwrap();
+            let mut b = [0];
+            a.get_boolean(&[vr::SOLVER_ACCEPT_MASTER_TOLERANCE], &mut b).unwrap();
+            assert_eq!(b[0] != 0, accept);
+            real(&mut a, vr::SOLVER_TOLERANCE)
+        };
+        assert_eq!(tol_after(None, false, None), 1e-6);
+        assert_eq!(tol_after(None, false, Some(1e-4)), 1e-6, "looser: kept the default");
+        assert_eq!(tol_after(None, false, Some(1e-8)), 1e-8, "tighter: adopted");
+        assert_eq!(tol_after(None, true, Some(1e-4)), 1e-4, "accepted");
+        assert_eq!(tol_after(Some(1e-7), true, Some(1e-4)), 1e-7, "explicit wins");
+        assert_eq!(tol_after(Some(1e-7), false, Some(1e-9)), 1e-7, "explicit wins");
+        // the parameter set after the experiment takes effect too
         let mut a = inst();
         a.setup_experiment(Some(1e-4), 0.0, None).unwrap();
+        a.set_boolean(&[vr::SOLVER_ACCEPT_MASTER_TOLERANCE], &[1]).unwrap();
         a.enter_initialization_mode().unwrap();
         assert_eq!(real(&mut a, vr::SOLVER_TOLERANCE), 1e-4);
-        let mut b = inst();
-        b.set_real(&[vr::SOLVER_TOLERANCE], &[1e-7]).unwrap();
-        b.setup_experiment(Some(1e-4), 0.0, None).unwrap();
-        b.enter_initialization_mode().unwrap();
-        assert_eq!(real(&mut b, vr::SOLVER_TOLERANCE), 1e-7);
+        // unusable tolerances are rejected at setup, naming the range
+        let e = inst().setup_experiment(Some(1e-12), 0.0, None).unwrap_err();
+        assert!(e.contains("1e-12") && e.contains("1e-10..1e-1"), "{e}");
+        let e = inst().set_real(&[vr::SOLVER_TOLERANCE], &[1e-14]).unwrap_err();
+        assert!(e.contains("solver.tolerance") && e.contains("1e-10..1e-1"), "{e}");
+        // a looser master tolerance outside the range is not used, so not an error
+        assert_eq!(tol_after(None, false, Some(0.5)), 1e-6);
     }
 
     #[test]

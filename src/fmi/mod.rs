@@ -53,14 +53,86 @@ fn panic_text(p: &(dyn std::any::Any + Send)) -> String {
     }
 }
 
-/// The instance behind `c`, if `c` is one of ours (NULL and foreign pointers rejected where
-/// detectable).
+/// Addresses of the live instances (returned by `fmi2Instantiate`, not yet freed).
+///
+/// The one piece of global mutable state in the crate, and it holds no model data: without it a
+/// foreign non-NULL pointer passed as `fmi2Component` would be dereferenced to read the magic
+/// number (a zeroed 256-byte buffer made the magic check read 12 kB past it: SIGSEGV). With it a
+/// component is checked before any dereference. A `Mutex` (held only for the lookup, insertion or
+/// removal) keeps it correct when instances live on several threads.
+static LIVE_INSTANCES: std::sync::Mutex<Vec<usize>> = std::sync::Mutex::new(Vec::new());
+
+fn live_instances() -> std::sync::MutexGuard<'static, Vec<usize>> {
+    // A panic while the lock was held cannot leave the Vec inconsistent (push/retain/contains).
+    LIVE_INSTANCES.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+fn register_instance(c: fmi2Component) {
+    let mut live = live_instances();
+    if !live.contains(&(c as usize)) {
+        live.push(c as usize);
+    }
+}
+
+/// Remove `c` from the live instances; `false` if it was not one.
+fn unregister_instance(c: fmi2Component) -> bool {
+    let mut live = live_instances();
+    let n = live.len();
+    live.retain(|&a| a != c as usize);
+    live.len() != n
+}
+
+/// The 8 bytes at `addr`, read without dereferencing: written through a pipe, which fails with
+/// EFAULT (instead of a SIGSEGV) when the memory is not readable. `None` if unreadable.
+#[cfg(unix)]
+fn probe_u64(addr: usize) -> Option<u64> {
+    let mut fds = [0 as libc::c_int; 2];
+    // SAFETY: pipe2 writes two descriptors into `fds`.
+    if unsafe { libc::pipe2(fds.as_mut_ptr(), libc::O_CLOEXEC) } != 0 {
+        return None;
+    }
+    let mut v = 0u64;
+    // SAFETY: the kernel checks `addr` (EFAULT when unreadable); `v` is 8 writable bytes; both
+    // descriptors are ours and closed here.
+    let ok = unsafe {
+        libc::write(fds[1], addr as *const libc::c_void, 8) == 8
+            && libc::read(fds[0], &mut v as *mut u64 as *mut libc::c_void, 8) == 8
+    };
+    unsafe {
+        libc::close(fds[0]);
+        libc::close(fds[1]);
+    }
+    ok.then_some(v)
+}
+
+/// Without a portable way to read possibly unmapped memory safely, a component that is not in the
+/// registry is refused on other platforms (the registry alone decides).
+#[cfg(not(unix))]
+fn probe_u64(_addr: usize) -> Option<u64> {
+    None
+}
+
+/// The instance behind `c`, if `c` is a live instance of ours (NULL, foreign and freed pointers
+/// are rejected without being dereferenced).
+///
+/// A component not in the registry is not necessarily foreign: a host may unload and reload this
+/// library while its instances live (ecos 0.7.2 does between two instances of one FMU), which
+/// empties the registry. Such a component is recognised by its magic number, read without a
+/// dereference ([`probe_u64`]), and registered again.
 unsafe fn instance_mut<'a>(c: fmi2Component) -> Option<&'a mut Instance> {
     if c.is_null() || (c as usize) % std::mem::align_of::<Instance>() != 0 {
         return None;
     }
-    // SAFETY: the importer passes a pointer returned by fmi2Instantiate and not yet freed; the
-    // magic check catches some misuse.
+    if !live_instances().contains(&(c as usize)) {
+        let magic_at = (c as usize).checked_add(std::mem::offset_of!(Instance, magic))?;
+        if probe_u64(magic_at) != Some(INSTANCE_MAGIC) {
+            return None;
+        }
+        register_instance(c);
+    }
+    // SAFETY: `c` was returned by fmi2Instantiate (Box::into_raw) and not yet freed: it is in the
+    // registry, or carries the magic number a free clears. The importer must not use one instance
+    // from two threads at once (FMI 2.0).
     let inst = unsafe { &mut *(c as *mut Instance) };
     (inst.magic == INSTANCE_MAGIC).then_some(inst)
 }
@@ -129,20 +201,31 @@ unsafe fn slice_out<'a, T>(p: *mut T, n: usize, what: &str) -> Result<&'a mut [T
     Ok(unsafe { std::slice::from_raw_parts_mut(p, n) })
 }
 
-/// A saved state behind `s`, if it is one of ours.
-unsafe fn state_mut<'a>(s: fmi2FMUstate) -> Result<&'a mut FmuState, String> {
+/// The saved state behind `s`, if instance `i` made it and has not freed it. The instance's list
+/// of its states decides before any dereference, so a NULL, foreign or freed pointer is refused
+/// the same way on every platform.
+unsafe fn state_mut<'a>(i: &Instance, s: fmi2FMUstate) -> Result<&'a mut FmuState, String> {
     if s.is_null() {
         return Err("FMUstate is NULL".into());
     }
-    if (s as usize) % std::mem::align_of::<FmuState>() != 0 {
-        return Err("FMUstate is not a state of this FMU".into());
+    if !i.states.contains(&(s as usize)) {
+        return Err("FMUstate is not a state of this instance (or was freed)".into());
     }
-    // SAFETY: a pointer returned by fmi2GetFMUstate/fmi2DeSerializeFMUstate and not yet freed.
+    // SAFETY: a pointer this instance returned from fmi2GetFMUstate/fmi2DeSerializeFMUstate
+    // (Box::into_raw) and has not freed (fmi2FreeFMUstate removes it from the list).
     let st = unsafe { &mut *(s as *mut FmuState) };
     if st.magic != STATE_MAGIC {
-        return Err("FMUstate is not a state of this FMU (or was freed)".into());
+        return Err("FMUstate is not a state of this FMU".into());
     }
     Ok(st)
+}
+
+/// Hand a new state to the importer: `*out` points to it and the instance lists it as its own.
+unsafe fn give_state(i: &mut Instance, st: Box<FmuState>, out: *mut fmi2FMUstate) {
+    let p = Box::into_raw(st);
+    i.states.push(p as usize);
+    // SAFETY: `out` was checked non-NULL by the caller.
+    unsafe { *out = p as fmi2FMUstate };
 }
 
 unsafe fn c_string(p: fmi2String, what: &str) -> Result<String, String> {
@@ -246,7 +329,11 @@ unsafe fn instantiate(
         }
     };
     match Instance::new(log, resources) {
-        Ok(inst) => Box::into_raw(Box::new(inst)) as fmi2Component,
+        Ok(inst) => {
+            let c = Box::into_raw(Box::new(inst)) as fmi2Component;
+            register_instance(c);
+            c
+        }
         Err(e) => {
             // `log` moved into Instance::new only on success; rebuild a logger to report
             let l = Logger {
@@ -284,7 +371,16 @@ pub unsafe extern "C" fn fmi2FreeInstance(c: fmi2Component) {
     let _ = catch_unwind(AssertUnwindSafe(|| unsafe {
         if let Some(inst) = instance_mut(c) {
             inst.magic = 0;
-            // SAFETY: allocated by Box::into_raw in fmi2Instantiate; freed once (magic cleared).
+            unregister_instance(c);
+            for &p in &inst.states {
+                // SAFETY: states this instance made and the importer has not freed; their
+                // pointers die with the instance (FMI 2.0: fmi2FreeInstance frees all memory).
+                let mut st = Box::from_raw(p as *mut FmuState);
+                st.magic = 0;
+                drop(st);
+            }
+            // SAFETY: allocated by Box::into_raw in fmi2Instantiate; freed once (it has left the
+            // registry and its magic is cleared, so no later call reaches it).
             drop(Box::from_raw(c as *mut Instance));
         }
     }));
@@ -476,10 +572,11 @@ pub unsafe extern "C" fn fmi2GetFMUstate(c: fmi2Component, FMUstate: *mut fmi2FM
             if (*FMUstate).is_null() {
                 let mut st = Box::new(FmuState::empty());
                 let s = i.get_state(&mut st)?;
-                *FMUstate = Box::into_raw(st) as fmi2FMUstate;
+                give_state(i, st, FMUstate);
                 Ok(s)
             } else {
-                i.get_state(state_mut(*FMUstate)?)
+                let st = state_mut(i, *FMUstate)?;
+                i.get_state(st)
             }
         })
     }
@@ -487,21 +584,25 @@ pub unsafe extern "C" fn fmi2GetFMUstate(c: fmi2Component, FMUstate: *mut fmi2FM
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2SetFMUstate(c: fmi2Component, FMUstate: fmi2FMUstate) -> fmi2Status {
-    unsafe { guard(c, "fmi2SetFMUstate", mask::FMU_STATE, |i| i.set_state(state_mut(FMUstate)?)) }
+    unsafe { guard(c, "fmi2SetFMUstate", mask::FMU_STATE, |i| {
+            let st = state_mut(i, FMUstate)?;
+            i.set_state(st)
+        }) }
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2FreeFMUstate(c: fmi2Component, FMUstate: *mut fmi2FMUstate) -> fmi2Status {
     unsafe {
-        guard(c, "fmi2FreeFMUstate", mask::FMU_STATE | FATAL, |_| {
+        guard(c, "fmi2FreeFMUstate", mask::FMU_STATE | FATAL, |i| {
             if FMUstate.is_null() {
                 return Err("FMUstate is NULL".into());
             }
             if (*FMUstate).is_null() {
                 return Ok(fmi2OK);
             }
-            let st = state_mut(*FMUstate)?;
+            let st = state_mut(i, *FMUstate)?;
             st.magic = 0;
+            i.states.retain(|&a| a != *FMUstate as usize);
             // SAFETY: allocated by Box::into_raw in fmi2GetFMUstate/fmi2DeSerializeFMUstate.
             drop(Box::from_raw(*FMUstate as *mut FmuState));
             *FMUstate = ptr::null_mut();
@@ -517,7 +618,7 @@ pub unsafe extern "C" fn fmi2SerializedFMUstateSize(c: fmi2Component, FMUstate: 
             if size.is_null() {
                 return Err("size is NULL".into());
             }
-            let st = state_mut(FMUstate)?;
+            let st = state_mut(i, FMUstate)?;
             i.serialize_state(st)?;
             *size = st.cache.len();
             Ok(fmi2OK)
@@ -534,7 +635,7 @@ pub unsafe extern "C" fn fmi2SerializeFMUstate(
 ) -> fmi2Status {
     unsafe {
         guard(c, "fmi2SerializeFMUstate", mask::FMU_STATE, |i| {
-            let st = state_mut(FMUstate)?;
+            let st = state_mut(i, FMUstate)?;
             i.serialize_state(st)?;
             let n = st.cache.len();
             if size < n {
@@ -563,10 +664,11 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
             if (*FMUstate).is_null() {
                 let mut st = Box::new(FmuState::empty());
                 let s = i.deserialize_state(bytes, &mut st)?;
-                *FMUstate = Box::into_raw(st) as fmi2FMUstate;
+                give_state(i, st, FMUstate);
                 Ok(s)
             } else {
-                i.deserialize_state(bytes, state_mut(*FMUstate)?)
+                let st = state_mut(i, *FMUstate)?;
+                i.deserialize_state(bytes, st)
             }
         })
     }

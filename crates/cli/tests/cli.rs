@@ -348,11 +348,13 @@ fn params_and_outputs_list_everything() {
             p.name
         );
     }
-    assert!(t.contains("| contact.stiffness | Real | N/m^e | 1e8 |"));
+    // unit, default and description as the variable table writes them (its unit is in the
+    // description: FMI's unit definitions cannot express N/m^e)
+    assert!(t.contains("| contact.stiffness | Real |  | 100000000 | IMPACT contact stiffness k, N/m^e"), "{t}");
     let o = td(&["outputs"]);
     assert_eq!(code(&o), 0);
     let t = stdout(&o);
-    for c in COLUMNS {
+    for c in COLUMNS.iter() {
         assert!(
             t.contains(&format!("| {} | {} |", c.name, c.unit)),
             "{}",
@@ -385,8 +387,8 @@ fn help_and_version() {
 
 #[test]
 fn system_modes_lists_the_struts_bending_and_rejects_bad_input() {
-    // Case 2 with 1 mode per flexible body, linearised after 0.5 s: the assembled strut bending
-    // near 24 Hz is listed, carried by the main struts and spring rods.
+    // Case 2 with N = 1 (Craig-Bampton basis), linearised after 0.5 s: the assembled strut
+    // bending near 19 Hz is listed, carried by the main struts and spring rods.
     let o = td(&["system-modes", "--case", "2", "--modes", "1", "--at", "0.5", "--max-freq", "100"]);
     assert_eq!(code(&o), 0, "{}", stderr(&o));
     let out = stdout(&o);
@@ -397,17 +399,48 @@ fn system_modes_lists_the_struts_bending_and_rejects_bad_input() {
         .map(|l| l.split('|').map(|c| c.trim().to_string()).collect())
         .collect();
     assert!(!rows.is_empty(), "{out}");
+    // "cabin / main / rod / aux %": a mode between 15 and 25 Hz that the struts carry.
+    let shares = |r: &Vec<String>| -> Vec<f64> { r[4].trim_end_matches('%').split('/').map(|x| x.trim().parse().unwrap()).collect() };
     let bending = rows.iter().find(|r| {
         let f: f64 = r[2].parse().unwrap();
-        (20.0..30.0).contains(&f)
+        let sh = shares(r);
+        (15.0..25.0).contains(&f) && sh[1] + sh[2] > 90.0
     });
-    let b = bending.unwrap_or_else(|| panic!("no mode between 20 and 30 Hz: {out}"));
-    // "cabin / main / rod / aux %": the struts carry most of it.
-    let shares: Vec<f64> = b[4].trim_end_matches('%').split('/').map(|x| x.trim().parse().unwrap()).collect();
-    assert!(shares[1] + shares[2] > 90.0, "{b:?}");
+    assert!(bending.is_some(), "no strut mode between 15 and 25 Hz: {out}");
     for bad in [["--at", "-1"], ["--max-freq", "0"]] {
         let o = td(&["system-modes", "--case", "1", bad[0], bad[1]]);
         assert_eq!(code(&o), 2, "{}", stderr(&o));
         assert!(stderr(&o).contains(bad[0]), "{}", stderr(&o));
     }
+}
+
+/// `--set` takes input start values too: `deck.z=0.2` places the vehicle on a deck at 0.2 m (the
+/// footpad sphere centres start at deck.z + radius + init.clearance = 0.4 m, no penetration), as
+/// the FMU does with the deck inputs in force at the end of initialisation. Bad input values and
+/// unknown names are usage errors naming them.
+#[test]
+fn set_gives_inputs_their_start_value_and_places_the_vehicle_on_the_deck() {
+    let d = tmp("set-input");
+    let out = d.join("deck.csv");
+    let o = td(&["run", "--case", "0", "--modes", "0", "--t-end", "0.01", "--dt", "0.01", "--set", "deck.z=0.2", "--out", s(&out)]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let text = std::fs::read_to_string(&out).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let row0: Vec<f64> = lines.next().unwrap().split(',').map(|x| x.parse().unwrap()).collect();
+    let col = |n: &str| row0[header.iter().position(|h| *h == n).unwrap()];
+    for k in 1..=4 {
+        assert!((col(&format!("leg[{k}].footZ")) - 0.4).abs() < 1e-12, "leg {k}: footZ {}", col(&format!("leg[{k}].footZ")));
+        assert_eq!(col(&format!("leg[{k}].penetration")), 0.0);
+    }
+    assert_eq!(col("FnTotal"), 0.0);
+    assert_eq!(col("energy.residual"), 0.0);
+    for (v, what) in [("deck.z=abc", "`deck.z`"), ("deck.roll=2", "deck.roll"), ("thrust.cutoff=maybe", "thrust.cutoff"), ("deck.q=1", "deck.q")] {
+        let o = td(&run_args(&["--set", v], s(&out)));
+        assert_eq!(code(&o), 2, "{v}");
+        assert!(stderr(&o).contains(what), "{v}: {}", stderr(&o));
+    }
+    // an unknown name lists the inputs as well as suggesting a parameter
+    let o = td(&run_args(&["--set", "deck.q=1"], s(&out)));
+    assert!(stderr(&o).contains("nor an input") && stderr(&o).contains("deck.vz"), "{}", stderr(&o));
 }

@@ -59,6 +59,18 @@ impl BodyKin {
         let k = cardan_k(&th);
         BodyKin { r, th, rd, thd, a, b, k, wb: b * thd, bdot_thd: cardan_bdot_thd(&th, &thd) }
     }
+    /// As [`new`](Self::new) for a body whose angles are Cardan angles relative to a
+    /// reference orientation `base` (see [`crate::math::OrientationChart`]): `A = base A(theta)`,
+    /// global `omega = base K(theta) theta_dot`; the body-frame `omega_bar = B(theta) theta_dot`
+    /// and `B_dot theta_dot` are those of the angles alone. Every formula that uses the fields
+    /// (`a` and `k` for global quantities, `b`, `wb`, `bdot_thd` for body-frame ones) holds
+    /// unchanged, because `B = A^T K` still.
+    pub fn with_base(q: &[f64], v: &[f64], base: &M3) -> Self {
+        let mut kin = Self::new(q, v);
+        kin.a = base * kin.a;
+        kin.k = base * kin.k;
+        kin
+    }
     /// Global angular velocity.
     #[inline]
     pub fn omega(&self) -> V3 {
@@ -156,8 +168,11 @@ impl RigidInertia {
 }
 
 
-/// Largest number of modal coordinates per flexible body (the `modes` parameter's range).
-pub const MAX_MODES: usize = 20;
+/// Largest number of modal coordinates per flexible body: the lander's auxiliary frame with the
+/// Craig-Bampton basis has `12 + N` (3 interface nodes x 6 - 6 constraint modes, plus `N <= 20`
+/// fixed-interface modes). Sizes the fixed arrays of the stepping loop ([`ModalCoords`],
+/// [`ModalVec`], the rows' modal Jacobians); loops run over the body's own count only.
+pub const MAX_MODES: usize = 32;
 
 /// Modal coordinates `a` and their rates of one flexible body (the tail of its `q`, `v`).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -221,6 +236,29 @@ impl ModalVec {
     }
 }
 
+/// The deformation-dependent inertia of a flexible body at one state (its modal coordinates),
+/// computed once per state by [`FlexInertia::terms`] and shared by the mass matrix, the
+/// quadratic velocity vector and the kinetic energy (each needs `J(a)` and `N(a)`, and the
+/// quadratic terms every `dJ/da_j`: `O(N^2)` 3x3 products, the bulk of a flexible body's cost).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FlexTerms {
+    /// First moment `S(a) = I2 + I3 a`.
+    pub s: V3,
+    /// Inertia about the origin `J(a)`.
+    pub j: M3,
+    /// Columns of `N(a) = I4 + I5_j a_j` (first N used).
+    pub ncol: [V3; MAX_MODES],
+    /// `dJ/da_j` (first N used).
+    pub dj: [M3; MAX_MODES],
+}
+
+impl FlexTerms {
+    /// All zero (the terms of no modes).
+    pub fn zero() -> Self {
+        FlexTerms { s: V3::zeros(), j: M3::zeros(), ncol: [V3::zeros(); MAX_MODES], dj: [M3::zeros(); MAX_MODES] }
+    }
+}
+
 impl BodyKin {
     /// Global velocity of a moving body-frame point `u` whose body-frame rate is `ud`.
     #[inline]
@@ -271,9 +309,43 @@ pub struct FlexInertia {
     pub k: Vec<f64>,
     /// Modal damping (diagonal).
     pub c: Vec<f64>,
+    /// The invariants rearranged for [`terms`](Self::terms) (built by [`new`](Self::new)).
+    lay: FlexLayout,
+}
+
+/// Invariants rearranged for the per-state terms: `I8_j + I8_j^T`, the symmetric
+/// `I9_jk + I9_jk^T` as 6 entries (`xx, yy, zz, xy, xz, yz`) contiguous over `k`, and `I5`
+/// transposed (`i5t[k * n + j]` = column k of `I5_j`), so that every sum of the terms runs over
+/// contiguous data.
+#[derive(Clone, Debug, PartialEq, Default)]
+struct FlexLayout {
+    i8s: Vec<M3>,
+    s9: Vec<[f64; 6]>,
+    i5t: Vec<V3>,
 }
 
 impl FlexInertia {
+    /// A flexible body from its invariants (layouts in the doc of each field), modal stiffness
+    /// and damping. `I9_kj = I9_jk^T` is required (true for the invariants' definition).
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(rigid: RigidInertia, n: usize, i3: Vec<V3>, i4: Vec<V3>, i5: Vec<V3>, i6: Vec<f64>, i8: Vec<M3>, i9: Vec<M3>, k: Vec<f64>, c: Vec<f64>) -> Self {
+        let i8s = i8.iter().map(|m| m + m.transpose()).collect();
+        let s9 = i9
+            .iter()
+            .map(|m| {
+                let x = m + m.transpose();
+                [x[(0, 0)], x[(1, 1)], x[(2, 2)], x[(0, 1)], x[(0, 2)], x[(1, 2)]]
+            })
+            .collect();
+        let mut i5t = vec![V3::zeros(); n * n];
+        for j in 0..n {
+            for kk in 0..n {
+                i5t[kk * n + j] = i5[j * n + kk];
+            }
+        }
+        FlexInertia { rigid, n, i3, i4, i5, i6, i8, i9, k, c, lay: FlexLayout { i8s, s9, i5t } }
+    }
+
     /// First moment `S(a)`.
     #[inline]
     pub fn s(&self, m: &ModalCoords) -> V3 {
@@ -296,8 +368,8 @@ impl FlexInertia {
         }
         jm
     }
-    /// Column `k` of `N(a) = I4 + I5_j a_j`.
-    #[inline]
+    /// Column `k` of `N(a) = I4 + I5_j a_j` (the direct formula; tests compare [`terms`](Self::terms)).
+    #[cfg(test)]
     fn ncol(&self, m: &ModalCoords, k: usize) -> V3 {
         let mut c = self.i4[k];
         for j in 0..self.n {
@@ -305,8 +377,8 @@ impl FlexInertia {
         }
         c
     }
-    /// `dJ/da_j`.
-    #[inline]
+    /// `dJ/da_j` (the direct formula; tests compare [`terms`](Self::terms)).
+    #[cfg(test)]
     fn dj(&self, m: &ModalCoords, j: usize) -> M3 {
         let n = self.n;
         let mut d = -(self.i8[j] + self.i8[j].transpose());
@@ -316,8 +388,49 @@ impl FlexInertia {
         d
     }
 
+    /// The deformation-dependent inertia terms at `m` into `t` (see [`FlexTerms`]): `S(a)`,
+    /// `J(a)`, the columns of `N(a)` and `dJ/da_j`. With `H_j = sum_k (I9_jk + I9_jk^T) a_k`
+    /// (using `I9_kj = I9_jk^T`): `dJ/da_j = -(I8_j + I8_j^T) - H_j` and
+    /// `J = I7 - sum_j a_j (I8_j + I8_j^T + H_j / 2)` (exactly symmetric): `n^2` symmetric 3x3 and
+    /// `n^2` 3-vector products over contiguous data.
+    pub fn terms(&self, m: &ModalCoords, t: &mut FlexTerms) {
+        let n = self.n;
+        let lay = &self.lay;
+        debug_assert_eq!(lay.s9.len(), n * n, "FlexInertia built by FlexInertia::new");
+        t.s = self.s(m);
+        let a = &m.a[..n];
+        let mut jm = self.rigid.inertia;
+        for j in 0..n {
+            let mut h = [0.0; 6];
+            for (s, &ak) in lay.s9[j * n..(j + 1) * n].iter().zip(a) {
+                for e in 0..6 {
+                    h[e] += s[e] * ak;
+                }
+            }
+            let hm = M3::new(h[0], h[3], h[4], h[3], h[1], h[5], h[4], h[5], h[2]);
+            let i8s = lay.i8s[j];
+            t.dj[j] = -(i8s + hm);
+            jm -= (i8s + hm * 0.5) * a[j];
+        }
+        t.j = jm;
+        for k in 0..n {
+            let mut c = self.i4[k];
+            for (i5, &aj) in lay.i5t[k * n..(k + 1) * n].iter().zip(a) {
+                c += i5 * aj;
+            }
+            t.ncol[k] = c;
+        }
+    }
+
     /// Kinetic energy, J.
     pub fn kinetic_energy(&self, kin: &BodyKin, m: &ModalCoords) -> f64 {
+        let mut t = FlexTerms::zero();
+        self.terms(m, &mut t);
+        self.kinetic_energy_with(kin, m, &t)
+    }
+
+    /// [`kinetic_energy`](Self::kinetic_energy) with the terms `t` of `m` ([`terms`](Self::terms)).
+    pub fn kinetic_energy_with(&self, kin: &BodyKin, m: &ModalCoords, t: &FlexTerms) -> f64 {
         let n = self.n;
         let vb = kin.a.transpose() * kin.rd;
         let w = &kin.wb;
@@ -326,14 +439,14 @@ impl FlexInertia {
         let mut mm = 0.0;
         for k in 0..n {
             i3ad += self.i3[k] * m.ad[k];
-            nad += self.ncol(m, k) * m.ad[k];
+            nad += t.ncol[k] * m.ad[k];
             for l in 0..n {
                 mm += m.ad[k] * self.i6[k * n + l] * m.ad[l];
             }
         }
         0.5 * self.rigid.mass * kin.rd.norm_squared()
-            + vb.dot(&(w.cross(&self.s(m)) + i3ad))
-            + 0.5 * w.dot(&(self.j(m) * w))
+            + vb.dot(&(w.cross(&t.s) + i3ad))
+            + 0.5 * w.dot(&(t.j * w))
             + w.dot(&nad)
             + 0.5 * mm
     }
@@ -341,12 +454,18 @@ impl FlexInertia {
     /// Generalized mass matrix, `(6+N)^2` row-major into `out`:
     /// `[[I1 E, -A skew(S) B, A I3], [., B^T J B, B^T N], [., ., I6]]`.
     pub fn mass_matrix(&self, kin: &BodyKin, m: &ModalCoords, out: &mut [f64]) {
+        let mut t = FlexTerms::zero();
+        self.terms(m, &mut t);
+        self.mass_matrix_with(kin, &t, out)
+    }
+
+    /// [`mass_matrix`](Self::mass_matrix) with the terms `t` of the state ([`terms`](Self::terms)).
+    pub fn mass_matrix_with(&self, kin: &BodyKin, t: &FlexTerms, out: &mut [f64]) {
         let n = self.n;
         let nb = 6 + n;
         out[..nb * nb].fill(0.0);
-        let s = self.s(m);
-        let mtr = -kin.a * skew(&s) * kin.b;
-        let mrr = kin.b.transpose() * self.j(m) * kin.b;
+        let mtr = -kin.a * skew(&t.s) * kin.b;
+        let mrr = kin.b.transpose() * t.j * kin.b;
         for r in 0..3 {
             out[r * nb + r] = self.rigid.mass;
             for c in 0..3 {
@@ -357,16 +476,46 @@ impl FlexInertia {
         }
         for k in 0..n {
             let tm = kin.a * self.i3[k];
-            let rm = kin.b.transpose() * self.ncol(m, k);
+            let rm = kin.b.transpose() * t.ncol[k];
             for r in 0..3 {
                 out[r * nb + 6 + k] = tm[r];
                 out[(6 + k) * nb + r] = tm[r];
                 out[(3 + r) * nb + 6 + k] = rm[r];
                 out[(6 + k) * nb + 3 + r] = rm[r];
             }
-            for l in 0..n {
-                out[(6 + k) * nb + 6 + l] = self.i6[k * n + l];
+            out[(6 + k) * nb + 6..(6 + k) * nb + 6 + n].copy_from_slice(&self.i6[k * n..(k + 1) * n]);
+        }
+    }
+
+    /// `out += M x` for the generalized mass matrix `M` ([`mass_matrix`](Self::mass_matrix)) with
+    /// the terms `t` of the state, without forming `M` (`x`, `out`: 6 + N entries).
+    pub fn mass_times_with(&self, kin: &BodyKin, t: &FlexTerms, x: &[f64], out: &mut [f64]) {
+        let n = self.n;
+        let xt = V3::new(x[0], x[1], x[2]);
+        let xr = V3::new(x[3], x[4], x[5]);
+        let xa = &x[6..6 + n];
+        let mut i3x = V3::zeros();
+        let mut nx = V3::zeros();
+        for k in 0..n {
+            i3x += self.i3[k] * xa[k];
+            nx += t.ncol[k] * xa[k];
+        }
+        let mtr = -kin.a * skew(&t.s) * kin.b;
+        let bxr = kin.b * xr;
+        let ot = xt * self.rigid.mass + mtr * xr + kin.a * i3x;
+        let or = mtr.transpose() * xt + kin.b.transpose() * (t.j * bxr + nx);
+        for c in 0..3 {
+            out[c] += ot[c];
+            out[3 + c] += or[c];
+        }
+        let atx = kin.a.transpose() * xt;
+        for k in 0..n {
+            let row = &self.i6[k * n..(k + 1) * n];
+            let mut acc = self.i3[k].dot(&atx) + t.ncol[k].dot(&bxr);
+            for (m, &xl) in row.iter().zip(xa) {
+                acc += m * xl;
             }
+            out[6 + k] += acc;
         }
     }
 
@@ -376,35 +525,46 @@ impl FlexInertia {
     /// modal `1/2 w.(dJ/da_j) w + w.(I5_j a_dot) - a_dot_k I5_k[:, j].w - N_j.c`,
     /// with `c = B_dot theta_dot`.
     pub fn quadratic_velocity(&self, kin: &BodyKin, m: &ModalCoords, out: &mut [f64]) {
+        let mut t = FlexTerms::zero();
+        self.terms(m, &mut t);
+        self.quadratic_velocity_with(kin, m, &t, out)
+    }
+
+    /// [`quadratic_velocity`](Self::quadratic_velocity) with the terms `t` of `m`
+    /// ([`terms`](Self::terms)).
+    pub fn quadratic_velocity_with(&self, kin: &BodyKin, m: &ModalCoords, t: &FlexTerms, out: &mut [f64]) {
         let n = self.n;
         let w = kin.wb;
         let c = kin.bdot_thd;
-        let s = self.s(m);
-        let jm = self.j(m);
+        let s = t.s;
+        let jm = t.j;
         let mut i3ad = V3::zeros();
         let mut nad = V3::zeros();
-        let mut ndot_ad = V3::zeros();
         let mut jdot = M3::zeros();
-        for k in 0..n {
-            i3ad += self.i3[k] * m.ad[k];
-            nad += self.ncol(m, k) * m.ad[k];
-            jdot += self.dj(m, k) * m.ad[k];
-            for j in 0..n {
-                ndot_ad += self.i5[j * n + k] * (m.ad[j] * m.ad[k]);
+        // I5_j a_dot for every j; N_dot a_dot = sum_j a_dot_j I5_j a_dot
+        let mut i5ad = [V3::zeros(); MAX_MODES];
+        let mut ndot_ad = V3::zeros();
+        for j in 0..n {
+            i3ad += self.i3[j] * m.ad[j];
+            nad += t.ncol[j] * m.ad[j];
+            jdot += t.dj[j] * m.ad[j];
+            let mut acc = V3::zeros();
+            for (i5, &ak) in self.i5[j * n..(j + 1) * n].iter().zip(&m.ad[..n]) {
+                acc += i5 * ak;
             }
+            i5ad[j] = acc;
+            ndot_ad += acc * m.ad[j];
         }
         let qt = -(kin.a * (w.cross(&w.cross(&s)) + c.cross(&s) + w.cross(&i3ad) * 2.0));
         let qr = -(kin.b.transpose() * (jdot * w + jm * c + ndot_ad + w.cross(&(jm * w)) + w.cross(&nad)));
         out[..3].copy_from_slice(qt.as_slice());
         out[3..6].copy_from_slice(qr.as_slice());
         for j in 0..n {
-            let mut i5j_ad = V3::zeros();
             let mut back = V3::zeros();
-            for k in 0..n {
-                i5j_ad += self.i5[j * n + k] * m.ad[k];
-                back += self.i5[k * n + j] * m.ad[k];
+            for (i5, &ak) in self.lay.i5t[j * n..(j + 1) * n].iter().zip(&m.ad[..n]) {
+                back += i5 * ak;
             }
-            out[6 + j] = 0.5 * w.dot(&(self.dj(m, j) * w)) + w.dot(&i5j_ad) - back.dot(&w) - self.ncol(m, j).dot(&c);
+            out[6 + j] = 0.5 * w.dot(&(t.dj[j] * w)) + w.dot(&i5ad[j]) - back.dot(&w) - t.ncol[j].dot(&c);
         }
     }
 
@@ -456,12 +616,23 @@ mod tests {
     /// Lagrange's equations by finite differences of T(q, v) give M and the quadratic terms.
     #[test]
     fn mass_matrix_and_quadratic_terms_match_lagrange() {
+        check_lagrange(&BodyKin::new);
+    }
+
+    /// The same with angles relative to a reference orientation (a re-based body).
+    #[test]
+    fn based_mass_matrix_and_quadratic_terms_match_lagrange() {
+        let base = crate::math::cardan_a(&V3::new(1.1, -1.4, 2.3));
+        check_lagrange(&|q, v| BodyKin::with_base(q, v, &base));
+    }
+
+    fn check_lagrange(kin_of: &dyn Fn(&[f64], &[f64]) -> BodyKin) {
         let b = body();
         let q = [0.1, 0.2, 0.3, 0.3, -0.4, 0.8];
         let v = [0.5, -0.3, 0.2, 0.7, -1.1, 0.4];
-        let t = |q: &[f64], v: &[f64]| b.kinetic_energy(&BodyKin::new(q, v));
+        let t = |q: &[f64], v: &[f64]| b.kinetic_energy(&kin_of(q, v));
         let h = 1e-5;
-        let kin = BodyKin::new(&q, &v);
+        let kin = kin_of(&q, &v);
         let m = b.mass_matrix(&kin);
         // M = d2T/dv2.
         for i in 0..6 {
@@ -509,10 +680,16 @@ mod tests {
 
     #[test]
     fn point_jacobian_and_zeta_match_numerical_derivatives() {
+        check_point_kinematics(&BodyKin::new);
+        let base = crate::math::cardan_a(&V3::new(-0.6, 1.3, 0.4));
+        check_point_kinematics(&|q, v| BodyKin::with_base(q, v, &base));
+    }
+
+    fn check_point_kinematics(kin_of: &dyn Fn(&[f64], &[f64]) -> BodyKin) {
         let q = [0.1, 0.2, 0.3, 0.3, -0.4, 0.8];
         let v = [0.5, -0.3, 0.2, 0.7, -1.1, 0.4];
         let u = V3::new(0.4, -1.2, 0.7);
-        let kin = BodyKin::new(&q, &v);
+        let kin = kin_of(&q, &v);
         let j = kin.point_jac(&u);
         let vel = j * Vector6::from_column_slice(&v);
         assert!((vel - kin.point_vel(&u)).norm() < 1e-14);
@@ -520,10 +697,16 @@ mod tests {
         let h = 1e-4;
         let p = |s: f64| {
             let qs: Vec<f64> = (0..6).map(|i| q[i] + v[i] * s).collect();
-            BodyKin::new(&qs, &v).point(&u)
+            kin_of(&qs, &v).point(&u)
         };
         let acc = (p(h) - 2.0 * p(0.0) + p(-h)) / (h * h);
         assert!((acc - kin.zeta(&u)).norm() < 1e-6, "{acc} vs {}", kin.zeta(&u));
+        // The global angular velocity and the offset Jacobian [I, -skew(rho) K] agree with the
+        // body-fixed point's Jacobian.
+        let ad = (kin_of(&(0..6).map(|i| q[i] + v[i] * 1e-6).collect::<Vec<_>>(), &v).a - kin_of(&(0..6).map(|i| q[i] - v[i] * 1e-6).collect::<Vec<_>>(), &v).a) / 2e-6;
+        let w = ad * kin.a.transpose();
+        assert!((V3::new(w[(2, 1)], w[(0, 2)], w[(1, 0)]) - kin.omega()).norm() < 1e-8);
+        assert!((kin.offset_jac(&(kin.a * u)) - j).norm() < 1e-13);
     }
 
     fn flex_body(n: usize) -> FlexInertia {
@@ -555,20 +738,66 @@ mod tests {
             }
             i9[j * n + j] = i9[j * n + j] + i9[j * n + j].transpose();
         }
-        FlexInertia { rigid: body(), n, i3, i4, i5, i6, i8, i9, k: vec![1.0; n], c: vec![0.0; n] }
+        FlexInertia::new(body(), n, i3, i4, i5, i6, i8, i9, vec![1.0; n], vec![0.0; n])
     }
 
     /// Full-coupling mass matrix and quadratic velocity vector vs Lagrange's equations of T.
     #[test]
+    fn mass_times_equals_the_mass_matrix_product() {
+        let n = 4;
+        let fl = flex_body(n);
+        let q: Vec<f64> = (0..6 + n).map(|i| 0.07 * (i as f64 - 3.0)).collect();
+        let v: Vec<f64> = (0..6 + n).map(|i| 0.2 - 0.05 * i as f64).collect();
+        let (kin, m) = (BodyKin::new(&q, &v), ModalCoords::new(&q, &v));
+        let mut t = FlexTerms::zero();
+        fl.terms(&m, &mut t);
+        let nb = 6 + n;
+        let mut mm = vec![0.0; nb * nb];
+        fl.mass_matrix_with(&kin, &t, &mut mm);
+        let x: Vec<f64> = (0..nb).map(|i| (i as f64 * 0.37).sin()).collect();
+        let mut y = vec![0.5; nb];
+        fl.mass_times_with(&kin, &t, &x, &mut y);
+        for r in 0..nb {
+            let want = 0.5 + (0..nb).map(|c| mm[r * nb + c] * x[c]).sum::<f64>();
+            assert!((y[r] - want).abs() < 1e-13, "row {r}: {} vs {want}", y[r]);
+        }
+    }
+
+    #[test]
+    fn terms_equal_the_direct_formulas() {
+        let n = 5;
+        let fl = flex_body(n);
+        let q: Vec<f64> = (0..6 + n).map(|i| 0.05 * (i as f64 - 2.5)).collect();
+        let v: Vec<f64> = (0..6 + n).map(|i| 0.3 - 0.07 * i as f64).collect();
+        let m = ModalCoords::new(&q, &v);
+        let mut t = FlexTerms::zero();
+        fl.terms(&m, &mut t);
+        assert!((t.s - fl.s(&m)).norm() < 1e-15);
+        assert!((t.j - fl.j(&m)).amax() < 1e-14, "{} vs {}", t.j, fl.j(&m));
+        for j in 0..n {
+            assert!((t.dj[j] - fl.dj(&m, j)).amax() < 1e-14);
+            assert!((t.ncol[j] - fl.ncol(&m, j)).norm() < 1e-15);
+        }
+    }
+
+    #[test]
     fn flexible_mass_matrix_and_quadratic_terms_match_lagrange() {
+        check_flexible_lagrange(&|q, v| BodyKin::new(&q[..6], &v[..6]));
+        // Angles relative to a reference orientation (a re-based body): the floating-frame terms
+        // use A and B = A^T K, which stay consistent.
+        let base = crate::math::cardan_a(&V3::new(0.9, 1.35, -2.0));
+        check_flexible_lagrange(&|q, v| BodyKin::with_base(&q[..6], &v[..6], &base));
+    }
+
+    fn check_flexible_lagrange(kin_of: &dyn Fn(&[f64], &[f64]) -> BodyKin) {
         let n = 3;
         let b = flex_body(n);
         let q = [0.1, 0.2, 0.3, 0.3, -0.4, 0.8, 0.05, -0.08, 0.03];
         let v = [0.5, -0.3, 0.2, 0.7, -1.1, 0.4, 0.9, -0.6, 1.3];
         let nb = 6 + n;
-        let t = |q: &[f64], v: &[f64]| b.kinetic_energy(&BodyKin::new(q, v), &ModalCoords::new(q, v));
+        let t = |q: &[f64], v: &[f64]| b.kinetic_energy(&kin_of(q, v), &ModalCoords::new(q, v));
         let h = 1e-5;
-        let kin = BodyKin::new(&q, &v);
+        let kin = kin_of(&q, &v);
         let mc = ModalCoords::new(&q, &v);
         let mut m = vec![0.0; nb * nb];
         b.mass_matrix(&kin, &mc, &mut m);

@@ -32,6 +32,8 @@
 //! `h * clamp(0.9 err^(-1/3), 0.2, 0.9)`.
 //! Events: sign changes of the model's event functions within a step are located on the cubic
 //! Hermite interpolant of (g, g_dot) and the step is retaken to end on the root.
+//! Changes of coordinates: after every accepted step the model may re-coordinate the state
+//! ([`DaeModel::recoordinate`]); the cached matrix and the predictor history are then dropped.
 use crate::linalg::{BlockArrowLu, LinalgError};
 
 /// Newton stops when the update, or the error estimated to remain after it, is below this
@@ -44,6 +46,15 @@ const NEWTON_VELOCITY_SLACK: f64 = 10.0;
 /// Safety factor of the step-size controller. With the PI controller's integral exponent 0.1,
 /// steady steps settle at an error estimate of `0.97^10 = 0.74`.
 const STEP_SAFETY: f64 = 0.97;
+
+/// Steps shorter than this are not taken by the implicit method but by the second-order Taylor
+/// update at the current acceleration ([`GenAlpha::advance_to`]). Measured on the lander in
+/// contact: implicit steps of 1e-9 s failed in 9 of 30 flexible states (the `1/(beta h^2)`
+/// scaled Newton drowns in round-off), none of 3e-9 s or longer; 1e-8 s keeps a margin of 3. At
+/// this length the Taylor update is exact to round-off for positions (error `h^3 |jerk| / 6`) and
+/// to `h^2 |jerk| / 2` for velocities, and explicitly stable (`h` is 1/300 of the 3 us time
+/// constant of a footpad on the contact damper).
+pub const H_TAYLOR: f64 = 1e-8;
 
 /// The model side of the integrator.
 pub trait DaeModel {
@@ -87,6 +98,16 @@ pub trait DaeModel {
     fn accept(&mut self, s0: &StepState, s1: &StepState);
     /// Called before a step attempt from `s0` (e.g. to set the deck or thrust for the step).
     fn begin_step(&mut self, _s0: &StepState) {}
+    /// Called after every accepted step (after [`accept`](Self::accept)) with the new current
+    /// state: the model may change its coordinates there (e.g. re-base a body's orientation
+    /// angles before they reach a singularity). A model that does maps `q`, `v`, `qdd` and the
+    /// acceleration-like `a` into the new coordinates (the multipliers keep their meaning) and
+    /// returns true; the integrator then drops its cached Newton matrix and its predictor
+    /// history (both in the old coordinates): the next step refactorizes and predicts constant
+    /// accelerations, as after an event. Default: never.
+    fn recoordinate(&mut self, _s: &mut StepState) -> bool {
+        false
+    }
 }
 
 /// Integrator settings.
@@ -583,7 +604,12 @@ impl GenAlpha {
     }
 
     /// Advance to exactly `t_end`. On error the state is left at the last accepted step.
+    /// An advance shorter than [`H_TAYLOR`] (a master's sliver step, e.g. 2.2e-13 s from the
+    /// rounding of its time grid) is one Taylor step ([`taylor_step`](Self::taylor_step)).
     pub fn advance_to<M: DaeModel>(&mut self, model: &mut M, t_end: f64) -> Result<(), IntegrationError> {
+        if t_end > self.st.cur.t && t_end - self.st.cur.t < H_TAYLOR {
+            return self.taylor_step(model, t_end);
+        }
         let tol = self.settings.tol;
         let ne = model.n_events();
         while self.st.cur.t < t_end {
@@ -678,6 +704,11 @@ impl GenAlpha {
             if (t_end - self.st.cur.t).abs() < 1e-12 * (1.0 + t_end.abs()) {
                 self.st.cur.t = t_end;
             }
+            if model.recoordinate(&mut self.st.cur) {
+                // New coordinates: the cached matrix and the predictor's history are void.
+                self.st.lin.valid = false;
+                self.st.h_prev = 0.0;
+            }
             self.st.stats.steps += 1;
             if event_step {
                 self.st.stats.events += 1;
@@ -697,6 +728,33 @@ impl GenAlpha {
                 self.st.h_next = if clamped { self.st.h_next.max(hn) } else { hn };
             }
         }
+        Ok(())
+    }
+}
+
+impl GenAlpha {
+    /// One step of `h = t_end - t < H_TAYLOR` by the second-order Taylor update at the current
+    /// acceleration: `q += h v + h^2/2 q_ddot`, `v += h q_ddot`; `q_ddot`, `a`, `lambda`, the
+    /// predictor history and the step controller are kept (they describe the motion at the same
+    /// instant to within `h`). The constraints stay satisfied to `O(h^3)` at position level and
+    /// `O(h^2)` at velocity level, since `Phi_q v = 0` and `Phi_q q_ddot = gamma` hold at the start.
+    /// The model books the step as any other (`accept`: ledger, impulses).
+    fn taylor_step<M: DaeModel>(&mut self, model: &mut M, t_end: f64) -> Result<(), IntegrationError> {
+        let h = t_end - self.st.cur.t;
+        model.begin_step(&self.st.cur);
+        self.trial.copy_from(&self.st.cur);
+        self.trial.t = t_end;
+        let c = &self.st.cur;
+        for i in 0..self.n {
+            self.trial.q[i] = c.q[i] + h * c.v[i] + 0.5 * h * h * c.qdd[i];
+            self.trial.v[i] = c.v[i] + h * c.qdd[i];
+        }
+        if self.trial.q.iter().chain(&self.trial.v).any(|x| !x.is_finite()) {
+            return Err(IntegrationError::NonFinite { t: t_end });
+        }
+        model.accept(&self.st.cur, &self.trial);
+        self.st.cur.copy_from(&self.trial);
+        self.st.stats.steps += 1;
         Ok(())
     }
 }

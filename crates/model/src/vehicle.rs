@@ -101,6 +101,64 @@ pub struct Cabin {
     pub diameter: f64,
 }
 
+/// Contact of the cabin with the deck (a vehicle that tips over): the cabin as a cylinder with
+/// end caps, axis `z_B`, from the cabin bottom (`z_B = 0`) to `z_B = length`, against the deck
+/// plane, with an IMPACT law and regularised Coulomb friction as the footpads'. The optional
+/// `[cabin_contact]` section of a vehicle file (all keys required when present); a file without
+/// it gets the cabin's `diameter / 2` and `length` and the footpads' `[contact]` and
+/// `[friction]` values.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CabinContact {
+    /// Cylinder radius, m.
+    pub radius: f64,
+    /// Cylinder length along `z_B` from the cabin bottom, m.
+    pub length: f64,
+    /// IMPACT stiffness k, N/m^e.
+    pub stiffness: f64,
+    /// IMPACT exponent e (>= 1).
+    pub exponent: f64,
+    /// IMPACT maximum damping c_max, N s/m.
+    pub damping: f64,
+    /// Penetration of full damping d_max, m.
+    pub dmax: f64,
+    /// Static friction coefficient.
+    pub mu_static: f64,
+    /// Dynamic friction coefficient.
+    pub mu_dynamic: f64,
+    /// Stiction transition speed, m/s.
+    pub v_stiction: f64,
+    /// Dynamic friction transition speed, m/s.
+    pub v_friction: f64,
+}
+
+impl CabinContact {
+    /// The default of a vehicle file without `[cabin_contact]`: the cabin's dimensions, the
+    /// footpads' contact and friction.
+    pub fn from_cabin(cabin: &Cabin, contact: &ContactParams, friction: &FrictionParams) -> Self {
+        CabinContact {
+            radius: 0.5 * cabin.diameter,
+            length: cabin.length,
+            stiffness: contact.stiffness,
+            exponent: contact.exponent,
+            damping: contact.damping,
+            dmax: contact.dmax,
+            mu_static: friction.mu_static,
+            mu_dynamic: friction.mu_dynamic,
+            v_stiction: friction.v_stiction,
+            v_friction: friction.v_friction,
+        }
+    }
+    /// The IMPACT parameters (`radius`: the cylinder's).
+    pub fn contact_params(&self) -> ContactParams {
+        ContactParams { stiffness: self.stiffness, exponent: self.exponent, damping: self.damping, dmax: self.dmax, radius: self.radius }
+    }
+    /// The friction parameters.
+    pub fn friction_params(&self) -> FrictionParams {
+        FrictionParams { mu_static: self.mu_static, mu_dynamic: self.mu_dynamic, v_stiction: self.v_stiction, v_friction: self.v_friction }
+    }
+}
+
 /// Mass properties of one leg part (vehicle.md section 2).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -254,18 +312,67 @@ impl TubeSection {
     }
 }
 
+/// The modal basis of the flexible parts (vehicle.md section 9).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FlexBasis {
+    /// Craig-Bampton: every interface constraint mode (rigid-body content removed) plus `modes`
+    /// fixed-interface normal modes per part, orthonormalised (`6 n_p - 6 + modes` coordinates
+    /// for `n_p` interface points). The default.
+    CraigBampton,
+    /// The paper's literal reading: the `modes` lowest orthonormalised modes of the part's
+    /// Craig-Bampton data (no constraint modes unless they are among the lowest).
+    Lowest,
+}
+
+/// The modal damping model (vehicle.md section 9).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FlexDamping {
+    /// MSC Adams' default: 1 % of critical below 100 Hz, 10 % from 100 to 1000 Hz, 100 % above.
+    Adams,
+    /// `damping_ratio` for every mode.
+    Constant,
+}
+
+/// The footpad: a lumped mass with rotary inertia at C, part of the auxiliary frame's FE model.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Footpad {
+    /// Mass, kg (>= 0, less than `legs.aux.mass`).
+    pub mass: f64,
+    /// Principal moments of inertia about C along the leg-plane axes (rho, t, z), kg m^2.
+    pub inertia: [f64; 3],
+}
+
 /// Flexible-body data (vehicle.md section 9).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Flex {
-    /// Modal damping ratio (fraction of critical, dimensionless).
+    /// The modal basis.
+    pub basis: FlexBasis,
+    /// The modal damping model.
+    pub damping: FlexDamping,
+    /// Modal damping ratio of the `constant` model (fraction of critical, dimensionless).
     pub damping_ratio: f64,
+    /// The footpad's lumped mass at C in the auxiliary frame's FE model.
+    pub footpad: Footpad,
     /// Main strut tube.
     pub main_strut: TubeSection,
     /// Spring rod tube.
     pub spring_rod: TubeSection,
     /// Each of the two auxiliary strut tubes (A+ -> C and A- -> C).
     pub aux_strut: TubeSection,
+}
+
+impl Flex {
+    /// The modal damping model as the FE code takes it.
+    pub fn modal_damping(&self) -> touchdown_core::fe::ModalDamping {
+        match self.damping {
+            FlexDamping::Adams => touchdown_core::fe::ModalDamping::Adams,
+            FlexDamping::Constant => touchdown_core::fe::ModalDamping::Constant(self.damping_ratio),
+        }
+    }
 }
 
 /// A complete vehicle description (vehicle.md). Build it with [`Vehicle::reference`],
@@ -286,6 +393,8 @@ pub struct Vehicle {
     pub contact: ContactParams,
     /// Footpad-ground friction.
     pub friction: FrictionParams,
+    /// Cabin-deck contact (a vehicle that tips over).
+    pub cabin_contact: CabinContact,
     /// Thrust aftereffect.
     pub thrust: Thrust,
     /// Wind.
@@ -307,6 +416,7 @@ struct RawVehicle {
     spring: RawSpring,
     contact: ContactParams,
     friction: FrictionParams,
+    cabin_contact: Option<CabinContact>,
     thrust: Thrust,
     wind: Wind,
     flex: Flex,
@@ -497,6 +607,7 @@ impl Vehicle {
         let raw: RawVehicle = toml::from_str(text).map_err(|e| toml_error(&e, text, file))?;
         let stiffness = resolve_table(raw.spring.stiffness, "spring.stiffness", loader)?;
         let damping = resolve_table(raw.spring.damping, "spring.damping", loader)?;
+        let cabin_contact = raw.cabin_contact.unwrap_or_else(|| CabinContact::from_cabin(&raw.cabin, &raw.contact, &raw.friction));
         let v = Vehicle {
             gravity: raw.gravity,
             cabin: raw.cabin,
@@ -511,6 +622,7 @@ impl Vehicle {
             },
             contact: raw.contact,
             friction: raw.friction,
+            cabin_contact,
             thrust: raw.thrust,
             wind: raw.wind,
             flex: raw.flex,
@@ -577,6 +689,9 @@ impl Vehicle {
         }
         validate_contact(&self.contact, "contact.")?;
         validate_friction(&self.friction, "friction.")?;
+        pos("cabin_contact.length", self.cabin_contact.length)?;
+        validate_contact(&self.cabin_contact.contact_params(), "cabin_contact.")?;
+        validate_friction(&self.cabin_contact.friction_params(), "cabin_contact.")?;
         // Thrust.
         nonneg("thrust.t0", self.thrust.t0)?;
         validate_thrust_profile(&self.thrust.profile, "thrust.profile.")?;
@@ -590,6 +705,20 @@ impl Vehicle {
             return Err(invalid(
                 "flex.damping_ratio",
                 format!("{z} is not in [0, 1)"),
+            ));
+        }
+        let fp = &self.flex.footpad;
+        if !(fp.mass.is_finite() && fp.mass >= 0.0 && fp.mass < self.legs.aux.mass) {
+            return Err(invalid(
+                "flex.footpad.mass",
+                format!("{} kg is not in [0, legs.aux.mass = {} kg)", fp.mass, self.legs.aux.mass),
+            ));
+        }
+        let jf = Matrix3::from_diagonal(&Vector3::from(fp.inertia));
+        if fp.inertia.iter().any(|x| !(x.is_finite() && *x >= 0.0)) || !touchdown_core::fe::is_physical_inertia(&jf, 1e-9) {
+            return Err(invalid(
+                "flex.footpad.inertia",
+                format!("{:?} kg m^2 is not a physical inertia (each >= 0, none above the sum of the other two)", fp.inertia),
             ));
         }
         for (name, t) in [
@@ -1249,6 +1378,8 @@ mod tests {
             }
         );
         assert_eq!(v.flex.damping_ratio, 0.02);
+        assert_eq!((v.flex.basis, v.flex.damping), (FlexBasis::CraigBampton, FlexDamping::Adams));
+        assert_eq!(v.flex.footpad, Footpad { mass: 20.0, inertia: [0.3125, 0.3125, 0.625] });
         assert_eq!(v.flex.aux_strut.outer_diameter, 0.110);
         assert_eq!(v.flex.spring_rod.wall, 0.008);
     }
@@ -1416,6 +1547,39 @@ mod tests {
         );
     }
 
+    /// `[cabin_contact]`: the reference values (the cabin's dimensions, the footpads' laws); a
+    /// file without the section gets the same from its own cabin, contact and friction; bad
+    /// values and unknown keys are rejected naming the field.
+    #[test]
+    fn cabin_contact_section() {
+        let v = Vehicle::reference();
+        let c = v.cabin_contact;
+        assert_eq!((c.radius, c.length), (1.5, 15.4));
+        assert_eq!(c, CabinContact::from_cabin(&v.cabin, &v.contact, &v.friction));
+        let start = REFERENCE_TOML.find("[cabin_contact]").unwrap();
+        let end = start + REFERENCE_TOML[start..].find("[thrust]").unwrap();
+        let without = format!("{}{}", &REFERENCE_TOML[..start], &REFERENCE_TOML[end..])
+            .replacen("diameter = 3.0", "diameter = 2.8", 1)
+            .replacen("damping = 1.0e7", "damping = 2.0e7", 1);
+        let w = Vehicle::from_toml_str(&without, Some(&res_dir())).unwrap();
+        assert_eq!(w.cabin_contact.radius, 1.4);
+        assert_eq!(w.cabin_contact.damping, 2.0e7);
+        assert_eq!(w.cabin_contact, CabinContact::from_cabin(&w.cabin, &w.contact, &w.friction));
+        let cab = |from: &str, to: &str| {
+            let i = REFERENCE_TOML.find("[cabin_contact]").unwrap();
+            let (a, b) = REFERENCE_TOML.split_at(i);
+            format!("{a}{}", b.replacen(from, to, 1))
+        };
+        expect_invalid(&cab("radius = 1.5", "radius = 0.0"), "cabin_contact.radius", "positive");
+        expect_invalid(&cab("length = 15.4", "length = -1.0"), "cabin_contact.length", "positive");
+        expect_invalid(&cab("exponent = 2.0", "exponent = 0.9"), "cabin_contact.exponent", "at least 1");
+        expect_invalid(&cab("v_friction = 1.0", "v_friction = 0.01"), "cabin_contact.v_friction", "exceed");
+        let unknown = cab("radius = 1.5", "radius = 1.5\nradus = 1.5");
+        assert!(Vehicle::from_toml_str(&unknown, Some(&res_dir())).is_err());
+        // Written back and read again, equal.
+        assert_eq!(Vehicle::from_toml_str(&w.to_toml_string(), None).unwrap().cabin_contact, w.cabin_contact);
+    }
+
     #[test]
     fn bad_contact_friction_rejected() {
         expect_invalid(
@@ -1448,6 +1612,30 @@ mod tests {
             "flex.main_strut.wall",
             "half",
         );
+        expect_invalid(
+            &replace("mass = 20.0 ", "mass = 200.0 "),
+            "flex.footpad.mass",
+            "legs.aux.mass = 191.7 kg",
+        );
+        expect_invalid(
+            &replace("inertia = [0.3125, 0.3125, 0.625]", "inertia = [0.31, 0.31, 0.63]"),
+            "flex.footpad.inertia",
+            "not a physical inertia",
+        );
+        // the basis and the damping model are named; a misspelt one is an error naming the line
+        // and the valid values
+        for (from, to, valid) in [
+            ("basis = \"craig_bampton\"", "basis = \"craig-bampton\"", "`craig_bampton` or `lowest`"),
+            ("damping = \"adams\"", "damping = \"rayleigh\"", "`adams` or `constant`"),
+        ] {
+            let e = Vehicle::from_toml_str(&replace(from, to), Some(&res_dir())).unwrap_err().to_string();
+            assert!(e.contains("unknown variant") && e.contains(valid) && e.contains("line"), "{e}");
+        }
+        let v = Vehicle::from_toml_str(&replace("basis = \"craig_bampton\"", "basis = \"lowest\""), Some(&res_dir())).unwrap();
+        assert_eq!(v.flex.basis, FlexBasis::Lowest);
+        let v = Vehicle::from_toml_str(&replace("damping = \"adams\"", "damping = \"constant\""), Some(&res_dir())).unwrap();
+        assert_eq!(v.flex.modal_damping(), touchdown_core::fe::ModalDamping::Constant(0.02));
+        assert_eq!(Vehicle::reference().flex.modal_damping(), touchdown_core::fe::ModalDamping::Adams);
     }
 
     fn inline_tables(stiff: &str, damp: &str) -> String {

@@ -11,15 +11,16 @@
 #![forbid(unsafe_code)]
 pub mod config;
 pub mod io;
+pub mod vars;
 
 pub use touchdown_model::lander::Topology;
-pub use io::{Energy, Inputs, LegOutputs, Outputs, RunParams};
+pub use io::{Energy, Inputs, LegOutputs, Outputs, RunParams, TOLERANCE_RANGE};
 
 use touchdown_core::bytes::{ByteReader, ByteWriter};
 use touchdown_core::integrator::{GaSettings, GaState, GenAlpha};
-use touchdown_core::math::{rot_x, rot_y, rot_z, V3};
+use touchdown_core::math::{cardan_from_matrix, rot_x, rot_y, rot_z, V3};
 use crate::config::Setup;
-use touchdown_model::lander::{Deck, Lander, LanderState, ThrustState, LEGS};
+use touchdown_model::lander::{Deck, Lander, LanderState, ThrustState, CABIN_CONTACTS, LEGS};
 
 /// Errors of the simulation API. Every message names the offending item.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -99,7 +100,7 @@ pub struct Simulation {
 }
 
 const STATE_MAGIC: u64 = 0x5344_4e57_4f44_4854; // "THDOWNDS" little-endian-ish tag
-const STATE_VERSION: u64 = 3;
+const STATE_VERSION: u64 = 5; // 4: the bodies' reference orientations, the tip-over time, the cabin contact; 5: mean contact forces of the last step in the outputs
 
 fn check_finite(name: &str, v: f64) -> Result<(), SimError> {
     if v.is_finite() {
@@ -115,8 +116,11 @@ impl Simulation {
         Self::with_inputs(setup, Inputs::default())
     }
 
-    /// Build with the given inputs in force at t = 0 (e.g. a deck pose: the vehicle starts
-    /// `init.clearance` above the deck).
+    /// Build with the given inputs in force at t = 0: the vehicle is placed relative to the deck
+    /// pose of `inputs` (its lowest footpad sphere `init.clearance` above the deck plane; the
+    /// initial velocities stay in G), and the consistent initial accelerations include the
+    /// inputs' thrust command. Inputs set later with [`set_inputs`](Self::set_inputs) move the
+    /// deck but never the vehicle: a deck pose meant for t = 0 belongs here.
     pub fn with_inputs(setup: &Setup, inputs: Inputs) -> Result<Simulation, SimError> {
         Self::build(setup, inputs, &SimOptions::default())
     }
@@ -133,6 +137,10 @@ impl Simulation {
             if v <= 0.0 {
                 return Err(SimError::InvalidValue { name: name.into(), reason: format!("{v} must be positive") });
             }
+        }
+        let (lo, hi) = TOLERANCE_RANGE;
+        if !(lo..=hi).contains(&r.solver_tolerance) {
+            return Err(SimError::InvalidValue { name: "solver.tolerance".into(), reason: format!("{} is outside the usable range {lo:e}..{hi:e} (tighter tolerances cannot be integrated, looser ones give wrong loads)", r.solver_tolerance) });
         }
         let (mut lander, q_ref) = Lander::with_modes(&setup.vehicle, opts.topology, r.modes as usize).map_err(|e| SimError::Build(e.to_string()))?;
         lander.set_thrust(ThrustState { mode: r.thrust_mode, t0: r.thrust_t0, command: inputs.thrust_command, cutoff: None });
@@ -157,6 +165,14 @@ impl Simulation {
         };
         let mut s = Simulation { setup: setup.clone(), lander, ga, inputs, outputs: Outputs::default(), backup, serialized_len: 0 };
         s.update_outputs();
+        // No step yet: the mean forces are the instantaneous ones.
+        for l in s.outputs.legs.iter_mut() {
+            l.fn_mean = l.fn_;
+        }
+        s.outputs.fn_total_mean = s.outputs.fn_total;
+        if let Some(n) = s.outputs.first_non_finite() {
+            return Err(SimError::Build(format!("the initial `{n}` is not finite")));
+        }
         let mut image = Vec::new();
         s.serialize_state(&mut image);
         s.serialized_len = image.len();
@@ -181,6 +197,14 @@ impl Simulation {
     pub fn step_state(&self) -> &touchdown_core::integrator::StepState {
         &self.ga.st.cur
     }
+    /// Gap between each footpad sphere and the deck plane at the current state, m (negative:
+    /// penetration). At t = 0 the smallest is `init.clearance` (see [`with_inputs`](Self::with_inputs)).
+    pub fn footpad_gaps(&mut self) -> [f64; LEGS] {
+        let st = &self.ga.st.cur;
+        self.lander.set_state(&st.q, &st.v);
+        let t = st.t;
+        std::array::from_fn(|k| -self.lander.contact_eval(k, t).delta)
+    }
     /// Integrator statistics.
     pub fn stats(&self) -> touchdown_core::integrator::GaStats {
         self.ga.st.stats
@@ -191,6 +215,18 @@ impl Simulation {
     /// `thrust_cutoff` in thrust mode 2 starts the aftereffect from the commanded thrust.
     pub fn set_inputs(&mut self, inputs: Inputs) -> Result<(), SimError> {
         validate_inputs(&inputs)?;
+        let before = (*self.lander.state(), self.inputs, self.outputs);
+        self.apply_inputs(inputs);
+        if let Some(n) = self.outputs.first_non_finite() {
+            let st;
+            (st, self.inputs, self.outputs) = before;
+            self.lander.restore(&st);
+            return Err(SimError::InvalidValue { name: "inputs".into(), reason: format!("at these inputs `{n}` would not be finite; nothing changed") });
+        }
+        Ok(())
+    }
+
+    fn apply_inputs(&mut self, inputs: Inputs) {
         let t = self.time();
         let mut lt = *self.lander.thrust();
         if lt.mode == 2 && inputs.thrust_cutoff && !self.inputs.thrust_cutoff && lt.cutoff.is_none() {
@@ -198,11 +234,27 @@ impl Simulation {
         }
         lt.command = inputs.thrust_command;
         self.lander.set_thrust(lt);
+        // The deck moves on with its twist from the pose last set. A new position input places
+        // its origin, a new attitude input its attitude, the twist inputs replace the twist; what
+        // is not changed stays where the motion has brought it (setting thrust, wind or the deck
+        // velocity alone must not snap the deck back to the pose given at its last update). This
+        // keeps the declared output dependencies exact (<ModelStructure>).
+        let mut deck = self.lander.deck().moved_to(t);
+        let i0 = self.inputs;
         let wind = self.lander.wind_enabled();
         apply_environment(&mut self.lander, wind, &inputs, t);
+        let given = *self.lander.deck();
+        if i0.deck_pos != inputs.deck_pos {
+            deck.pos = given.pos;
+        }
+        if i0.deck_rpy != inputs.deck_rpy {
+            deck.rot = given.rot;
+        }
+        deck.vel = given.vel;
+        deck.omega = given.omega;
+        self.lander.set_deck(deck);
         self.inputs = inputs;
         self.update_outputs();
-        Ok(())
     }
 
     /// Advance to time `t` (> current time), landing exactly on it. On error the simulation stays
@@ -219,9 +271,26 @@ impl Simulation {
             return Ok(());
         }
         self.save_into_backup();
+        self.lander.reset_window_impulse();
         match self.ga.advance_to(&mut self.lander, t) {
             Ok(()) => {
                 self.update_outputs();
+                // Mean normal forces over this advance: its impulse (trapezoidal over the internal
+                // steps, as leg[k].impulse) over its length, independent of inputs set after it.
+                let dt = self.time() - now;
+                let mut total = 0.0;
+                for (l, w) in self.outputs.legs.iter_mut().zip(self.lander.ledger().window_impulse) {
+                    l.fn_mean = w / dt;
+                    total += l.fn_mean;
+                }
+                self.outputs.fn_total_mean = total;
+                // After a successful step no output is ever non-finite: a step that would make
+                // one fails and leaves the last good state.
+                if let Some(n) = self.outputs.first_non_finite() {
+                    let t_fail = self.time();
+                    self.backup.apply(&mut self.ga, &mut self.lander, &mut self.inputs, &mut self.outputs);
+                    return Err(SimError::StepFailed { t_good: self.time(), t_fail, reason: format!("output `{n}` is not finite") });
+                }
                 Ok(())
             }
             Err(e) => {
@@ -283,8 +352,17 @@ impl Simulation {
         w.f64(l.dissipated);
         w.f64(l.work);
         w.bool(l.tipped);
+        w.f64(l.tipped_time);
         w.f64(l.initial_total);
         w.f64(l.energy_scale);
+        let fr = self.lander.frames();
+        for b in 0..fr.based.len() {
+            w.bool(fr.based[b]);
+            for x in fr.base[b].iter() {
+                w.f64(*x);
+            }
+        }
+        w.u64(fr.switches);
         let d = self.lander.deck();
         w.f64(d.t_ref);
         for x in d.pos.iter().chain(d.rot.iter()).chain(d.vel.iter()).chain(d.omega.iter()) {
@@ -343,11 +421,21 @@ impl Simulation {
             l.dissipated = r.finite()?;
             l.work = r.finite()?;
             l.tipped = r.bool()?;
+            l.tipped_time = r.finite()?;
             l.initial_total = r.finite()?;
             l.energy_scale = r.finite()?;
             if l.energy_scale <= 0.0 {
                 return Err("non-positive energy scale".into());
             }
+            let fr = &mut st.lander.frames;
+            for b in 0..fr.based.len() {
+                fr.based[b] = r.bool()?;
+                for x in fr.base[b].iter_mut() {
+                    *x = r.finite()?;
+                }
+            }
+            fr.switches = r.u64()?;
+            fr.validate()?;
             let d = &mut st.lander.deck;
             d.t_ref = r.finite()?;
             for x in d.pos.iter_mut().chain(d.rot.iter_mut()).chain(d.vel.iter_mut()).chain(d.omega.iter_mut()) {
@@ -400,10 +488,13 @@ impl Simulation {
         o.body_pos = kc.r.into();
         o.body_vel = kc.rd.into();
         o.body_acc = [st.qdd[0], st.qdd[1], st.qdd[2]];
-        o.body_theta = kc.th.into();
+        // The cabin's Cardan 1-2-3 angles in G (of its full rotation, once its angle
+        // coordinates have been re-based; `math::cardan_from_matrix` for their range).
+        o.body_theta = if lander.frames().based[0] { cardan_from_matrix(&kc.a).into() } else { kc.th.into() };
         let zb = kc.a * V3::z();
         o.body_tilt_deg = zb.z.clamp(-1.0, 1.0).acos().to_degrees();
         o.body_omega = kc.omega().into();
+        o.body_contact_fn = (0..CABIN_CONTACTS).map(|e| lander.cabin_contact_eval(e, t).fn_).sum();
         let mut fn_total = 0.0;
         for k in 0..LEGS {
             let sp = lander.spring_eval(k);
@@ -430,6 +521,7 @@ impl Simulation {
         o.thrust = lander.thrust().thrust(lander.profile(), t);
         o.stability_margin = lander.stability_margin(t);
         o.tipped_over = lander.ledger().tipped || o.stability_margin < 0.0;
+        o.tipped_over_time = if lander.ledger().tipped { lander.ledger().tipped_time } else if o.tipped_over { t } else { -1.0 };
         let (ke, pe, se) = lander.energies(t);
         let l = lander.ledger();
         o.energy = Energy {
@@ -451,14 +543,16 @@ fn write_outputs(o: &Outputs, w: &mut ByteWriter<'_>) {
         a.iter().for_each(|&x| f(x));
     }
     f(o.body_tilt_deg);
+    f(o.body_contact_fn);
+    f(o.tipped_over_time);
     for l in &o.legs {
-        for x in [l.fn_, l.ft, l.penetration, l.stroke, l.stroke_rate, l.spring_force, l.impulse, l.main_joint_force, l.aux_joint_force, l.foot_joint_force, l.peak_deflection] {
+        for x in [l.fn_, l.ft, l.penetration, l.stroke, l.stroke_rate, l.spring_force, l.impulse, l.main_joint_force, l.aux_joint_force, l.foot_joint_force, l.peak_deflection, l.fn_mean] {
             f(x);
         }
         l.foot.iter().for_each(|&x| f(x));
     }
     let e = &o.energy;
-    for x in [o.fn_total, o.thrust, o.stability_margin, e.kinetic, e.potential, e.strain, e.dissipated, e.work, e.residual] {
+    for x in [o.fn_total, o.thrust, o.stability_margin, e.kinetic, e.potential, e.strain, e.dissipated, e.work, e.residual, o.fn_total_mean] {
         f(x);
     }
     for l in &o.legs {
@@ -479,8 +573,10 @@ fn read_outputs(o: &mut Outputs, r: &mut ByteReader<'_>) -> Result<(), String> {
         }
     }
     o.body_tilt_deg = r.f64()?;
+    o.body_contact_fn = r.f64()?;
+    o.tipped_over_time = r.f64()?;
     for l in o.legs.iter_mut() {
-        for x in [&mut l.fn_, &mut l.ft, &mut l.penetration, &mut l.stroke, &mut l.stroke_rate, &mut l.spring_force, &mut l.impulse, &mut l.main_joint_force, &mut l.aux_joint_force, &mut l.foot_joint_force, &mut l.peak_deflection] {
+        for x in [&mut l.fn_, &mut l.ft, &mut l.penetration, &mut l.stroke, &mut l.stroke_rate, &mut l.spring_force, &mut l.impulse, &mut l.main_joint_force, &mut l.aux_joint_force, &mut l.foot_joint_force, &mut l.peak_deflection, &mut l.fn_mean] {
             *x = r.f64()?;
         }
         for x in l.foot.iter_mut() {
@@ -488,7 +584,7 @@ fn read_outputs(o: &mut Outputs, r: &mut ByteReader<'_>) -> Result<(), String> {
         }
     }
     let e = &mut o.energy;
-    for x in [&mut o.fn_total, &mut o.thrust, &mut o.stability_margin, &mut e.kinetic, &mut e.potential, &mut e.strain, &mut e.dissipated, &mut e.work, &mut e.residual] {
+    for x in [&mut o.fn_total, &mut o.thrust, &mut o.stability_margin, &mut e.kinetic, &mut e.potential, &mut e.strain, &mut e.dissipated, &mut e.work, &mut e.residual, &mut o.fn_total_mean] {
         *x = r.f64()?;
     }
     for l in o.legs.iter_mut() {
@@ -500,6 +596,34 @@ fn read_outputs(o: &mut Outputs, r: &mut ByteReader<'_>) -> Result<(), String> {
     Ok(())
 }
 
+
+/// Accepted magnitudes of the inputs (beyond them [`Simulation::set_inputs`] rejects the value).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct InputLimits {
+    /// |deck.x|, |deck.y|, |deck.z|, m: 100 km (position resolution there 1.5e-11 m, 1e-7 of the
+    /// contact's damping depth `dmax`).
+    pub deck_position: f64,
+    /// |deck.vx..vz|, m/s (a ship deck moves at a few m/s).
+    pub deck_velocity: f64,
+    /// |deck.wx..wz|, rad/s.
+    pub deck_rate: f64,
+    /// |deck.yaw|, rad (roll and pitch are limited to 1 rad).
+    pub deck_yaw: f64,
+    /// thrust.command, N (1000 times the landing weight).
+    pub thrust: f64,
+    /// |wind.direction|, deg.
+    pub wind_direction: f64,
+}
+
+/// The input limits of interface.md's inputs.
+pub const INPUT_LIMITS: InputLimits =
+    InputLimits { deck_position: 1e5, deck_velocity: 100.0, deck_rate: 10.0, deck_yaw: 1e4, thrust: 1e8, wind_direction: 1e6 };
+
+/// Check inputs as [`Simulation::set_inputs`] and [`Simulation::with_inputs`] do, without a
+/// simulation (e.g. to accept inputs before one is built).
+pub fn check_inputs(i: &Inputs) -> Result<(), SimError> {
+    validate_inputs(i)
+}
 
 fn validate_inputs(i: &Inputs) -> Result<(), SimError> {
     check_finite("thrust.command", i.thrust_command)?;
@@ -516,6 +640,29 @@ fn validate_inputs(i: &Inputs) -> Result<(), SimError> {
         if v.abs() >= 1.0 {
             return Err(SimError::InvalidValue { name: n.into(), reason: format!("{v} rad: a deck tilted by more than 1 rad (57 deg) is outside the model's range") });
         }
+    }
+    // Finite but extreme inputs overflow the contact and projection arithmetic (deck.x = 1e20
+    // gave stability.margin = -inf, deck.z >= 1e155 inf and NaN forces): each input has a range
+    // far beyond any landing and far inside the floating-point range.
+    for (vals, nm, lim, why) in [
+        (&i.deck_pos, &names[0], INPUT_LIMITS.deck_position, "m from G's origin: beyond it positions lose the resolution the contact needs"),
+        (&i.deck_vel, &names[2], INPUT_LIMITS.deck_velocity, "m/s"),
+        (&i.deck_omega, &names[3], INPUT_LIMITS.deck_rate, "rad/s"),
+    ] {
+        for (v, n) in vals.iter().zip(nm) {
+            if v.abs() > lim {
+                return Err(SimError::InvalidValue { name: (*n).into(), reason: format!("{v}: outside the accepted range |{n}| <= {lim:e} {why}") });
+            }
+        }
+    }
+    if i.deck_rpy[2].abs() > INPUT_LIMITS.deck_yaw {
+        return Err(SimError::InvalidValue { name: "deck.yaw".into(), reason: format!("{} rad: outside the accepted range |deck.yaw| <= {:e} rad", i.deck_rpy[2], INPUT_LIMITS.deck_yaw) });
+    }
+    if i.thrust_command > INPUT_LIMITS.thrust {
+        return Err(SimError::InvalidValue { name: "thrust.command".into(), reason: format!("{} N: outside the accepted range 0..{:e} N", i.thrust_command, INPUT_LIMITS.thrust) });
+    }
+    if i.wind_direction_deg.abs() > INPUT_LIMITS.wind_direction {
+        return Err(SimError::InvalidValue { name: "wind.direction".into(), reason: format!("{} deg: outside the accepted range |wind.direction| <= {:e} deg", i.wind_direction_deg, INPUT_LIMITS.wind_direction) });
     }
     check_finite("wind.speed", i.wind_speed)?;
     if i.wind_speed < 0.0 || i.wind_speed > 100.0 {

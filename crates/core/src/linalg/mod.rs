@@ -98,14 +98,16 @@ impl DenseLu {
     pub fn factor(&mut self) -> Result<(), LinalgError> {
         let n = self.n;
         let mut amax = 0.0f64;
+        let mut finite = true;
         for j in 0..n {
-            for i in 0..n {
-                let v = self.a[(i, j)];
-                if !v.is_finite() {
-                    return Err(LinalgError::NonFinite);
-                }
+            // branch-free over the column (NaN fails `abs <= MAX`)
+            for &v in self.a.col_as_slice(j) {
+                finite &= v.abs() <= f64::MAX;
                 amax = amax.max(v.abs());
             }
+        }
+        if !finite {
+            return Err(LinalgError::NonFinite);
         }
         let stack = MemStack::new(&mut self.buf);
         lu_factor::lu_in_place(
@@ -144,21 +146,55 @@ impl DenseLu {
             y[i] = b[self.perm[i]];
         }
         // L y = P b, unit lower (column-major factors: a[(i, j)], i > j).
-        // (Columns as slices: contiguous, bounds checked once, vectorised.)
-        for j in 0..n {
+        // (Columns as slices: contiguous, bounds checked once, vectorised.) Two columns per pass
+        // where both multipliers are nonzero: every y[i] receives the same operations in the
+        // same order as one column at a time, so the result is bitwise the same.
+        let mut j = 0;
+        while j < n {
             let yj = y[j];
+            if j + 1 < n && yj != 0.0 {
+                let c0 = self.a.col_as_slice(j);
+                y[j + 1] += -yj * c0[j + 1];
+                let yk = y[j + 1];
+                if yk != 0.0 {
+                    axpy2(&mut y[j + 2..n], &c0[j + 2..n], -yj, &self.a.col_as_slice(j + 1)[j + 2..n], -yk);
+                    j += 2;
+                    continue;
+                }
+                axpy(&mut y[j + 2..n], &c0[j + 2..n], -yj);
+                j += 2;
+                continue;
+            }
             if yj != 0.0 {
                 axpy(&mut y[j + 1..n], &self.a.col_as_slice(j)[j + 1..n], -yj);
             }
+            j += 1;
         }
-        // U x = y
-        for j in (0..n).rev() {
-            let col = self.a.col_as_slice(j);
-            y[j] /= col[j];
-            let yj = y[j];
-            if yj != 0.0 {
-                axpy(&mut y[..j], &col[..j], -yj);
+        // U x = y, two columns per pass likewise
+        let mut j = n;
+        while j > 0 {
+            let jj = j - 1;
+            let col = self.a.col_as_slice(jj);
+            y[jj] /= col[jj];
+            let yj = y[jj];
+            if jj >= 1 && yj != 0.0 {
+                let km = jj - 1;
+                y[km] += -yj * col[km];
+                let c1 = self.a.col_as_slice(km);
+                y[km] /= c1[km];
+                let yk = y[km];
+                if yk != 0.0 {
+                    axpy2(&mut y[..km], &col[..km], -yj, &c1[..km], -yk);
+                } else {
+                    axpy(&mut y[..km], &col[..km], -yj);
+                }
+                j -= 2;
+                continue;
             }
+            if yj != 0.0 {
+                axpy(&mut y[..jj], &col[..jj], -yj);
+            }
+            j -= 1;
         }
         b[..n].copy_from_slice(y);
     }
@@ -182,6 +218,44 @@ fn axpy(y: &mut [f64], x: &[f64], s: f64) {
     }
 }
 
+/// Whether any entry is nonzero (or NaN): `-0.0` counts as zero, as for `v != 0.0`. The
+/// magnitudes' bits are OR-ed in chunks of eight (which the compiler vectorises).
+#[inline]
+fn any_nonzero(x: &[f64]) -> bool {
+    const MAG: u64 = !(1u64 << 63);
+    let mut c = x.chunks_exact(8);
+    for ch in &mut c {
+        let mut acc = 0u64;
+        for v in ch {
+            acc |= v.to_bits() & MAG;
+        }
+        if acc != 0 {
+            return true;
+        }
+    }
+    c.remainder().iter().any(|v| v.to_bits() & MAG != 0)
+}
+
+/// `y += s x + t z` over equal-length slices, each element as `(y + s x) + t z` (the order of two
+/// [`axpy`] calls), in chunks of four.
+#[inline]
+fn axpy2(y: &mut [f64], x: &[f64], s: f64, z: &[f64], t: f64) {
+    let n = y.len().min(x.len()).min(z.len());
+    let (y, x, z) = (&mut y[..n], &x[..n], &z[..n]);
+    let mut yc = y.chunks_exact_mut(4);
+    let mut xc = x.chunks_exact(4);
+    let mut zc = z.chunks_exact(4);
+    for ((yy, xx), zz) in (&mut yc).zip(&mut xc).zip(&mut zc) {
+        yy[0] = (yy[0] + s * xx[0]) + t * zz[0];
+        yy[1] = (yy[1] + s * xx[1]) + t * zz[1];
+        yy[2] = (yy[2] + s * xx[2]) + t * zz[2];
+        yy[3] = (yy[3] + s * xx[3]) + t * zz[3];
+    }
+    for ((yy, xx), zz) in yc.into_remainder().iter_mut().zip(xc.remainder()).zip(zc.remainder()) {
+        *yy = (*yy + s * xx) + t * zz;
+    }
+}
+
 /// LU of a block-arrow matrix: unknowns split into groups that couple only to themselves and to a
 /// border set. Off-pattern entries are checked and reported, never silently dropped.
 #[derive(Clone, Debug)]
@@ -191,6 +265,9 @@ pub struct BlockArrowLu {
     border: Vec<usize>,
     /// Group index of each unknown (`usize::MAX` = border).
     owner: Vec<usize>,
+    /// Per group: the column ranges of the other groups (sorted, merged), where the group's rows
+    /// must be zero.
+    foreign: Vec<Vec<std::ops::Range<usize>>>,
     blocks: Vec<DenseLu>,
     /// Per group: `D_g^{-1} A[g, border]`, column-major `n_g x n_b`.
     x: Vec<Vec<f64>>,
@@ -210,6 +287,21 @@ impl BlockArrowLu {
                 owner[i] = g;
             }
         }
+        let foreign = (0..groups.len())
+            .map(|g| {
+                let mut ranges: Vec<std::ops::Range<usize>> = Vec::new();
+                for (col, &o) in owner.iter().enumerate() {
+                    if o == usize::MAX || o == g {
+                        continue;
+                    }
+                    match ranges.last_mut() {
+                        Some(r) if r.end == col => r.end = col + 1,
+                        _ => ranges.push(col..col + 1),
+                    }
+                }
+                ranges
+            })
+            .collect();
         let nb = border.len();
         let blocks = groups.iter().map(|g| DenseLu::new(g.len(), nb.max(1))).collect();
         let x = groups.iter().map(|g| vec![0.0; g.len() * nb]).collect();
@@ -220,6 +312,7 @@ impl BlockArrowLu {
             groups,
             border,
             owner,
+            foreign,
             blocks,
             x,
             r,
@@ -237,16 +330,17 @@ impl BlockArrowLu {
     pub fn factor(&mut self, a: &[f64]) -> Result<(), LinalgError> {
         let n = self.n;
         debug_assert_eq!(a.len(), n * n);
-        // Pattern check: no coupling between two different groups.
+        // Pattern check: no coupling between two different groups (each group's rows are zero in
+        // the other groups' column ranges).
         for (row, &gr) in self.owner.iter().enumerate() {
             if gr == usize::MAX {
                 continue;
             }
             let arow = &a[row * n..(row + 1) * n];
-            for (col, &v) in arow.iter().enumerate() {
-                let gc = self.owner[col];
-                if v != 0.0 && gc != usize::MAX && gc != gr {
-                    return Err(LinalgError::Pattern { row, col, value: v });
+            for r in &self.foreign[gr] {
+                if any_nonzero(&arow[r.clone()]) {
+                    let col = r.start + arow[r.clone()].iter().position(|&v| v != 0.0).expect("found");
+                    return Err(LinalgError::Pattern { row, col, value: arow[col] });
                 }
             }
         }

@@ -2,7 +2,7 @@
 //! moving as one rigid body.
 use super::*;
 use touchdown_core::linalg::DenseLu;
-use touchdown_core::math::{cardan_a, cardan_from_matrix, M3, V3};
+use touchdown_core::math::{cardan_a, M3, V3};
 
 impl Lander {
     /// Place the vehicle for the start of a run: each leg hanging in its own equilibrium, the
@@ -13,6 +13,11 @@ impl Lander {
     pub fn initial_state(&mut self, q_ref: &[f64], r_gb: &M3, clearance: f64, vel: V3, omega: V3, t0: f64) -> Result<(Vec<f64>, Vec<f64>), ModelError> {
         let n = q_ref.len();
         let mut q = q_ref.to_vec();
+        // The legs' equilibrium is solved in B, in the plain Cardan angles.
+        if self.st.frames != BodyFrames::default() {
+            self.st.frames = BodyFrames::default();
+            self.clear_caches();
+        }
         let g_body = r_gb.transpose() * V3::new(0.0, 0.0, -self.gravity);
         for k in 0..LEGS {
             self.leg_equilibrium(k, &mut q, g_body)?;
@@ -24,25 +29,31 @@ impl Lander {
             let rb = V3::new(q[self.off[b]], q[self.off[b] + 1], q[self.off[b] + 2]);
             let rg = r_gb * (rb - cab_b);
             let ab = cardan_a(&V3::new(q[self.off[b] + 3], q[self.off[b] + 4], q[self.off[b] + 5]));
-            let th = cardan_from_matrix(&(r_gb * ab));
+            let th = self.initial_chart(b, &(r_gb * ab));
             qg[self.off[b]..self.off[b] + 3].copy_from_slice(rg.as_slice());
             qg[self.off[b] + 3..self.off[b] + 6].copy_from_slice(th.as_slice());
         }
         // Height above the deck.
-        self.update_kin(&qg, &vec![0.0; n]);
-        let (o, nrm) = self.st.deck.plane(t0);
-        let mut dmin = f64::INFINITY;
-        for k in 0..LEGS {
-            let leg = &self.legs[k];
-            let c = self.kin[leg.bodies[2]].point(&leg.c_aux);
-            dmin = dmin.min((c - o).dot(&nrm) - self.contact.radius);
-        }
+        let (_, nrm) = self.st.deck.plane(t0);
         if nrm.z.abs() < 1e-6 {
             return Err(ModelError::Placement("the deck plane is vertical".into()));
         }
+        let dmin = self.lowest_gap(&qg, t0);
         let dz = (clearance - dmin) / nrm.z;
         for b in 0..BODIES {
             qg[self.off[b] + 2] += dz;
+        }
+        // Round-off can leave the lowest footpad a few 1e-16 m inside the deck (in contact at
+        // t = 0 with clearance 0): lift by the deficit, at least a few ulps of the heights.
+        for _ in 0..4 {
+            let d = self.lowest_gap(&qg, t0);
+            if d >= clearance {
+                break;
+            }
+            let lift = ((clearance - d) / nrm.z).max(8.0 * f64::EPSILON * (1.0 + qg[2].abs()));
+            for b in 0..BODIES {
+                qg[self.off[b] + 2] += lift;
+            }
         }
         // Rigid velocity field about the cabin CoM.
         let c = V3::new(qg[0], qg[1], qg[2]);
@@ -52,7 +63,9 @@ impl Lander {
             let vb = vel + omega.cross(&(r - c));
             let th = V3::new(qg[self.off[b] + 3], qg[self.off[b] + 4], qg[self.off[b] + 5]);
             let kmat = touchdown_core::math::cardan_k(&th);
-            let thd = kmat.try_inverse().ok_or_else(|| ModelError::Placement("attitude at the Cardan singularity".into()))? * omega;
+            // Angle rates relative to the body's reference orientation, if it has one.
+            let w = if self.st.frames.based[b] { self.st.frames.base[b].transpose() * omega } else { omega };
+            let thd = kmat.try_inverse().ok_or_else(|| ModelError::Placement("attitude at the Cardan singularity".into()))? * w;
             v[self.off[b]..self.off[b] + 3].copy_from_slice(vb.as_slice());
             v[self.off[b] + 3..self.off[b] + 6].copy_from_slice(thd.as_slice());
         }
@@ -64,6 +77,20 @@ impl Lander {
         let (ke, pe, se) = self.energies(t0);
         self.st.ledger.initial_total = ke + pe + se;
         Ok((qg, v))
+    }
+
+    /// Smallest gap between a footpad sphere and the deck plane at time `t`, with the bodies at
+    /// `q` (undeformed footpad points). Leaves the kinematics at `(q, 0)`.
+    fn lowest_gap(&mut self, q: &[f64], t: f64) -> f64 {
+        self.update_kin(q, &vec![0.0; q.len()]);
+        let (o, nrm) = self.st.deck.plane(t);
+        let mut dmin = f64::INFINITY;
+        for k in 0..LEGS {
+            let leg = &self.legs[k];
+            let c = self.kin[leg.bodies[2]].point(&leg.c_aux);
+            dmin = dmin.min((c - o).dot(&nrm) - self.contact.radius);
+        }
+        dmin
     }
 
     /// Fill `lu` with the 18x18 Jacobian of leg `k`'s independent rows plus the stroke equation
