@@ -146,11 +146,6 @@ def test_dask_resume_gives_the_same_table(built, cluster, tmp_path):
     assert (tmp_path / "part" / "landings.csv").read_bytes() == (tmp_path / "full" / "landings.csv").read_bytes()
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "the FMU builds its simulation before applying the inputs set in initialization mode, so a "
-    "wind speed or thrust command other than the start value is not in the initial accelerations "
-    "(rows differ at ~1e-4); fixed on branch issue9 (Simulation::with_inputs at "
-    "fmi2ExitInitializationMode): remove this mark when that is merged"))
 def test_dask_rows_equal_the_cli_with_inputs(built, cluster, tmp_path):
     plan = tmp_path / "plan.toml"
     plan.write_text(PLAN_INPUTS)

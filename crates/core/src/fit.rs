@@ -22,6 +22,7 @@
 //! After the fit, the terms are put in canonical form (`alpha_i > 0`, sorted by drop time).
 //! The fit allocates (it is not used inside the stepping loop).
 
+use crate::fmath;
 use std::cell::Cell;
 
 use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt, TerminationReason};
@@ -197,7 +198,7 @@ struct ThrustProblem {
 fn model(x: &Params, t: f64) -> f64 {
     let mut s = x[0];
     for i in 0..3 {
-        s += x[1 + i] * (x[4 + i] * (t - x[7 + i])).tanh();
+        s += x[1 + i] * fmath::tanh(x[4 + i] * (t - x[7 + i]));
     }
     s
 }
@@ -234,8 +235,8 @@ impl LeastSquaresProblem<f64, Dyn, U10> for ThrustProblem {
             for i in 0..3 {
                 let (p, a, tau) = (x[1 + i], x[4 + i], x[7 + i]);
                 let z = a * (t - tau);
-                let th = z.tanh();
-                let c = z.cosh();
+                let th = fmath::tanh(z);
+                let c = fmath::cosh(z);
                 let sech2 = 1.0 / (c * c);
                 j[(k, 1 + i)] = th;
                 j[(k, 4 + i)] = p * sech2 * (t - tau);
@@ -334,9 +335,9 @@ fn linear_amplitudes(t: &[f64], y: &[f64], alpha: &[f64; 3], tau: &[f64; 3]) -> 
     let row = |tk: f64| {
         nalgebra::Vector4::new(
             1.0,
-            (alpha[0] * (tk - tau[0])).tanh(),
-            (alpha[1] * (tk - tau[1])).tanh(),
-            (alpha[2] * (tk - tau[2])).tanh(),
+            fmath::tanh(alpha[0] * (tk - tau[0])),
+            fmath::tanh(alpha[1] * (tk - tau[1])),
+            fmath::tanh(alpha[2] * (tk - tau[2])),
         )
     };
     let mut ata = nalgebra::Matrix4::<f64>::zeros();
@@ -385,7 +386,7 @@ fn starting_values(t: &[f64], y: &[f64]) -> Params {
             let hi = (2.0 / dt).max(lo);
             let mut best = (f64::INFINITY, alpha[i]);
             for g in 0..GRID {
-                let cand = lo * (hi / lo).powf(g as f64 / (GRID - 1) as f64);
+                let cand = lo * fmath::powf(hi / lo, g as f64 / (GRID - 1) as f64);
                 let mut al = alpha;
                 al[i] = cand;
                 let (_, sse) = linear_amplitudes(t, y, &al, &tau);
@@ -421,7 +422,7 @@ mod tests {
         }
         fn normal(&mut self) -> f64 {
             let (u1, u2) = (self.uniform(), self.uniform());
-            (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
+            (-2.0 * fmath::ln(u1)).sqrt() * fmath::cos(2.0 * std::f64::consts::PI * u2)
         }
     }
 

@@ -1,5 +1,6 @@
 //! Force laws of the lander, as pure functions with analytic derivatives.
 //! Parameter structs are shared with the vehicle description.
+use crate::fmath;
 use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 
@@ -137,7 +138,7 @@ pub fn impact(delta: f64, delta_dot: f64, p: &ContactParams) -> Impact {
         };
     }
     let e = p.exponent;
-    let de1 = delta.powf(e - 1.0);
+    let de1 = fmath::powf(delta, e - 1.0);
     let elastic = p.stiffness * de1 * delta;
     let d_elastic = p.stiffness * e * de1;
     let stored = elastic * delta / (e + 1.0);
@@ -303,7 +304,7 @@ impl ThrustProfile {
     pub fn f(&self, t: f64) -> f64 {
         let mut s = self.p0;
         for i in 0..3 {
-            s += self.p[i] * (self.alpha[i] * t + self.beta[i]).tanh();
+            s += self.p[i] * fmath::tanh(self.alpha[i] * t + self.beta[i]);
         }
         s
     }
@@ -313,7 +314,7 @@ impl ThrustProfile {
     pub fn df(&self, t: f64) -> f64 {
         let mut s = 0.0;
         for i in 0..3 {
-            let c = (self.alpha[i] * t + self.beta[i]).cosh();
+            let c = fmath::cosh(self.alpha[i] * t + self.beta[i]);
             s += self.p[i] * self.alpha[i] / (c * c);
         }
         s
@@ -452,7 +453,7 @@ mod tests {
                     let fd_s = cd(|x| impact(x, 0.0, &p).stored, delta, hd);
                     assert!(close(
                         fd_s,
-                        p.stiffness * delta.powf(p.exponent),
+                        p.stiffness * fmath::powf(delta, p.exponent),
                         1e-6,
                         1e-9
                     ));
@@ -633,7 +634,7 @@ mod tests {
         assert!((t.f(2.0) - 2.5e-7).abs() < 0.05e-7, "f(2) = {:e}", t.f(2.0));
         // f(0) falls short of 1 by 2 p_i exp(2 beta_i): about 1.66e-8 (first stage dominates).
         let short: f64 = (0..3)
-            .map(|i| -2.0 * t.p[i] * (2.0 * t.beta[i]).exp())
+            .map(|i| -2.0 * t.p[i] * fmath::exp(2.0 * t.beta[i]))
             .sum();
         assert!(
             ((1.0 - t.f(0.0)) - short).abs() < 1e-15,

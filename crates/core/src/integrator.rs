@@ -34,6 +34,7 @@
 //! Hermite interpolant of (g, g_dot) and the step is retaken to end on the root.
 //! Changes of coordinates: after every accepted step the model may re-coordinate the state
 //! ([`DaeModel::recoordinate`]); the cached matrix and the predictor history are then dropped.
+use crate::fmath;
 use crate::linalg::{BlockArrowLu, LinalgError};
 
 /// Newton stops when the update, or the error estimated to remain after it, is below this
@@ -500,7 +501,7 @@ impl GenAlpha {
         // build it from the predictor before any matrix is formed at it.
         self.update_trial(h);
         let mut fresh = false;
-        let lin_ok = self.st.lin.valid && (self.st.lin.h / h).ln().abs() <= (1.0f64 + 0.5).ln();
+        let lin_ok = self.st.lin.valid && fmath::ln(self.st.lin.h / h).abs() <= fmath::ln(1.0 + 0.5);
         if !lin_ok {
             if self.refactor(model, h).is_err() {
                 return false;
@@ -660,7 +661,7 @@ impl GenAlpha {
                 }
                 if err > 1.0 {
                     self.st.stats.rejected += 1;
-                    h *= (0.9 * err.powf(-1.0 / 3.0)).clamp(0.2, 0.9);
+                    h *= (0.9 * fmath::powf(err, -1.0 / 3.0)).clamp(0.2, 0.9);
                     clamped = false;
                     continue;
                 }
@@ -721,7 +722,11 @@ impl GenAlpha {
                 // oscillating error estimates, where the plain controller grows h into rejections.
                 let e = err_acc.max(1e-10);
                 let ep = self.st.err_prev;
-                let fac = if ep > 0.0 { STEP_SAFETY * e.powf(-0.7 / 3.0) * ep.powf(0.4 / 3.0) } else { STEP_SAFETY * e.powf(-1.0 / 3.0) };
+                let fac = if ep > 0.0 {
+                    STEP_SAFETY * fmath::powf(e, -0.7 / 3.0) * fmath::powf(ep, 0.4 / 3.0)
+                } else {
+                    STEP_SAFETY * fmath::powf(e, -1.0 / 3.0)
+                };
                 let fac = fac.clamp(0.2, 2.0);
                 self.st.err_prev = e;
                 let hn = (h * fac).min(self.settings.h_max);

@@ -5,6 +5,7 @@ pub mod body;
 pub mod bytes;
 pub mod fe;
 pub mod fit;
+pub mod fmath;
 pub mod forces;
 pub mod integrator;
 pub mod joint;

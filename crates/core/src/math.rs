@@ -3,6 +3,7 @@
 //! Convention (vehicle.md section 1): `A = R_x(theta1) R_y(theta2) R_z(theta3)` maps body-frame
 //! components to global ones; the global angular velocity is `omega = K(theta) theta_dot` and the
 //! body-frame one `omega_bar = B(theta) theta_dot` with `B = A^T K`.
+use crate::fmath;
 use nalgebra::{Matrix3, Vector3};
 
 pub type V3 = Vector3<f64>;
@@ -16,17 +17,17 @@ pub fn skew(a: &V3) -> M3 {
 
 #[inline]
 pub fn rot_x(a: f64) -> M3 {
-    let (s, c) = a.sin_cos();
+    let (s, c) = fmath::sin_cos(a);
     M3::new(1.0, 0.0, 0.0, 0.0, c, -s, 0.0, s, c)
 }
 #[inline]
 pub fn rot_y(a: f64) -> M3 {
-    let (s, c) = a.sin_cos();
+    let (s, c) = fmath::sin_cos(a);
     M3::new(c, 0.0, s, 0.0, 1.0, 0.0, -s, 0.0, c)
 }
 #[inline]
 pub fn rot_z(a: f64) -> M3 {
-    let (s, c) = a.sin_cos();
+    let (s, c) = fmath::sin_cos(a);
     M3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0)
 }
 
@@ -39,24 +40,24 @@ pub fn cardan_a(th: &V3) -> M3 {
 /// `K(theta)`: global angular velocity from angle rates.
 #[inline]
 pub fn cardan_k(th: &V3) -> M3 {
-    let (s1, c1) = th.x.sin_cos();
-    let (s2, c2) = th.y.sin_cos();
+    let (s1, c1) = fmath::sin_cos(th.x);
+    let (s2, c2) = fmath::sin_cos(th.y);
     M3::new(1.0, 0.0, s2, 0.0, c1, -s1 * c2, 0.0, s1, c1 * c2)
 }
 
 /// `B(theta) = A^T K`: body-frame angular velocity from angle rates.
 #[inline]
 pub fn cardan_b(th: &V3) -> M3 {
-    let (s2, c2) = th.y.sin_cos();
-    let (s3, c3) = th.z.sin_cos();
+    let (s2, c2) = fmath::sin_cos(th.y);
+    let (s3, c3) = fmath::sin_cos(th.z);
     M3::new(c2 * c3, s3, 0.0, -c2 * s3, c3, 0.0, s2, 0.0, 1.0)
 }
 
 /// `B_dot(theta, theta_dot) * theta_dot`: the velocity-dependent part of `omega_bar_dot`.
 #[inline]
 pub fn cardan_bdot_thd(th: &V3, thd: &V3) -> V3 {
-    let (s2, c2) = th.y.sin_cos();
-    let (s3, c3) = th.z.sin_cos();
+    let (s2, c2) = fmath::sin_cos(th.y);
+    let (s3, c3) = fmath::sin_cos(th.z);
     let (d1, d2, d3) = (thd.x, thd.y, thd.z);
     V3::new(
         (-s2 * c3 * d2 - c2 * s3 * d3) * d1 + c3 * d3 * d2,
@@ -71,13 +72,13 @@ pub fn cardan_bdot_thd(th: &V3, thd: &V3) -> V3 {
 /// is returned and `theta1` carries the whole angle.
 pub fn cardan_from_matrix(a: &M3) -> V3 {
     // A = Rx Ry Rz: A[0,2] = s2, A[1,2] = -s1 c2, A[2,2] = c1 c2, A[0,0] = c2 c3, A[0,1] = -c2 s3.
-    let th2 = a[(0, 2)].clamp(-1.0, 1.0).asin();
-    if a[(1, 2)].hypot(a[(2, 2)]) < 1e-12 {
+    let th2 = fmath::asin(a[(0, 2)].clamp(-1.0, 1.0));
+    if fmath::hypot(a[(1, 2)], a[(2, 2)]) < 1e-12 {
         // theta3 = 0: A = Rx(theta1) Ry(+-pi/2), whose second column is (0, c1, s1).
-        return V3::new(a[(2, 1)].atan2(a[(1, 1)]), th2, 0.0);
+        return V3::new(fmath::atan2(a[(2, 1)], a[(1, 1)]), th2, 0.0);
     }
-    let th1 = (-a[(1, 2)]).atan2(a[(2, 2)]);
-    let th3 = (-a[(0, 1)]).atan2(a[(0, 0)]);
+    let th1 = fmath::atan2(-a[(1, 2)], a[(2, 2)]);
+    let th3 = fmath::atan2(-a[(0, 1)], a[(0, 0)]);
     V3::new(th1, th2, th3)
 }
 

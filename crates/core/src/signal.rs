@@ -8,6 +8,8 @@
 //! pass starts from the filter's steady state for the first padded value, so that a signal that
 //! starts or ends with an offset is not distorted there.
 
+use crate::fmath;
+
 /// One biquad section `y = (b0 + b1 z^-1 + b2 z^-2) / (1 + a1 z^-1 + a2 z^-2) x`.
 #[derive(Clone, Copy, Debug)]
 struct Biquad {
@@ -35,10 +37,10 @@ impl Biquad {
 
 /// The biquads of a Butterworth low-pass of `order` (even) at `fc` for sampling interval `dt`.
 fn butterworth(order: usize, fc: f64, dt: f64) -> Vec<Biquad> {
-    let k = (std::f64::consts::PI * fc * dt).tan();
+    let k = fmath::tan(std::f64::consts::PI * fc * dt);
     (0..order / 2)
         .map(|i| {
-            let q = 1.0 / (2.0 * ((2 * i + 1) as f64 * std::f64::consts::PI / (2 * order) as f64).cos());
+            let q = 1.0 / (2.0 * fmath::cos((2 * i + 1) as f64 * std::f64::consts::PI / (2 * order) as f64));
             let norm = 1.0 / (1.0 + k / q + k * k);
             let b0 = k * k * norm;
             Biquad { b: [b0, 2.0 * b0, b0], a: [2.0 * (k * k - 1.0) * norm, (1.0 - k / q + k * k) * norm] }

@@ -6,6 +6,7 @@
 //! Frames: points are in the body frame B; leg `k` sits at azimuth `psi_k` about `z_B` with the
 //! leg-plane unit vectors `rho_hat = (cos psi, sin psi, 0)` and `t_hat = z_B x rho_hat` (all hinge
 //! axes are parallel to `t_hat`).
+use touchdown_core::fmath;
 use touchdown_core::math::{M3, V3};
 
 use crate::vehicle::{FlexPart, Vehicle};
@@ -56,7 +57,7 @@ impl LegLayout {
     /// If `k > 3` (an index error, like slice indexing).
     pub fn new(veh: &Vehicle, k: usize) -> LegLayout {
         let psi = veh.geometry.azimuths_deg[k].to_radians();
-        Self::at_azimuth(veh, psi, V3::new(-psi.sin(), psi.cos(), 0.0))
+        Self::at_azimuth(veh, psi, V3::new(-fmath::sin(psi), fmath::cos(psi), 0.0))
     }
 
     /// The leg at azimuth 0 (`rho_hat = x_B`, `t_hat = y_B`): the frame the parts' modal data are
@@ -67,9 +68,9 @@ impl LegLayout {
 
     fn at_azimuth(veh: &Vehicle, psi: f64, t_hat: V3) -> LegLayout {
         let g = &veh.geometry;
-        let rho_hat = V3::new(psi.cos(), psi.sin(), 0.0);
+        let rho_hat = V3::new(fmath::cos(psi), fmath::sin(psi), 0.0);
         let at = |p: [f64; 3]| {
-            let t = V3::new(-psi.sin(), psi.cos(), 0.0);
+            let t = V3::new(-fmath::sin(psi), fmath::cos(psi), 0.0);
             rho_hat * p[0] + t * p[1] + V3::z() * p[2]
         };
         let (a, b, c) = (at(g.a), at(g.b), at(g.c));

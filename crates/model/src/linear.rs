@@ -15,6 +15,7 @@
 //! A linearisation: the contacts' penalty laws and the friction regularisation are smooth, so
 //! it is well defined, but it describes small motion about the state (use a settled state for
 //! the ringing after a landing).
+use touchdown_core::fmath;
 use nalgebra::DMatrix;
 
 use touchdown_core::integrator::{DaeModel, StepState};
@@ -100,7 +101,7 @@ pub fn system_modes(lander: &Lander, s: &StepState) -> Result<SystemModes, Strin
     let block = |b: usize| l.coords(b);
     for idx in 0..2 * d {
         let (re, im) = (e.re[idx], e.im[idx]);
-        let mag = re.hypot(im);
+        let mag = fmath::hypot(re, im);
         if im.abs() <= 1e-9 * mag.max(1e-300) {
             real_eigenvalues += 1;
             continue;

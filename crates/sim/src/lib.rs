@@ -16,6 +16,7 @@ pub mod vars;
 pub use touchdown_model::lander::Topology;
 pub use io::{Energy, Inputs, LegOutputs, Outputs, RunParams, TOLERANCE_RANGE};
 
+use touchdown_core::fmath;
 use touchdown_core::bytes::{ByteReader, ByteWriter};
 use touchdown_core::integrator::{GaSettings, GaState, GenAlpha};
 use touchdown_core::math::{cardan_from_matrix, rot_x, rot_y, rot_z, V3};
@@ -492,7 +493,7 @@ impl Simulation {
         // coordinates have been re-based; `math::cardan_from_matrix` for their range).
         o.body_theta = if lander.frames().based[0] { cardan_from_matrix(&kc.a).into() } else { kc.th.into() };
         let zb = kc.a * V3::z();
-        o.body_tilt_deg = zb.z.clamp(-1.0, 1.0).acos().to_degrees();
+        o.body_tilt_deg = fmath::acos(zb.z.clamp(-1.0, 1.0)).to_degrees();
         o.body_omega = kc.omega().into();
         o.body_contact_fn = (0..CABIN_CONTACTS).map(|e| lander.cabin_contact_eval(e, t).fn_).sum();
         let mut fn_total = 0.0;
@@ -677,5 +678,5 @@ fn apply_environment(lander: &mut Lander, wind_enable: bool, i: &Inputs, t: f64)
     lander.set_deck(Deck::from_inputs(t, i.deck_pos, i.deck_rpy, i.deck_vel, i.deck_omega));
     let dir = i.wind_direction_deg.to_radians();
     let f = lander.wind().force(i.wind_speed);
-    lander.set_wind(wind_enable, V3::new(dir.cos(), dir.sin(), 0.0) * f);
+    lander.set_wind(wind_enable, V3::new(fmath::cos(dir), fmath::sin(dir), 0.0) * f);
 }

@@ -1,9 +1,10 @@
 //! System-size linear algebra. This is the only module that touches faer (its API changes between
 //! minor versions); everything else sees plain slices and the types defined here.
 //!
-//! - [`DenseLu`]: an allocation-free LU with partial pivoting of a square block (faer's in-place
-//!   kernel with a preallocated scratch stack), with the finiteness and pivot checks that faer does
-//!   not make (its pivoted factorizations return NaN silently on a singular matrix).
+//! - [`DenseLu`]: an allocation-free LU with partial pivoting of a square block, written here (not
+//!   faer's) so that its bits do not depend on the CPU's SIMD (see `factor_kernel`), with
+//!   finiteness and pivot checks (a pivoted factorization otherwise returns NaN silently on a
+//!   singular matrix).
 //! - [`BlockArrowLu`]: the Newton matrix of the lander is block-arrow shaped (each leg couples only
 //!   to itself and to the cabin): it is factorized block by block with a Schur complement on the
 //!   border, so the cost grows linearly with the number of legs.
@@ -12,10 +13,7 @@
 pub mod eigen;
 pub mod general;
 
-use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
-use faer::linalg::lu::partial_pivoting::{factor as lu_factor, solve as lu_solve};
-use faer::perm::PermRef;
-use faer::{Mat, MatMut, Par};
+use faer::Mat;
 
 /// Errors of the linear algebra layer.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -28,14 +26,13 @@ pub enum LinalgError {
     Pattern { row: usize, col: usize, value: f64 },
 }
 
-/// A dense square matrix in column-major storage (faer's native layout), with its LU in place.
+/// A dense square matrix in column-major storage, with its LU in place.
 pub struct DenseLu {
     n: usize,
     max_rhs: usize,
-    a: Mat<f64>,
+    a: Square,
     perm: Vec<usize>,
     perm_inv: Vec<usize>,
-    buf: MemBuffer,
     work: Vec<f64>,
     factored: bool,
 }
@@ -49,7 +46,7 @@ impl std::fmt::Debug for DenseLu {
 impl Clone for DenseLu {
     fn clone(&self) -> Self {
         let mut c = DenseLu::new(self.n, self.max_rhs);
-        c.a.copy_from(&self.a);
+        c.a.v.copy_from_slice(&self.a.v);
         c.perm.copy_from_slice(&self.perm);
         c.perm_inv.copy_from_slice(&self.perm_inv);
         c.factored = self.factored;
@@ -60,17 +57,12 @@ impl Clone for DenseLu {
 impl DenseLu {
     /// Workspace for an `n x n` matrix and right-hand sides of up to `max_rhs` columns.
     pub fn new(n: usize, max_rhs: usize) -> Self {
-        let req = StackReq::any_of(&[
-            lu_factor::lu_in_place_scratch::<usize, f64>(n, n, Par::Seq, Default::default()),
-            lu_solve::solve_in_place_scratch::<usize, f64>(n, max_rhs.max(1), Par::Seq),
-        ]);
         DenseLu {
             n,
             max_rhs: max_rhs.max(1),
-            a: Mat::zeros(n, n),
+            a: Square::zeros(n),
             perm: vec![0; n],
             perm_inv: vec![0; n],
-            buf: MemBuffer::new(req),
             work: vec![0.0; n],
             factored: false,
         }
@@ -109,15 +101,7 @@ impl DenseLu {
         if !finite {
             return Err(LinalgError::NonFinite);
         }
-        let stack = MemStack::new(&mut self.buf);
-        lu_factor::lu_in_place(
-            self.a.as_mut(),
-            &mut self.perm,
-            &mut self.perm_inv,
-            Par::Seq,
-            stack,
-            Default::default(),
-        );
+        self.factor_kernel();
         for k in 0..n {
             let d = self.a[(k, k)];
             if !d.is_finite() || d.abs() <= 1e-14 * amax.max(f64::MIN_POSITIVE) {
@@ -127,14 +111,68 @@ impl DenseLu {
         self.factored = true;
         Ok(())
     }
-    /// Solve `A X = B` in place for the columns of `b` (column-major view).
-    fn solve_mat(&mut self, b: MatMut<'_, f64>) {
-        debug_assert!(self.factored);
-        let perm = PermRef::new_checked(&self.perm, &self.perm_inv, self.n);
-        let stack = MemStack::new(&mut self.buf);
-        lu_solve::solve_in_place(self.a.as_ref(), self.a.as_ref(), perm, b, Par::Seq, stack);
+    /// The LU with partial pivoting in place (LAPACK's unblocked right-looking `getf2`): at step
+    /// `k` the row with the largest magnitude in column `k` (the first of equal ones) is swapped
+    /// up, the column below the pivot is divided by it, and the trailing block receives the rank-1
+    /// update column by column. Written here rather than taken from faer: faer picks its SIMD
+    /// kernels at run time (AVX2, AVX-512, NEON, scalar), each summing in another order, so the
+    /// same FMU gave other bits on another CPU (aarch64 against x86-64: 3.9e-4 relative after 2 s
+    /// of landing, issue 16). Every operation here is an element-wise `a - l u` in a fixed order,
+    /// so the compiler's vectorisation cannot change a bit: the same results on every platform.
+    fn factor_kernel(&mut self) {
+        let n = self.n;
+        for (i, p) in self.perm.iter_mut().enumerate() {
+            *p = i;
+        }
+        for k in 0..n {
+            let col = self.a.col_as_slice(k);
+            let mut piv = k;
+            let mut best = col[k].abs();
+            for (i, v) in col.iter().enumerate().skip(k + 1) {
+                if v.abs() > best {
+                    best = v.abs();
+                    piv = i;
+                }
+            }
+            if piv != k {
+                for j in 0..n {
+                    let c = self.a.col_as_slice_mut(j);
+                    c.swap(k, piv);
+                }
+                self.perm.swap(k, piv);
+            }
+            let d = self.a[(k, k)];
+            if d == 0.0 || !d.is_finite() {
+                // singular: reported by the pivot check after the factorization
+                continue;
+            }
+            let inv = 1.0 / d;
+            for v in &mut self.a.col_as_slice_mut(k)[k + 1..n] {
+                *v *= inv;
+            }
+            for j in k + 1..n {
+                let ukj = self.a[(k, j)];
+                if ukj == 0.0 {
+                    continue;
+                }
+                let (lk, cj) = self.a.two_cols(k, j);
+                axpy(&mut cj[k + 1..n], &lk[k + 1..n], -ukj);
+            }
+        }
+        for (i, &p) in self.perm.iter().enumerate() {
+            self.perm_inv[p] = i;
+        }
     }
-    /// Solve `A x = b` in place. The triangular solves on faer's factors are plain loops: for the
+
+    /// Solve `A X = B` in place for the `nrhs` columns of the column-major `n x nrhs` slice `b`.
+    fn solve_cols(&mut self, b: &mut [f64], nrhs: usize) {
+        let n = self.n;
+        for c in 0..nrhs {
+            self.solve_in_place(&mut b[c * n..(c + 1) * n]);
+        }
+    }
+
+    /// Solve `A x = b` in place. The triangular solves are plain loops: for the
     /// small blocks of this model (n <= ~60, one right-hand side) faer's per-call dispatch costs
     /// more than the arithmetic. Uses `tmp`-free in-place substitution.
     pub fn solve_in_place(&mut self, b: &mut [f64]) {
@@ -197,6 +235,53 @@ impl DenseLu {
             j -= 1;
         }
         b[..n].copy_from_slice(y);
+    }
+}
+
+/// A dense square matrix, column-major.
+#[derive(Clone)]
+struct Square {
+    n: usize,
+    v: Vec<f64>,
+}
+
+impl Square {
+    fn zeros(n: usize) -> Square {
+        Square { n, v: vec![0.0; n * n] }
+    }
+    #[inline]
+    fn col_as_slice(&self, j: usize) -> &[f64] {
+        &self.v[j * self.n..(j + 1) * self.n]
+    }
+    #[inline]
+    fn col_as_slice_mut(&mut self, j: usize) -> &mut [f64] {
+        &mut self.v[j * self.n..(j + 1) * self.n]
+    }
+    /// Columns `k` (read) and `j` (written), `k < j`.
+    #[inline]
+    fn two_cols(&mut self, k: usize, j: usize) -> (&[f64], &mut [f64]) {
+        debug_assert!(k < j);
+        let n = self.n;
+        let (left, right) = self.v.split_at_mut(j * n);
+        (&left[k * n..(k + 1) * n], &mut right[..n])
+    }
+    fn fill(&mut self, x: f64) {
+        self.v.fill(x);
+    }
+}
+
+impl std::ops::Index<(usize, usize)> for Square {
+    type Output = f64;
+    #[inline]
+    fn index(&self, (i, j): (usize, usize)) -> &f64 {
+        &self.v[j * self.n + i]
+    }
+}
+
+impl std::ops::IndexMut<(usize, usize)> for Square {
+    #[inline]
+    fn index_mut(&mut self, (i, j): (usize, usize)) -> &mut f64 {
+        &mut self.v[j * self.n + i]
     }
 }
 
@@ -371,8 +456,7 @@ impl BlockArrowLu {
                 }
             }
             if nb > 0 {
-                let view = faer::MatMut::from_column_major_slice_mut(x, ng, nb);
-                blk.solve_mat(view);
+                blk.solve_cols(x, nb);
             }
             // R = A[b, g]; S -= R X
             let r = &mut self.r[g];

@@ -1,4 +1,5 @@
 //! The lander's environment within a step: the deck (pose and twist) and the thrust state.
+use touchdown_core::fmath;
 use touchdown_core::forces::ThrustProfile;
 use touchdown_core::math::{rot_x, rot_y, rot_z, M3, V3};
 
@@ -65,7 +66,7 @@ impl Deck {
         let n = if w * dt.abs() > 0.0 {
             // Rodrigues rotation of the normal by angle w dt about omega.
             let k = self.omega / w;
-            let (s, c) = (w * dt).sin_cos();
+            let (s, c) = fmath::sin_cos(w * dt);
             n0 * c + k.cross(&n0) * s + k * k.dot(&n0) * (1.0 - c)
         } else {
             n0
@@ -79,7 +80,7 @@ impl Deck {
         let rot = if w * dt.abs() > 0.0 {
             // Rodrigues rotation by angle w dt about omega (as `plane` turns the normal).
             let k = self.omega / w;
-            let (s, c) = (w * dt).sin_cos();
+            let (s, c) = fmath::sin_cos(w * dt);
             let kx = M3::new(0.0, -k.z, k.y, k.z, 0.0, -k.x, -k.y, k.x, 0.0);
             (M3::identity() * c + kx * s + k * k.transpose() * (1.0 - c)) * self.rot
         } else {

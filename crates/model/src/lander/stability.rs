@@ -1,4 +1,5 @@
 //! The stability margin: the CoM's distance to the footprint's edge.
+use touchdown_core::fmath;
 use super::*;
 use touchdown_core::math::V3;
 
@@ -8,7 +9,7 @@ pub fn signed_distance_to_hull(p: (f64, f64), pts: &mut [(f64, f64)]) -> f64 {
     let n = pts.len() as f64;
     let cx = pts.iter().map(|q| q.0).sum::<f64>() / n;
     let cy = pts.iter().map(|q| q.1).sum::<f64>() / n;
-    pts.sort_by(|a, b| (a.1 - cy).atan2(a.0 - cx).total_cmp(&(b.1 - cy).atan2(b.0 - cx)));
+    pts.sort_by(|a, b| fmath::atan2(a.1 - cy, a.0 - cx).total_cmp(&fmath::atan2(b.1 - cy, b.0 - cx)));
     // Drop points that are not hull vertices (reflex).
     let m = pts.len();
     let mut hull: [(f64, f64); LEGS] = [(0.0, 0.0); LEGS];
