@@ -12,6 +12,8 @@ cd "$root"
 bash fmu-tests/setup.sh
 cargo test --workspace --release --all-targets
 bash fmu-tests/run.sh -q
+# The envelope's Dask path against the CLI (needs the binary and the FMU built above).
+"$root/.venv/bin/python" -m pytest "$root/python/tests" -q
 if [ "${TOUCHDOWN_CROSS:-1}" != 0 ]; then
     bash scripts/cross/build.sh
     bash scripts/cross/check.sh

@@ -16,6 +16,7 @@ pub mod vars;
 pub use touchdown_model::lander::Topology;
 pub use io::{Energy, Inputs, LegOutputs, Outputs, RunParams, TOLERANCE_RANGE};
 
+use touchdown_core::fmath;
 use touchdown_core::bytes::{ByteReader, ByteWriter};
 use std::cell::{Cell, OnceCell, RefCell};
 use touchdown_core::integrator::{interpolate, GaSettings, GaState, GenAlpha, StepState};
@@ -878,7 +879,7 @@ impl Simulation {
         // coordinates have been re-based; `math::cardan_from_matrix` for their range).
         o.body_theta = if frames.based[0] { cardan_from_matrix(&kc.a).into() } else { kc.th.into() };
         let zb = kc.a * V3::z();
-        o.body_tilt_deg = zb.z.clamp(-1.0, 1.0).acos().to_degrees();
+        o.body_tilt_deg = fmath::acos(zb.z.clamp(-1.0, 1.0)).to_degrees();
         o.body_omega = kc.omega().into();
         // Each force element evaluated once (outputs, deck wrench, energies).
         let springs: [SpringEval; LEGS] = std::array::from_fn(|k| lander.spring_eval(k));
@@ -1169,5 +1170,5 @@ fn apply_environment(lander: &mut Lander, wind_enable: bool, i: &Inputs, t: f64)
     lander.set_deck(Deck::from_inputs(t, i.deck_pos, i.deck_rpy, i.deck_vel, i.deck_omega));
     let dir = i.wind_direction_deg.to_radians();
     let f = lander.wind().force(i.wind_speed);
-    lander.set_wind(wind_enable, V3::new(dir.cos(), dir.sin(), 0.0) * f);
+    lander.set_wind(wind_enable, V3::new(fmath::cos(dir), fmath::sin(dir), 0.0) * f);
 }
