@@ -1,3 +1,7 @@
+//! The pace of issue 12 in one run, for profiling (callgrind, perf): case 4 advanced by
+//! communication steps of H to T_END, the outputs read after each step (`read`), landing on every
+//! point (`exact`: the pace before issue 12); prints the integrator's counters and the wall time.
+//! `cargo run --release -p touchdown-sim --example pace_probe -- [MODES [H [T_END [read [exact]]]]]`
 use touchdown_sim::config::Config;
 use touchdown_sim::Simulation;
 fn main() {
