@@ -17,8 +17,7 @@
 
 pub mod instance;
 pub mod state;
-pub mod types;
-pub mod uri;
+pub use touchdown_fmi2::{types, uri};
 
 use std::ffi::CStr;
 use std::os::raw::c_char;
