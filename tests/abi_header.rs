@@ -1,5 +1,6 @@
-//! ABI check: cbindgen generates the prototypes of our exports from src/fmi; gcc compiles them
-//! together with the official FMI 2.0 headers (`fmi2Functions.h`, shipped in the fmpy package:
+//! ABI check: cbindgen generates the prototypes of our exports (the functions of touchdown-fmi2's
+//! `export_fmi2!`, which src/fmi invokes once, and any other extern function of this crate); gcc
+//! compiles them together with the official FMI 2.0 headers (`fmi2Functions.h`, shipped in the fmpy package:
 //! `fmpy/c-code/`), and assigns every export to the standard's `fmi2XXXTYPE` pointer type, with
 //! -Werror. A wrong signature is a compile error ("conflicting types" or "incompatible pointer").
 //!
@@ -33,11 +34,30 @@ fn fmi2_headers() -> PathBuf {
     panic!("fmi2Functions.h not found: run fmu-tests/setup.sh (creates .venv with fmpy) or set FMI2_HEADERS");
 }
 
+/// The functions `export_fmi2!` expands to, as a Rust file cbindgen can parse (cbindgen does not
+/// expand macros): the macro's body between its `cbindgen` markers, with the macro variables
+/// replaced by paths.
+fn macro_exports(dir: &Path) -> PathBuf {
+    let src = std::fs::read_to_string(root().join("crates/fmi2/src/export.rs")).expect("crates/fmi2/src/export.rs");
+    let (begin, end) = ("// ---- cbindgen: begin ----", "// ---- cbindgen: end ----");
+    let body = src
+        .split_once(begin)
+        .and_then(|(_, rest)| rest.split_once(end))
+        .map(|(body, _)| body)
+        .expect("the cbindgen markers of export_fmi2!");
+    let body = body.replace("$crate::types::", "").replace("$crate", "touchdown_fmi2").replace("$model", "Model");
+    assert!(!body.contains('$'), "a macro variable left in\n{body}");
+    let file = dir.join("export_fmi2_expanded.rs");
+    std::fs::write(&file, body).unwrap();
+    file
+}
+
 fn generate_header(dir: &Path) -> PathBuf {
     let config = cbindgen::Config::from_file(root().join("cbindgen.toml")).expect("cbindgen.toml");
     let header = dir.join("touchdown_fmi2.h");
     cbindgen::Builder::new()
         .with_crate(root())
+        .with_src(macro_exports(dir))
         .with_config(config)
         .generate()
         .expect("cbindgen")

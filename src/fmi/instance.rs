@@ -1,134 +1,208 @@
-//! One FMU instance: the FMI state machine over a `Config` and a `Simulation`. Safe code; the C
-//! boundary (pointers, panics) is in `super`.
-use std::ffi::CString;
+//! The touchdown model of the FMU: the FMI callbacks (`touchdown_fmi2::FmuModel`) over a `Config`
+//! and a `Simulation`. Safe code; the C boundary, the state machine and the FMU-state envelope are
+//! touchdown-fmi2's.
 use std::path::{Path, PathBuf};
 
-use super::state::{self, apply_params, is_fmu_parameter, tolerance_in_force, Experiment, FmuState, ParamSet, Val, ACCEPT_MASTER_TOLERANCE};
-use super::types::*;
+use super::state::{self, apply_params, is_fmu_parameter, tolerance_in_force, Experiment, ParamSet, SavedState, Val, ACCEPT_MASTER_TOLERANCE};
+use touchdown_fmi2::types::*;
+use touchdown_fmi2::{Context, FmuModel, InArray, Logger, Phase, StepOutcome, CAT_EVENTS, CAT_WARNING};
 use touchdown_sim::config::{Config, ParamValue};
 use touchdown_sim::{Inputs, Outputs, SimError, SimState, Simulation};
 use crate::vars::{self, Causality, VarType, VARIABLES};
 
-// FMI state-machine states, one bit each (as the Modelica Reference FMUs).
-pub const INSTANTIATED: u32 = 1 << 0;
-pub const INIT_MODE: u32 = 1 << 1;
-pub const STEP_COMPLETE: u32 = 1 << 2;
-pub const STEP_IN_PROGRESS: u32 = 1 << 3;
-pub const STEP_FAILED: u32 = 1 << 4;
-pub const STEP_CANCELED: u32 = 1 << 5;
-pub const TERMINATED: u32 = 1 << 6;
-pub const ERROR: u32 = 1 << 7;
-pub const FATAL: u32 = 1 << 8;
-
-/// States in which each function may be called (FMI 2.0 standard, section 4.2.4, table of the
-/// co-simulation state machine).
-pub mod mask {
-    use super::*;
-    pub const ALIVE: u32 =
-        INSTANTIATED | INIT_MODE | STEP_COMPLETE | STEP_IN_PROGRESS | STEP_FAILED | STEP_CANCELED | TERMINATED | ERROR;
-    pub const SET_DEBUG_LOGGING: u32 = ALIVE;
-    pub const SETUP_EXPERIMENT: u32 = INSTANTIATED;
-    pub const ENTER_INIT: u32 = INSTANTIATED;
-    pub const EXIT_INIT: u32 = INIT_MODE;
-    pub const TERMINATE: u32 = STEP_COMPLETE | STEP_FAILED | STEP_CANCELED;
-    pub const RESET: u32 = ALIVE & !STEP_IN_PROGRESS;
-    pub const GET: u32 = INIT_MODE | STEP_COMPLETE | STEP_FAILED | STEP_CANCELED | TERMINATED | ERROR;
-    pub const SET: u32 = INSTANTIATED | INIT_MODE | STEP_COMPLETE;
-    pub const FMU_STATE: u32 = ALIVE & !STEP_IN_PROGRESS;
-    pub const DIRECTIONAL: u32 = INIT_MODE | STEP_COMPLETE | STEP_FAILED | STEP_CANCELED | TERMINATED | ERROR;
-    pub const SET_INPUT_DERIVATIVES: u32 = INSTANTIATED | INIT_MODE | STEP_COMPLETE;
-    pub const GET_OUTPUT_DERIVATIVES: u32 = STEP_COMPLETE | STEP_FAILED | STEP_CANCELED | TERMINATED | ERROR;
-    pub const DO_STEP: u32 = STEP_COMPLETE;
-    pub const CANCEL_STEP: u32 = STEP_IN_PROGRESS;
-    pub const STATUS: u32 = STEP_COMPLETE | STEP_IN_PROGRESS | STEP_FAILED | STEP_CANCELED | TERMINATED;
-}
-
-/// Name of a state (for messages).
-pub fn phase_name(p: u32) -> &'static str {
-    match p {
-        INSTANTIATED => "instantiated",
-        INIT_MODE => "initializationMode",
-        STEP_COMPLETE => "stepComplete",
-        STEP_IN_PROGRESS => "stepInProgress",
-        STEP_FAILED => "stepFailed",
-        STEP_CANCELED => "stepCanceled",
-        TERMINATED => "terminated",
-        ERROR => "error",
-        FATAL => "fatal",
-        _ => "invalid",
-    }
-}
-
-/// Phases a saved state may carry.
-pub fn restorable_phase(p: u32) -> bool {
-    [INSTANTIATED, INIT_MODE, STEP_COMPLETE, STEP_FAILED, STEP_CANCELED, TERMINATED, ERROR].contains(&p)
-}
-
-// Log category bits (order of `vars::LOG_CATEGORIES`).
-pub const CAT_EVENTS: u32 = 1 << 0;
-pub const CAT_WARNING: u32 = 1 << 1;
-pub const CAT_DISCARD: u32 = 1 << 2;
-pub const CAT_ERROR: u32 = 1 << 3;
-pub const CAT_FATAL: u32 = 1 << 4;
-pub const CAT_ALL: u32 = 1 << 5;
+// Log category bits of touchdown's own categories, after touchdown-fmi2's six standard ones
+// (order of `vars::LOG_CATEGORIES`).
 pub const CAT_CONTACT: u32 = 1 << 6;
 pub const CAT_SOLVER: u32 = 1 << 7;
-const CAT_EVERY: u32 = (1 << vars::LOG_CATEGORIES.len()) - 1;
 
-/// The importer's logger, copied at instantiation.
-pub struct Logger {
-    pub(crate) cb: fmi2CallbackLogger,
-    pub(crate) env: fmi2ComponentEnvironment,
-    pub(crate) name: CString,
-    pub(crate) on: bool,
-    pub(crate) mask: u32,
+/// The simulation of an instance: none yet (parameters and initial inputs may still change it),
+/// or built from the configuration and the inputs in force.
+enum Stage {
+    Setup,
+    Built(Simulation),
 }
 
-impl Logger {
-    /// Send `msg` (as data: the format is "%s") with `status` in category bit `cat`.
-    /// Messages with a non-OK status are always sent; others only with debug logging on and the
-    /// category enabled.
-    pub fn log(&self, status: fmi2Status, cat: u32, msg: &str) {
-        let important = status != fmi2OK;
-        if !(important || self.enabled(cat)) {
-            return;
+impl Stage {
+    fn sim(&self) -> Option<&Simulation> {
+        match self {
+            Stage::Built(sim) => Some(sim),
+            Stage::Setup => None,
         }
-        let Some(f) = self.cb else { return };
-        let idx = cat.trailing_zeros() as usize;
-        let cat_name = vars::LOG_CATEGORIES.get(idx).copied().unwrap_or("logAll");
-        let cat_c = CString::new(cat_name).unwrap_or_default();
-        let text = CString::new(msg.replace('\0', " ")).unwrap_or_default();
-        super::call_logger(f, self.env, &self.name, status, &cat_c, &text);
     }
-    /// Whether messages of category `cat` would be sent (to skip formatting them).
-    pub fn enabled(&self, cat: u32) -> bool {
-        self.on && (self.mask & (cat | CAT_ALL)) != 0
+
+    fn sim_mut(&mut self) -> Option<&mut Simulation> {
+        match self {
+            Stage::Built(sim) => Some(sim),
+            Stage::Setup => None,
+        }
+    }
+
+    /// The simulation, built from `config` and `inputs` if there is none: the vehicle is placed
+    /// relative to the deck pose of the inputs in force (interface.md `init.clearance`).
+    fn build(&mut self, config: &Config, inputs: Inputs) -> Result<&mut Simulation, String> {
+        if let Stage::Setup = self {
+            let setup = config.resolve().map_err(|e| e.to_string())?;
+            *self = Stage::Built(Simulation::with_inputs(&setup, inputs).map_err(|e| e.to_string())?);
+        }
+        self.sim_mut().ok_or_else(|| "no simulation".to_string())
     }
 }
 
-pub(crate) const INSTANCE_MAGIC: u64 = 0x544f_5543_4844_574e; // "TOUCHDWN"
-
-/// One FMU instance.
-pub struct Instance {
-    pub(crate) magic: u64,
-    pub(crate) log: Logger,
-    pub(crate) phase: u32,
+/// One touchdown instance's model data.
+pub struct TouchdownFmu {
     resources: Option<PathBuf>,
     params: ParamSet,
     config: Config,
     exp: Experiment,
-    sim: Option<Simulation>,
+    stage: Stage,
     inputs: Inputs,
     last_successful_time: f64,
-    strings: Vec<CString>,
     scratch: Option<SimState>,
 }
 
-type R = Result<fmi2Status, String>;
+/// A value type of the variable table as the touchdown model reads and writes it: parameters
+/// through `Config`, inputs and outputs through the generated dispatch of `vars`.
+trait TdValue: Clone {
+    const TYPE: VarType;
+    /// The value of a variable the dispatch does not know (never read: the table and the
+    /// dispatch are generated together).
+    fn missing() -> Self;
+    fn from_param(p: ParamValue, name: &str) -> Result<Self, String>;
+    fn input(u: &Inputs, vr: u32) -> Option<Self>;
+    fn output(o: &Outputs, vr: u32) -> Option<Self>;
+    fn set_input(u: &mut Inputs, vr: u32, v: Self) -> bool;
+    fn to_val(&self) -> Val;
+    /// Refuse a value no variable of this type may take.
+    fn check(&self, name: &str) -> Result<(), String> {
+        let _ = name;
+        Ok(())
+    }
+}
 
-impl Instance {
-    /// A new instance in state `instantiated`, with the vehicle of `resources/vehicle.toml`.
-    pub fn new(log: Logger, resources: Option<PathBuf>) -> Result<Instance, String> {
+fn config_returned<T>(name: &str, p: ParamValue) -> Result<T, String> {
+    Err(format!("`{name}`: Config returned {p:?}"))
+}
+
+impl TdValue for f64 {
+    const TYPE: VarType = VarType::Real;
+    fn missing() -> f64 {
+        f64::NAN
+    }
+    fn from_param(p: ParamValue, name: &str) -> Result<f64, String> {
+        match p {
+            ParamValue::Real(x) => Ok(x),
+            p => config_returned(name, p),
+        }
+    }
+    fn input(u: &Inputs, vr: u32) -> Option<f64> {
+        vars::get_real_input(u, vr)
+    }
+    fn output(o: &Outputs, vr: u32) -> Option<f64> {
+        vars::get_real_output(o, vr)
+    }
+    fn set_input(u: &mut Inputs, vr: u32, v: f64) -> bool {
+        vars::set_real_input(u, vr, v)
+    }
+    fn to_val(&self) -> Val {
+        Val::Real(*self)
+    }
+    fn check(&self, name: &str) -> Result<(), String> {
+        if self.is_finite() {
+            Ok(())
+        } else {
+            Err(format!("`{name}` = {self} rejected: not a finite number"))
+        }
+    }
+}
+
+impl TdValue for i32 {
+    const TYPE: VarType = VarType::Integer;
+    fn missing() -> i32 {
+        0
+    }
+    fn from_param(p: ParamValue, name: &str) -> Result<i32, String> {
+        match p {
+            ParamValue::Integer(x) => Ok(x),
+            p => config_returned(name, p),
+        }
+    }
+    fn input(u: &Inputs, vr: u32) -> Option<i32> {
+        vars::get_integer_input(u, vr)
+    }
+    fn output(o: &Outputs, vr: u32) -> Option<i32> {
+        vars::get_integer_output(o, vr)
+    }
+    fn set_input(u: &mut Inputs, vr: u32, v: i32) -> bool {
+        vars::set_integer_input(u, vr, v)
+    }
+    fn to_val(&self) -> Val {
+        Val::Integer(*self)
+    }
+}
+
+impl TdValue for bool {
+    const TYPE: VarType = VarType::Boolean;
+    fn missing() -> bool {
+        false
+    }
+    fn from_param(p: ParamValue, name: &str) -> Result<bool, String> {
+        match p {
+            ParamValue::Boolean(x) => Ok(x),
+            p => config_returned(name, p),
+        }
+    }
+    fn input(u: &Inputs, vr: u32) -> Option<bool> {
+        vars::get_boolean_input(u, vr)
+    }
+    fn output(o: &Outputs, vr: u32) -> Option<bool> {
+        vars::get_boolean_output(o, vr)
+    }
+    fn set_input(u: &mut Inputs, vr: u32, v: bool) -> bool {
+        vars::set_boolean_input(u, vr, v)
+    }
+    fn to_val(&self) -> Val {
+        Val::Boolean(*self)
+    }
+}
+
+/// Strings are parameters only (the table has no String input or output).
+impl TdValue for String {
+    const TYPE: VarType = VarType::String;
+    fn missing() -> String {
+        String::new()
+    }
+    fn from_param(p: ParamValue, name: &str) -> Result<String, String> {
+        match p {
+            ParamValue::String(s) => Ok(s),
+            p => config_returned(name, p),
+        }
+    }
+    fn input(_: &Inputs, _: u32) -> Option<String> {
+        None
+    }
+    fn output(_: &Outputs, _: u32) -> Option<String> {
+        None
+    }
+    fn set_input(_: &mut Inputs, _: u32, _: String) -> bool {
+        false
+    }
+    fn to_val(&self) -> Val {
+        Val::String(self.clone())
+    }
+}
+
+type R = Result<(), String>;
+
+impl FmuModel for TouchdownFmu {
+    const NAME: &'static str = "touchdown";
+    const GUID: &'static str = vars::GUID;
+    const LOG_CATEGORIES: &'static [&'static str] = &vars::LOG_CATEGORIES;
+    const STATE_MAGIC: [u8; 8] = *b"TOUCHDWN";
+    const STATE_VERSION: u32 = state::PAYLOAD_VERSION;
+    type State = SavedState;
+
+    /// A new instance with the vehicle of `resources/vehicle.toml`.
+    fn instantiate(resources: Option<PathBuf>, log: &Logger) -> Result<TouchdownFmu, String> {
         let params = ParamSet::default();
         let exp = Experiment::default();
         let (config, warn) = build_config(resources.as_deref(), &params, &exp)?;
@@ -141,97 +215,41 @@ impl Instance {
             }
             None => {}
         }
-        Ok(Instance {
-            magic: INSTANCE_MAGIC,
-            log,
-            phase: INSTANTIATED,
+        Ok(TouchdownFmu {
             resources,
             params,
             config,
             exp,
-            sim: None,
+            stage: Stage::Setup,
             inputs: Inputs::default(),
             last_successful_time: 0.0,
-            strings: Vec::new(),
             scratch: None,
         })
     }
 
-    pub fn set_debug_logging(&mut self, on: bool, categories: &[&str]) -> R {
-        let mut m = 0;
-        for c in categories {
-            let i = vars::LOG_CATEGORIES
-                .iter()
-                .position(|k| k == c)
-                .ok_or_else(|| format!("unknown log category `{c}` (known: {})", vars::LOG_CATEGORIES.join(", ")))?;
-            m |= 1 << i;
-        }
-        self.log.on = on;
-        if categories.is_empty() {
-            self.log.mask = CAT_EVERY;
-        } else if on {
-            self.log.mask = m;
-        } else {
-            self.log.mask &= !m;
-            self.log.on = self.log.mask != 0 && self.log.on;
-        }
-        Ok(fmi2OK)
-    }
-
-    pub fn setup_experiment(&mut self, tol: Option<f64>, start: f64, stop: Option<f64>) -> R {
-        if !start.is_finite() {
-            return Err(format!("startTime = {start} is not finite"));
-        }
-        if let Some(s) = stop {
-            if !s.is_finite() || s < start {
-                return Err(format!("stopTime = {s} must be finite and >= startTime = {start}"));
-            }
-        }
-        if let Some(t) = tol {
-            if !(t.is_finite() && t > 0.0) {
-                return Err(format!("tolerance = {t} must be finite and > 0"));
-            }
-        }
-        let exp = Experiment { start, stop, tolerance: tol };
-        if tol != self.exp.tolerance && !self.params.is_explicit("solver.tolerance") {
+    fn setup_experiment(&mut self, cx: &Context, exp: Experiment) -> R {
+        if exp.tolerance != self.exp.tolerance && !self.params.is_explicit("solver.tolerance") {
             // the experiment's tolerance may replace the parameter's default (tolerance_in_force)
             let (config, _) = build_config(self.resources.as_deref(), &self.params, &exp)?;
             self.config = config;
-            self.sim = None;
+            self.stage = Stage::Setup;
         }
         self.exp = exp;
-        if self.log.enabled(CAT_EVENTS) {
+        if cx.log.enabled(CAT_EVENTS) {
             let msg = self.tolerance_choice().1;
-            self.log.log(fmi2OK, CAT_EVENTS, &format!("fmi2SetupExperiment: {msg}"));
+            cx.log.log(fmi2OK, CAT_EVENTS, &format!("fmi2SetupExperiment: {msg}"));
         }
-        Ok(fmi2OK)
+        Ok(())
     }
 
-    /// The integrator tolerance in force and why (interface.md `solver.tolerance`).
-    fn tolerance_choice(&self) -> (f64, String) {
-        let explicit = self.params.explicit.iter().find(|(i, _)| VARIABLES[*i].name == "solver.tolerance").and_then(|(_, v)| match v {
-            Val::Real(x) => Some(*x),
-            _ => None,
-        });
-        let default = touchdown_sim::config::Config::reference().get("solver.tolerance").ok().and_then(|v| v.as_real()).unwrap_or(f64::NAN);
-        tolerance_in_force(default, explicit, &self.params, &self.exp)
-    }
-
-    pub fn enter_initialization_mode(&mut self) -> R {
-        self.phase = INIT_MODE;
-        Ok(fmi2OK)
-    }
-
-    pub fn exit_initialization_mode(&mut self) -> R {
-        self.ensure_sim()?;
-        self.phase = STEP_COMPLETE;
+    fn exit_initialization_mode(&mut self, cx: &Context) -> R {
+        let sim = self.stage.build(&self.config, self.inputs)?;
         self.last_successful_time = self.exp.start;
-        if self.log.enabled(CAT_EVENTS) {
-            let sim = self.sim.as_mut().unwrap();
+        if cx.log.enabled(CAT_EVENTS) {
             let gaps = sim.footpad_gaps();
             let low = (0..4).min_by(|&a, &b| gaps[a].total_cmp(&gaps[b])).unwrap_or(0);
             let (i, b) = (&self.inputs, sim.outputs().body_pos);
-            self.log.log(
+            cx.log.log(
                 fmi2OK,
                 CAT_EVENTS,
                 &format!(
@@ -250,65 +268,276 @@ impl Instance {
                     b[2]
                 ),
             );
-            self.log.log(fmi2OK, CAT_EVENTS, &format!("integrator tolerance: {}", self.tolerance_choice().1));
-            let sim = self.sim.as_ref().unwrap();
-            let r = &sim.setup().run;
-            self.log.log(
-                fmi2OK,
-                CAT_EVENTS,
-                &format!(
-                    "initialized: case {}, modes {}, thrust.mode {}, wind {}; {} dependent constraint equations found and eliminated",
-                    r.case,
-                    r.modes,
-                    r.thrust_mode,
-                    r.wind_enable,
-                    sim.lander().dependent_rows()
-                ),
-            );
+            cx.log.log(fmi2OK, CAT_EVENTS, &format!("integrator tolerance: {}", self.tolerance_choice().1));
+            if let Some(sim) = self.stage.sim() {
+                let r = &sim.setup().run;
+                cx.log.log(
+                    fmi2OK,
+                    CAT_EVENTS,
+                    &format!(
+                        "initialized: case {}, modes {}, thrust.mode {}, wind {}; {} dependent constraint equations found and eliminated",
+                        r.case,
+                        r.modes,
+                        r.thrust_mode,
+                        r.wind_enable,
+                        sim.lander().dependent_rows()
+                    ),
+                );
+            }
         }
-        Ok(fmi2OK)
+        Ok(())
     }
 
-    pub fn terminate(&mut self) -> R {
-        self.phase = TERMINATED;
-        Ok(fmi2OK)
-    }
-
-    /// Back to a fresh `instantiated` instance (same name, logger, resources and logging settings).
-    pub fn reset(&mut self) -> R {
+    /// Back to a fresh instance (same resources; the generic layer keeps the name, logger and
+    /// logging settings).
+    fn reset(&mut self, _: &Context) -> R {
         let params = ParamSet::default();
         let exp = Experiment::default();
         let (config, _) = build_config(self.resources.as_deref(), &params, &exp)?;
         self.params = params;
         self.exp = exp;
         self.config = config;
-        self.sim = None;
+        self.stage = Stage::Setup;
         self.inputs = Inputs::default();
         self.last_successful_time = 0.0;
-        self.phase = INSTANTIATED;
-        Ok(fmi2OK)
+        Ok(())
     }
 
-    /// Build the simulation from the current configuration and inputs if there is none: the
-    /// vehicle is placed relative to the deck pose of the inputs in force (interface.md
-    /// `init.clearance`).
-    fn ensure_sim(&mut self) -> Result<(), String> {
-        if self.sim.is_none() {
-            let setup = self.config.resolve().map_err(|e| e.to_string())?;
-            self.sim = Some(Simulation::with_inputs(&setup, self.inputs).map_err(|e| e.to_string())?);
+    fn get_real(&mut self, cx: &Context, vr: &[u32], out: &mut [f64]) -> R {
+        self.get_values(cx, vr, out)
+    }
+    fn get_integer(&mut self, cx: &Context, vr: &[u32], out: &mut [i32]) -> R {
+        self.get_values(cx, vr, out)
+    }
+    fn get_boolean(&mut self, cx: &Context, vr: &[u32], out: &mut [bool]) -> R {
+        self.get_values(cx, vr, out)
+    }
+    fn get_string(&mut self, cx: &Context, vr: &[u32], out: &mut [String]) -> R {
+        self.get_values(cx, vr, out)
+    }
+    fn set_real(&mut self, cx: &Context, vr: &[u32], v: &[f64]) -> R {
+        self.set_values(cx, vr, v)
+    }
+    fn set_integer(&mut self, cx: &Context, vr: &[u32], v: &[i32]) -> R {
+        self.set_values(cx, vr, v)
+    }
+    fn set_boolean(&mut self, cx: &Context, vr: &[u32], v: &[bool]) -> R {
+        self.set_values(cx, vr, v)
+    }
+    fn set_string(&mut self, cx: &Context, vr: &[u32], v: &[String]) -> R {
+        self.set_values(cx, vr, v)
+    }
+
+    fn do_step(&mut self, cx: &Context, t: f64, h: f64, _no_set_prior: bool) -> Result<StepOutcome, String> {
+        // (the saved states are kept by the importer: nothing to drop for no_set_prior)
+        let start = self.exp.start;
+        let sim = self.stage.sim_mut().ok_or("no simulation")?;
+        let now = start + sim.time();
+        let tol = 1e-9 * now.abs().max(1.0);
+        if (t - now).abs() > tol {
+            return Err(format!("currentCommunicationPoint = {t} s does not match the FMU's time {now} s"));
+        }
+        if let Some(stop) = self.exp.stop {
+            if t + h > stop + 1e-9 * stop.abs().max(1.0) {
+                return Err(format!("t + h = {} s is beyond the stop time {stop} s", t + h));
+            }
+        }
+        let target = (t - start) + h;
+        if target <= sim.time() {
+            // h is below the resolution of the time at t (e.g. 1e-17 s at t = 3 s): time cannot
+            // advance, so neither does the state. Every h > 0 succeeds (interface.md).
+            if cx.log.enabled(CAT_SOLVER) {
+                cx.log.log(fmi2OK, CAT_SOLVER, &format!("step of {h} s at t = {t} s is below the time resolution: nothing to integrate"));
+            }
+            return Ok(StepOutcome::Completed);
+        }
+        let contacts_before = contacts(sim.outputs());
+        let steps_before = sim.outputs().solver_steps;
+        match sim.advance_to(target) {
+            Ok(()) => {
+                self.last_successful_time = start + sim.time();
+                let o = sim.outputs();
+                if cx.log.enabled(CAT_CONTACT) {
+                    let after = contacts(o);
+                    for k in 0..4 {
+                        if after[k] != contacts_before[k] {
+                            let what = if after[k] { "touched down" } else { "lifted off" };
+                            let msg = format!("leg {} {what} in ({t}, {}] s, Fn = {} N", k + 1, t + h, o.legs[k].fn_);
+                            cx.log.log(fmi2OK, CAT_CONTACT, &msg);
+                        }
+                    }
+                }
+                if cx.log.enabled(CAT_SOLVER) {
+                    let msg = format!(
+                        "step to {} s: {} internal steps ({} in total)",
+                        t + h,
+                        o.solver_steps.saturating_sub(steps_before),
+                        o.solver_steps
+                    );
+                    cx.log.log(fmi2OK, CAT_SOLVER, &msg);
+                }
+                Ok(StepOutcome::Completed)
+            }
+            Err(SimError::StepFailed { t_good, t_fail, reason }) => {
+                self.last_successful_time = start + sim.time();
+                Ok(StepOutcome::Discard {
+                    message: format!(
+                        "fmi2DoStep: integration failed at t = {} s ({reason}); the FMU stays at its last good state t = {} s (fmi2LastSuccessfulTime)",
+                        start + t_fail,
+                        start + t_good
+                    ),
+                })
+            }
+            Err(e) => Err(e.to_string()),
+        }
+    }
+
+    fn last_successful_time(&self) -> f64 {
+        self.last_successful_time
+    }
+
+    // ------------------------------ FMU state ------------------------------
+
+    /// Save the complete state into `dst` (reusing its allocations).
+    fn save_state(&mut self, _: &Context, dst: &mut SavedState) -> R {
+        dst.params.clone_from(&self.params);
+        dst.exp = self.exp;
+        dst.inputs = self.inputs;
+        dst.last_successful_time = self.last_successful_time;
+        match self.stage.sim() {
+            Some(sim) => dst.sim.save(sim),
+            None => dst.sim.clear(),
         }
         Ok(())
     }
 
-    fn outputs(&mut self) -> Result<&Outputs, String> {
-        if self.sim.is_none() {
-            if self.phase == INIT_MODE {
-                self.ensure_sim()?;
+    /// Restore a saved state (all or nothing).
+    fn restore_state(&mut self, _: &Context, st: &SavedState) -> R {
+        if let Some(s) = st.sim.get() {
+            if let Some(sim) = same_setup_sim(&mut self.stage, &self.params, &self.exp, &st.params, &st.exp) {
+                sim.restore_state(s).map_err(|e| e.to_string())?;
+                if *sim.inputs() != st.inputs {
+                    sim.set_inputs(st.inputs).map_err(|e| e.to_string())?;
+                }
             } else {
-                return Err("no simulation (initialisation failed or not done)".into());
+                let (config, _) = build_config(self.resources.as_deref(), &st.params, &st.exp)?;
+                let mut sim = make_sim(&config)?;
+                sim.restore_state(s).map_err(|e| e.to_string())?;
+                if *sim.inputs() != st.inputs {
+                    sim.set_inputs(st.inputs).map_err(|e| e.to_string())?;
+                }
+                self.config = config;
+                self.stage = Stage::Built(sim);
             }
+        } else {
+            if self.params != st.params || self.exp.tolerance != st.exp.tolerance {
+                let (config, _) = build_config(self.resources.as_deref(), &st.params, &st.exp)?;
+                self.config = config;
+            }
+            self.stage = Stage::Setup;
         }
-        Ok(self.sim.as_ref().unwrap().outputs())
+        self.params.clone_from(&st.params);
+        self.exp = st.exp;
+        self.inputs = st.inputs;
+        self.last_successful_time = st.last_successful_time;
+        Ok(())
+    }
+
+    /// Append the payload of `st` (its simulation part through a simulation of its setup: this
+    /// instance's own, moved there and back, or a temporary one).
+    fn serialize_state(&mut self, _: &Context, st: &SavedState, out: &mut Vec<u8>) -> R {
+        state::encode(st, out, |out| {
+            let Some(s) = st.sim.get() else { return Ok(()) };
+            if let Some(sim) = same_setup_sim(&mut self.stage, &self.params, &self.exp, &st.params, &st.exp) {
+                let mut backup = self.scratch.take().unwrap_or_else(|| sim.save_state());
+                sim.save_state_into(&mut backup);
+                let r = sim.restore_state(s);
+                if r.is_ok() {
+                    sim.serialize_state(out);
+                }
+                let back = sim.restore_state(&backup);
+                self.scratch = Some(backup);
+                r.and(back).map_err(|e| e.to_string())
+            } else {
+                let (config, _) = build_config(self.resources.as_deref(), &st.params, &st.exp)?;
+                let mut tmp = make_sim(&config)?;
+                tmp.restore_state(s).map_err(|e| e.to_string())?;
+                tmp.serialize_state(out);
+                Ok(())
+            }
+        })
+    }
+
+    /// Decode and check a payload into `dst` (reusing its allocations).
+    fn deserialize_state(&mut self, _: &Context, payload: &[u8], phase: Phase, dst: &mut SavedState) -> R {
+        let d = state::decode(payload)?;
+        if d.has_sim && phase == Phase::Instantiated {
+            return Err("state in `instantiated` cannot have a simulation".into());
+        }
+        if d.has_sim {
+            if let Some(sim) = same_setup_sim(&mut self.stage, &self.params, &self.exp, &d.params, &d.exp) {
+                let mut backup = self.scratch.take().unwrap_or_else(|| sim.save_state());
+                sim.save_state_into(&mut backup);
+                let r = sim.deserialize_state(d.sim_bytes);
+                if r.is_ok() {
+                    dst.sim.save(sim);
+                }
+                let back = sim.restore_state(&backup);
+                self.scratch = Some(backup);
+                r.and(back).map_err(|e| e.to_string())?;
+            } else {
+                let (config, _) = build_config(self.resources.as_deref(), &d.params, &d.exp)?;
+                let mut tmp = make_sim(&config)?;
+                tmp.deserialize_state(d.sim_bytes).map_err(|e| e.to_string())?;
+                dst.sim.save(&tmp);
+            }
+        } else {
+            // check that the settings are usable here
+            build_config(self.resources.as_deref(), &d.params, &d.exp)?;
+            dst.sim.clear();
+        }
+        dst.params = d.params;
+        dst.exp = d.exp;
+        dst.inputs = d.inputs;
+        dst.last_successful_time = d.last_successful_time;
+        Ok(())
+    }
+
+    fn set_real_input_derivatives(&mut self, _: &Context, vr: InArray<'_, u32>, order: InArray<'_, i32>, value: InArray<'_, f64>) -> R {
+        let _ = (vr, order, value);
+        Err("not supported: canInterpolateInputs = false (inputs are held over a communication step; the deck moves on with its twist inputs)".into())
+    }
+}
+
+/// The instance's simulation (`stage`, built with `params` and `exp`), if it was built from the
+/// same settings as `p`/`e`.
+fn same_setup_sim<'a>(stage: &'a mut Stage, params: &ParamSet, exp: &Experiment, p: &ParamSet, e: &Experiment) -> Option<&'a mut Simulation> {
+    if params == p && exp.tolerance == e.tolerance {
+        stage.sim_mut()
+    } else {
+        None
+    }
+}
+
+impl TouchdownFmu {
+    /// The integrator tolerance in force and why (interface.md `solver.tolerance`).
+    fn tolerance_choice(&self) -> (f64, String) {
+        let explicit = self.params.explicit.iter().find(|(i, _)| VARIABLES[*i].name == "solver.tolerance").and_then(|(_, v)| match v {
+            Val::Real(x) => Some(*x),
+            _ => None,
+        });
+        let default = touchdown_sim::config::Config::reference().get("solver.tolerance").ok().and_then(|v| v.as_real()).unwrap_or(f64::NAN);
+        tolerance_in_force(default, explicit, &self.params, &self.exp)
+    }
+
+    /// Build the simulation for reading outputs in initialisation mode; before that, or after a
+    /// failed initialisation, there are no outputs.
+    fn prepare_outputs(&mut self, cx: &Context) -> R {
+        match self.stage {
+            Stage::Built(_) => Ok(()),
+            Stage::Setup if cx.phase == Phase::InitializationMode => self.stage.build(&self.config, self.inputs).map(|_| ()),
+            Stage::Setup => Err("no simulation (initialisation failed or not done)".into()),
+        }
     }
 
     fn lookup(ty: VarType, vr: u32) -> Result<usize, String> {
@@ -326,95 +555,83 @@ impl Instance {
         self.config.get(v.name).map_err(|e| e.to_string())
     }
 
-    pub fn get_real(&mut self, vr: &[u32], out: &mut [f64]) -> R {
-        if vr.iter().any(|&r| vars::get_real_output(&Outputs::default(), r).is_some()) {
-            self.outputs()?;
+    /// The getter of the four types: parameters from `Config`, inputs as set, outputs of the
+    /// simulation (built in initialisation mode if needed).
+    fn get_values<T: TdValue>(&mut self, cx: &Context, vr: &[u32], out: &mut [T]) -> R {
+        if vr.iter().any(|&r| T::output(&Outputs::default(), r).is_some()) {
+            self.prepare_outputs(cx)?;
         }
+        let outputs = self.stage.sim().map(Simulation::outputs);
         for (k, &r) in vr.iter().enumerate() {
-            let idx = Self::lookup(VarType::Real, r)?;
+            let idx = Self::lookup(T::TYPE, r)?;
             out[k] = match VARIABLES[idx].causality {
-                Causality::Parameter => match self.param(idx)? {
-                    ParamValue::Real(x) => x,
-                    p => return Err(format!("`{}`: Config returned {p:?}", VARIABLES[idx].name)),
-                },
-                Causality::Input => vars::get_real_input(&self.inputs, r).unwrap_or(f64::NAN),
-                Causality::Output => vars::get_real_output(self.sim.as_ref().unwrap().outputs(), r).unwrap_or(f64::NAN),
+                Causality::Parameter => T::from_param(self.param(idx)?, VARIABLES[idx].name)?,
+                Causality::Input => T::input(&self.inputs, r).unwrap_or_else(T::missing),
+                Causality::Output => outputs.and_then(|o| T::output(o, r)).unwrap_or_else(T::missing),
             };
         }
-        Ok(fmi2OK)
-    }
-
-    pub fn get_integer(&mut self, vr: &[u32], out: &mut [i32]) -> R {
-        if vr.iter().any(|&r| vars::get_integer_output(&Outputs::default(), r).is_some()) {
-            self.outputs()?;
-        }
-        for (k, &r) in vr.iter().enumerate() {
-            let idx = Self::lookup(VarType::Integer, r)?;
-            out[k] = match VARIABLES[idx].causality {
-                Causality::Parameter => match self.param(idx)? {
-                    ParamValue::Integer(x) => x,
-                    p => return Err(format!("`{}`: Config returned {p:?}", VARIABLES[idx].name)),
-                },
-                Causality::Input => vars::get_integer_input(&self.inputs, r).unwrap_or(0),
-                Causality::Output => vars::get_integer_output(self.sim.as_ref().unwrap().outputs(), r).unwrap_or(0),
-            };
-        }
-        Ok(fmi2OK)
-    }
-
-    pub fn get_boolean(&mut self, vr: &[u32], out: &mut [fmi2Boolean]) -> R {
-        if vr.iter().any(|&r| vars::get_boolean_output(&Outputs::default(), r).is_some()) {
-            self.outputs()?;
-        }
-        for (k, &r) in vr.iter().enumerate() {
-            let idx = Self::lookup(VarType::Boolean, r)?;
-            let b = match VARIABLES[idx].causality {
-                Causality::Parameter => match self.param(idx)? {
-                    ParamValue::Boolean(x) => x,
-                    p => return Err(format!("`{}`: Config returned {p:?}", VARIABLES[idx].name)),
-                },
-                Causality::Input => vars::get_boolean_input(&self.inputs, r).unwrap_or(false),
-                Causality::Output => vars::get_boolean_output(self.sim.as_ref().unwrap().outputs(), r).unwrap_or(false),
-            };
-            out[k] = b as fmi2Boolean;
-        }
-        Ok(fmi2OK)
-    }
-
-    /// String values; the pointers stay valid until the next `get_string` on this instance.
-    pub fn get_string(&mut self, vr: &[u32], out: &mut [fmi2String]) -> R {
-        let mut strings = Vec::with_capacity(vr.len());
-        for &r in vr {
-            let idx = Self::lookup(VarType::String, r)?;
-            let s = match self.param(idx)? {
-                ParamValue::String(s) => s,
-                p => return Err(format!("`{}`: Config returned {p:?}", VARIABLES[idx].name)),
-            };
-            strings.push(CString::new(s).map_err(|_| "string contains NUL".to_string())?);
-        }
-        self.strings = strings;
-        for (k, s) in self.strings.iter().enumerate() {
-            out[k] = s.as_ptr();
-        }
-        Ok(fmi2OK)
+        Ok(())
     }
 
     /// Check that variable `idx` may be set now.
-    fn settable(&self, idx: usize) -> Result<(), String> {
+    fn settable(&self, cx: &Context, idx: usize) -> R {
         let v = &VARIABLES[idx];
         match v.causality {
             Causality::Output => Err(format!("`{}` is an output and cannot be set", v.name)),
-            Causality::Parameter if self.phase & (INSTANTIATED | INIT_MODE) == 0 => Err(format!(
+            Causality::Parameter if !matches!(cx.phase, Phase::Instantiated | Phase::InitializationMode) => Err(format!(
                 "`{}` is a fixed parameter: it can be set only before fmi2ExitInitializationMode (state is {})",
                 v.name,
-                phase_name(self.phase)
+                cx.phase.name()
             )),
             _ => Ok(()),
         }
     }
 
+    /// The setter of the four types: inputs (checked together), the `vehicle` file, then the
+    /// other parameters (atomically).
+    fn set_values<T: TdValue>(&mut self, cx: &Context, vr: &[u32], val: &[T]) -> R {
+        let mut cand = self.inputs;
+        let mut new = Vec::new();
+        let mut vehicle = None;
+        for (&r, x) in vr.iter().zip(val) {
+            let idx = Self::lookup(T::TYPE, r)?;
+            self.settable(cx, idx)?;
+            x.check(VARIABLES[idx].name)?;
+            match VARIABLES[idx].causality {
+                Causality::Input => {
+                    T::set_input(&mut cand, r, x.clone());
+                }
+                _ => match x.to_val() {
+                    Val::String(s) if VARIABLES[idx].name == "vehicle" => vehicle = Some(s),
+                    v => new.push((idx, v)),
+                },
+            }
+        }
+        if cand != self.inputs {
+            self.set_inputs_checked(cx, cand)?;
+        }
+        if let Some(v) = vehicle {
+            self.set_vehicle(cx, v)?;
+        }
+        self.set_params(new)
+    }
+
+    /// The `vehicle` parameter: the file is read now (an error names it and keeps the old one).
+    fn set_vehicle(&mut self, cx: &Context, v: String) -> R {
+        let mut p = self.params.clone();
+        p.vehicle = v;
+        let (config, warn) = build_config(self.resources.as_deref(), &p, &self.exp).map_err(|e| format!("`vehicle`: {e}"))?;
+        if let Some(w) = warn {
+            cx.log.log(fmi2Warning, CAT_WARNING, &w);
+        }
+        self.params = p;
+        self.config = config;
+        self.stage = Stage::Setup;
+        Ok(())
+    }
+
     /// Apply new parameter values atomically (all or none).
-    fn set_params(&mut self, new: Vec<(usize, Val)>) -> Result<(), String> {
+    fn set_params(&mut self, new: Vec<(usize, Val)>) -> R {
         if new.is_empty() {
             return Ok(());
         }
@@ -446,330 +663,22 @@ impl Instance {
             }
             return Err(e);
         }
-        self.sim = None; // rebuilt from the new configuration when needed
+        self.stage = Stage::Setup; // rebuilt from the new configuration when needed
         Ok(())
     }
 
-    fn set_inputs_checked(&mut self, cand: Inputs) -> Result<(), String> {
-        if self.phase & (INSTANTIATED | INIT_MODE) != 0 {
+    fn set_inputs_checked(&mut self, cx: &Context, cand: Inputs) -> R {
+        if matches!(cx.phase, Phase::Instantiated | Phase::InitializationMode) {
             // Before the end of initialisation the inputs are initial values: a simulation built
             // already (outputs read in initialisation mode) is built again with them, so the
             // vehicle is placed on the deck pose in force when initialisation ends.
             touchdown_sim::check_inputs(&cand).map_err(|e| e.to_string())?;
-            self.sim = None;
-        } else if let Some(sim) = self.sim.as_mut() {
+            self.stage = Stage::Setup;
+        } else if let Some(sim) = self.stage.sim_mut() {
             sim.set_inputs(cand).map_err(|e| e.to_string())?;
         }
         self.inputs = cand;
         Ok(())
-    }
-
-    pub fn set_real(&mut self, vr: &[u32], val: &[f64]) -> R {
-        let mut cand = self.inputs;
-        let mut new = Vec::new();
-        for (&r, &x) in vr.iter().zip(val) {
-            let idx = Self::lookup(VarType::Real, r)?;
-            self.settable(idx)?;
-            if !x.is_finite() {
-                return Err(format!("`{}` = {x} rejected: not a finite number", VARIABLES[idx].name));
-            }
-            match VARIABLES[idx].causality {
-                Causality::Input => {
-                    vars::set_real_input(&mut cand, r, x);
-                }
-                _ => new.push((idx, Val::Real(x))),
-            }
-        }
-        if cand != self.inputs {
-            self.set_inputs_checked(cand)?;
-        }
-        self.set_params(new)?;
-        Ok(fmi2OK)
-    }
-
-    pub fn set_integer(&mut self, vr: &[u32], val: &[i32]) -> R {
-        let mut cand = self.inputs;
-        let mut new = Vec::new();
-        for (&r, &x) in vr.iter().zip(val) {
-            let idx = Self::lookup(VarType::Integer, r)?;
-            self.settable(idx)?;
-            match VARIABLES[idx].causality {
-                Causality::Input => {
-                    vars::set_integer_input(&mut cand, r, x);
-                }
-                _ => new.push((idx, Val::Integer(x))),
-            }
-        }
-        if cand != self.inputs {
-            self.set_inputs_checked(cand)?;
-        }
-        self.set_params(new)?;
-        Ok(fmi2OK)
-    }
-
-    pub fn set_boolean(&mut self, vr: &[u32], val: &[fmi2Boolean]) -> R {
-        let mut cand = self.inputs;
-        let mut new = Vec::new();
-        for (&r, &x) in vr.iter().zip(val) {
-            let idx = Self::lookup(VarType::Boolean, r)?;
-            self.settable(idx)?;
-            match VARIABLES[idx].causality {
-                Causality::Input => {
-                    vars::set_boolean_input(&mut cand, r, x != 0);
-                }
-                _ => new.push((idx, Val::Boolean(x != 0))),
-            }
-        }
-        if cand != self.inputs {
-            self.set_inputs_checked(cand)?;
-        }
-        self.set_params(new)?;
-        Ok(fmi2OK)
-    }
-
-    pub fn set_string(&mut self, vr: &[u32], val: &[String]) -> R {
-        let mut new = Vec::new();
-        let mut vehicle = None;
-        for (&r, x) in vr.iter().zip(val) {
-            let idx = Self::lookup(VarType::String, r)?;
-            self.settable(idx)?;
-            if VARIABLES[idx].name == "vehicle" {
-                vehicle = Some(x.clone());
-            } else {
-                new.push((idx, Val::String(x.clone())));
-            }
-        }
-        if let Some(v) = vehicle {
-            let mut p = self.params.clone();
-            p.vehicle = v;
-            let (config, warn) = build_config(self.resources.as_deref(), &p, &self.exp).map_err(|e| format!("`vehicle`: {e}"))?;
-            if let Some(w) = warn {
-                self.log.log(fmi2Warning, CAT_WARNING, &w);
-            }
-            self.params = p;
-            self.config = config;
-            self.sim = None;
-        }
-        self.set_params(new)?;
-        Ok(fmi2OK)
-    }
-
-    pub fn do_step(&mut self, t: f64, h: f64) -> R {
-        if !t.is_finite() || !h.is_finite() {
-            return Err(format!("currentCommunicationPoint = {t}, communicationStepSize = {h}: not finite"));
-        }
-        if h <= 0.0 {
-            return Err(format!("communicationStepSize = {h} must be > 0"));
-        }
-        let start = self.exp.start;
-        let sim = self.sim.as_mut().ok_or("no simulation")?;
-        let now = start + sim.time();
-        let tol = 1e-9 * now.abs().max(1.0);
-        if (t - now).abs() > tol {
-            return Err(format!("currentCommunicationPoint = {t} s does not match the FMU's time {now} s"));
-        }
-        if let Some(stop) = self.exp.stop {
-            if t + h > stop + 1e-9 * stop.abs().max(1.0) {
-                return Err(format!("t + h = {} s is beyond the stop time {stop} s", t + h));
-            }
-        }
-        let target = (t - start) + h;
-        if target <= sim.time() {
-            // h is below the resolution of the time at t (e.g. 1e-17 s at t = 3 s): time cannot
-            // advance, so neither does the state. Every h > 0 succeeds (interface.md).
-            if self.log.enabled(CAT_SOLVER) {
-                self.log.log(fmi2OK, CAT_SOLVER, &format!("step of {h} s at t = {t} s is below the time resolution: nothing to integrate"));
-            }
-            return Ok(fmi2OK);
-        }
-        let contacts_before = contacts(sim.outputs());
-        let steps_before = sim.outputs().solver_steps;
-        match sim.advance_to(target) {
-            Ok(()) => {
-                self.phase = STEP_COMPLETE;
-                self.last_successful_time = start + sim.time();
-                let o = sim.outputs();
-                if self.log.enabled(CAT_CONTACT) {
-                    let after = contacts(o);
-                    for k in 0..4 {
-                        if after[k] != contacts_before[k] {
-                            let what = if after[k] { "touched down" } else { "lifted off" };
-                            let msg = format!("leg {} {what} in ({t}, {}] s, Fn = {} N", k + 1, t + h, o.legs[k].fn_);
-                            self.log.log(fmi2OK, CAT_CONTACT, &msg);
-                        }
-                    }
-                }
-                if self.log.enabled(CAT_SOLVER) {
-                    let msg = format!(
-                        "step to {} s: {} internal steps ({} in total)",
-                        t + h,
-                        o.solver_steps.saturating_sub(steps_before),
-                        o.solver_steps
-                    );
-                    self.log.log(fmi2OK, CAT_SOLVER, &msg);
-                }
-                Ok(fmi2OK)
-            }
-            Err(SimError::StepFailed { t_good, t_fail, reason }) => {
-                self.last_successful_time = start + sim.time();
-                self.phase = STEP_FAILED;
-                self.log.log(
-                    fmi2Discard,
-                    CAT_DISCARD,
-                    &format!(
-                        "fmi2DoStep: integration failed at t = {} s ({reason}); the FMU stays at its last good state t = {} s (fmi2LastSuccessfulTime)",
-                        start + t_fail,
-                        start + t_good
-                    ),
-                );
-                Ok(fmi2Discard)
-            }
-            Err(e) => Err(e.to_string()),
-        }
-    }
-
-    pub fn last_successful_time(&self) -> f64 {
-        self.last_successful_time
-    }
-
-    // ------------------------------ FMU state ------------------------------
-
-    /// Whether the instance's current simulation was built from the same settings as `p`/`exp`.
-    fn same_setup(&self, p: &ParamSet, exp: &Experiment) -> bool {
-        self.sim.is_some() && self.params == *p && self.exp.tolerance == exp.tolerance
-    }
-
-    /// Save the complete state into `dst` (reusing its allocations).
-    pub fn get_state(&mut self, dst: &mut FmuState) -> R {
-        dst.phase = self.phase;
-        dst.params.clone_from(&self.params);
-        dst.exp = self.exp;
-        dst.inputs = self.inputs;
-        dst.last_successful_time = self.last_successful_time;
-        dst.cache_valid = false;
-        match (&self.sim, &mut dst.sim) {
-            (Some(sim), Some(s)) => {
-                sim.save_state_into(s);
-                dst.has_sim = true;
-            }
-            (Some(sim), slot) => {
-                *slot = Some(sim.save_state());
-                dst.has_sim = true;
-            }
-            (None, _) => dst.has_sim = false,
-        }
-        Ok(fmi2OK)
-    }
-
-    /// Restore a saved state (all or nothing).
-    pub fn set_state(&mut self, st: &FmuState) -> R {
-        if st.has_sim {
-            let s = st.sim.as_ref().ok_or("corrupt FMU state (no simulation)")?;
-            if self.same_setup(&st.params, &st.exp) {
-                let sim = self.sim.as_mut().unwrap();
-                sim.restore_state(s).map_err(|e| e.to_string())?;
-                if *sim.inputs() != st.inputs {
-                    sim.set_inputs(st.inputs).map_err(|e| e.to_string())?;
-                }
-            } else {
-                let (config, _) = build_config(self.resources.as_deref(), &st.params, &st.exp)?;
-                let mut sim = make_sim(&config)?;
-                sim.restore_state(s).map_err(|e| e.to_string())?;
-                if *sim.inputs() != st.inputs {
-                    sim.set_inputs(st.inputs).map_err(|e| e.to_string())?;
-                }
-                self.config = config;
-                self.sim = Some(sim);
-            }
-        } else {
-            if self.params != st.params || self.exp.tolerance != st.exp.tolerance {
-                let (config, _) = build_config(self.resources.as_deref(), &st.params, &st.exp)?;
-                self.config = config;
-            }
-            self.sim = None;
-        }
-        self.params.clone_from(&st.params);
-        self.exp = st.exp;
-        self.inputs = st.inputs;
-        self.last_successful_time = st.last_successful_time;
-        self.phase = st.phase;
-        Ok(fmi2OK)
-    }
-
-    /// Fill `st.cache` with the serialized image of `st`.
-    pub fn serialize_state(&mut self, st: &mut FmuState) -> Result<(), String> {
-        if st.cache_valid {
-            return Ok(());
-        }
-        let mut sim_bytes = Vec::new();
-        if st.has_sim {
-            let s = st.sim.as_ref().ok_or("corrupt FMU state (no simulation)")?;
-            if self.same_setup(&st.params, &st.exp) {
-                let sim = self.sim.as_mut().unwrap();
-                let mut backup = self.scratch.take().unwrap_or_else(|| sim.save_state());
-                sim.save_state_into(&mut backup);
-                let r = sim.restore_state(s);
-                if r.is_ok() {
-                    sim.serialize_state(&mut sim_bytes);
-                }
-                let back = sim.restore_state(&backup);
-                self.scratch = Some(backup);
-                r.and(back).map_err(|e| e.to_string())?;
-            } else {
-                let (config, _) = build_config(self.resources.as_deref(), &st.params, &st.exp)?;
-                let mut tmp = make_sim(&config)?;
-                tmp.restore_state(s).map_err(|e| e.to_string())?;
-                tmp.serialize_state(&mut sim_bytes);
-            }
-        }
-        let mut out = std::mem::take(&mut st.cache);
-        state::encode(st, &sim_bytes, &mut out);
-        st.cache = out;
-        st.cache_valid = true;
-        Ok(())
-    }
-
-    /// Decode and check an image into `dst` (reusing its allocations).
-    pub fn deserialize_state(&mut self, bytes: &[u8], dst: &mut FmuState) -> R {
-        let d = state::decode(bytes, restorable_phase)?;
-        if d.has_sim && d.phase == INSTANTIATED {
-            return Err("state in `instantiated` cannot have a simulation".into());
-        }
-        if d.has_sim {
-            if self.same_setup(&d.params, &d.exp) {
-                let sim = self.sim.as_mut().unwrap();
-                let mut backup = self.scratch.take().unwrap_or_else(|| sim.save_state());
-                sim.save_state_into(&mut backup);
-                let r = sim.deserialize_state(d.sim_bytes);
-                if r.is_ok() {
-                    match &mut dst.sim {
-                        Some(s) => sim.save_state_into(s),
-                        slot => *slot = Some(sim.save_state()),
-                    }
-                }
-                let back = sim.restore_state(&backup);
-                self.scratch = Some(backup);
-                r.and(back).map_err(|e| e.to_string())?;
-            } else {
-                let (config, _) = build_config(self.resources.as_deref(), &d.params, &d.exp)?;
-                let mut tmp = make_sim(&config)?;
-                tmp.deserialize_state(d.sim_bytes).map_err(|e| e.to_string())?;
-                dst.sim = Some(tmp.save_state());
-            }
-        } else {
-            // check that the settings are usable here
-            build_config(self.resources.as_deref(), &d.params, &d.exp)?;
-        }
-        dst.phase = d.phase;
-        dst.has_sim = d.has_sim;
-        dst.params = d.params;
-        dst.exp = d.exp;
-        dst.inputs = d.inputs;
-        dst.last_successful_time = d.last_successful_time;
-        dst.cache.clear();
-        dst.cache.extend_from_slice(bytes);
-        dst.cache_valid = true;
-        Ok(fmi2OK)
     }
 }
 
@@ -822,16 +731,28 @@ pub fn build_config(resources: Option<&Path>, p: &ParamSet, exp: &Experiment) ->
 mod tests {
     use super::*;
     use crate::vars::vr;
+    use touchdown_fmi2::{FmuState, Instance};
 
-    fn inst() -> Instance {
-        let log = Logger { cb: None, env: std::ptr::null_mut(), name: CString::new("t").unwrap(), on: false, mask: 0 };
-        Instance::new(log, Some(crate::packaging::repo_resources())).unwrap()
+    /// The model in the generic layer's safe instance (the state machine's transitions, the
+    /// generic getter and setter), without the C boundary.
+    type Inst = Instance<TouchdownFmu>;
+
+    fn inst() -> Inst {
+        let resources = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("resources");
+        Inst::new(Logger::silent(&vars::LOG_CATEGORIES), Some(resources)).unwrap()
     }
 
-    fn real(i: &mut Instance, r: u32) -> f64 {
+    fn real(i: &mut Inst, r: u32) -> f64 {
         let mut x = [0.0];
-        i.get_real(&[r], &mut x).unwrap();
+        i.get(&[r], &mut x).unwrap();
         x[0]
+    }
+
+    #[test]
+    fn the_model_categories_follow_the_standard_ones() {
+        assert!(touchdown_fmi2::has_standard_log_categories(&vars::LOG_CATEGORIES));
+        assert_eq!(vars::LOG_CATEGORIES[CAT_CONTACT.trailing_zeros() as usize], "logContact");
+        assert_eq!(vars::LOG_CATEGORIES[CAT_SOLVER.trailing_zeros() as usize], "logSolver");
     }
 
     /// interface.md's rule: a master's tolerance replaces the default only when tighter, or with
@@ -842,16 +763,16 @@ mod tests {
         let tol_after = |explicit: Option<f64>, accept: bool, master: Option<f64>| {
             let mut a = inst();
             if accept {
-                a.set_boolean(&[vr::SOLVER_ACCEPT_MASTER_TOLERANCE], &[1]).unwrap();
+                a.set(&[vr::SOLVER_ACCEPT_MASTER_TOLERANCE], &[true]).unwrap();
             }
             if let Some(x) = explicit {
-                a.set_real(&[vr::SOLVER_TOLERANCE], &[x]).unwrap();
+                a.set(&[vr::SOLVER_TOLERANCE], &[x]).unwrap();
             }
             a.setup_experiment(master, 0.0, None).unwrap();
             a.enter_initialization_mode().unwrap();
-            let mut b = [0];
-            a.get_boolean(&[vr::SOLVER_ACCEPT_MASTER_TOLERANCE], &mut b).unwrap();
-            assert_eq!(b[0] != 0, accept);
+            let mut b = [false];
+            a.get(&[vr::SOLVER_ACCEPT_MASTER_TOLERANCE], &mut b).unwrap();
+            assert_eq!(b[0], accept);
             real(&mut a, vr::SOLVER_TOLERANCE)
         };
         assert_eq!(tol_after(None, false, None), 1e-6);
@@ -863,13 +784,13 @@ mod tests {
         // the parameter set after the experiment takes effect too
         let mut a = inst();
         a.setup_experiment(Some(1e-4), 0.0, None).unwrap();
-        a.set_boolean(&[vr::SOLVER_ACCEPT_MASTER_TOLERANCE], &[1]).unwrap();
+        a.set(&[vr::SOLVER_ACCEPT_MASTER_TOLERANCE], &[true]).unwrap();
         a.enter_initialization_mode().unwrap();
         assert_eq!(real(&mut a, vr::SOLVER_TOLERANCE), 1e-4);
         // unusable tolerances are rejected at setup, naming the range
         let e = inst().setup_experiment(Some(1e-12), 0.0, None).unwrap_err();
         assert!(e.contains("1e-12") && e.contains("1e-10..1e-1"), "{e}");
-        let e = inst().set_real(&[vr::SOLVER_TOLERANCE], &[1e-14]).unwrap_err();
+        let e = inst().set(&[vr::SOLVER_TOLERANCE], &[1e-14]).unwrap_err();
         assert!(e.contains("solver.tolerance") && e.contains("1e-10..1e-1"), "{e}");
         // a looser master tolerance outside the range is not used, so not an error
         assert_eq!(tol_after(None, false, Some(0.5)), 1e-6);
@@ -878,13 +799,13 @@ mod tests {
     #[test]
     fn a_failing_parameter_call_changes_nothing() {
         let mut a = inst();
-        let e = a.set_integer(&[vr::MODES, vr::CASE], &[1, 99]).unwrap_err();
+        let e = a.set(&[vr::MODES, vr::CASE], &[1, 99]).unwrap_err();
         assert!(e.contains("case"), "{e}");
         a.enter_initialization_mode().unwrap();
         let mut m = [0];
-        a.get_integer(&[vr::MODES], &mut m).unwrap();
+        a.get(&[vr::MODES], &mut m).unwrap();
         assert_eq!(m[0], 3, "modes = 1 was rolled back");
-        let e = a.set_real(&[vr::INIT_VZ, vr::DECK_Z], &[-2.0, f64::INFINITY]).unwrap_err();
+        let e = a.set(&[vr::INIT_VZ, vr::DECK_Z], &[-2.0, f64::INFINITY]).unwrap_err();
         assert!(e.contains("deck.z"), "{e}");
         assert_eq!(real(&mut a, vr::INIT_VZ), -1.8);
     }
@@ -892,42 +813,91 @@ mod tests {
     #[test]
     fn vehicle_parameter_errors_name_it_and_keep_the_old_vehicle() {
         let mut a = inst();
-        let e = a.set_string(&[vr::VEHICLE], &["/nonexistent/v.toml".into()]).unwrap_err();
+        let e = a.set(&[vr::VEHICLE], &["/nonexistent/v.toml".to_string()]).unwrap_err();
         assert!(e.contains("vehicle") && e.contains("/nonexistent/v.toml"), "{e}");
-        assert_eq!(a.params.vehicle, "");
+        assert_eq!(a.model().params.vehicle, "");
     }
 
     #[test]
     fn start_time_offsets_the_fmi_time() {
         let mut a = inst();
-        a.set_integer(&[vr::MODES], &[0]).unwrap(); // rigid: the test is about time, not physics
+        a.set(&[vr::MODES], &[0]).unwrap(); // rigid: the test is about time, not physics
         a.setup_experiment(None, 5.0, Some(6.0)).unwrap();
         a.enter_initialization_mode().unwrap();
         a.exit_initialization_mode().unwrap();
-        assert!(a.do_step(0.0, 0.1).unwrap_err().contains("does not match"));
-        a.do_step(5.0, 0.1).unwrap();
+        assert!(a.do_step(0.0, 0.1, true).unwrap_err().contains("does not match"));
+        a.do_step(5.0, 0.1, true).unwrap();
         assert_eq!(a.last_successful_time(), 5.1);
-        assert!(a.do_step(5.1, 1.0).unwrap_err().contains("stop time"));
+        assert!(a.do_step(5.1, 1.0, true).unwrap_err().contains("stop time"));
     }
 
     #[test]
     fn a_state_saved_before_init_restores_parameters() {
         let mut a = inst();
-        a.set_real(&[vr::INIT_VZ], &[-2.0]).unwrap();
-        let mut st = FmuState::empty();
+        a.set(&[vr::INIT_VZ], &[-2.0]).unwrap();
+        let mut st = FmuState::new();
         a.get_state(&mut st).unwrap();
-        a.set_real(&[vr::INIT_VZ], &[-3.0]).unwrap();
+        a.set(&[vr::INIT_VZ], &[-3.0]).unwrap();
         a.set_state(&st).unwrap();
         a.enter_initialization_mode().unwrap();
         assert_eq!(real(&mut a, vr::INIT_VZ), -2.0);
         // and through the byte format, into another instance
         a.serialize_state(&mut st).unwrap();
-        let bytes = st.cache.clone();
+        let bytes = st.image().unwrap().to_vec();
         let mut b = inst();
-        let mut st2 = FmuState::empty();
+        let mut st2 = FmuState::new();
         b.deserialize_state(&bytes, &mut st2).unwrap();
         b.set_state(&st2).unwrap();
         b.enter_initialization_mode().unwrap();
         assert_eq!(real(&mut b, vr::INIT_VZ), -2.0);
+    }
+
+    /// touchdown's image inside the generic envelope: every single bit flip and every truncation
+    /// is refused, and so is an image of the previous format (version 2).
+    #[test]
+    fn a_serialized_state_is_checked_completely() {
+        let mut a = inst();
+        a.set(&[vr::INIT_VZ, vr::DECK_Z], &[-2.0, 0.25]).unwrap();
+        a.set(&[vr::VEHICLE], &[String::new()]).unwrap();
+        let mut st = FmuState::new();
+        a.get_state(&mut st).unwrap();
+        a.serialize_state(&mut st).unwrap();
+        let bytes = st.image().unwrap().to_vec();
+        assert_eq!(&bytes[..8], b"TOUCHDWN");
+        let mut b = inst();
+        let mut dst = FmuState::new();
+        b.deserialize_state(&bytes, &mut dst).unwrap();
+        for n in 0..bytes.len() {
+            assert!(b.deserialize_state(&bytes[..n], &mut dst).is_err(), "truncated to {n}");
+        }
+        for i in 0..bytes.len() {
+            for bit in 0..8 {
+                let mut x = bytes.clone();
+                x[i] ^= 1 << bit;
+                assert!(b.deserialize_state(&x, &mut dst).is_err(), "flip byte {i} bit {bit}");
+            }
+        }
+        // garbage, with and without the magic in front
+        let mut x: u64 = 12345;
+        for len in [1usize, 7, 8, 64, 1000] {
+            let g: Vec<u8> = (0..len)
+                .map(|_| {
+                    x ^= x << 13;
+                    x ^= x >> 7;
+                    x ^= x << 17;
+                    x as u8
+                })
+                .collect();
+            assert!(b.deserialize_state(&g, &mut dst).is_err());
+            let mut h = b"TOUCHDWN".to_vec();
+            h.extend_from_slice(&g);
+            assert!(b.deserialize_state(&h, &mut dst).is_err());
+        }
+        let mut v2 = bytes.clone();
+        v2[8..12].copy_from_slice(&2u32.to_le_bytes());
+        assert_eq!(b.deserialize_state(&v2, &mut dst).unwrap_err(), "format version 2, this FMU reads version 3");
+        b.set_state(&dst).unwrap();
+        b.enter_initialization_mode().unwrap();
+        assert_eq!(real(&mut b, vr::DECK_Z), 0.25);
     }
 }

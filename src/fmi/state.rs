@@ -1,7 +1,11 @@
-//! FMU-level state: the parameter settings of an instance, a saved FMU state, and the versioned,
-//! pointer-free, checked byte format of a serialized FMU state. No unsafe here.
+//! The touchdown part of the FMU's state: the parameter settings of an instance (`ParamSet`, the
+//! tolerance policy), the touchdown payload of a saved FMU state (`SavedState`) and its
+//! pointer-free byte format inside touchdown-fmi2's envelope (magic, format version, GUID, phase,
+//! checksum are the envelope's). No unsafe here.
+use touchdown_fmi2::envelope::{put_str, Reader};
+pub use touchdown_fmi2::Experiment;
 use touchdown_sim::config::{Config, ConfigError, ParamValue};
-use touchdown_sim::{Inputs, SimState};
+use touchdown_sim::{Inputs, SimState, Simulation};
 use crate::vars::{self, Causality, VarType, VARIABLES};
 
 /// A parameter value set explicitly by the importer (FMI level; converted to [`ParamValue`]).
@@ -87,17 +91,6 @@ pub fn tolerance_in_force(default: f64, explicit: Option<f64>, p: &ParamSet, exp
     }
 }
 
-/// `fmi2SetupExperiment` values.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Experiment {
-    /// Start time, s (FMI time = start + simulation time).
-    pub start: f64,
-    /// Stop time, if defined.
-    pub stop: Option<f64>,
-    /// Tolerance, if defined: replaces `solver.tolerance` unless that was set explicitly.
-    pub tolerance: Option<f64>,
-}
-
 /// Apply the parameter settings and the experiment's tolerance (by [`tolerance_in_force`]) to a
 /// base configuration. A master's tolerance outside the usable range is an error naming it.
 pub fn apply_params(base: &mut Config, p: &ParamSet, exp: &Experiment) -> Result<(), ConfigError> {
@@ -125,90 +118,57 @@ pub fn apply_params(base: &mut Config, p: &ParamSet, exp: &Experiment) -> Result
     Ok(())
 }
 
-pub(crate) const STATE_MAGIC: u64 = 0x5444_5354_4154_4531; // "TDSTATE1"
-
-/// A saved FMU state (what `fmi2FMUstate` points to).
-pub struct FmuState {
-    pub(crate) magic: u64,
-    pub(crate) phase: u32,
+/// The touchdown payload of a saved FMU state: everything that determines the instance besides
+/// the state-machine phase (which the envelope carries). Filled again, it reuses its allocations.
+#[derive(Default)]
+pub struct SavedState {
     pub(crate) params: ParamSet,
     pub(crate) exp: Experiment,
     pub(crate) inputs: Inputs,
     pub(crate) last_successful_time: f64,
-    /// Simulation state, meaningful when `has_sim` (kept allocated for reuse otherwise).
-    pub(crate) sim: Option<SimState>,
-    pub(crate) has_sim: bool,
-    /// Serialized image, valid when `cache_valid` (filled by `fmi2SerializedFMUstateSize`).
-    pub(crate) cache: Vec<u8>,
-    pub(crate) cache_valid: bool,
+    pub(crate) sim: SavedSim,
 }
 
-impl FmuState {
-    pub(crate) fn empty() -> FmuState {
-        FmuState {
-            magic: STATE_MAGIC,
-            phase: 0,
-            params: ParamSet::default(),
-            exp: Experiment::default(),
-            inputs: Inputs::default(),
-            last_successful_time: 0.0,
-            sim: None,
-            has_sim: false,
-            cache: Vec::new(),
-            cache_valid: false,
+/// The simulation part of a saved state: a saved simulation state, or none (before
+/// initialisation); the allocation of an earlier one is kept for reuse.
+#[derive(Default)]
+pub struct SavedSim {
+    slot: Option<SimState>,
+    present: bool,
+}
+
+impl SavedSim {
+    /// The saved simulation state, if the state has one.
+    pub fn get(&self) -> Option<&SimState> {
+        self.slot.as_ref().filter(|_| self.present)
+    }
+    /// Save `sim`'s state (into the kept allocation if there is one).
+    pub fn save(&mut self, sim: &Simulation) {
+        match &mut self.slot {
+            Some(s) => sim.save_state_into(s),
+            slot => *slot = Some(sim.save_state()),
         }
+        self.present = true;
+    }
+    /// No simulation state (the allocation is kept).
+    pub fn clear(&mut self) {
+        self.present = false;
     }
 }
 
 // ------------------------------ byte format ------------------------------
 //
-// little endian throughout:
-//   magic        8 bytes  b"TOUCHDWN"
-//   version      u32      FORMAT_VERSION
-//   guid         u32 length + bytes (must equal this build's GUID)
-//   total size   u64      (whole image, checksum included)
-//   phase        u32      FMI state-machine state (one bit)
+// The payload inside touchdown-fmi2's envelope (FmuModel::STATE_VERSION 1; the fields are those
+// of the serialized state of format version 2 after its phase), little endian throughout:
 //   flags        u32      bit 0 has simulation, bit 1 stop time defined, bit 2 tolerance defined
 //   start, stop, tolerance, last successful time: 4 x f64
 //   inputs       14 x f64 + 1 byte (thrust_command, cutoff, deck pos/rpy/vel/omega, wind speed/direction)
 //   vehicle      u32 length + UTF-8
 //   explicit     u32 count, each: type u8, value reference u32, value (f64 | i32 | u8 | u32 len + UTF-8)
 //   simulation   u64 length + the bytes of Simulation::serialize_state
-//   checksum     u64 `checksum` (word-wise, see there) of everything before it
 
-const MAGIC: &[u8; 8] = b"TOUCHDWN";
-/// Version of the serialized-state layout.
-pub const FORMAT_VERSION: u32 = 2; // 2: word-wise checksum (1: byte-wise FNV-1a)
-const MAX_STRING: usize = 1 << 16;
-
-/// Checksum of a state image: over 8-byte little-endian words (the tail zero-padded, the length
-/// mixed into the seed), `h = rotl((h ^ w) * K, 31)`. For a fixed word each step is a bijection
-/// of `h` (odd multiplier, rotation), so changing any one word, in particular flipping any single
-/// bit, always changes the sum. Word-wise: 8x fewer dependent multiplications than byte-wise FNV-1a
-/// (a 6.4 kB image: about 1 us instead of 8).
-fn checksum(bytes: &[u8]) -> u64 {
-    const K: u64 = 0x9e37_79b9_7f4a_7c15;
-    let step = |h: u64, w: u64| (h ^ w).wrapping_mul(K).rotate_left(31);
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325 ^ bytes.len() as u64;
-    let mut words = bytes.chunks_exact(8);
-    for c in &mut words {
-        let mut w = [0u8; 8];
-        w.copy_from_slice(c);
-        h = step(h, u64::from_le_bytes(w));
-    }
-    let rem = words.remainder();
-    if !rem.is_empty() {
-        let mut w = [0u8; 8];
-        w[..rem.len()].copy_from_slice(rem);
-        h = step(h, u64::from_le_bytes(w));
-    }
-    h
-}
-
-fn put_str(out: &mut Vec<u8>, s: &str) {
-    out.extend_from_slice(&(s.len() as u32).to_le_bytes());
-    out.extend_from_slice(s.as_bytes());
-}
+/// Version of the payload's layout (the envelope's `payload version`).
+pub const PAYLOAD_VERSION: u32 = 1;
 
 fn ty_code(t: VarType) -> u8 {
     match t {
@@ -219,16 +179,11 @@ fn ty_code(t: VarType) -> u8 {
     }
 }
 
-/// Write the image of a state whose simulation part is `sim_bytes` (empty if none).
-pub fn encode(st: &FmuState, sim_bytes: &[u8], out: &mut Vec<u8>) {
-    out.clear();
-    out.extend_from_slice(MAGIC);
-    out.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
-    put_str(out, vars::GUID);
-    let size_at = out.len();
-    out.extend_from_slice(&0u64.to_le_bytes());
-    out.extend_from_slice(&st.phase.to_le_bytes());
-    let flags = st.has_sim as u32 | (st.exp.stop.is_some() as u32) << 1 | (st.exp.tolerance.is_some() as u32) << 2;
+/// Append the payload of `st` to `out`; `sim` appends the bytes of the simulation state (nothing
+/// when the state has none).
+pub fn encode(st: &SavedState, out: &mut Vec<u8>, sim: impl FnOnce(&mut Vec<u8>) -> Result<(), String>) -> Result<(), String> {
+    let has_sim = st.sim.get().is_some();
+    let flags = has_sim as u32 | (st.exp.stop.is_some() as u32) << 1 | (st.exp.tolerance.is_some() as u32) << 2;
     out.extend_from_slice(&flags.to_le_bytes());
     for v in [st.exp.start, st.exp.stop.unwrap_or(0.0), st.exp.tolerance.unwrap_or(0.0), st.last_successful_time] {
         out.extend_from_slice(&v.to_le_bytes());
@@ -256,18 +211,19 @@ pub fn encode(st: &FmuState, sim_bytes: &[u8], out: &mut Vec<u8>) {
             Val::String(s) => put_str(out, s),
         }
     }
-    out.extend_from_slice(&(sim_bytes.len() as u64).to_le_bytes());
-    out.extend_from_slice(sim_bytes);
-    let total = (out.len() + 8) as u64;
-    out[size_at..size_at + 8].copy_from_slice(&total.to_le_bytes());
-    let sum = checksum(out);
-    out.extend_from_slice(&sum.to_le_bytes());
+    let len_at = out.len();
+    out.extend_from_slice(&0u64.to_le_bytes());
+    if has_sim {
+        sim(out)?;
+    }
+    let n = (out.len() - len_at - 8) as u64;
+    out[len_at..len_at + 8].copy_from_slice(&n.to_le_bytes());
+    Ok(())
 }
 
-/// A decoded image; `sim_bytes` borrows from the input.
+/// A decoded payload; `sim_bytes` borrows from the input.
 #[derive(Debug)]
 pub struct Decoded<'a> {
-    pub phase: u32,
     pub has_sim: bool,
     pub exp: Experiment,
     pub last_successful_time: f64,
@@ -276,74 +232,9 @@ pub struct Decoded<'a> {
     pub sim_bytes: &'a [u8],
 }
 
-struct Reader<'a> {
-    b: &'a [u8],
-    pos: usize,
-}
-
-impl<'a> Reader<'a> {
-    fn take(&mut self, n: usize, what: &str) -> Result<&'a [u8], String> {
-        if self.b.len() - self.pos < n {
-            return Err(format!("truncated (while reading {what})"));
-        }
-        let s = &self.b[self.pos..self.pos + n];
-        self.pos += n;
-        Ok(s)
-    }
-    fn u8(&mut self, what: &str) -> Result<u8, String> {
-        Ok(self.take(1, what)?[0])
-    }
-    fn u32(&mut self, what: &str) -> Result<u32, String> {
-        Ok(u32::from_le_bytes(self.take(4, what)?.try_into().unwrap()))
-    }
-    fn u64(&mut self, what: &str) -> Result<u64, String> {
-        Ok(u64::from_le_bytes(self.take(8, what)?.try_into().unwrap()))
-    }
-    fn f64(&mut self, what: &str) -> Result<f64, String> {
-        Ok(f64::from_le_bytes(self.take(8, what)?.try_into().unwrap()))
-    }
-    fn string(&mut self, what: &str) -> Result<String, String> {
-        let n = self.u32(what)? as usize;
-        if n > MAX_STRING {
-            return Err(format!("{what}: implausible length {n}"));
-        }
-        let s = self.take(n, what)?;
-        String::from_utf8(s.to_vec()).map_err(|_| format!("{what}: not UTF-8"))
-    }
-}
-
-/// Decode and check an image: magic, version, GUID, size, checksum and every field.
-/// `valid_phase` tells which phase values are acceptable.
-pub fn decode(bytes: &[u8], valid_phase: impl Fn(u32) -> bool) -> Result<Decoded<'_>, String> {
-    if bytes.is_empty() {
-        return Err("empty serialized state".into());
-    }
-    if bytes.len() < MAGIC.len() || &bytes[..MAGIC.len()] != MAGIC {
-        return Err("not a touchdown FMU state (bad magic)".into());
-    }
-    let mut r = Reader { b: bytes, pos: MAGIC.len() };
-    let version = r.u32("format version")?;
-    if version != FORMAT_VERSION {
-        return Err(format!("format version {version}, this FMU reads version {FORMAT_VERSION}"));
-    }
-    let guid = r.string("GUID")?;
-    if guid != vars::GUID {
-        return Err(format!("state of another model description (GUID {guid}, this FMU {})", vars::GUID));
-    }
-    let total = r.u64("size")?;
-    if total != bytes.len() as u64 {
-        return Err(format!("size field says {total} bytes, got {}", bytes.len()));
-    }
-    let body = &bytes[..bytes.len() - 8];
-    let sum = u64::from_le_bytes(bytes[bytes.len() - 8..].try_into().unwrap());
-    if checksum(body) != sum {
-        return Err("checksum mismatch (corrupt state)".into());
-    }
-    let mut r = Reader { b: body, pos: r.pos };
-    let phase = r.u32("phase")?;
-    if !valid_phase(phase) {
-        return Err(format!("invalid FMI state {phase:#x}"));
-    }
+/// Decode and check a payload: every field (the envelope around it is checked already).
+pub fn decode(payload: &[u8]) -> Result<Decoded<'_>, String> {
+    let mut r = Reader::new(payload);
     let flags = r.u32("flags")?;
     if flags & !7 != 0 {
         return Err(format!("unknown flags {flags:#x}"));
@@ -419,34 +310,34 @@ pub fn decode(bytes: &[u8], valid_phase: impl Fn(u32) -> bool) -> Result<Decoded
     }
     let m = r.u64("simulation size")?;
     let has_sim = flags & 1 != 0;
-    if m > (body.len() - r.pos) as u64 {
+    if m > r.remaining() as u64 {
         return Err("truncated (simulation state)".into());
     }
     let sim_bytes = r.take(m as usize, "simulation state")?;
     if has_sim == sim_bytes.is_empty() {
         return Err("simulation flag and simulation state disagree".into());
     }
-    if r.pos != body.len() {
-        return Err(format!("{} trailing bytes", body.len() - r.pos));
+    if r.remaining() != 0 {
+        return Err(format!("{} trailing bytes", r.remaining()));
     }
-    Ok(Decoded { phase, has_sim, exp, last_successful_time: lst, inputs, params, sim_bytes })
+    Ok(Decoded { has_sim, exp, last_successful_time: lst, inputs, params, sim_bytes })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    fn sample() -> FmuState {
-        let mut st = FmuState::empty();
-        st.phase = 4;
-        st.has_sim = true;
-        st.exp = Experiment { start: 0.5, stop: Some(10.0), tolerance: None };
+    fn sample() -> SavedState {
+        let mut st = SavedState {
+            exp: Experiment { start: 0.5, stop: Some(10.0), tolerance: None },
+            last_successful_time: 1.25,
+            ..SavedState::default()
+        };
         st.inputs.deck_pos[2] = 0.3;
         st.inputs.thrust_cutoff = true;
         st.params.vehicle = "/tmp/v.toml".into();
         st.params.record(vars::index_of(VarType::Integer, vars::vr::CASE).unwrap(), Val::Integer(4));
         st.params.record(vars::index_of(VarType::Real, vars::vr::INIT_VZ).unwrap(), Val::Real(-2.0));
-        st.last_successful_time = 1.25;
         st
     }
 
@@ -454,50 +345,36 @@ mod tests {
     fn round_trip() {
         let st = sample();
         let mut out = Vec::new();
-        encode(&st, &[1, 2, 3, 4], &mut out);
-        let d = decode(&out, |p| p == 4).unwrap();
-        assert_eq!(d.phase, 4);
-        assert!(d.has_sim);
+        encode(&st, &mut out, |_| unreachable!("no simulation in the sample")).unwrap();
+        let d = decode(&out).unwrap();
+        assert!(!d.has_sim);
         assert_eq!(d.exp, st.exp);
         assert_eq!(d.inputs, st.inputs);
         assert_eq!(d.params, st.params);
-        assert_eq!(d.sim_bytes, &[1, 2, 3, 4]);
+        assert!(d.sim_bytes.is_empty());
         assert_eq!(d.last_successful_time, 1.25);
     }
 
+    /// The payload alone (the envelope's checksum aside): every truncation is refused, and so are
+    /// trailing bytes and values no field may have.
     #[test]
-    fn every_truncation_and_every_single_bit_flip_is_rejected() {
+    fn every_truncation_and_bad_fields_are_rejected() {
         let mut out = Vec::new();
-        encode(&sample(), &[9; 16], &mut out);
+        encode(&sample(), &mut out, |_| Ok(())).unwrap();
         for n in 0..out.len() {
-            assert!(decode(&out[..n], |p| p == 4).is_err(), "truncated to {n}");
+            assert!(decode(&out[..n]).is_err(), "truncated to {n}");
         }
-        for i in 0..out.len() {
-            for bit in 0..8 {
-                let mut b = out.clone();
-                b[i] ^= 1 << bit;
-                assert!(decode(&b, |p| p == 4).is_err(), "flip byte {i} bit {bit}");
-            }
-        }
-        assert!(decode(&[], |_| true).unwrap_err().contains("empty"));
-    }
-
-    #[test]
-    fn garbage_is_rejected() {
-        let mut x: u64 = 12345;
-        for len in [1usize, 7, 8, 64, 1000] {
-            let g: Vec<u8> = (0..len)
-                .map(|_| {
-                    x ^= x << 13;
-                    x ^= x >> 7;
-                    x ^= x << 17;
-                    x as u8
-                })
-                .collect();
-            assert!(decode(&g, |_| true).is_err());
-            let mut h = MAGIC.to_vec();
-            h.extend_from_slice(&g);
-            assert!(decode(&h, |_| true).is_err());
-        }
+        let mut long = out.clone();
+        long.push(0);
+        assert_eq!(decode(&long).unwrap_err(), "1 trailing bytes");
+        let mut flags = out.clone();
+        flags[0] = 8;
+        assert!(decode(&flags).unwrap_err().contains("unknown flags"));
+        let mut has_sim = out.clone();
+        has_sim[0] |= 1;
+        assert_eq!(decode(&has_sim).unwrap_err(), "simulation flag and simulation state disagree");
+        let mut nan = out.clone();
+        nan[4..12].copy_from_slice(&f64::NAN.to_le_bytes());
+        assert_eq!(decode(&nan).unwrap_err(), "non-finite time or input value");
     }
 }
