@@ -91,3 +91,13 @@ def test_the_shipped_binary_has_no_debug_information(unzipdir):
     assert ".dynsym" in names and ".text" in names
     assert not [n for n in names if n.startswith(".debug")], names
     assert len(data) < 10_000_000, len(data)
+
+
+def test_documentation_names_every_binary(fmu_path):
+    # one FMU may carry several platforms (scripts/cross/build.sh): each is on the documentation page
+    z = zipfile.ZipFile(fmu_path)
+    doc = z.read("documentation/index.html").decode()
+    binaries = [n for n in z.namelist() if n.startswith("binaries/")]
+    assert binaries
+    for b in binaries:
+        assert f"<code>{b}</code>" in doc, b

@@ -96,26 +96,31 @@ unsafe fn guard<M: FmuModel>(
     }
 }
 
-/// A saved state of model `M` behind `s`, if it is one (NULL, foreign and freed pointers are
-/// rejected without being dereferenced: the magic is read through `probe_u64` first).
-unsafe fn state_mut<'a, M: FmuModel>(s: fmi2FMUstate) -> Result<&'a mut FmuState<M>, String> {
+/// The saved state behind `s`, if instance `i` made it and has not freed it. The instance's list
+/// of its states decides before any dereference, so a NULL, foreign or freed pointer (or a state
+/// of another instance) is refused the same way on every platform.
+unsafe fn state_mut<'a, M: FmuModel>(i: &Instance<M>, s: fmi2FMUstate) -> Result<&'a mut FmuState<M>, String> {
     if s.is_null() {
         return Err("FMUstate is NULL".into());
     }
-    if (s as usize) % std::mem::align_of::<FmuState<M>>() != 0 {
-        return Err("FMUstate is not a state of this FMU".into());
+    if !i.states.contains(&(s as usize)) {
+        return Err("FMUstate is not a state of this instance (or was freed)".into());
     }
-    let magic_at = (s as usize).checked_add(std::mem::offset_of!(FmuState<M>, magic));
-    if magic_at.and_then(probe_u64) != Some(FmuState::<M>::MAGIC) {
-        return Err("FMUstate is not a state of this FMU (or was freed)".into());
-    }
-    // SAFETY: a pointer returned by fmi2GetFMUstate/fmi2DeSerializeFMUstate and not yet freed
-    // (its magic number, cleared when it is freed, is there).
+    // SAFETY: a pointer this instance returned from fmi2GetFMUstate/fmi2DeSerializeFMUstate
+    // (Box::into_raw) and has not freed (fmi2FreeFMUstate removes it from the list).
     let st = unsafe { &mut *(s as *mut FmuState<M>) };
     if st.magic != FmuState::<M>::MAGIC {
-        return Err("FMUstate is not a state of this FMU (or was freed)".into());
+        return Err("FMUstate is not a state of this FMU".into());
     }
     Ok(st)
+}
+
+/// Hand a new state to the importer: `*out` points to it and the instance lists it as its own.
+unsafe fn give_state<M: FmuModel>(i: &mut Instance<M>, st: Box<FmuState<M>>, out: *mut fmi2FMUstate) {
+    let p = Box::into_raw(st);
+    i.states.push(p as usize);
+    // SAFETY: `out` was checked non-NULL by the caller.
+    unsafe { *out = p as fmi2FMUstate };
 }
 
 // =============================== common functions ===============================
@@ -238,6 +243,13 @@ pub unsafe fn free_instance<M: FmuModel>(c: fmi2Component) {
         if let Some(inst) = instance_mut::<M>(c) {
             inst.magic = 0;
             registry::unregister(c as usize);
+            for &p in &inst.states {
+                // SAFETY: states this instance made and the importer has not freed; their
+                // pointers die with the instance (FMI 2.0: fmi2FreeInstance frees all memory).
+                let mut st = Box::from_raw(p as *mut FmuState<M>);
+                st.magic = 0;
+                drop(st);
+            }
             // SAFETY: allocated by Box::into_raw in fmi2Instantiate; freed once (it has left the
             // registry and its magic is cleared, so no later call reaches it).
             drop(Box::from_raw(c as *mut Instance<M>));
@@ -323,10 +335,11 @@ pub unsafe fn get_fmu_state<M: FmuModel>(c: fmi2Component, state: *mut fmi2FMUst
             if (*state).is_null() {
                 let mut st = Box::new(FmuState::<M>::new());
                 let s = i.get_state(&mut st)?;
-                *state = Box::into_raw(st) as fmi2FMUstate;
+                give_state(i, st, state);
                 Ok(s)
             } else {
-                i.get_state(state_mut::<M>(*state)?)
+                let st = state_mut(i, *state)?;
+                i.get_state(st)
             }
         })
     }
@@ -334,21 +347,27 @@ pub unsafe fn get_fmu_state<M: FmuModel>(c: fmi2Component, state: *mut fmi2FMUst
 
 /// `fmi2SetFMUstate`.
 pub unsafe fn set_fmu_state<M: FmuModel>(c: fmi2Component, state: fmi2FMUstate) -> fmi2Status {
-    unsafe { guard::<M>(c, "fmi2SetFMUstate", mask::FMU_STATE, |i| i.set_state(state_mut::<M>(state)?)) }
+    unsafe {
+        guard::<M>(c, "fmi2SetFMUstate", mask::FMU_STATE, |i| {
+            let st = state_mut(i, state)?;
+            i.set_state(st)
+        })
+    }
 }
 
 /// `fmi2FreeFMUstate`.
 pub unsafe fn free_fmu_state<M: FmuModel>(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
     unsafe {
-        guard::<M>(c, "fmi2FreeFMUstate", mask::FREE_FMU_STATE, |_| {
+        guard::<M>(c, "fmi2FreeFMUstate", mask::FREE_FMU_STATE, |i| {
             if state.is_null() {
                 return Err("FMUstate is NULL".into());
             }
             if (*state).is_null() {
                 return Ok(fmi2OK);
             }
-            let st = state_mut::<M>(*state)?;
+            let st = state_mut(i, *state)?;
             st.magic = 0;
+            i.states.retain(|&a| a != *state as usize);
             // SAFETY: allocated by Box::into_raw in fmi2GetFMUstate/fmi2DeSerializeFMUstate.
             drop(Box::from_raw(*state as *mut FmuState<M>));
             *state = ptr::null_mut();
@@ -364,7 +383,7 @@ pub unsafe fn serialized_fmu_state_size<M: FmuModel>(c: fmi2Component, state: fm
             if size.is_null() {
                 return Err("size is NULL".into());
             }
-            let st = state_mut::<M>(state)?;
+            let st = state_mut(i, state)?;
             i.serialize_state(st)?;
             *size = st.image.len();
             Ok(fmi2OK)
@@ -376,7 +395,7 @@ pub unsafe fn serialized_fmu_state_size<M: FmuModel>(c: fmi2Component, state: fm
 pub unsafe fn serialize_fmu_state<M: FmuModel>(c: fmi2Component, state: fmi2FMUstate, serialized: *mut fmi2Byte, size: usize) -> fmi2Status {
     unsafe {
         guard::<M>(c, "fmi2SerializeFMUstate", mask::FMU_STATE, |i| {
-            let st = state_mut::<M>(state)?;
+            let st = state_mut(i, state)?;
             i.serialize_state(st)?;
             let n = st.image.len();
             if size < n {
@@ -405,10 +424,11 @@ pub unsafe fn deserialize_fmu_state<M: FmuModel>(
             if (*state).is_null() {
                 let mut st = Box::new(FmuState::<M>::new());
                 let s = i.deserialize_state(bytes, &mut st)?;
-                *state = Box::into_raw(st) as fmi2FMUstate;
+                give_state(i, st, state);
                 Ok(s)
             } else {
-                i.deserialize_state(bytes, state_mut::<M>(*state)?)
+                let st = state_mut(i, *state)?;
+                i.deserialize_state(bytes, st)
             }
         })
     }

@@ -23,6 +23,10 @@ pub struct Instance<M: FmuModel> {
     strings: Vec<CString>,
     /// Scratch of the Boolean getter and setter (`fmi2Boolean` is an int).
     bools: Vec<bool>,
+    /// Addresses of the FMU states this instance made (fmi2GetFMUstate/fmi2DeSerializeFMUstate)
+    /// and has not freed: a state is recognised by this list alone, never by dereferencing a
+    /// pointer first, on every platform; the instance frees what is left when it is freed.
+    pub(crate) states: Vec<usize>,
     model: M,
 }
 
@@ -38,7 +42,7 @@ impl<M: FmuModel> Instance<M> {
 
     /// An instance in `instantiated` of an instantiated model.
     pub fn with_model(log: Logger, model: M) -> Instance<M> {
-        Instance { magic: Self::MAGIC, phase: Phase::Instantiated, log, strings: Vec::new(), bools: Vec::new(), model }
+        Instance { magic: Self::MAGIC, phase: Phase::Instantiated, log, strings: Vec::new(), bools: Vec::new(), states: Vec::new(), model }
     }
 
     /// The state-machine phase.
@@ -52,6 +56,11 @@ impl<M: FmuModel> Instance<M> {
     /// The model.
     pub fn model(&self) -> &M {
         &self.model
+    }
+    /// The number of FMU states this instance made and the importer has not freed (they are
+    /// freed with the instance).
+    pub fn live_states(&self) -> usize {
+        self.states.len()
     }
     /// The model, mutable.
     pub fn model_mut(&mut self) -> &mut M {

@@ -11,8 +11,10 @@
 //! - [`Phase`] and [`mask`]: the co-simulation state machine (FMI 2.0, section 4.2.4), checked
 //!   before every call;
 //! - [`bodies`]: the generic bodies of the 34 functions: the registry of live instances (a
-//!   component is looked up before it is dereferenced; unknown pointers are probed without a
-//!   dereference), the checks of NULL pointers and arrays, the panic guard (`catch_unwind`: a
+//!   component is looked up before it is dereferenced; on unix an unknown pointer is probed
+//!   without a dereference, for a host that reloaded the library), the states of each instance
+//!   (a state is recognised by its instance's list of the states it made, never by a probe;
+//!   `fmi2FreeInstance` frees those left), the checks of NULL pointers and arrays, the panic guard (`catch_unwind`: a
 //!   panic gives `fmi2Fatal`, never an abort of the host), error reporting (`fmi2Error` logged in
 //!   `logStatusError`, the instance goes to the `error` state);
 //! - [`Instance`]: one instance, safe: the state machine's transitions around the model's

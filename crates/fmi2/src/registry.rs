@@ -1,5 +1,5 @@
 //! The registry of live instances and the reading of a foreign pointer's magic number without a
-//! dereference.
+//! dereference (unix; elsewhere the registry alone decides).
 use std::sync::{Mutex, MutexGuard};
 
 /// Addresses of the live instances (returned by `fmi2Instantiate`, not yet freed).
@@ -78,29 +78,10 @@ fn make_pipe(fds: &mut [libc::c_int; 2]) -> bool {
     true
 }
 
-/// The 8 bytes at `addr`, read without dereferencing: `ReadProcessMemory` on the own process
-/// fails (ERROR_PARTIAL_COPY / ERROR_NOACCESS) instead of faulting when the memory is not
-/// readable. `None` if unreadable.
-#[cfg(windows)]
-pub(crate) fn probe_u64(addr: usize) -> Option<u64> {
-    use std::ffi::c_void;
-    #[link(name = "kernel32")]
-    extern "system" {
-        fn GetCurrentProcess() -> *mut c_void;
-        fn ReadProcessMemory(process: *mut c_void, base: *const c_void, buffer: *mut c_void, size: usize, read: *mut usize) -> i32;
-    }
-    let mut v = 0u64;
-    let mut n = 0usize;
-    // SAFETY: the system checks `addr`; `v` is 8 writable bytes, `n` a writable usize.
-    let ok = unsafe {
-        ReadProcessMemory(GetCurrentProcess(), addr as *const c_void, &mut v as *mut u64 as *mut c_void, 8, &mut n) != 0
-    };
-    (ok && n == 8).then_some(v)
-}
-
-/// No way to read unknown memory safely: unknown pointers are refused (only registered
-/// components are accepted; a host reloading the library loses its instances).
-#[cfg(not(any(unix, windows)))]
+/// Without a portable way to read possibly unmapped memory safely, a component that is not in
+/// the registry is refused on other platforms (the registry alone decides; a host reloading the
+/// library loses its instances there).
+#[cfg(not(unix))]
 pub(crate) fn probe_u64(addr: usize) -> Option<u64> {
     let _ = addr;
     None
@@ -110,6 +91,7 @@ pub(crate) fn probe_u64(addr: usize) -> Option<u64> {
 mod tests {
     use super::*;
 
+    #[cfg(unix)]
     #[test]
     fn the_probe_reads_readable_memory_and_refuses_the_rest() {
         let x: u64 = 0x0123_4567_89ab_cdef;

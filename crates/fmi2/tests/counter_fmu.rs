@@ -442,10 +442,24 @@ fn fmu_states_round_trip_and_every_corruption_is_refused() {
         let again = st2;
         assert_eq!(fmi2DeSerializeFMUstate(j.c, buf.as_ptr(), n, &mut st2), fmi2OK);
         assert_eq!(st2, again);
-        for s in [&mut st, &mut st2] {
-            assert_eq!(fmi2FreeFMUstate(i.c, s), fmi2OK);
+        // a state belongs to the instance that made it: another instance refuses it (no pointer
+        // probe: the instance's list of its states decides, on every platform)
+        assert_eq!(fmi2SetFMUstate(i.c, st2), fmi2Error);
+        assert_eq!(i.last().2, "fmi2SetFMUstate: FMUstate is not a state of this instance (or was freed)");
+        assert_eq!(fmi2Reset(i.c), fmi2OK);
+        assert_eq!(fmi2FreeFMUstate(i.c, &mut st2), fmi2Error, "not i's to free");
+        assert!(!st2.is_null());
+        for (c, s) in [(i.c, &mut st), (j.c, &mut st2)] {
+            let freed = *s;
+            assert_eq!(fmi2FreeFMUstate(c, s), fmi2OK);
             assert!(s.is_null());
+            assert_eq!(fmi2SetFMUstate(c, freed), fmi2Error, "a freed state");
+            assert_eq!(fmi2Reset(c), fmi2OK);
         }
+        // an instance freed with its states still live frees them (j is freed when dropped)
+        let mut live: fmi2FMUstate = std::ptr::null_mut();
+        assert_eq!(fmi2GetFMUstate(j.c, &mut live), fmi2OK);
+        assert_eq!((*(j.c as *const Instance<Counter>)).live_states(), 1);
         // every truncation and every single bit flip is refused (through the safe instance)
         let bytes: Vec<u8> = buf.iter().map(|&b| b as u8).collect();
         let mut inst = Instance::<Counter>::new(Logger::silent(&LOG_CATEGORIES), None).unwrap();
@@ -498,7 +512,7 @@ fn foreign_pointers_are_refused_and_the_unsupported_functions_say_so() {
     unsafe {
         assert_eq!(fmi2Reset(p), fmi2Error);
         assert_eq!(fmi2SetFMUstate(i.c, p), fmi2Error);
-        assert_eq!(i.last().2, "fmi2SetFMUstate: FMUstate is not a state of this FMU (or was freed)");
+        assert_eq!(i.last().2, "fmi2SetFMUstate: FMUstate is not a state of this instance (or was freed)");
         assert_eq!(fmi2Reset(i.c), fmi2OK);
         // an instance pointer is no state, a state pointer no instance
         assert_eq!(fmi2SetFMUstate(i.c, i.c), fmi2Error);

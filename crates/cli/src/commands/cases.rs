@@ -42,8 +42,9 @@ struct Planned {
     modes_given: bool,
 }
 
-/// The six cases in order, then the mode study of case 2 (paper Fig. 9: N = 1 and 3 beside case
-/// 2's own N = 5 and the rigid case 1), only when each case runs its own model (no `--modes`).
+/// The six cases in order, then the mode study of case 2 (paper Fig. 9: N = 1, 3 and 10 — the
+/// converged reference of the Craig-Bampton basis — beside case 2's own N = 5 and the rigid case
+/// 1), only when each case runs its own model (no `--modes`).
 /// Every setup is validated before anything runs.
 fn plan(opts: &CasesOptions) -> Result<Vec<Planned>, CmdError> {
     let spec = |case, modes| ModelSpec { case, modes, sets: opts.sets.clone(), vehicle: opts.vehicle.clone() };
@@ -54,7 +55,7 @@ fn plan(opts: &CasesOptions) -> Result<Vec<Planned>, CmdError> {
         plan.push(Planned { stem: format!("case{}", c.number), setup, inputs, study: false, modes_given: opts.modes.is_some() });
     }
     if opts.modes.is_none() {
-        for n in [1, 3] {
+        for n in [1, 3, 10] {
             plan.push(Planned { setup: build_setup(&spec(2, Some(n)))?, inputs, stem: format!("case2_modes{n}"), study: true, modes_given: true });
         }
     }
