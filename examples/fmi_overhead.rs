@@ -16,7 +16,7 @@ use touchdown::vars::{self, vr};
 
 /// The case-4 rigid simulation through the `Simulation` API.
 fn api_sim() -> Simulation {
-    let mut cfg = Config::from_vehicle_file(&touchdown::packaging::repo_resources().join("vehicle.toml"))
+    let mut cfg = Config::from_vehicle_file(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("resources").join("vehicle.toml"))
         .expect("resources/vehicle.toml");
     cfg.set("case", ParamValue::Integer(4)).unwrap();
     cfg.set("modes", ParamValue::Integer(0)).unwrap(); // rigid: the overhead is per call
@@ -80,7 +80,7 @@ unsafe fn instance(stop: f64) -> fmi2Component {
     }));
     let name = CString::new("bench").unwrap();
     let guid = CString::new(vars::GUID).unwrap();
-    let res = CString::new(format!("file://{}", touchdown::packaging::repo_resources().display())).unwrap();
+    let res = CString::new(format!("file://{}", std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("resources").display())).unwrap();
     unsafe {
         let c = fmi2Instantiate(name.as_ptr(), fmi2CoSimulation, guid.as_ptr(), res.as_ptr(), cb, 0, 0);
         assert!(!c.is_null());

@@ -26,7 +26,7 @@ def pytest_configure(config):
 def fmu_path():
     if not FMU.exists():
         pytest.fail(f"{FMU} not found: build it with fmu-tests/run.sh "
-                    "(cargo build --release --workspace --lib && cargo run --release --example package_fmu)")
+                    "(cargo build --release --workspace && target/release/touchdown package)")
     return str(FMU)
 
 

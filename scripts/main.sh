@@ -7,7 +7,7 @@ root="$(cd "$(dirname "$0")/.." && pwd)"
 cd "$root"
 out="${1:-out}"
 cargo build --release --workspace  # the FMU cdylib and the touchdown CLI (one feature set: no rebuilds between scripts)
-cargo run --release --quiet --example package_fmu
+./target/release/touchdown package  # target/fmu/touchdown.fmu
 # Each case with its own model (case 1 rigid, 2-6 flexible) plus the N = 1/3/10 mode study of case 2.
 ./target/release/touchdown cases --out-dir "$out"
 echo "FMU: target/fmu/touchdown.fmu   results: $out/"

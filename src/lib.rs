@@ -4,5 +4,4 @@
 //! are the expansion of touchdown-fmi2's `export_fmi2!` (in [`fmi`]).
 #![forbid(unsafe_code)]
 pub mod fmi;
-pub mod packaging;
 pub mod vars;

@@ -12,7 +12,7 @@
 set -euo pipefail
 source "$(dirname "$0")/env.sh"
 cd "$root"
-# for the three cross builds only (exported, it would also rebuild target/release for package_fmu)
+# for the three cross builds only (exported, it would also rebuild target/release for the packager)
 nodebug=(env CARGO_PROFILE_RELEASE_DEBUG=0 CARGO_PROFILE_RELEASE_STRIP=symbols)
 stage="$cross/stage"
 rm -rf "$stage"
@@ -40,7 +40,8 @@ cp target/x86_64-pc-windows-gnu/release/touchdown.dll "$stage/win64/touchdown.dl
 t3=$SECONDS
 
 echo "== package target/cross/touchdown.fmu"
-cargo run --release --quiet --example package_fmu -- --out "$cross/touchdown.fmu" \
+cargo build --release --quiet --workspace --bin touchdown  # the packager (touchdown package), one feature set
+./target/release/touchdown package --out "$cross/touchdown.fmu" \
     --binary "linux64=$stage/linux64/touchdown.so" \
     --binary "aarch64-linux=$stage/aarch64-linux/touchdown.so" \
     --binary "win64=$stage/win64/touchdown.dll"

@@ -8,6 +8,7 @@
 pub mod commands;
 pub mod figures;
 pub mod modal;
+pub mod package;
 pub mod parallel;
 pub mod plot;
 pub mod progress;

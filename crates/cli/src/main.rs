@@ -109,6 +109,20 @@ enum Command {
         after_help = "Examples:\n  touchdown modal --out-dir modal\n  touchdown modal --out-dir modal5 --modes 5 --vehicle my_vehicle.toml"
     )]
     Modal(ModalArgs),
+    /// Package an FMU (zip): modelDescription.xml from the variable table, the binaries,
+    /// resources/ and documentation/index.html.
+    #[command(
+        long_about = "Package an FMU archive from its variable table and its built libraries: \
+                      modelDescription.xml (generated from the table, as the FMU's build script \
+                      does), one binary per platform folder (each checked to be a shared library \
+                      of that platform and to carry the table's GUID; an x86-64 ELF with debug \
+                      information is stripped of it), the resources directory as resources/, and \
+                      documentation/index.html (the template filled with the variables, the GUID, \
+                      the platforms and the resource files). Without options: touchdown.fmu from \
+                      target/release/libtouchdown.so into target/fmu/touchdown.fmu.",
+        after_help = "Examples:\n  cargo build --release --workspace && touchdown package\n  touchdown package --out target/cross/touchdown.fmu --binary linux64=stage/linux64/touchdown.so --binary aarch64-linux=stage/aarch64-linux/touchdown.so --binary win64=stage/win64/touchdown.dll\n  touchdown package --table crates/deckmotion/modelDescription/variables.toml --resources crates/deckmotion/resources --binary linux64=target/release/libdeckmotion.so"
+    )]
+    Package(PackageArgs),
     /// List the parameters accepted by `run --set NAME=VALUE` (type, unit, default, description).
     Params,
     /// List the output columns written by `run` (name and unit).
@@ -244,6 +258,37 @@ struct ModalArgs {
 }
 
 #[derive(Args, Debug)]
+struct PackageArgs {
+    /// The archive to write [default: target/fmu/<modelIdentifier>.fmu].
+    #[arg(long, value_name = "FILE")]
+    out: Option<PathBuf>,
+    /// A platform folder and its library, FOLDER=LIB (repeatable; folders linux64, aarch64-linux,
+    /// win64, x86_64-linux, x86_64-windows) [default: linux64=target/release/lib<modelIdentifier>.so].
+    #[arg(long = "binary", value_name = "FOLDER=LIB", value_parser = parse_binary)]
+    binaries: Vec<(String, PathBuf)>,
+    /// The model's variable table [default: modelDescription/variables.toml, touchdown's].
+    #[arg(long, value_name = "FILE")]
+    table: Option<PathBuf>,
+    /// The documentation page's template [default: documentation.html beside the table].
+    #[arg(long, value_name = "FILE")]
+    doc: Option<PathBuf>,
+    /// The resources directory, packaged as resources/ [default: resources/ for touchdown's
+    /// table, none for another table].
+    #[arg(long, value_name = "DIR")]
+    resources: Option<PathBuf>,
+    /// The FMU's version in modelDescription.xml [default: this build's].
+    #[arg(long = "fmu-version", value_name = "VERSION")]
+    fmu_version: Option<String>,
+}
+
+fn parse_binary(s: &str) -> Result<(String, PathBuf), String> {
+    match s.split_once('=') {
+        Some((f, p)) if !f.is_empty() && !p.is_empty() => Ok((f.to_string(), PathBuf::from(p))),
+        _ => Err(format!("`{s}`: expected FOLDER=LIB, e.g. win64=target/x86_64-pc-windows-gnu/release/touchdown.dll")),
+    }
+}
+
+#[derive(Args, Debug)]
 struct BenchArgs {
     /// Cases to time, comma-separated.
     #[arg(
@@ -348,6 +393,17 @@ fn dispatch(cmd: Command) -> Result<(), CmdError> {
                 eprintln!("{line}");
             }
             print!("{}", r.table);
+        }
+        Command::Package(a) => {
+            let out = touchdown_cli::package::package(&touchdown_cli::package::PackageOptions {
+                table: a.table,
+                doc: a.doc,
+                resources: a.resources,
+                binaries: a.binaries,
+                out: a.out,
+                version: a.fmu_version,
+            })?;
+            println!("wrote {}", out.display());
         }
         Command::Params => print!("{}", commands::params_table()),
         Command::Outputs => print!("{}", commands::outputs_table()),

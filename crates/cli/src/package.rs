@@ -1,17 +1,21 @@
-//! Packaging of `touchdown.fmu`: a zip with `modelDescription.xml`, one binary per platform
-//! (`binaries/linux64/touchdown.so` by default; [`package_fmu_platforms`] takes several, e.g.
-//! `win64/touchdown.dll` and `aarch64-linux/touchdown.so` from `scripts/cross/build.sh`),
-//! `resources/` (the vehicle file and data tables of the repository's `resources/`) and
-//! `documentation/index.html` (generated from the variable table, stating the platforms and the
-//! glibc version each Linux binary needs).
+//! `touchdown package`: an FMU archive (zip, deflate) from a model's variable table and its built
+//! libraries, for any FMU built on touchdown-fmi2 (touchdown.fmu by default). It holds
+//! `modelDescription.xml` (generated here from the model's `variables.toml` by
+//! touchdown-vartable, the same generator the FMU's build script runs, so the GUID is the one
+//! compiled into the binary: each binary is checked to contain it), one binary per platform
+//! (`binaries/linux64/<modelIdentifier>.so` by default; several, e.g. `win64/...dll` and
+//! `aarch64-linux/...so` from `scripts/cross/build.sh`), `resources/` (the files of a resources
+//! directory) and `documentation/index.html` (a template filled with the variable table, the
+//! GUID, the platforms with the glibc each Linux binary needs, and the resource files).
+//!
+//! The FMU crates themselves link no zip code: packaging is this command's (issue 10).
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
+use touchdown_vartable::gen::Generated;
 use zip::write::SimpleFileOptions;
 
-use crate::vars;
-
-/// Errors of [`package_fmu`]; each names the file concerned.
+/// Errors of packaging; each names the file concerned.
 #[derive(Debug, thiserror::Error)]
 pub enum PackageError {
     /// A file could not be read or written.
@@ -40,25 +44,145 @@ pub enum PackageError {
         /// What is wrong.
         reason: String,
     },
+    /// The variable table or the documentation template is not usable.
+    #[error("{path}: {reason}")]
+    Table {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        reason: String,
+    },
 }
 
-/// The repository's `resources/` directory (compile-time location of this crate).
+/// The repository's root (compile-time location of this crate: `crates/cli/../..`).
+pub fn repo_root() -> PathBuf {
+    let cli = Path::new(env!("CARGO_MANIFEST_DIR"));
+    cli.ancestors().nth(2).unwrap_or(cli).to_path_buf()
+}
+
+/// The repository's `resources/` directory (touchdown's vehicle file and tables).
 pub fn repo_resources() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("resources")
+    repo_root().join("resources")
 }
 
-const DOC_TEMPLATE: &str = include_str!("../modelDescription/documentation.html");
+/// What an FMU archive is made of besides its binaries: the model description and the
+/// documentation page's parts, from one variable table.
+#[derive(Debug, Clone)]
+pub struct FmuSource {
+    /// The `modelIdentifier`: the binaries' file name (`touchdown` -> `touchdown.so`).
+    pub model_identifier: String,
+    /// The GUID (a hash of the table's text); every binary must contain it.
+    pub guid: String,
+    /// The FMU's version (modelDescription.xml's `version`, the documentation's).
+    pub version: String,
+    /// modelDescription.xml.
+    pub model_description: String,
+    /// The variable table of the documentation page (HTML).
+    pub variables_html: String,
+    /// The documentation page's template (placeholders `{{VERSION}}`, `{{GUID}}`,
+    /// `{{PLATFORMS}}`, `{{RESOURCES}}`, `{{VARIABLES}}`).
+    pub doc_template: String,
+}
 
-/// Write `out` (e.g. `target/fmu/touchdown.fmu`) from the built cdylib `cdylib`
-/// (`target/release/libtouchdown.so`, packaged as `binaries/linux64/touchdown.so`) and the
-/// repository's `resources/`.
+impl FmuSource {
+    /// touchdown.fmu's: the repository's `modelDescription/variables.toml` and
+    /// `modelDescription/documentation.html`, this workspace's version.
+    pub fn touchdown() -> Result<FmuSource, PackageError> {
+        let md = repo_root().join("modelDescription");
+        FmuSource::from_files(&md.join("variables.toml"), &md.join("documentation.html"), env!("CARGO_PKG_VERSION"))
+    }
+
+    /// From a model's variable table and documentation template (files), for FMU version
+    /// `version`. A table the generator refuses is an error naming the table and the problem.
+    pub fn from_files(table: &Path, doc_template: &Path, version: &str) -> Result<FmuSource, PackageError> {
+        let read = |p: &Path| std::fs::read_to_string(p).map_err(|source| PackageError::Io { path: p.into(), source });
+        let text = read(table)?;
+        let doc_template = read(doc_template)?;
+        let name = table.file_name().map_or_else(String::new, |f| f.to_string_lossy().into_owned());
+        let g = generate(&text, &name).map_err(|reason| PackageError::Table { path: table.into(), reason })?;
+        Ok(FmuSource {
+            model_identifier: g.model_identifier().to_string(),
+            guid: g.guid().to_string(),
+            version: version.to_string(),
+            model_description: g.model_description(version),
+            variables_html: g.html_table(),
+            doc_template,
+        })
+    }
+}
+
+/// The generator's output for a table. The generator is made for build scripts, where it panics
+/// with a message naming the problem; here the message becomes the error (the default panic
+/// report is silenced meanwhile: the command reports the error itself).
+fn generate(text: &str, name: &str) -> Result<Generated, String> {
+    let hook = std::panic::take_hook();
+    std::panic::set_hook(Box::new(|_| {}));
+    let r = std::panic::catch_unwind(|| Generated::from_str(text, name));
+    std::panic::set_hook(hook);
+    r.map_err(|p| {
+        p.downcast_ref::<String>()
+            .cloned()
+            .or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()))
+            .unwrap_or_else(|| "the variable table generator failed".into())
+    })
+}
+
+/// `touchdown package`'s options; every `None` takes touchdown.fmu's default.
+#[derive(Debug, Clone, Default)]
+pub struct PackageOptions {
+    /// The model's variable table (default: the repository's `modelDescription/variables.toml`).
+    pub table: Option<PathBuf>,
+    /// The documentation template (default: `documentation.html` beside the table).
+    pub doc: Option<PathBuf>,
+    /// The resources directory (default: the repository's `resources/` for touchdown's table,
+    /// none for another table).
+    pub resources: Option<PathBuf>,
+    /// `(folder, library)` pairs (default: `linux64` = the repository's
+    /// `target/release/lib<modelIdentifier>.so`).
+    pub binaries: Vec<(String, PathBuf)>,
+    /// The archive (default: the repository's `target/fmu/<modelIdentifier>.fmu`).
+    pub out: Option<PathBuf>,
+    /// The FMU version (default: this workspace's).
+    pub version: Option<String>,
+}
+
+/// `touchdown package`: write the FMU; the path written. Bad inputs (tables, binaries, folders)
+/// are usage errors naming the file; a failure to write the archive a runtime error.
+pub fn package(o: &PackageOptions) -> Result<PathBuf, crate::commands::CmdError> {
+    use crate::commands::CmdError;
+    let err = |e: PackageError| match e {
+        PackageError::Zip { .. } => CmdError::Runtime(e.to_string()),
+        e => CmdError::Usage(e.to_string()),
+    };
+    let root = repo_root();
+    let table = o.table.clone().unwrap_or_else(|| root.join("modelDescription/variables.toml"));
+    let doc = o.doc.clone().unwrap_or_else(|| table.with_file_name("documentation.html"));
+    let version = o.version.clone().unwrap_or_else(|| env!("CARGO_PKG_VERSION").to_string());
+    let src = FmuSource::from_files(&table, &doc, &version).map_err(err)?;
+    let resources = match (&o.resources, &o.table) {
+        (Some(r), _) => {
+            if !r.is_dir() {
+                return Err(CmdError::Usage(format!("--resources {}: not a directory", r.display())));
+            }
+            r.clone()
+        }
+        (None, None) => repo_resources(),
+        (None, Some(_)) => PathBuf::new(), // none
+    };
+    let mut binaries = o.binaries.clone();
+    if binaries.is_empty() {
+        binaries.push(("linux64".into(), root.join(format!("target/release/lib{}.so", src.model_identifier))));
+    }
+    let out = o.out.clone().unwrap_or_else(|| root.join(format!("target/fmu/{}.fmu", src.model_identifier)));
+    let pairs: Vec<(&str, &Path)> = binaries.iter().map(|(f, p)| (f.as_str(), p.as_path())).collect();
+    package_fmu_platforms(&src, &pairs, &resources, &out).map_err(err)?;
+    Ok(out)
+}
+
+/// Write touchdown.fmu at `out` from the built cdylib `cdylib` (`target/release/libtouchdown.so`,
+/// packaged as `binaries/linux64/touchdown.so`) and the repository's `resources/`.
 pub fn package_fmu(cdylib: &Path, out: &Path) -> Result<(), PackageError> {
-    package_fmu_with_resources(cdylib, &repo_resources(), out)
-}
-
-/// [`package_fmu`] with another resources directory.
-pub fn package_fmu_with_resources(cdylib: &Path, resources: &Path, out: &Path) -> Result<(), PackageError> {
-    package_fmu_platforms(&[("linux64", cdylib)], resources, out)
+    package_fmu_platforms(&FmuSource::touchdown()?, &[("linux64", cdylib)], &repo_resources(), out)
 }
 
 /// A platform folder of `binaries/` this packager knows: the library's file extension, the
@@ -109,11 +233,13 @@ fn check_binary(kind: &PlatformKind, path: &Path, bin: &[u8]) -> Result<(), Pack
     Ok(())
 }
 
-/// Write `out` with one binary per platform: `(folder, library)` pairs, the folder a name under
-/// `binaries/` (`linux64`, `aarch64-linux`, `win64`, or FMI 3.0's `x86_64-linux`,
-/// `x86_64-windows`), the library packaged there as `touchdown.so` / `touchdown.dll`. Each binary
-/// is checked to be a shared library for its folder's platform.
-pub fn package_fmu_platforms(binaries: &[(&str, &Path)], resources: &Path, out: &Path) -> Result<(), PackageError> {
+/// Write the FMU of `src` at `out` with one binary per platform: `(folder, library)` pairs, the
+/// folder a name under `binaries/` (`linux64`, `aarch64-linux`, `win64`, or FMI 3.0's
+/// `x86_64-linux`, `x86_64-windows`), the library packaged there as `<modelIdentifier>.so` /
+/// `.dll`. Each binary is checked to be a shared library for its folder's platform and to carry
+/// the model description's GUID (a binary of another model or of another version of the table is
+/// refused); `resources` (if it is a directory) is packaged as `resources/`.
+pub fn package_fmu_platforms(src: &FmuSource, binaries: &[(&str, &Path)], resources: &Path, out: &Path) -> Result<(), PackageError> {
     let io = |path: &Path| {
         let path = path.to_path_buf();
         move |source| PackageError::Io { path, source }
@@ -136,12 +262,21 @@ pub fn package_fmu_platforms(binaries: &[(&str, &Path)], resources: &Path, out: 
         }
         let bin = std::fs::read(path).map_err(io(path))?;
         check_binary(kind, path, &bin)?;
+        if !contains(&bin, src.guid.as_bytes()) {
+            return Err(PackageError::Binary {
+                path: path.into(),
+                reason: format!(
+                    "does not contain the GUID {} of the variable table: not a `{}` binary built from this table (rebuild it, or package it with its own table)",
+                    src.guid, src.model_identifier
+                ),
+            });
+        }
         // The release build of this machine keeps its debug line tables (touchdown bench,
         // profiling): the shipped x86-64 Linux binary is stripped of them (the cross builds have
         // none).
         let bin = if kind.elf && kind.machine == 0x3e && contains(&bin, b".debug_info\0") { strip_debug_info(path, out)? } else { bin };
         platforms.push(Platform {
-            file: format!("binaries/{folder}/touchdown.{}", kind.ext),
+            file: format!("binaries/{folder}/{}.{}", src.model_identifier, kind.ext),
             description: kind.description.to_string(),
             glibc: if kind.elf { required_glibc(path, &bin) } else { None },
             libgcc_s: kind.elf && contains(&bin, b"libgcc_s.so.1\0"),
@@ -150,7 +285,7 @@ pub fn package_fmu_platforms(binaries: &[(&str, &Path)], resources: &Path, out: 
         bins.push((kind, bin));
     }
     let mut files = Vec::new();
-    if resources.is_dir() {
+    if !resources.as_os_str().is_empty() && resources.is_dir() {
         collect_files(resources, resources, &mut files).map_err(io(resources))?;
     }
     files.sort();
@@ -166,7 +301,7 @@ pub fn package_fmu_platforms(binaries: &[(&str, &Path)], resources: &Path, out: 
         zip.start_file(name, opts).map_err(zerr)?;
         zip.write_all(data).map_err(io(out))
     };
-    add(&mut zip, "modelDescription.xml", vars::MODEL_DESCRIPTION_XML.as_bytes())?;
+    add(&mut zip, "modelDescription.xml", src.model_description.as_bytes())?;
     for ((_, bin), p) in bins.iter().zip(&platforms) {
         add(&mut zip, &p.file, bin)?;
     }
@@ -174,7 +309,7 @@ pub fn package_fmu_platforms(binaries: &[(&str, &Path)], resources: &Path, out: 
         let data = std::fs::read(resources.join(rel)).map_err(io(&resources.join(rel)))?;
         add(&mut zip, &format!("resources/{}", rel.replace('\\', "/")), &data)?;
     }
-    let doc = documentation(&platforms, &files);
+    let doc = documentation(src, &platforms, &files);
     add(&mut zip, "documentation/index.html", doc.as_bytes())?;
     zip.finish().map_err(zerr)?;
     std::fs::rename(&tmp, out).map_err(io(out))?;
@@ -292,7 +427,7 @@ pub fn max_glibc(text: &[u8]) -> Option<String> {
 
 /// The documentation page: the template with the variable table, the GUID, the version, the
 /// platforms (with the glibc each Linux binary needs) and the list of resource files filled in.
-pub fn documentation(platforms: &[Platform], resources: &[String]) -> String {
+pub fn documentation(src: &FmuSource, platforms: &[Platform], resources: &[String]) -> String {
     let res: String = resources.iter().map(|r| format!("<li><code>resources/{r}</code></li>\n")).collect();
     let plat: String = platforms
         .iter()
@@ -317,12 +452,12 @@ pub fn documentation(platforms: &[Platform], resources: &[String]) -> String {
             format!("<li><code>{}</code> ({}). {needs}</li>\n", p.file, p.description)
         })
         .collect();
-    DOC_TEMPLATE
-        .replace("{{VERSION}}", env!("CARGO_PKG_VERSION"))
-        .replace("{{GUID}}", vars::GUID)
+    src.doc_template
+        .replace("{{VERSION}}", &src.version)
+        .replace("{{GUID}}", &src.guid)
         .replace("{{PLATFORMS}}", &plat)
         .replace("{{RESOURCES}}", &res)
-        .replace("{{VARIABLES}}", vars::VARIABLES_HTML)
+        .replace("{{VARIABLES}}", &src.variables_html)
 }
 
 #[cfg(test)]
@@ -348,12 +483,12 @@ mod tests {
 
     #[test]
     fn documentation_has_every_variable_and_the_glibc() {
-        let d = documentation(&[linux64("2.34", true)], &["vehicle.toml".into()]);
+        let d = documentation(&FmuSource::touchdown().unwrap(), &[linux64("2.34", true)], &["vehicle.toml".into()]);
         assert!(d.contains("glibc 2.34"));
         assert!(d.contains("<code>binaries/linux64/touchdown.so</code> (Linux x86-64)"));
         assert!(d.contains("<code>libgcc_s.so.1</code>"));
         assert!(d.contains("resources/vehicle.toml"));
-        for v in vars::VARIABLES.iter() {
+        for v in touchdown_sim::vars::VARIABLES.iter() {
             assert!(d.contains(&format!("<code>{}</code>", v.name)), "{}", v.name);
         }
         assert!(!d.contains("{{"), "unfilled placeholder");
@@ -380,7 +515,7 @@ mod tests {
             dlls: Some(vec!["KERNEL32.dll".into(), "msvcrt.dll".into()]),
         };
         let arm = Platform { file: "binaries/aarch64-linux/touchdown.so".into(), description: "Linux aarch64".into(), ..linux64("2.17", false) };
-        let d = documentation(&[linux64("2.17", false), arm, win], &[]);
+        let d = documentation(&FmuSource::touchdown().unwrap(), &[linux64("2.17", false), arm, win], &[]);
         assert_eq!(d.matches("glibc 2.17</b>").count(), 2, "both Linux binaries state the floor");
         assert!(d.contains("<code>binaries/aarch64-linux/touchdown.so</code> (Linux aarch64)"));
         assert!(d.contains("<code>binaries/win64/touchdown.dll</code> (Windows x64)"));
@@ -426,15 +561,81 @@ mod tests {
     fn unknown_or_repeated_folders_are_errors() {
         let dir = std::env::temp_dir().join(format!("td-pkg-plat-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
+        let src = FmuSource::touchdown().unwrap();
         let so = dir.join("lib.so");
-        std::fs::write(&so, fake_elf(0x3e)).unwrap();
+        let mut bin = fake_elf(0x3e);
+        bin.extend_from_slice(src.guid.as_bytes());
+        std::fs::write(&so, bin).unwrap();
         let out = dir.join("x.fmu");
-        let e = package_fmu_platforms(&[("linux", &so)], &dir, &out).unwrap_err().to_string();
+        let e = package_fmu_platforms(&src, &[("linux", &so)], &dir, &out).unwrap_err().to_string();
         assert!(e.contains("unknown platform folder `linux`") && e.contains("aarch64-linux"), "{e}");
-        let e = package_fmu_platforms(&[("linux64", &so), ("linux64", &so)], &dir, &out).unwrap_err().to_string();
+        let e = package_fmu_platforms(&src, &[("linux64", &so), ("linux64", &so)], &dir, &out).unwrap_err().to_string();
         assert!(e.contains("given twice"), "{e}");
-        let e = package_fmu_platforms(&[], &dir, &out).unwrap_err().to_string();
+        let e = package_fmu_platforms(&src, &[], &dir, &out).unwrap_err().to_string();
         assert!(e.contains("no binary"), "{e}");
+        std::fs::remove_dir_all(&dir).ok();
+    }
+
+    /// The model description generated here at run time has the GUID touchdown-sim's build
+    /// script generated from the same table (the one compiled into the FMU: fmi2Instantiate
+    /// refuses any other).
+    #[test]
+    fn the_packaged_description_is_the_compiled_ones() {
+        let src = FmuSource::touchdown().unwrap();
+        assert_eq!(src.guid, touchdown_sim::vars::GUID);
+        assert_eq!(src.model_identifier, "touchdown");
+        assert!(src.model_description.contains(&format!("guid=\"{}\"", touchdown_sim::vars::GUID)));
+        assert_eq!(src.model_description.matches("<ScalarVariable").count(), touchdown_sim::vars::VARIABLES.len());
+    }
+
+    /// A binary with the GUID is packaged with the description, the resources and the page; one
+    /// without it (another model, another table) is refused, naming the GUID.
+    #[test]
+    fn a_binary_is_packaged_only_with_its_own_table() {
+        let dir = std::env::temp_dir().join(format!("td-pkg-guid-{}", std::process::id()));
+        let res = dir.join("res");
+        std::fs::create_dir_all(res.join("sub")).unwrap();
+        std::fs::write(res.join("a.txt"), "a").unwrap();
+        std::fs::write(res.join("sub/b.csv"), "1,2").unwrap();
+        let src = FmuSource::touchdown().unwrap();
+        let so = dir.join("lib.so");
+        let mut bin = fake_elf(0x3e);
+        std::fs::write(&so, &bin).unwrap();
+        let out = dir.join("x.fmu");
+        let e = package_fmu_platforms(&src, &[("linux64", &so)], &res, &out).unwrap_err().to_string();
+        assert!(e.contains("does not contain the GUID") && e.contains(&src.guid), "{e}");
+        assert!(!out.exists());
+        bin.extend_from_slice(src.guid.as_bytes());
+        std::fs::write(&so, &bin).unwrap();
+        package_fmu_platforms(&src, &[("linux64", &so)], &res, &out).unwrap();
+        let mut z = zip::ZipArchive::new(std::fs::File::open(&out).unwrap()).unwrap();
+        let mut names: Vec<String> = z.file_names().map(|n| n.unwrap().into_owned()).collect();
+        names.sort();
+        assert_eq!(
+            names,
+            ["binaries/linux64/touchdown.so", "documentation/index.html", "modelDescription.xml", "resources/a.txt", "resources/sub/b.csv"]
+        );
+        let mut md = String::new();
+        std::io::Read::read_to_string(&mut z.by_name("modelDescription.xml").unwrap(), &mut md).unwrap();
+        assert_eq!(md, src.model_description);
+        let mut packed = Vec::new();
+        std::io::Read::read_to_end(&mut z.by_name("binaries/linux64/touchdown.so").unwrap(), &mut packed).unwrap();
+        assert_eq!(packed, bin);
+        std::fs::remove_dir_all(&dir).ok();
+    }
+
+    #[test]
+    fn a_bad_table_is_an_error_naming_it_and_the_problem() {
+        let dir = std::env::temp_dir().join(format!("td-pkg-table-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let good = std::fs::read_to_string(repo_root().join("modelDescription/variables.toml")).unwrap();
+        let table = dir.join("variables.toml");
+        std::fs::write(&table, good.replacen("causality = \"output\"", "causality = \"outptu\"", 1)).unwrap();
+        let doc = repo_root().join("modelDescription/documentation.html");
+        let e = FmuSource::from_files(&table, &doc, "1").unwrap_err().to_string();
+        assert!(e.contains("variables.toml") && e.contains("unknown causality `outptu`"), "{e}");
+        let e = FmuSource::from_files(&dir.join("none.toml"), &doc, "1").unwrap_err().to_string();
+        assert!(e.contains("none.toml"), "{e}");
         std::fs::remove_dir_all(&dir).ok();
     }
 }
