@@ -38,4 +38,20 @@ mod tests {
         assert_eq!(xml.matches("<Unknown ").count(), 2 * n_out);
         assert!(GUID.len() == 38 && GUID.starts_with('{'));
     }
+
+    /// The capability flags the FMI layer acts on (touchdown_fmi2 refuses the derivative
+    /// functions a model does not provide) are the ones modelDescription.xml declares: both come
+    /// from the table's [model].
+    #[test]
+    fn the_fmi_layer_and_the_xml_declare_the_same_capabilities() {
+        use crate::fmi::TouchdownFmu;
+        use touchdown_fmi2::FmuModel;
+        let xml = MODEL_DESCRIPTION_XML;
+        assert!(xml.contains(&format!("canInterpolateInputs=\"{}\"", TouchdownFmu::CAN_INTERPOLATE_INPUTS)));
+        assert!(xml.contains(&format!("maxOutputDerivativeOrder=\"{}\"", TouchdownFmu::MAX_OUTPUT_DERIVATIVE_ORDER)));
+        assert!(xml.contains(&format!("providesDirectionalDerivative=\"{}\"", TouchdownFmu::PROVIDES_DIRECTIONAL_DERIVATIVE)));
+        assert_eq!(TouchdownFmu::CAN_INTERPOLATE_INPUTS, CAN_INTERPOLATE_INPUTS);
+        assert_eq!(TouchdownFmu::MAX_OUTPUT_DERIVATIVE_ORDER, MAX_OUTPUT_DERIVATIVE_ORDER);
+        assert_eq!(TouchdownFmu::PROVIDES_DIRECTIONAL_DERIVATIVE, PROVIDES_DIRECTIONAL_DERIVATIVE);
+    }
 }

@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 use super::state::{self, apply_params, is_fmu_parameter, tolerance_in_force, Experiment, ParamSet, SavedState, Val, ACCEPT_MASTER_TOLERANCE};
 use touchdown_fmi2::types::*;
-use touchdown_fmi2::{Context, FmuModel, InArray, Logger, Phase, StepOutcome, CAT_EVENTS, CAT_WARNING};
+use touchdown_fmi2::{Context, FmuModel, Logger, Phase, StepOutcome, CAT_EVENTS, CAT_WARNING};
 use touchdown_sim::config::{Config, ParamValue};
 use touchdown_sim::{Inputs, Outputs, SimError, SimState, Simulation};
 use crate::vars::{self, Causality, VarType, VARIABLES};
@@ -199,6 +199,11 @@ impl FmuModel for TouchdownFmu {
     const LOG_CATEGORIES: &'static [&'static str] = &vars::LOG_CATEGORIES;
     const STATE_MAGIC: [u8; 8] = *b"TOUCHDWN";
     const STATE_VERSION: u32 = state::PAYLOAD_VERSION;
+    // The capabilities of the variable table's [model] (modelDescription.xml's <CoSimulation>):
+    // inputs are held over a communication step (the deck moves on with its twist inputs).
+    const CAN_INTERPOLATE_INPUTS: bool = vars::CAN_INTERPOLATE_INPUTS;
+    const MAX_OUTPUT_DERIVATIVE_ORDER: u32 = vars::MAX_OUTPUT_DERIVATIVE_ORDER;
+    const PROVIDES_DIRECTIONAL_DERIVATIVE: bool = vars::PROVIDES_DIRECTIONAL_DERIVATIVE;
     type State = SavedState;
 
     /// A new instance with the vehicle of `resources/vehicle.toml`.
@@ -501,11 +506,6 @@ impl FmuModel for TouchdownFmu {
         dst.inputs = d.inputs;
         dst.last_successful_time = d.last_successful_time;
         Ok(())
-    }
-
-    fn set_real_input_derivatives(&mut self, _: &Context, vr: InArray<'_, u32>, order: InArray<'_, i32>, value: InArray<'_, f64>) -> R {
-        let _ = (vr, order, value);
-        Err("not supported: canInterpolateInputs = false (inputs are held over a communication step; the deck moves on with its twist inputs)".into())
     }
 }
 

@@ -10,7 +10,9 @@
 //! are allowed; the model's data are left as they were before the failing call.
 //!
 //! `fmi2CancelStep` is never supported (`canRunAsynchronuously = false`: `fmi2DoStep` completes
-//! before it returns); the derivative functions are the model's (by default not supported).
+//! before it returns); the derivative functions are the model's, called only when the model's capability flags
+//! (`FmuModel::CAN_INTERPOLATE_INPUTS`, `MAX_OUTPUT_DERIVATIVE_ORDER`,
+//! `PROVIDES_DIRECTIONAL_DERIVATIVE`, from its variable table) provide them; else "not provided".
 //!
 //! # Safety
 //! Each function is to be called as the FMI 2.0 standard says an importer calls it: the pointers
@@ -448,6 +450,9 @@ pub unsafe fn get_directional_derivative<M: FmuModel>(
 ) -> fmi2Status {
     unsafe {
         guard::<M>(c, "fmi2GetDirectionalDerivative", mask::DIRECTIONAL, |i| {
+            if !M::PROVIDES_DIRECTIONAL_DERIVATIVE {
+                return Err("not provided: providesDirectionalDerivative = false".into());
+            }
             let (m, cx) = i.parts();
             m.get_directional_derivative(
                 &cx,
@@ -471,6 +476,9 @@ pub unsafe fn set_real_input_derivatives<M: FmuModel>(
 ) -> fmi2Status {
     unsafe {
         guard::<M>(c, "fmi2SetRealInputDerivatives", mask::SET_INPUT_DERIVATIVES, |i| {
+            if !M::CAN_INTERPOLATE_INPUTS {
+                return Err("not provided: canInterpolateInputs = false".into());
+            }
             let (m, cx) = i.parts();
             m.set_real_input_derivatives(&cx, InArray::new(vr, nvr, "vr"), InArray::new(order, nvr, "order"), InArray::new(value, nvr, "value"))?;
             Ok(fmi2OK)
@@ -488,6 +496,17 @@ pub unsafe fn get_real_output_derivatives<M: FmuModel>(
 ) -> fmi2Status {
     unsafe {
         guard::<M>(c, "fmi2GetRealOutputDerivatives", mask::GET_OUTPUT_DERIVATIVES, |i| {
+            if M::MAX_OUTPUT_DERIVATIVE_ORDER == 0 {
+                return Err("not provided: maxOutputDerivativeOrder = 0".into());
+            }
+            let orders = slice_in(order, nvr, "order")?;
+            if let Some(k) = orders.iter().position(|&o| o < 1 || o as i64 > M::MAX_OUTPUT_DERIVATIVE_ORDER as i64) {
+                return Err(format!(
+                    "order[{k}] = {}: the orders provided are 1..={} (maxOutputDerivativeOrder)",
+                    orders[k],
+                    M::MAX_OUTPUT_DERIVATIVE_ORDER
+                ));
+            }
             let (m, cx) = i.parts();
             m.get_real_output_derivatives(
                 &cx,

@@ -53,7 +53,9 @@
 //!         dst: &mut DeckState) -> Result<(), String> { .. }
 //!     // optional, with defaults: enter_initialization_mode, terminate, the Integer, Boolean and
 //!     // String getters and setters (default: "no ... variable has value reference ..."),
-//!     // terminated, and the three derivative functions (default: "not supported: ...").
+//!     // terminated, and the three derivative functions with their capability flags
+//!     // (CAN_INTERPOLATE_INPUTS, MAX_OUTPUT_DERIVATIVE_ORDER, PROVIDES_DIRECTIONAL_DERIVATIVE:
+//!     // default false/0, so the functions answer "not provided"; set them from vars::*).
 //! }
 //!
 //! touchdown_fmi2::export_fmi2!(DeckFmu);
@@ -158,6 +160,19 @@ pub trait FmuModel: Sized + 'static {
     /// refused).
     const STATE_VERSION: u32;
 
+    /// `canInterpolateInputs` of the model description (set it from the generated table:
+    /// `vars::CAN_INTERPOLATE_INPUTS`). While false, `fmi2SetRealInputDerivatives` is refused
+    /// ("not provided") without calling [`set_real_input_derivatives`](FmuModel::set_real_input_derivatives).
+    const CAN_INTERPOLATE_INPUTS: bool = false;
+    /// `maxOutputDerivativeOrder` (`vars::MAX_OUTPUT_DERIVATIVE_ORDER`). A call of
+    /// `fmi2GetRealOutputDerivatives` with an order outside `1..=` this is refused ("not
+    /// provided" when 0) without calling [`get_real_output_derivatives`](FmuModel::get_real_output_derivatives).
+    const MAX_OUTPUT_DERIVATIVE_ORDER: u32 = 0;
+    /// `providesDirectionalDerivative` (`vars::PROVIDES_DIRECTIONAL_DERIVATIVE`). While false,
+    /// `fmi2GetDirectionalDerivative` is refused ("not provided") without calling
+    /// [`get_directional_derivative`](FmuModel::get_directional_derivative).
+    const PROVIDES_DIRECTIONAL_DERIVATIVE: bool = false;
+
     /// The model's part of a saved FMU state. `Default` is an empty one, which
     /// [`save_state`](FmuModel::save_state) or [`deserialize_state`](FmuModel::deserialize_state)
     /// fill; filled again, it should reuse its allocations.
@@ -248,8 +263,11 @@ pub trait FmuModel: Sized + 'static {
     /// `Err`, `dst` must be unchanged.
     fn deserialize_state(&mut self, cx: &Context, payload: &[u8], phase: Phase, dst: &mut Self::State) -> Result<(), String>;
 
-    /// `fmi2GetDirectionalDerivative` (default: not supported, as `providesDirectionalDerivative
-    /// = false`). The arrays are checked when read.
+    /// `fmi2GetDirectionalDerivative`, called only when
+    /// [`PROVIDES_DIRECTIONAL_DERIVATIVE`](FmuModel::PROVIDES_DIRECTIONAL_DERIVATIVE): the
+    /// derivatives of the outputs `unknown` with respect to the inputs `known` times `dv_known`.
+    /// The arrays are checked when read. (Default: an error saying the flag is set but the model
+    /// does not implement it.)
     fn get_directional_derivative(
         &mut self,
         cx: &Context,
@@ -259,9 +277,12 @@ pub trait FmuModel: Sized + 'static {
         dv_unknown: OutArray<'_, f64>,
     ) -> Result<(), String> {
         let _ = (cx, unknown, known, dv_known, dv_unknown);
-        Err("not supported: providesDirectionalDerivative = false".into())
+        Err(not_implemented("providesDirectionalDerivative = true", "get_directional_derivative"))
     }
-    /// `fmi2SetRealInputDerivatives` (default: not supported, as `canInterpolateInputs = false`).
+    /// `fmi2SetRealInputDerivatives`, called only when
+    /// [`CAN_INTERPOLATE_INPUTS`](FmuModel::CAN_INTERPOLATE_INPUTS): the `order`-th time
+    /// derivatives of the Real inputs `vr` for the next step (on `Err` nothing may have changed).
+    /// (Default: an error saying the flag is set but the model does not implement it.)
     fn set_real_input_derivatives(
         &mut self,
         cx: &Context,
@@ -270,9 +291,12 @@ pub trait FmuModel: Sized + 'static {
         value: InArray<'_, f64>,
     ) -> Result<(), String> {
         let _ = (cx, vr, order, value);
-        Err("not supported: canInterpolateInputs = false".into())
+        Err(not_implemented("canInterpolateInputs = true", "set_real_input_derivatives"))
     }
-    /// `fmi2GetRealOutputDerivatives` (default: not supported, as `maxOutputDerivativeOrder = 0`).
+    /// `fmi2GetRealOutputDerivatives`, called only when every order is in
+    /// `1..=`[`MAX_OUTPUT_DERIVATIVE_ORDER`](FmuModel::MAX_OUTPUT_DERIVATIVE_ORDER) (`order` is
+    /// checked already). (Default: an error saying the flag is set but the model does not
+    /// implement it.)
     fn get_real_output_derivatives(
         &mut self,
         cx: &Context,
@@ -281,8 +305,12 @@ pub trait FmuModel: Sized + 'static {
         value: OutArray<'_, f64>,
     ) -> Result<(), String> {
         let _ = (cx, vr, order, value);
-        Err("not supported: maxOutputDerivativeOrder = 0".into())
+        Err(not_implemented("maxOutputDerivativeOrder > 0", "get_real_output_derivatives"))
     }
+}
+
+fn not_implemented(flag: &str, method: &str) -> String {
+    format!("the model description says {flag}, but the model does not implement FmuModel::{method} (a defect of the FMU)")
 }
 
 /// Whether `cats` begins with [`STANDARD_LOG_CATEGORIES`] (a `const fn`: [`export_fmi2!`]

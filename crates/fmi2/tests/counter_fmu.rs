@@ -1,4 +1,5 @@
-//! A second model on the generic layer: a tiny counter FMU (x' = rate + u, one count per step),
+//! A second model on the generic layer: a tiny counter FMU (x' = rate + u, one count per step;
+//! it provides input interpolation and first output derivatives, not directional derivatives),
 //! exported with `export_fmi2!` into this test binary and driven through the exported functions
 //! (the macro's shims and the generic bodies, without dlopen): instantiation checks, the state
 //! machine, the four value types, a discarded step, FMU states (get/set, serialize/deserialize,
@@ -38,6 +39,9 @@ const LABEL: u32 = 0;
 struct Counter {
     rate: f64,
     u: f64,
+    /// du/dt over the next step (fmi2SetRealInputDerivatives, order 1): u is the polynomial
+    /// `u + du (t - t0)` from the step's start t0, so it advances with the step.
+    du: f64,
     x: f64,
     steps: i32,
     time: f64,
@@ -51,6 +55,7 @@ struct Counter {
 struct CounterState {
     rate: f64,
     u: f64,
+    du: f64,
     x: f64,
     steps: i32,
     time: f64,
@@ -64,6 +69,8 @@ impl FmuModel for Counter {
     const LOG_CATEGORIES: &'static [&'static str] = &LOG_CATEGORIES;
     const STATE_MAGIC: [u8; 8] = *b"COUNTER!";
     const STATE_VERSION: u32 = 1;
+    const CAN_INTERPOLATE_INPUTS: bool = true;
+    const MAX_OUTPUT_DERIVATIVE_ORDER: u32 = 1;
     type State = CounterState;
 
     fn instantiate(resources: Option<PathBuf>, log: &Logger) -> Result<Self, String> {
@@ -126,7 +133,10 @@ impl FmuModel for Counter {
             match r {
                 RATE if cx.phase.is_in(Phase::Instantiated.bit() | Phase::InitializationMode.bit()) => next.rate = x,
                 RATE => return Err(format!("`rate` is fixed after initialisation (state is {})", cx.phase.name())),
-                U if x.is_finite() => next.u = x,
+                U if x.is_finite() => {
+                    next.u = x;
+                    next.du = 0.0; // a new value: constant until derivatives are given again
+                }
                 U => return Err(format!("`u` = {x} rejected: not finite")),
                 _ => return Err(no_variable("Real", r)),
             }
@@ -162,7 +172,9 @@ impl FmuModel for Counter {
         if h > 1.0 {
             return Ok(StepOutcome::Discard { message: format!("step of {h} s refused; the counter stays at t = {t} s") });
         }
-        self.x += (self.rate + self.u) * h;
+        // the exact integral of rate + u + du (t - t0) over the step
+        self.x += (self.rate + self.u) * h + 0.5 * self.du * h * h;
+        self.u += self.du * h;
         self.steps += 1;
         self.time = t + h;
         Ok(StepOutcome::Completed)
@@ -170,9 +182,22 @@ impl FmuModel for Counter {
     fn last_successful_time(&self) -> f64 {
         self.time
     }
+    fn set_real_input_derivatives(&mut self, _: &Context, vr: InArray<'_, u32>, order: InArray<'_, i32>, value: InArray<'_, f64>) -> Result<(), String> {
+        self.set_real_input_derivatives_checked(vr.get()?, order.get()?, value.get()?)
+    }
+    fn get_real_output_derivatives(&mut self, _: &Context, vr: InArray<'_, u32>, order: InArray<'_, i32>, value: OutArray<'_, f64>) -> Result<(), String> {
+        let (vr, order) = (vr.get()?, order.get()?);
+        let out = value.get()?;
+        for ((o, &r), &k) in out.iter_mut().zip(vr).zip(order) {
+            debug_assert_eq!(k, 1, "the layer passes only orders 1..=MAX_OUTPUT_DERIVATIVE_ORDER");
+            *o = self.derivative_of(r)?;
+        }
+        Ok(())
+    }
     fn save_state(&mut self, _: &Context, dst: &mut CounterState) -> Result<(), String> {
         dst.rate = self.rate;
         dst.u = self.u;
+        dst.du = self.du;
         dst.x = self.x;
         dst.steps = self.steps;
         dst.time = self.time;
@@ -183,6 +208,7 @@ impl FmuModel for Counter {
     fn restore_state(&mut self, _: &Context, s: &CounterState) -> Result<(), String> {
         self.rate = s.rate;
         self.u = s.u;
+        self.du = s.du;
         self.x = s.x;
         self.steps = s.steps;
         self.time = s.time;
@@ -191,7 +217,7 @@ impl FmuModel for Counter {
         Ok(())
     }
     fn serialize_state(&mut self, _: &Context, s: &CounterState, out: &mut Vec<u8>) -> Result<(), String> {
-        for v in [s.rate, s.u, s.x, s.time] {
+        for v in [s.rate, s.u, s.du, s.x, s.time] {
             out.extend_from_slice(&v.to_le_bytes());
         }
         out.extend_from_slice(&s.steps.to_le_bytes());
@@ -204,6 +230,7 @@ impl FmuModel for Counter {
         let s = CounterState {
             rate: r.f64("rate")?,
             u: r.f64("u")?,
+            du: r.f64("du")?,
             x: r.f64("x")?,
             time: r.f64("time")?,
             steps: r.u32("steps")? as i32,
@@ -219,6 +246,36 @@ impl FmuModel for Counter {
         }
         *dst = s;
         Ok(())
+    }
+}
+
+impl Counter {
+    fn set_real_input_derivatives_checked(&mut self, vr: &[u32], order: &[i32], value: &[f64]) -> Result<(), String> {
+        let mut du = self.du;
+        for ((&r, &k), &v) in vr.iter().zip(order).zip(value) {
+            match (r, k) {
+                (U, 1) if v.is_finite() => du = v,
+                (U, 1) => return Err(format!("du/dt = {v} rejected: not finite")),
+                (U, k) => return Err(format!("order {k}: the counter interpolates its input linearly (order 1)")),
+                (r, _) => return Err(format!("value reference {r} is no Real input")),
+            }
+        }
+        self.du = du;
+        Ok(())
+    }
+}
+
+// (the capabilities' callbacks, outside the main impl block for reading)
+trait CounterDerivatives {
+    fn derivative_of(&self, vr: u32) -> Result<f64, String>;
+}
+impl CounterDerivatives for Counter {
+    /// d/dt of output `vr` now: x' = rate + u.
+    fn derivative_of(&self, vr: u32) -> Result<f64, String> {
+        match vr {
+            X => Ok(self.rate + self.u),
+            r => Err(format!("value reference {r} is no Real output")),
+        }
     }
 }
 
@@ -521,15 +578,16 @@ fn foreign_pointers_are_refused_and_the_unsupported_functions_say_so() {
         let mut x = 0.0;
         // the defaults: not supported, before any look at the (here NULL) arrays
         assert_eq!(fmi2GetDirectionalDerivative(i.c, &X, 1, &U, 1, std::ptr::null(), &mut x), fmi2Error);
-        assert_eq!(i.last().2, "fmi2GetDirectionalDerivative: not supported: providesDirectionalDerivative = false");
+        assert_eq!(i.last().2, "fmi2GetDirectionalDerivative: not provided: providesDirectionalDerivative = false");
         assert_eq!(fmi2Reset(i.c), fmi2OK);
         i.init();
+        // the capabilities the counter provides check their arrays and orders
         assert_eq!(fmi2SetRealInputDerivatives(i.c, std::ptr::null(), 1, std::ptr::null(), std::ptr::null()), fmi2Error);
-        assert_eq!(i.last().2, "fmi2SetRealInputDerivatives: not supported: canInterpolateInputs = false");
+        assert_eq!(i.last().2, "fmi2SetRealInputDerivatives: `vr` is NULL with 1 elements");
         assert_eq!(fmi2Reset(i.c), fmi2OK);
         i.init();
-        assert_eq!(fmi2GetRealOutputDerivatives(i.c, &X, 1, &1, &mut x), fmi2Error);
-        assert_eq!(i.last().2, "fmi2GetRealOutputDerivatives: not supported: maxOutputDerivativeOrder = 0");
+        assert_eq!(fmi2GetRealOutputDerivatives(i.c, &X, 1, &2, &mut x), fmi2Error);
+        assert_eq!(i.last().2, "fmi2GetRealOutputDerivatives: order[0] = 2: the orders provided are 1..=1 (maxOutputDerivativeOrder)");
         assert_eq!(fmi2Reset(i.c), fmi2OK);
         assert_eq!(fmi2CancelStep(i.c), fmi2Error);
         assert!(i.last().2.starts_with("fmi2CancelStep: not supported: canRunAsynchronuously = false"));
@@ -553,5 +611,33 @@ fn debug_logging_switches_the_model_categories() {
         let bad = CString::new("logEverything").unwrap();
         assert_eq!(fmi2SetDebugLogging(i.c, 1, 1, &bad.as_ptr()), fmi2Error);
         assert!(i.last().2.contains("unknown log category `logEverything` (known: logEvents,"));
+    }
+}
+
+/// The optional capabilities the counter declares (CAN_INTERPOLATE_INPUTS, order-1 output
+/// derivatives) reach its callbacks; the oracle is the exact integral of the input polynomial:
+/// x(h) = (rate + u) h + du h^2 / 2 and x' = rate + u(h) with u(h) = u + du h.
+#[test]
+fn input_and_output_derivatives_reach_the_model_that_provides_them() {
+    let i = Inst::new();
+    i.init();
+    unsafe {
+        let mut d = f64::NAN;
+        assert_eq!(fmi2GetRealOutputDerivatives(i.c, &X, 1, &1, &mut d), fmi2OK);
+        assert_eq!(d, 1.0, "rate 1, u 0");
+        assert_eq!(fmi2SetReal(i.c, &U, 1, &0.5), fmi2OK);
+        assert_eq!(fmi2SetRealInputDerivatives(i.c, &U, 1, &1, &2.0), fmi2OK);
+        assert_eq!(fmi2DoStep(i.c, 0.0, 0.5, 1), fmi2OK);
+        assert_eq!(i.real(X), 1.5 * 0.5 + 0.5 * 2.0 * 0.25);
+        assert_eq!(i.real(U), 1.5);
+        assert_eq!(fmi2GetRealOutputDerivatives(i.c, &X, 1, &1, &mut d), fmi2OK);
+        assert_eq!(d, 2.5);
+        // the model's own refusals come back as errors, naming the problem
+        assert_eq!(fmi2SetRealInputDerivatives(i.c, &U, 1, &2, &1.0), fmi2Error);
+        assert!(i.last().2.contains("order 2: the counter interpolates its input linearly"), "{:?}", i.last());
+        assert_eq!(fmi2Reset(i.c), fmi2OK);
+        i.init();
+        assert_eq!(fmi2GetRealOutputDerivatives(i.c, &U, 1, &1, &mut d), fmi2Error);
+        assert!(i.last().2.ends_with("value reference 1000 is no Real output"), "{:?}", i.last());
     }
 }
