@@ -47,7 +47,7 @@ fn panic_text(p: &(dyn std::any::Any + Send)) -> String {
 /// empties the registry. Such a component is recognised by its magic number, read without a
 /// dereference (`probe_u64`), and registered again.
 unsafe fn instance_mut<'a, M: FmuModel>(c: fmi2Component) -> Option<&'a mut Instance<M>> {
-    if c.is_null() || (c as usize) % std::mem::align_of::<Instance<M>>() != 0 {
+    if c.is_null() || !(c as usize).is_multiple_of(std::mem::align_of::<Instance<M>>()) {
         return None;
     }
     if !registry::is_registered(c as usize) {
@@ -165,7 +165,7 @@ unsafe fn instantiate_inner<M: FmuModel>(
     functions: *const fmi2CallbackFunctions,
     logging_on: fmi2Boolean,
 ) -> fmi2Component {
-    if functions.is_null() || (functions as usize) % std::mem::align_of::<fmi2CallbackFunctions>() != 0 {
+    if functions.is_null() || !(functions as usize).is_multiple_of(std::mem::align_of::<fmi2CallbackFunctions>()) {
         return ptr::null_mut();
     }
     // SAFETY: non-NULL; copied, since the importer's struct may not outlive this call.

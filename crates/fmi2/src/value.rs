@@ -16,7 +16,7 @@ pub(crate) unsafe fn slice_in<'a, T>(p: *const T, n: usize, what: &str) -> Resul
     if p.is_null() {
         return Err(format!("`{what}` is NULL with {n} elements"));
     }
-    if n > isize::MAX as usize / std::mem::size_of::<T>().max(1) || (p as usize) % std::mem::align_of::<T>() != 0 {
+    if n > isize::MAX as usize / std::mem::size_of::<T>().max(1) || !(p as usize).is_multiple_of(std::mem::align_of::<T>()) {
         return Err(format!("`{what}`: bad array ({n} elements)"));
     }
     // SAFETY: non-NULL, aligned, and the importer guarantees n readable elements.
@@ -31,7 +31,7 @@ pub(crate) unsafe fn slice_out<'a, T>(p: *mut T, n: usize, what: &str) -> Result
     if p.is_null() {
         return Err(format!("`{what}` is NULL with {n} elements"));
     }
-    if n > isize::MAX as usize / std::mem::size_of::<T>().max(1) || (p as usize) % std::mem::align_of::<T>() != 0 {
+    if n > isize::MAX as usize / std::mem::size_of::<T>().max(1) || !(p as usize).is_multiple_of(std::mem::align_of::<T>()) {
         return Err(format!("`{what}`: bad array ({n} elements)"));
     }
     // SAFETY: non-NULL, aligned, and the importer guarantees n writable elements.

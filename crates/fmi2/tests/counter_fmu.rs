@@ -284,6 +284,8 @@ touchdown_fmi2::export_fmi2!(Counter);
 // ------------------------------ the importer's side ------------------------------
 
 type Log = Mutex<Vec<(fmi2Status, String, String)>>;
+/// The importer's (variadic) logger type.
+type LoggerFn = unsafe extern "C" fn(fmi2ComponentEnvironment, fmi2String, fmi2Status, fmi2String, fmi2String, ...);
 
 /// Logger receiving (env, instance, status, category, format, one argument): the layer always
 /// passes "%s" and the text, so this non-variadic definition reads it correctly on x86_64/aarch64.
@@ -307,7 +309,7 @@ impl Inst {
         let f: unsafe extern "C" fn(*mut c_void, *const c_char, fmi2Status, *const c_char, *const c_char, *const c_char) = logger;
         let cb = Box::new(fmi2CallbackFunctions {
             // SAFETY: see `logger`: the FMU calls it with exactly one vararg, a string.
-            logger: Some(unsafe { std::mem::transmute::<*const c_void, _>(f as *const c_void) }),
+            logger: Some(unsafe { std::mem::transmute::<*const c_void, LoggerFn>(f as *const c_void) }),
             allocateMemory: None,
             freeMemory: None,
             stepFinished: None,
