@@ -444,3 +444,31 @@ fn set_gives_inputs_their_start_value_and_places_the_vehicle_on_the_deck() {
     let o = td(&run_args(&["--set", "deck.q=1"], s(&out)));
     assert!(stderr(&o).contains("nor an input") && stderr(&o).contains("deck.vz"), "{}", stderr(&o));
 }
+
+/// `touchdown package`: bad inputs are usage errors (exit 2) naming the file or the option; a
+/// binary that is not of this table (it lacks the GUID) is refused.
+#[test]
+fn package_rejects_bad_binaries_and_options() {
+    let d = tmp("package");
+    let out = d.join("x.fmu");
+    let missing = d.join("missing.so");
+    let o = td(&["package", "--binary", &format!("linux64={}", s(&missing)), "--out", s(&out)]);
+    assert_eq!(code(&o), 2, "{}", stderr(&o));
+    assert!(stderr(&o).contains("missing.so"), "{}", stderr(&o));
+    let o = td(&["package", "--binary", "linux64", "--out", s(&out)]);
+    assert_eq!(code(&o), 2);
+    assert!(stderr(&o).contains("expected FOLDER=LIB"), "{}", stderr(&o));
+    // an x86-64 ELF header without touchdown's GUID: the library of another model (or table)
+    let mut elf = b"\x7fELF".to_vec();
+    elf.resize(64, 0);
+    elf[18..20].copy_from_slice(&0x3eu16.to_le_bytes());
+    let other = d.join("other.so");
+    std::fs::write(&other, &elf).unwrap();
+    let o = td(&["package", "--binary", &format!("linux64={}", s(&other)), "--out", s(&out)]);
+    assert_eq!(code(&o), 2, "{}", stderr(&o));
+    assert!(stderr(&o).contains("does not contain the GUID"), "{}", stderr(&o));
+    assert!(!out.exists());
+    let o = td(&["package", "--table", s(&d.join("none.toml")), "--out", s(&out)]);
+    assert_eq!(code(&o), 2);
+    assert!(stderr(&o).contains("none.toml"), "{}", stderr(&o));
+}
