@@ -19,20 +19,21 @@ pub const CAT_SOLVER: u32 = 1 << 7;
 /// or built from the configuration and the inputs in force.
 enum Stage {
     Setup,
-    Built(Simulation),
+    /// Boxed: a `Simulation` is 10 kB, allocated once when it is built.
+    Built(Box<Simulation>),
 }
 
 impl Stage {
     fn sim(&self) -> Option<&Simulation> {
         match self {
-            Stage::Built(sim) => Some(sim),
+            Stage::Built(sim) => Some(&**sim),
             Stage::Setup => None,
         }
     }
 
     fn sim_mut(&mut self) -> Option<&mut Simulation> {
         match self {
-            Stage::Built(sim) => Some(sim),
+            Stage::Built(sim) => Some(&mut **sim),
             Stage::Setup => None,
         }
     }
@@ -42,7 +43,7 @@ impl Stage {
     fn build(&mut self, config: &Config, inputs: Inputs) -> Result<&mut Simulation, String> {
         if let Stage::Setup = self {
             let setup = config.resolve().map_err(|e| e.to_string())?;
-            *self = Stage::Built(Simulation::with_inputs(&setup, inputs).map_err(|e| e.to_string())?);
+            *self = Stage::Built(Box::new(Simulation::with_inputs(&setup, inputs).map_err(|e| e.to_string())?));
         }
         self.sim_mut().ok_or_else(|| "no simulation".to_string())
     }
@@ -432,7 +433,7 @@ impl FmuModel for TouchdownFmu {
                     sim.set_inputs(st.inputs).map_err(|e| e.to_string())?;
                 }
                 self.config = config;
-                self.stage = Stage::Built(sim);
+                self.stage = Stage::Built(Box::new(sim));
             }
         } else {
             if self.params != st.params || self.exp.tolerance != st.exp.tolerance {
