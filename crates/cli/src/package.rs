@@ -317,8 +317,8 @@ pub fn package_fmu_platforms(src: &FmuSource, binaries: &[(&str, &Path)], resour
 }
 
 /// The cdylib without its debug information (`objcopy --strip-debug`): the release profile keeps
-/// line tables for `touchdown bench` and profiling (the .so is 38.6 MB), the shipped binary does
-/// not need them (4.7 MB). Symbols and the FMI exports are untouched.
+/// line tables for `touchdown bench` and profiling (about 4.6 times the stripped size), the
+/// shipped binary does not need them. Symbols and the FMI exports are untouched.
 pub fn strip_debug_info(cdylib: &Path, out: &Path) -> Result<Vec<u8>, PackageError> {
     let tmp = out.with_extension("so.stripped");
     if let Some(dir) = tmp.parent() {
