@@ -20,4 +20,8 @@ assert [m.version(p) for p in ('libcosimpy', 'ecospy', 'pythonfmu')] == ['0.0.6'
 if ! "$venv/bin/python" -c "$check" 2>/dev/null; then
     "$venv/bin/pip" install --quiet --disable-pip-version-check -r "$root/fmu-tests/requirements.txt"
 fi
-"$venv/bin/python" -c "import fmpy, pytest, importlib.metadata as m; print('fmpy', fmpy.__version__, 'pytest', pytest.__version__, 'libcosimpy', m.version('libcosimpy'), 'ecospy', m.version('ecospy'), 'pythonfmu', m.version('pythonfmu'))"
+# The Dask path of the envelope (python/touchdown_envelope): pinned dask + distributed.
+if ! "$venv/bin/python" -c "import dask, distributed; assert dask.__version__ == '2026.11.0'" 2>/dev/null; then
+    "$venv/bin/pip" install --quiet --disable-pip-version-check -r "$root/python/requirements-dask.txt"
+fi
+"$venv/bin/python" -c "import fmpy, pytest, dask, importlib.metadata as m; print('fmpy', fmpy.__version__, 'pytest', pytest.__version__, 'libcosimpy', m.version('libcosimpy'), 'ecospy', m.version('ecospy'), 'pythonfmu', m.version('pythonfmu'), 'dask', dask.__version__)"
