@@ -144,7 +144,7 @@ impl Default for GaSettings {
 }
 
 /// The integrator state at one instant (complete and restorable).
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Debug, PartialEq)]
 pub struct StepState {
     pub t: f64,
     pub q: Vec<f64>,
@@ -180,7 +180,7 @@ pub struct GaStats {
 }
 
 /// Linearization point of the cached Newton matrix (part of the state, see module docs).
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Debug, PartialEq)]
 struct LinPoint {
     valid: bool,
     t: f64,
@@ -194,7 +194,7 @@ struct LinPoint {
 }
 
 /// Restorable integrator state.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Debug, PartialEq)]
 pub struct GaState {
     pub cur: StepState,
     /// Accelerations and multipliers of the step before `cur`, and that step's size (0: none), for
@@ -209,6 +209,59 @@ pub struct GaState {
     pub err_prev: f64,
     pub stats: GaStats,
     lin: LinPoint,
+}
+
+// `Clone` by hand so that `clone_from` (a state saved into an existing one: `restore`, the
+// simulation's backup at every communication step) reuses the vectors' storage instead of
+// allocating (the derived `clone_from` is `*self = source.clone()`): no allocation in the stepping
+// loop (ARCHITECTURE.md; `crates/sim/tests/no_alloc.rs` counts them).
+impl Clone for StepState {
+    fn clone(&self) -> Self {
+        StepState { t: self.t, q: self.q.clone(), v: self.v.clone(), a: self.a.clone(), qdd: self.qdd.clone(), lam: self.lam.clone() }
+    }
+    fn clone_from(&mut self, o: &Self) {
+        self.t = o.t;
+        self.q.clone_from(&o.q);
+        self.v.clone_from(&o.v);
+        self.a.clone_from(&o.a);
+        self.qdd.clone_from(&o.qdd);
+        self.lam.clone_from(&o.lam);
+    }
+}
+
+impl Clone for LinPoint {
+    fn clone(&self) -> Self {
+        LinPoint { valid: self.valid, t: self.t, q: self.q.clone(), v: self.v.clone(), qdd: self.qdd.clone(), lam: self.lam.clone(), cv: self.cv, ck: self.ck, h: self.h }
+    }
+    fn clone_from(&mut self, o: &Self) {
+        (self.valid, self.t, self.cv, self.ck, self.h) = (o.valid, o.t, o.cv, o.ck, o.h);
+        self.q.clone_from(&o.q);
+        self.v.clone_from(&o.v);
+        self.qdd.clone_from(&o.qdd);
+        self.lam.clone_from(&o.lam);
+    }
+}
+
+impl Clone for GaState {
+    fn clone(&self) -> Self {
+        GaState {
+            cur: self.cur.clone(),
+            qdd_prev: self.qdd_prev.clone(),
+            lam_prev: self.lam_prev.clone(),
+            h_prev: self.h_prev,
+            h_next: self.h_next,
+            err_prev: self.err_prev,
+            stats: self.stats,
+            lin: self.lin.clone(),
+        }
+    }
+    fn clone_from(&mut self, o: &Self) {
+        self.cur.clone_from(&o.cur);
+        self.qdd_prev.clone_from(&o.qdd_prev);
+        self.lam_prev.clone_from(&o.lam_prev);
+        (self.h_prev, self.h_next, self.err_prev, self.stats) = (o.h_prev, o.h_next, o.err_prev, o.stats);
+        self.lin.clone_from(&o.lin);
+    }
 }
 
 impl GaState {

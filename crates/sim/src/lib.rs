@@ -51,11 +51,14 @@ pub struct SimOptions {
     pub fixed_step: Option<f64>,
     /// Spectral radius at infinity of the generalized-alpha method (numerical damping).
     pub rho_inf: f64,
+    /// The energy step test (on by default; `false` leaves the ledger residual uncontrolled,
+    /// for the ledger's own evidence, issue 13).
+    pub energy_step_test: bool,
 }
 
 impl Default for SimOptions {
     fn default() -> Self {
-        SimOptions { topology: Topology::Redundant, fixed_step: None, rho_inf: GaSettings::default().rho_inf }
+        SimOptions { topology: Topology::Redundant, fixed_step: None, rho_inf: GaSettings::default().rho_inf, energy_step_test: true }
     }
 }
 
@@ -143,6 +146,7 @@ impl Simulation {
             return Err(SimError::InvalidValue { name: "solver.tolerance".into(), reason: format!("{} is outside the usable range {lo:e}..{hi:e} (tighter tolerances cannot be integrated, looser ones give wrong loads)", r.solver_tolerance) });
         }
         let (mut lander, q_ref) = Lander::with_modes(&setup.vehicle, opts.topology, r.modes as usize).map_err(|e| SimError::Build(e.to_string()))?;
+        lander.set_energy_step_test(opts.energy_step_test);
         lander.set_thrust(ThrustState { mode: r.thrust_mode, t0: r.thrust_t0, command: inputs.thrust_command, cutoff: None });
         apply_environment(&mut lander, r.wind_enable, &inputs, 0.0);
         let r_gb = rot_x(r.init_roll_deg.to_radians()) * rot_y(r.init_pitch_deg.to_radians()) * rot_z(r.init_yaw_deg.to_radians());

@@ -230,6 +230,7 @@ impl Lander {
             jleg: Vec::new(),
             lam_leg: Vec::new(),
             ledger_memo: LedgerMemo::default(),
+            energy_step_test: true,
             trial_memo: LedgerMemo::default(),
         };
         // The floor of the step error test's energy scale; `initial_state` raises it to KE0.

@@ -261,6 +261,9 @@ impl DaeModel for Lander {
         self.update_kin(&s1.q, &s1.v);
         let b = self.ledger_terms(s1.t);
         Self::remember(&mut self.trial_memo, s1, b);
+        if !self.energy_step_test {
+            return 0.0;
+        }
         Self::step_residual(&a, &b, s1.t - s0.t).abs() / (STEP_ENERGY_FACTOR * tol * self.st.ledger.energy_scale)
     }
     fn accept(&mut self, s0: &StepState, s1: &StepState) {

@@ -187,9 +187,19 @@ pub struct Lander {
     ledger_memo: LedgerMemo,
     /// The ledger terms of the last trial state the step error test evaluated.
     trial_memo: LedgerMemo,
+    /// Whether `step_error` applies the energy step test (default on; off only to test the
+    /// ledger against an integration that does not control it, issue 13).
+    energy_step_test: bool,
 }
 
 impl Lander {
+    /// Switch the energy step test (`DaeModel::step_error`: a step whose ledger residual exceeds
+    /// `3 tol E` is retaken) on or off. On by default. Off, the ledger's residual is no longer
+    /// error-controlled, so it measures the integration's energy error (tests of the ledger).
+    pub fn set_energy_step_test(&mut self, on: bool) {
+        self.energy_step_test = on;
+    }
+
     /// Total number of dependent constraint rows found (28 for the paper's topology).
     pub fn dependent_rows(&self) -> usize {
         self.legs.iter().map(|l| l.n_dependent).sum()

@@ -1,0 +1,118 @@
+//! ARCHITECTURE.md's invariant "no allocation in the stepping loop" (issue 13, item 7), checked
+//! by a counting global allocator: after a warm-up (workspaces sized at initialisation, the
+//! first contacts met), `Simulation::advance_to` through landings, communication steps, events
+//! and input changes makes no heap allocation, rigid and flexible; so does a state save into a
+//! sized `SimState`. The counter counts only on the thread that switched it on (tests of this
+//! file run on parallel threads).
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use touchdown_sim::config::{Config, ParamValue};
+use touchdown_sim::{Inputs, SimOptions, Simulation};
+
+struct Counting;
+static COUNT: AtomicUsize = AtomicUsize::new(0);
+/// `NO_ALLOC_TRACE=1`: print a backtrace of every 1000th counted allocation (to find them).
+static TRACE: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+thread_local! {
+    static ON: Cell<bool> = const { Cell::new(false) };
+}
+
+fn note() {
+    if ON.with(|c| c.get()) {
+        let n = COUNT.fetch_add(1, Ordering::Relaxed);
+        if TRACE.load(Ordering::Relaxed) && n % 1000 == 0 {
+            ON.with(|c| c.set(false));
+            eprintln!("allocation {n}:\n{}", std::backtrace::Backtrace::force_capture());
+            ON.with(|c| c.set(true));
+        }
+    }
+}
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
+        note();
+        unsafe { System.alloc(l) }
+    }
+    unsafe fn alloc_zeroed(&self, l: Layout) -> *mut u8 {
+        note();
+        unsafe { System.alloc_zeroed(l) }
+    }
+    unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
+        note();
+        unsafe { System.realloc(p, l, n) }
+    }
+    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
+        unsafe { System.dealloc(p, l) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+/// Allocations made by `f` on this thread.
+fn count<R>(f: impl FnOnce() -> R) -> (usize, R) {
+    // Other threads' allocations are not counted (ON is per thread); this thread's are all.
+    TRACE.store(std::env::var_os("NO_ALLOC_TRACE").is_some(), Ordering::Relaxed);
+    let before = COUNT.load(Ordering::Relaxed);
+    ON.with(|c| c.set(true));
+    let r = f();
+    ON.with(|c| c.set(false));
+    (COUNT.load(Ordering::Relaxed) - before, r)
+}
+
+fn sim(case: i32, modes: i32, wind: bool) -> Simulation {
+    let mut c = Config::reference();
+    c.set("case", ParamValue::Integer(case)).unwrap();
+    c.set("modes", ParamValue::Integer(modes)).unwrap();
+    c.set("wind.enable", ParamValue::Boolean(wind)).unwrap();
+    Simulation::build(&c.resolve().unwrap(), Inputs::default(), &SimOptions::default()).unwrap()
+}
+
+/// The counter sees allocations (else a zero below would prove nothing).
+#[test]
+fn the_counter_counts() {
+    let (n, v) = count(|| vec![1.0f64; 16]);
+    assert_eq!(v.len(), 16);
+    assert!(n >= 1, "{n}");
+}
+
+fn stepping_allocates_nothing(case: i32, modes: i32) {
+    let mut s = sim(case, modes, true);
+    // Warm-up: first communication steps (first contact of the leading legs within 20 ms in
+    // the oblique cases) size any lazily sized buffer.
+    for i in 1..=20 {
+        s.advance_to(i as f64 * 1e-3).unwrap();
+    }
+    let mut st = s.save_state();
+    let (n, steps) = count(|| {
+        let n0 = s.stats().steps;
+        let mut inp = Inputs::default();
+        for i in 21..=600 {
+            if i % 50 == 0 {
+                // an input change (the deck moves, the wind turns)
+                inp.deck_vel[2] = 0.01 * (i as f64 * 0.01).sin();
+                inp.wind_direction_deg = 180.0 + i as f64 * 0.01;
+                s.set_inputs(inp).unwrap();
+            }
+            s.advance_to(i as f64 * 1e-3).unwrap();
+            if i % 100 == 0 {
+                s.save_state_into(&mut st);
+            }
+        }
+        s.stats().steps - n0
+    });
+    println!("case {case}, modes {modes}: {n} allocations in {steps} internal steps (0.02-0.6 s, 580 communication steps, input changes, state saves)");
+    assert!(steps > 200 && s.outputs().legs.iter().all(|l| l.impulse > 0.0), "the landing happened: {steps} steps");
+    assert_eq!(n, 0, "case {case}, modes {modes}: {n} heap allocations in the stepping loop");
+}
+
+#[test]
+fn rigid_stepping_allocates_nothing() {
+    stepping_allocates_nothing(4, 0);
+}
+
+#[test]
+fn flexible_stepping_allocates_nothing() {
+    stepping_allocates_nothing(4, 3);
+}
