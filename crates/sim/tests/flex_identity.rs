@@ -12,6 +12,11 @@
 //! deliberate numerical change to the
 //! integrator or the linear algebra re-records them (`--nocapture` prints them); any other
 //! difference means the flexible generalisation changed the rigid model.
+//!
+//! These recorded values pin the code path only; the physics oracle of the flexible model's
+//! rigid limit is `flex_stiff_limit.rs` (issue 13): with the struts' E and G multiplied by
+//! 10 .. 1e3 the flexible model converges to this rigid one as 1/E, and at 1e6 to the
+//! integration's noise.
 use touchdown_sim::config::{Config, ParamValue, Setup};
 use touchdown_sim::{Inputs, SimOptions, Simulation};
 

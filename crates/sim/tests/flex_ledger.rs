@@ -10,7 +10,7 @@ use touchdown_sim::{Inputs, SimOptions, Simulation};
 /// Dependent rows per leg for N = 1, 3, 5, and the rank decision's robustness: the same count at
 /// relative pivot tolerances 1e-6 .. 1e-12 (a clear gap in the pivots). With the Craig-Bampton
 /// basis none is left: the auxiliary frame's constraint modes move and turn A+ and A-
-/// independently (the lowest-modes basis left 6, 2, 1 per leg).
+/// independently (the lowest-modes basis leaves 6, 2, 0 per leg).
 #[test]
 fn flexible_aux_struts_remove_most_of_the_redundancy() {
     let veh = Vehicle::reference();
@@ -46,6 +46,17 @@ fn flexible_aux_struts_remove_most_of_the_redundancy() {
             assert_eq!(per_leg[k], 0, "the constraint modes remove the A+/A- redundancy");
         }
     }
+    // With the lowest modes (`flex.basis = "lowest"`) 6, 2 and 0 rows per leg stay dependent
+    // for N = 1, 3, 5 (the rigid leg's 7 less those the modes free). ARCHITECTURE.md said
+    // 6/2/1 until this test measured N = 5 (issue 13).
+    let mut low = Vehicle::reference();
+    low.flex.basis = touchdown_model::vehicle::FlexBasis::Lowest;
+    for (n, want) in [(1usize, 6usize), (3, 2), (5, 0)] {
+        let (l, _) = Lander::with_modes(&low, Topology::Redundant, n).expect("build");
+        let per_leg: Vec<usize> = l.legs().iter().map(|g| g.n_dependent).collect();
+        println!("lowest modes, N = {n}: dependent rows per leg {per_leg:?} (ARCHITECTURE.md: {want})");
+        assert_eq!(per_leg, vec![want; LEGS], "lowest modes, N = {n}");
+    }
 }
 
 fn ledger(case: i32) {
@@ -57,12 +68,15 @@ fn ledger(case: i32) {
     let ke0 = sim.outputs().energy.kinetic;
     let mut worst: f64 = 0.0;
     let mut peak: f64 = 0.0;
+    let mut prev = [0.0f64; LEGS];
     for i in 1..=100 {
         sim.advance_to(i as f64 * 0.1).expect("advance");
         let o = sim.outputs();
         worst = worst.max(o.energy.residual.abs());
-        for l in &o.legs {
-            assert!(l.peak_deflection >= peak * 0.0 && l.peak_deflection.is_finite());
+        for (k, l) in o.legs.iter().enumerate() {
+            // `peakDeflection` is a running maximum: it never falls
+            assert!(l.peak_deflection >= prev[k] && l.peak_deflection.is_finite(), "leg {}: peak deflection {} after {}", k + 1, l.peak_deflection, prev[k]);
+            prev[k] = l.peak_deflection;
             peak = peak.max(l.peak_deflection);
             assert!(l.main_joint_force.is_finite() && l.aux_joint_force.is_finite() && l.foot_joint_force.is_finite());
         }
@@ -78,7 +92,10 @@ fn ledger(case: i32) {
     );
     assert!(modes > 0);
     assert!(worst < 1e-3 * ke0, "case {case}: ledger residual {worst} J vs KE0 {ke0} J");
-    assert!(peak > 1e-5 && peak < 0.05, "case {case}: peak deflection {peak} m");
+    // Measured 3.1-4.2 mm in cases 2-6 (no closed-form oracle: a regression bound of 0.5x..2x
+    // the figures; the struts' static stiffness itself is checked against the unreduced FE
+    // model in flex_convergence.rs). The old band 1e-5..0.05 m spanned 3.7 decades.
+    assert!(peak > 1.5e-3 && peak < 8e-3, "case {case}: peak deflection {peak} m");
 }
 
 #[test]

@@ -11,6 +11,7 @@ use touchdown_sim::{Inputs, SimOptions, Simulation};
 fn setup(modes: i32, stiffen: f64, tol: &str) -> Setup {
     let mut c = Config::reference();
     c.set("case", ParamValue::Integer(1)).unwrap();
+    c.set_from_str("init.vz", "0").unwrap();
     c.set("modes", ParamValue::Integer(modes)).unwrap();
     c.set_from_str("solver.tolerance", tol).unwrap();
     let mut s = c.resolve().unwrap();
@@ -22,28 +23,53 @@ fn setup(modes: i32, stiffen: f64, tol: &str) -> Setup {
     s
 }
 
-/// (body z at t = 0, i.e. the hanging legs' static deflection; then at t = `t1`: stroke leg 1,
-/// body z, body vz, Fn leg 1, main-joint force leg 1, kinetic energy)
-fn probe(modes: i32, stiffen: f64, opts: &SimOptions, tol: &str, t1: f64) -> [f64; 7] {
-    let mut sim = Simulation::build(&setup(modes, stiffen, tol), Inputs::default(), opts).unwrap();
-    let z0 = sim.outputs().body_pos[2];
-    sim.advance_to(t1).unwrap();
-    let o = sim.outputs();
-    [z0, o.legs[0].stroke, o.body_pos[2], o.body_vel[2], o.legs[0].fn_, o.legs[0].main_joint_force, o.energy.kinetic]
+/// Over 0..t1 at 1 ms samples: body z, stroke of leg 1, FnTotalMean.
+fn history(modes: i32, stiffen: f64, t1: f64) -> Vec<[f64; 3]> {
+    let mut sim = Simulation::build(&setup(modes, stiffen, "1e-8"), Inputs::default(), &SimOptions::default()).unwrap();
+    let n = (t1 / 1e-3).round() as usize;
+    (1..=n)
+        .map(|i| {
+            sim.advance_to(i as f64 * 1e-3).unwrap();
+            let o = sim.outputs();
+            [o.body_pos[2], o.legs[0].stroke, o.fn_total_mean]
+        })
+        .collect()
 }
 
+/// The vehicle is set down at rest (`init.vz = 0`, the footpads touching): the legs take the
+/// weight smoothly over ~1 s, so every strut load is of the order of the weight and the struts'
+/// deflections scale as 1/f. (A 1.8 m/s touchdown does not show the rate: its contact spike, tens
+/// of microseconds, is resolved by different step sequences in the two models, and the
+/// differences at f >= 1e4 are those of the step sequences; measured, not asserted.)
 #[test]
-fn explore() {
-    for (name, opts, tol, t1) in [
-        ("fixed 0.1 ms", SimOptions { fixed_step: Some(1e-4), ..SimOptions::default() }, "1e-6", 0.3),
-        ("adaptive 1e-8", SimOptions::default(), "1e-8", 0.3),
-    ] {
-        let r = probe(0, 1.0, &opts, tol, t1);
-        println!("{name} rigid: {r:?}");
-        for f in [1.0, 10.0, 1e2, 1e3, 1e4, 1e6] {
-            let x = probe(3, f, &opts, tol, t1);
-            let d: Vec<String> = (0..7).map(|i| format!("{:.3e}", (x[i] - r[i]).abs() / r[i].abs())).collect();
-            println!("{name} f = {f:e}: rel diff {d:?}");
+fn stiffened_struts_converge_to_the_rigid_model_as_one_over_e() {
+    let t1 = 1.0;
+    let rigid = history(0, 1.0, t1);
+    let mut dz = Vec::new();
+    let fs = [1.0, 1e1, 1e2, 1e3, 1e6];
+    for f in fs {
+        let x = history(3, f, t1);
+        let mut d = [0.0f64; 3];
+        for (a, b) in x.iter().zip(&rigid) {
+            for i in 0..3 {
+                d[i] = d[i].max((a[i] - b[i]).abs());
+            }
+        }
+        println!("E, G x {f:e}: max over 0-{t1} s of |z_flex - z_rigid| {:.3e} m, |stroke difference| {:.3e} m, |FnTotalMean difference| {:.3e} N", d[0], d[1], d[2]);
+        dz.push(d);
+    }
+    // 1/f: measured f dz(f) / dz(1) = 1.02, 1.01, 1.02 (f = 10, 100, 1000) for z, 1.12, 1.09, 1.09
+    // for the stroke; bound 0.8..1.25 (the deviation from 1/f: the dynamic part of the response,
+    // a few %).
+    for (k, &f) in fs.iter().enumerate().skip(1).take(3) {
+        for (i, name) in [(0, "body z"), (1, "stroke")] {
+            let r = f * dz[k][i] / dz[0][i];
+            assert!((0.8..1.25).contains(&r), "{name}: f = {f:e}: f d(f) / d(1) = {r} (1/f expected)");
         }
     }
+    // f = 1e6: the 1/f prediction (5e-10 m) is below the integration's own noise at tol 1e-8
+    // (measured 4.9e-9 m, and 2.1e-8 m at f = 1e5): bound 2e-8 m, 4x the figure.
+    assert!(dz[4][0] < 2e-8 && dz[4][1] < 2e-8, "f = 1e6: {:?}", dz[4]);
+    // The unstiffened flexible model differs visibly (measured 0.53 mm): the test can fail.
+    assert!(dz[0][0] > 1e-4, "f = 1: {:?}", dz[0]);
 }

@@ -1,6 +1,7 @@
 //! Convergence evidence: tightening the integrator tolerance tenfold (1e-6 -> 1e-7) changes the
-//! peak stroke by < 0.5 % and the peak leg load (contact force averaged over a centred 5 ms
-//! window, from `leg[k].impulse`) by < 1 %.
+//! peak stroke by ~3e-6 and the peak leg load (contact force averaged over a centred 5 ms
+//! window, from `leg[k].impulse`) by ~1e-4 (README, docs/evidence-rigid.md): asserted at about
+//! three times the measured figures (issue 13; the bounds were 0.5 % and 1 % before).
 //!
 //! Run: `cargo test --release --test rigid_convergence -- --nocapture` (figures are printed).
 mod rigid_common;
@@ -22,7 +23,7 @@ fn peaks(case: i32, tol: &str) -> ([f64; 4], [f64; 4], u64) {
     (stroke, load, sim.stats().steps)
 }
 
-fn tenfold(case: i32, loose: &str, tight: &str) {
+fn tenfold(case: i32, loose: &str, tight: &str, stroke_bound: f64, load_bound: f64) {
     let (s6, l6, n6) = peaks(case, loose);
     let (s7, l7, n7) = peaks(case, tight);
     println!("case {case}, first 0.5 s: tol {loose} ({n6} steps) vs {tight} ({n7} steps)");
@@ -30,29 +31,33 @@ fn tenfold(case: i32, loose: &str, tight: &str) {
         let ds = s7[k] / s6[k] - 1.0;
         let dl = l7[k] / l6[k] - 1.0;
         println!("  leg {}: peak stroke {:.6} -> {:.6} m ({ds:+.3e}); peak 5 ms leg load {:.1} -> {:.1} N ({dl:+.3e})", k + 1, s6[k], s7[k], l6[k], l7[k]);
-        assert!(ds.abs() < 5e-3, "leg {}: peak stroke changes by {ds:e}", k + 1);
-        assert!(dl.abs() < 1e-2, "leg {}: peak leg load changes by {dl:e}", k + 1);
+        assert!(ds.abs() < stroke_bound, "leg {}: peak stroke changes by {ds:e} (bound {stroke_bound:e})", k + 1);
+        assert!(dl.abs() < load_bound, "leg {}: peak leg load changes by {dl:e} (bound {load_bound:e})", k + 1);
     }
 }
 
 #[test]
 fn tolerance_tenfold_case1() {
-    tenfold(1, "1e-6", "1e-7");
+    // measured: strokes 3.09e-6, leg loads 4.7e-6 (the peak sits on a smooth maximum)
+    tenfold(1, "1e-6", "1e-7", 1e-5, 2e-5);
 }
 
 #[test]
 fn tolerance_tenfold_case4() {
-    tenfold(4, "1e-6", "1e-7");
+    // measured: strokes 2.9e-7, leg loads 1.44e-4 (leg 1: its 5 ms window straddles the first
+    // contact's spike, which the tolerance resolves differently)
+    tenfold(4, "1e-6", "1e-7", 1e-6, 5e-4);
 }
 
-/// Supplementary (the 1e-7 runs fail, see docs/evidence-rigid.md): the same measure one decade
-/// looser, 1e-5 -> 1e-6.
+/// Supplementary: the same measure one decade looser, 1e-5 -> 1e-6.
 #[test]
 fn tolerance_tenfold_from_1e5_case4() {
-    tenfold(4, "1e-5", "1e-6");
+    // measured: strokes 3.28e-6, leg loads 4.58e-4
+    tenfold(4, "1e-5", "1e-6", 1e-5, 1.5e-3);
 }
 
 #[test]
 fn tolerance_tenfold_from_1e5_case1() {
-    tenfold(1, "1e-5", "1e-6");
+    // measured: strokes 2.5e-6, leg loads 5.4e-5
+    tenfold(1, "1e-5", "1e-6", 1e-5, 2e-4);
 }

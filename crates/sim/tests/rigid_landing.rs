@@ -32,10 +32,16 @@ fn case1_settles_on_the_static_solution() {
         o.legs[0].penetration * 1e3,
         V(o.body_vel).norm(),
     );
-    assert!((o.fn_total / weight - 1.0).abs() < 5e-3, "total normal force {} vs weight {weight}", o.fn_total);
-    assert!((fmax - fmin) / fmean < 0.01, "legs unequal: {fns:?}");
+    // Measured +2.1e-5: the vehicle still sinks a little as the footpads creep outwards
+    // (|v| = 5.3e-4 m/s at 10 s); bound 1e-4, five times that.
+    assert!((o.fn_total / weight - 1.0).abs() < 1e-4, "total normal force {} vs weight {weight}", o.fn_total);
+    // The four legs are equal by symmetry (case 1 is axisymmetric up to the legs' 90 deg
+    // spacing): measured spread 1.3e-12 (round-off); bound 1e-11.
+    assert!((fmax - fmin) / fmean < 1e-11, "legs unequal: {fns:?}");
+    // vehicle.md's 0.1368 m is rounded to 0.1 mm (3.7e-4 relative) and assumes no friction force
+    // left; measured -8.6e-4 (the feet still creep): bound 2e-3.
     for (k, s) in strokes.iter().enumerate() {
-        assert!((s / STATIC_STROKE - 1.0).abs() < 0.02, "leg {} stroke {s} vs {STATIC_STROKE}", k + 1);
+        assert!((s / STATIC_STROKE - 1.0).abs() < 2e-3, "leg {} stroke {s} vs {STATIC_STROKE}", k + 1);
     }
 }
 
@@ -130,20 +136,25 @@ fn case4_legs_2_and_4_carry_the_same_loads() {
     let pk = peak(&l2).max(peak(&l4));
     let dload = l2.iter().zip(&l4).map(|(a, b)| (a.1 - b.1).abs()).fold(0.0, f64::max);
     println!("case 4 legs 2/4: peak 5 ms leg load {pk:.1} N, max |difference| {dload:.3e} N = {:.3e} of the peak", dload / pk);
-    assert!(dload < 0.01 * pk, "leg loads differ by {dload} N (peak {pk} N)");
+    // Legs 2 and 4 are mirror images (case 4 is symmetric about the x-z plane: pitch about y,
+    // velocity and wind along x); they differ by round-off amplified by the stiff contact.
+    // Measured 3.0e-8 of the peak for the 5 ms leg load; bounds below about 3x each series'
+    // figure (measured: Fn 4.3e-7, spring 6.3e-9, main joint 2.3e-8, aux joint 5.8e-7, foot
+    // joint 3.1e-8). Before issue 13 every bound was 1 %.
+    assert!(dload < 1e-7 * pk, "leg loads differ by {dload} N (peak {pk} N)");
     type Get = fn(&touchdown_sim::LegOutputs) -> f64;
-    let series: [(&str, Get); 5] = [
-        ("Fn (raw)", |l| l.fn_),
-        ("springForce", |l| l.spring_force),
-        ("mainJointForce", |l| l.main_joint_force),
-        ("auxJointForce", |l| l.aux_joint_force),
-        ("footJointForce", |l| l.foot_joint_force),
+    let series: [(&str, Get, f64); 5] = [
+        ("Fn (raw)", |l| l.fn_, 1.5e-6),
+        ("springForce", |l| l.spring_force, 3e-8),
+        ("mainJointForce", |l| l.main_joint_force, 1e-7),
+        ("auxJointForce", |l| l.aux_joint_force, 2e-6),
+        ("footJointForce", |l| l.foot_joint_force, 1e-7),
     ];
-    for (name, get) in series {
+    for (name, get, bound) in series {
         let pk = h.iter().map(|o| get(&o.legs[1]).abs().max(get(&o.legs[3]).abs())).fold(0.0, f64::max);
         let d = h.iter().map(|o| (get(&o.legs[1]) - get(&o.legs[3])).abs()).fold(0.0, f64::max);
         println!("case 4 legs 2/4 {name}: peak {pk:.1} N, max |difference| {d:.3e} N = {:.3e} of the peak", d / pk);
-        assert!(d < 0.01 * pk, "{name}: legs 2 and 4 differ by {d} N (peak {pk} N)");
+        assert!(d < bound * pk, "{name}: legs 2 and 4 differ by {d} N = {:e} of the peak {pk} N (bound {bound:e})", d / pk);
     }
 }
 
@@ -174,8 +185,17 @@ fn stable(case: i32) {
     // Upright landings never re-base an angle coordinate (|theta2| <= 9.5 deg against the 45 deg
     // threshold): they run exactly the code path they ran before re-basing existed.
     assert_eq!(sim.lander().frames().switches, 0, "case {case}: no re-basing");
+    // The claims themselves (no tip-over, no bottoming): margin > 0 and stroke < s_max are
+    // the definitions, asserted with the figures beside them (min margin 1.97-2.41 m, largest
+    // stroke 0.137-0.212 m; s_max 0.30 m).
     assert!(min_margin > 0.0, "case {case}: stability margin {min_margin}");
     assert!(max_stroke < 0.30);
+    if case <= 3 {
+        // The vertical cases end at the static stroke (vehicle.md 0.1368 m; measured -8.6e-4
+        // relative at 10 s, see case1_settles_on_the_static_solution): their largest stroke is
+        // the final one, within 2e-3 (a stroke beyond it would be a dynamic overshoot).
+        assert!((max_stroke / STATIC_STROKE - 1.0).abs() < 2e-3, "case {case}: largest stroke {max_stroke} vs static {STATIC_STROKE}");
+    }
 }
 
 macro_rules! stable_test {
