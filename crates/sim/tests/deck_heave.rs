@@ -47,6 +47,7 @@ fn vehicle_rides_a_heaving_deck_and_the_deck_carries_m_g_plus_a() {
     // settled (settle time 4.1-5.2 s in the paper's cases).
     let mut rel = Vec::new();
     let mut heights = Vec::new();
+    let (mut forces, mut accs) = (Vec::new(), Vec::new());
     for (name, tc) in [("crest", 10.0), ("trough", 14.0), ("crest", 18.0)] {
         let half = 0.25;
         let sel: Vec<&(f64, f64, f64)> = hist.iter().filter(|p| p.0 > tc - half + 1e-9 && p.0 <= tc + half + 1e-9).collect();
@@ -58,12 +59,25 @@ fn vehicle_rides_a_heaving_deck_and_the_deck_carries_m_g_plus_a() {
         let hgt = sel.iter().map(|p| p.2).sum::<f64>() / sel.len() as f64;
         println!("{name} t = {tc} s: mean FnTotal over +-{half} s {f:.2} N, m (g + a_deck) = {want:.2} N (a_deck {a:+.4} m/s^2): {:+.3e}; body z above the deck {hgt:.6} m", f / want - 1.0);
         rel.push(f / want - 1.0);
+        forces.push(f);
+        accs.push(a);
         heights.push(hgt);
     }
     let dh = heights.iter().cloned().fold(f64::NEG_INFINITY, f64::max) - heights.iter().cloned().fold(f64::INFINITY, f64::min);
     println!("body height above the deck varies by {dh:.3e} m over crests and trough (deck travel {} m)", 2.0 * A);
+    // Measured -1.9e-4, +2.1e-4, -2.1e-4 (the legs' slow creep and the step-wise linear deck
+    // path); bound 1e-3, five times that (issue 13 asked for 0.3 %). Ignoring the deck would be
+    // off by 1.9 %.
     for r in &rel {
-        assert!(r.abs() < 3e-3, "carried force vs m (g + a_deck): {rel:?}");
+        assert!(r.abs() < 1e-3, "carried force vs m (g + a_deck): {rel:?}");
     }
-    assert!(dh < 1e-2, "the body follows the deck: {heights:?}");
+    // The body rides 0.6 m up and down with the deck; its height above the deck changes only by
+    // the legs' extra compression under the 3.8 % larger load at the trough (measured 8.1 mm);
+    // bound 2 cm.
+    assert!(dh < 2e-2, "the body follows the deck: {heights:?}");
+    // and the force differs between crest and trough by m (a_trough - a_crest) (3.45 kN, 3.8 %
+    // of the weight), which a deck ignored would not give: measured +1.1 %, bound 5 %.
+    let (df, want) = (forces[1] - forces[0], TOTAL_MASS * (accs[1] - accs[0]));
+    println!("trough - crest: {df:.1} N vs m (a_trough - a_crest) {want:.1} N ({:+.3e})", df / want - 1.0);
+    assert!((df / want - 1.0).abs() < 0.05, "crest-trough force difference {df} N vs {want} N");
 }
