@@ -119,8 +119,12 @@ def test_cutoff_at_first_contact_follows_the_aftereffect(md, unzipdir):
 
 @pytest.mark.physics
 def test_heaving_deck(md, unzipdir):
-    """Deck heaving 0.3 m (amplitude) at 8 s period: the footpads stay on it and the final contact
-    force balances weight plus mass times deck acceleration."""
+    """Deck heaving z = A sin(w t) (A = 0.3 m, 8 s period), set every 5 ms as a master does: the
+    body rides with the deck, and the deck carries m (g + a_deck), a_deck = -A w^2 sin(w t), at
+    crests (10 s, 18 s) and the trough (14 s) after the landing has settled. The deck's
+    acceleration is 1.9 % of g: a model ignoring the deck inputs fails the 1e-3 bound. Measured
+    (crates/sim/tests/deck_heave.rs, the same run through the Simulation API): -1.9e-4,
+    +2.1e-4, -2.1e-4 of m (g + a_deck), averaged over +-0.25 s; bound 1e-3 (5x)."""
     from fmpy.fmi2 import FMU2Slave
     vr = {v.name: v.valueReference for v in md.modelVariables}
     A, w = 0.3, 2 * math.pi / 8.0
@@ -131,31 +135,62 @@ def test_heaving_deck(md, unzipdir):
     s.enterInitializationMode()
     s.exitInitializationMode()
     pens = [vr[f"leg[{k}].penetration"] for k in range(1, 5)]
-    h, t, worst = 5e-3, 0.0, 0.0
-    n = int(round(10.0 / h))
+    h, worst = 5e-3, 0.0
+    n = int(round(22.0 / h))
+    hist = []
     for i in range(n):
         t = i * h
         s.setReal([vr["deck.z"], vr["deck.vz"]], [A * math.sin(w * t), A * w * math.cos(w * t)])
         s.doStep(t, h)
         worst = max(worst, max(s.getReal(pens)))
-    t_end = n * h
-    fn = s.getReal([vr["FnTotal"]])[0]
+        fn, z = s.getReal([vr["FnTotalMean"], vr["body.z"]])
+        te = (i + 1) * h
+        deck_z = A * math.sin(w * t) + A * w * math.cos(w * t) * h
+        hist.append((te, fn, z - deck_z))
     contact = s.getBoolean([vr[f"leg[{k}].inContact"] for k in range(1, 5)])
     s.freeInstance()
     assert worst < 0.05
     assert all(contact)
-    a_deck = -A * w * w * math.sin(w * t_end)
-    assert fn == pytest.approx(MASS * (G + a_deck), rel=0.10)
+    hist = np.array(hist)
+    forces, accs, heights = [], [], []
+    for tc in (10.0, 14.0, 18.0):
+        sel = (hist[:, 0] > tc - 0.25 + 1e-9) & (hist[:, 0] <= tc + 0.25 + 1e-9)
+        f = hist[sel, 1].mean()      # each FnTotalMean is the exact mean over its step
+        a = A * w * (math.cos(w * (tc + 0.25)) - math.cos(w * (tc - 0.25))) / 0.5   # mean a_deck
+        assert f == pytest.approx(MASS * (G + a), rel=1e-3), (tc, f, MASS * (G + a))
+        forces.append(f)
+        accs.append(a)
+        heights.append(hist[sel, 2].mean())
+    # crest-trough difference m (a_trough - a_crest) = 3.45 kN: measured +1.1 %, bound 5 %
+    assert forces[1] - forces[0] == pytest.approx(MASS * (accs[1] - accs[0]), rel=0.05)
+    # the body rides 0.6 m with the deck; its height above it changes by the legs' extra
+    # compression at the trough only (measured 8.1 mm): bound 2 cm
+    assert max(heights) - min(heights) < 0.02
 
 
 @pytest.mark.physics
 def test_wind_direction_and_speed_inputs(fmu_path):
     # wind towards +y at 10 m/s pushes the parked vehicle to +y (footpads creep, vehicle.md 5)
+    # In steady creep the footpads slide at the body's speed v under friction F_w: Adams'
+    # regularised law mu(v) = mu_s w (3 - w^2) / 2, w = v / v_s, with mu(v) m g = F_w
+    # = rho Cw S V^2 / 2 gives v = 3.176 mm/s in closed form (crates/sim/tests/ledger_oracle.rs:
+    # measured 3.169 mm/s over 20-30 s, -2.4e-3). Bound 1e-2.
     r = simulate_fmu(fmu_path, start_values=rigid({"case": 1, "wind.enable": True, "wind.direction": 90.0,
                                                    "wind.speed": 10.0}),
-                     stop_time=5.0, output_interval=0.01, output=["body.y", "tippedOver"])
-    assert r["body.y"][-1] > 0.0
+                     stop_time=30.0, output_interval=0.1, output=["body.x", "body.y", "tippedOver"])
     assert not r["tippedOver"].any()
+    fw = 0.5 * 1.29 * 0.9 * 45.3 * 10.0 ** 2
+    mu = fw / WEIGHT
+    lo, hi = 0.0, 1.0
+    for _ in range(100):
+        m = 0.5 * (lo + hi)
+        lo, hi = (m, hi) if 0.3 * m * (3 - m * m) < mu else (lo, m)
+    v_pred = 0.5 * (lo + hi) * 0.1
+    late = r["time"] >= 20.0 - 1e-9
+    t, y = r["time"][late], r["body.y"][late]
+    v = (y[-1] - y[0]) / (t[-1] - t[0])
+    assert v == pytest.approx(v_pred, rel=1e-2)
+    assert abs(r["body.x"][-1] - r["body.x"][0]) < 1e-3 * abs(r["body.y"][-1] - r["body.y"][0])
 
 
 def test_fmpy_input_signals_with_events(fmu_path):
@@ -200,7 +235,9 @@ def test_cases_run_with_their_own_flexible_model(fmu_path, case):
     outs = OUTS + ["energy.residual", "energy.kinetic", "leg[1].peakDeflection"]
     r = simulate_fmu(fmu_path, start_values={"case": case}, stop_time=0.3, output_interval=0.01, output=outs)
     assert np.all(np.isfinite(r["body.z"])) and r["FnTotal"][-1] > 0
-    assert r["leg[1].peakDeflection"][-1] > 1e-5
+    # peak main-strut deflection: 3.1-4.2 mm in cases 2-6 over 10 s (crates/sim/tests/flex_ledger.rs);
+    # regression band 0.5x..2x (the old > 1e-5 spanned 3.7 decades)
+    assert 1.5e-3 < r["leg[1].peakDeflection"][-1] < 8e-3
     ke0 = r["energy.kinetic"][0]
     assert np.max(np.abs(r["energy.residual"])) < 1e-3 * ke0
 
