@@ -54,5 +54,9 @@ def test_a_modified_vehicle_file_changes_the_model(fmu_path, tmp_path):
             dst.writestr(info.filename, data)
     az_ref = _hover_az(fmu_path)
     az_heavy = _hover_az(out)
-    assert abs(az_ref) < 0.05
-    assert az_heavy == pytest.approx(-1000.0 * G / (MASS + 1000.0), rel=0.02)
+    # the reference vehicle hovers: thrust = m g exactly; measured |az| <= 5.5e-9 m/s^2
+    # (test_simulate.py's hover test), bound 2e-8 (was 0.05)
+    assert abs(az_ref) < 2e-8
+    # measured 7.4e-9 relative (the same hanging-leg settling as the reference's 5.5e-9 m/s^2);
+    # bound 1e-7 (was 2 %)
+    assert az_heavy == pytest.approx(-1000.0 * G / (MASS + 1000.0), rel=1e-7)

@@ -30,6 +30,11 @@ def test_every_case_runs(fmu_path, case):
     assert r["time"][0] == 0.0
     assert r["time"][-1] == pytest.approx(10.0, abs=1e-9)
     assert np.all(np.isfinite(r["body.z"])) and np.all(np.isfinite(r["body.vz"]))
+    # landed and at rest by 10 s: the deck carries the weight (measured 1.6e-5 .. 3.4e-5 above it,
+    # the vehicle still sinking at 0.5-0.8 mm/s as the footpads creep outwards): bounds 1.5e-4
+    # and 2.5 mm/s, about 3-4x the figures
+    assert r["FnTotal"][-1] == pytest.approx(WEIGHT, rel=1.5e-4)
+    assert abs(r["body.vz"][-1]) < 2.5e-3
 
 
 @pytest.mark.physics
@@ -37,8 +42,10 @@ def test_every_case_runs(fmu_path, case):
 def test_every_case_lands_stably(fmu_path, case):
     r = simulate_fmu(fmu_path, start_values=rigid(case=case), stop_time=10.0, output_interval=0.01, output=OUTS)
     assert not r["tippedOver"].any()
-    assert abs(r["body.vz"][-1]) < 0.01
-    assert r["FnTotal"][-1] == pytest.approx(WEIGHT, rel=0.05)
+    # rigid: measured FnTotal 1.8e-5 .. 3.4e-5 above the weight, |vz| 0.48-0.84 mm/s at 10 s
+    # (creep); bounds 1.5e-4 and 2.5 mm/s (were 5 % and 1 cm/s)
+    assert abs(r["body.vz"][-1]) < 2.5e-3
+    assert r["FnTotal"][-1] == pytest.approx(WEIGHT, rel=1.5e-4)
     assert r["solver.steps"][-1] > 0
 
 
@@ -79,7 +86,9 @@ def test_hover_with_thrust_command_equal_to_weight(fmu_path):
                                                    "init.clearance": 1.0}),
                      stop_time=2.0, output_interval=0.01, output=["body.az", "thrust.T", "FnTotal"])
     late = r["time"] > 0.1
-    assert np.max(np.abs(r["body.az"][late])) < 0.05
+    # thrust = m g exactly (WEIGHT is the model's mass times g): measured max |az| 5.5e-9 m/s^2
+    # after 0.1 s (the hanging legs' settling; 5.8e-7 before); bound 2e-8 (was 0.05)
+    assert np.max(np.abs(r["body.az"][late])) < 2e-8
     assert np.all(r["FnTotal"] == 0)
     assert r["thrust.T"][-1] == pytest.approx(WEIGHT, rel=1e-9)
 
