@@ -444,7 +444,12 @@ mod tests {
         })
         .unwrap();
         assert_eq!(setup.run.modes, 3);
-        assert!(simulate(&setup, &Inputs::default(), 0.01, 0.01, false, &mut || {}).is_ok());
+        // 30 ms into case 3's 2.45 m/s landing the flexible main struts have deflected (measured
+        // 3.1 mm in case 2 by 50 ms; the rigid model reports exactly 0)
+        let r = simulate(&setup, &Inputs::default(), 0.03, 0.01, false, &mut || {}).unwrap();
+        assert!(r.failure.is_none());
+        let d = *r.table.get("leg[1].peakDeflection").unwrap().last().unwrap();
+        assert!(d > 1e-3 && d < 1e-2, "peak deflection {d} m");
     }
 
     #[test]

@@ -169,7 +169,16 @@ fn flexible_default_runs() {
     a.extend_from_slice(&["--out", s(&out)]);
     let o = td(&a);
     assert_eq!(code(&o), 0, "{}", stderr(&o));
-    assert!(out.exists());
+    // Case 2 is the flexible model (5 modes): its main struts deflect in the first 50 ms of the
+    // landing (measured 3.1 mm at 0.05 s, the impact's peak; 0 would mean the rigid model ran):
+    // band 0.5x..2.5x.
+    let text = std::fs::read_to_string(&out).unwrap();
+    let mut lines = text.lines();
+    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = head.iter().position(|h| *h == "leg[1].peakDeflection").expect("peakDeflection column");
+    let last: Vec<f64> = lines.last().unwrap().split(',').map(|x| x.parse().unwrap()).collect();
+    assert!((last[0] - 0.05).abs() < 1e-12, "last row at t_end: {}", last[0]);
+    assert!(last[col] > 1.5e-3 && last[col] < 8e-3, "peak deflection {} m at 0.05 s", last[col]);
 }
 
 fn rms_of(report: &str) -> f64 {

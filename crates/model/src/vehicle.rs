@@ -835,7 +835,9 @@ impl Vehicle {
     /// Rigid planar kinematics of the leg: position `(rho, z)` of C in the leg plane at stroke `s`
     /// (m, compression positive), with A and B fixed to the body, |AC| fixed and
     /// |BC| = |BC(0)| - s. The branch is the one containing C(0). Returns NaN where the triangle
-    /// cannot close.
+    /// cannot close. No production code calls it, by design: it is the independent planar oracle
+    /// of the 3-D leg kinematics (`crates/sim/tests/rigid_checks.rs` checks the lander's footpads
+    /// against it), itself checked against vehicle.md's check values by `planar_foot_kinematics`.
     pub fn planar_foot(&self, s: f64) -> (f64, f64) {
         let (p, _) = self.planar_foot_with_rate(s);
         p

@@ -149,10 +149,15 @@ fn leg_kinematics_measured_on_the_3d_model() {
         samples.len()
     );
     assert!(samples.len() >= 5, "enough samples near s = 0");
-    assert!(worst < 1e-8, "foot off the planar closure curve by {worst} m");
-    assert!(worst_t < 1e-8, "foot out of its leg plane by {worst_t} m");
-    assert!((dz - 2.256).abs() < 2e-3, "d(C_z)/ds = {dz}");
-    assert!((dr - 1.543).abs() < 2e-3, "d(C_rho)/ds = {dr}");
+    // The 3-D joints hold the planar closure to the constraint tolerance: measured 1.4e-11 m in
+    // the plane, 2.3e-13 m out of it (all 96 rows stay within 1e-10 over 10 s,
+    // rigid_redundancy.rs); bound 1e-10 (was 1e-8).
+    assert!(worst < 1e-10, "foot off the planar closure curve by {worst} m");
+    assert!(worst_t < 1e-10, "foot out of its leg plane by {worst_t} m");
+    // vehicle.md rounds the slopes to 1e-3 (+-5e-4); measured 1.4e-4 and 3.4e-4 off them, with
+    // the quadratic fit's own error: bound 1e-3 (was 2e-3).
+    assert!((dz - 2.256).abs() < 1e-3, "d(C_z)/ds = {dz}");
+    assert!((dr - 1.543).abs() < 1e-3, "d(C_rho)/ds = {dr}");
 }
 
 #[test]

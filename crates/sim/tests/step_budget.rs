@@ -3,15 +3,16 @@
 //! each 10 s case is deterministic on a platform, and the cost per step is roughly fixed for a
 //! model, so a step budget guards the table's figures. Each case runs with its own model as
 //! `touchdown bench` runs it (one `advance_to(10)`); the counts must be the README's within
-//! 2 % (a step-control change that moves them updates the README's table in the same commit;
-//! other platforms' last-bit differences move them by well under that, README *Platforms*).
+//! 2 % (measured: equal on this machine; a step-control change that moves them updates the
+//! README's table in the same commit; another platform's last bits change step decisions,
+//! README *Platforms*, by an amount not measured here: the 2 % leaves room for that).
 //!
 //! Run: `cargo test --release -p touchdown-sim --test step_budget -- --nocapture`.
 use touchdown_sim::config::{Config, ParamValue};
 use touchdown_sim::Simulation;
 
 /// README, *Evidence and measured performance*: internal steps of cases 1..6 (own models).
-const README_STEPS: [u64; 6] = [1176, 3303, 3460, 3313, 3422, 3475];
+const README_STEPS: [u64; 6] = [1176, 3269, 3452, 3313, 3422, 3470];
 /// README: all six cases rigid (`--modes 0`) take 1 176 - 1 414 steps.
 const README_RIGID_RANGE: (u64, u64) = (1176, 1414);
 
