@@ -161,5 +161,6 @@ fn flexible_pendulum_without_damping_conserves_energy() {
     }
     println!("KE0 {ke0:.6} J, E0 {e0:.6} J, worst |dE| {worst:.3e} J ({:.4} % of KE0), max |a| {max_a:.3e}, steps {}", 100.0 * worst / ke0, ga.st.stats.steps);
     assert!(max_a > 1e-4, "the modes must actually vibrate");
-    assert!(worst < 1e-3 * ke0, "energy drift {worst} J of KE0 {ke0} J");
+    // measured 2.9e-5 of KE0 (README: 3e-5); bound 1e-4, 3.4x (was 1e-3)
+    assert!(worst < 1e-4 * ke0, "energy drift {worst} J of KE0 {ke0} J");
 }

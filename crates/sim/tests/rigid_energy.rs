@@ -65,10 +65,13 @@ fn energy_conserved_without_damping_and_friction() {
     }
     let (w1, _, l1, st1, f1) = conservative_landing(0.8, "1e-6");
     println!("  rho_inf 0.8, tol 1e-6: max |E - E0|/KE0 = {w1:.3e} (at the end: {l1:+.3e}), {st1} steps; {}", f1.as_deref().unwrap_or("completed 2 s"));
-    // Less numerical damping (rho_inf 0.8) is reported, not required: the index-3 method needs
-    // it to damp the spurious algebraic oscillations this stiff contact excites (known
-    // limitation, docs/formulation.md); up to where it runs its drift is within the bound too.
-    assert!(w1 < 3e-3, "rho_inf 0.8: energy drift {w1:e} of KE0 while it ran");
+    // Less numerical damping (rho_inf 0.8) is not robust: the index-3 method needs it to damp
+    // the spurious algebraic oscillations this stiff contact excites (known limitation, README
+    // and docs/formulation.md; measured: stops at 0.06 s). Asserted, so that the documents are
+    // corrected when it no longer holds; up to where it runs the drift is small (measured
+    // 5.0e-5 of KE0, bound 2e-4).
+    assert!(f1.is_some(), "rho_inf 0.8 now completes the 2 s: update README / docs/formulation.md (rho_inf >= 0.8 not robust)");
+    assert!(w1 < 2e-4, "rho_inf 0.8: energy drift {w1:e} of KE0 while it ran");
 }
 
 /// Max |energy.residual| / KE0 over 10 s at 10 ms samples, case `case` rigid, with everything on.
@@ -93,7 +96,10 @@ macro_rules! ledger_test {
         fn $name() {
             let (w, ke0, diss) = ledger_residual($case, Topology::Redundant);
             println!("case {} rigid: KE0 = {ke0:.1} J, dissipated at 10 s = {diss:.1} J, max |energy.residual|/KE0 = {w:.3e}", $case);
-            assert!(w < 1e-3, "case {}: energy residual {w:e} of KE0", $case);
+            // measured 8.4e-5 .. 1.45e-4 (cases 1-6); bound 5e-4. The energy step test holds each
+            // step's residual to 3 tol E, so this shows consistent bookkeeping; the oracle with the
+            // step test off is ledger_oracle.rs.
+            assert!(w < 5e-4, "case {}: energy residual {w:e} of KE0", $case);
         }
     };
 }
