@@ -166,11 +166,10 @@ fn assembled_leg_matches_the_unreduced_fe_model() {
                     // The constraint modes carry the static deformation under interface loads
                     // exactly (P is an interface node): measured 1e-9 at every N.
                     assert!(ek.abs() < 1e-6, "N = {n}: stiffness {ek:e}");
-                    // Frequency: measured +0.8 % at N = 1 (one fixed-interface mode per strut),
-                    // within 0.02 % from N = 2; bound 1 % (the issue's requirement) from N = 2.
-                    if n >= 2 {
-                        assert!(ef.abs() < 0.01, "N = {n}: frequency {ef:e}");
-                    }
+                    // Frequency: measured +0.025 % at N = 1-3 and +0.00 % from N = 5 (README:
+                    // "within 0.02 %"); bound 1e-3, four times the figure, from N = 1 (was 1 %
+                    // from N = 2; issue 13).
+                    assert!(ef.abs() < 1e-3, "N = {n}: frequency {ef:e}");
                     assert!(ef > -1e-6, "Rayleigh-Ritz: never below the full model ({ef:e})");
                 }
                 FlexBasis::Lowest => {
