@@ -36,8 +36,10 @@ fn case1_settles_on_the_static_solution() {
     // (|v| = 5.3e-4 m/s at 10 s); bound 1e-4, five times that.
     assert!((o.fn_total / weight - 1.0).abs() < 1e-4, "total normal force {} vs weight {weight}", o.fn_total);
     // The four legs are equal by symmetry (case 1 is axisymmetric up to the legs' 90 deg
-    // spacing): measured spread 1.3e-12 (round-off); bound 1e-11.
-    assert!((fmax - fmin) / fmean < 1e-11, "legs unequal: {fns:?}");
+    // spacing): measured spread 1.3e-12 with faer's LU, 1.9e-11 with the fixed-order LU kernel
+    // (round-off: the legs' blocks hold the sines and cosines of their azimuths, so the legs see
+    // different rounding); bound 5e-11.
+    assert!((fmax - fmin) / fmean < 5e-11, "legs unequal: {fns:?}");
     // vehicle.md's 0.1368 m is rounded to 0.1 mm (3.7e-4 relative) and assumes no friction force
     // left; measured -8.6e-4 (the feet still creep): bound 2e-3.
     for (k, s) in strokes.iter().enumerate() {
