@@ -397,11 +397,13 @@ pub fn run(opts: &RunOptions) -> Result<String, CmdError> {
 
 mod bench;
 mod cases;
+pub mod deck_study;
 mod fit;
 mod tables;
 
 pub use bench::{bench, BenchOptions};
 pub use cases::{cases, CasesOptions};
+pub use deck_study::{deck_study, DeckStudyOptions};
 pub use fit::{fit, fit_figure, profile_toml, read_two_columns, FitOptions, FitReport};
 pub use tables::{outputs_table, params_table};
 

@@ -113,6 +113,71 @@ enum Command {
     Params,
     /// List the output columns written by `run` (name and unit).
     Outputs,
+    /// Landings at many phases of a ship's deck motion in a sea state (docs/deck-landing.md).
+    #[command(
+        name = "deck-study",
+        long_about = "Touch down at many phases of a ship's deck motion: for each sea (--sea \
+                      NAME:HS:TP:HEADING, default the worked study's sea states 4 and 5 in head \
+                      and beam seas) the deck motion of touchdown-deckmotion (default: the 90 m x 50 m \
+                      landing barge [assumed]) drives the simulation's deck inputs every --dt; each \
+                      landing starts with the lowest footpad on the deck. Writes deck_study.csv (deck \
+                      heave velocity, roll and pitch at touchdown, peak 5 ms leg load, minimum \
+                      stability margin, outcome), deck_study.md (RMS deck motion against STANAG \
+                      4154's limits, outcome counts) and three figures (SVG and PNG).",
+        after_help = "Examples:\n  touchdown deck-study --jobs 2\n  touchdown deck-study --sea 'SS5 quartering:3.25:9.7:135' --phases 24 --deck-set ship.speed=3\n  touchdown deck-study --deck-set ship.rao=my_ship.csv --deck-set lever.x=-30"
+    )]
+    DeckStudy(DeckStudyArgs),
+}
+
+#[derive(Args, Debug)]
+struct DeckStudyArgs {
+    /// Output folder (created if missing).
+    #[arg(long = "out-dir", value_name = "DIR", default_value = "out/deck")]
+    out_dir: PathBuf,
+    /// A sea `NAME:HS:TP:HEADING` (m, s, deg; heading = direction the waves travel relative to the
+    /// bow: 180 head, 90 beam), repeatable. Default: SS4 (1.88 m, 8.8 s) and SS5 (3.25 m, 9.7 s),
+    /// head and beam.
+    #[arg(long = "sea", value_name = "NAME:HS:TP:HEADING")]
+    seas: Vec<String>,
+    /// Landings per sea.
+    #[arg(long, value_name = "N", default_value_t = 24)]
+    phases: usize,
+    /// Motion time of the first touchdown, s (after the deck motion's start ramp).
+    #[arg(long = "t-first", value_name = "T", default_value_t = 60.0)]
+    t_first: f64,
+    /// Motion time between touchdowns, s.
+    #[arg(long, value_name = "T", default_value_t = 7.3)]
+    spacing: f64,
+    /// Simulated time per landing, s.
+    #[arg(long = "t-land", value_name = "T", default_value_t = 3.0)]
+    t_land: f64,
+    /// Communication step: deck input update and load-averaging window, s.
+    #[arg(long, value_name = "DT", default_value_t = 5e-3)]
+    dt: f64,
+    /// Case whose vehicle and initial state land (vehicle.md section 10).
+    #[arg(long, value_name = "N", default_value_t = 1)]
+    case: i32,
+    /// Modes per flexible body (0 = rigid).
+    #[arg(long, value_name = "M", default_value_t = 0)]
+    modes: i32,
+    /// A deckmotion parameter NAME=VALUE (crates/deckmotion/variables.toml), repeatable.
+    #[arg(long = "deck-set", value_name = "NAME=VALUE")]
+    deck_sets: Vec<String>,
+    /// Landings in parallel (the results do not depend on it).
+    #[arg(long, value_name = "N", default_value_t = 1)]
+    jobs: usize,
+    #[command(flatten)]
+    model: ModelArgs,
+}
+
+fn parse_sea(s: &str) -> Result<commands::deck_study::SeaCase, CmdError> {
+    let parts: Vec<&str> = s.split(':').collect();
+    let bad = || CmdError::Usage(format!("--sea {s}: expected NAME:HS:TP:HEADING (m, s, deg)"));
+    if parts.len() != 4 {
+        return Err(bad());
+    }
+    let num = |t: &str| t.trim().parse::<f64>().ok().filter(|x| x.is_finite()).ok_or_else(bad);
+    Ok(commands::deck_study::SeaCase { name: parts[0].to_string(), hs: num(parts[1])?, tp: num(parts[2])?, heading: num(parts[3])? })
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -351,6 +416,25 @@ fn dispatch(cmd: Command) -> Result<(), CmdError> {
         }
         Command::Params => print!("{}", commands::params_table()),
         Command::Outputs => print!("{}", commands::outputs_table()),
+        Command::DeckStudy(a) => {
+            let seas = if a.seas.is_empty() { commands::deck_study::SeaCase::worked() } else { a.seas.iter().map(|s| parse_sea(s)).collect::<Result<_, _>>()? };
+            let r = commands::deck_study(&commands::DeckStudyOptions {
+                out_dir: a.out_dir,
+                seas,
+                phases: a.phases,
+                t_first: a.t_first,
+                spacing: a.spacing,
+                t_land: a.t_land,
+                dt: a.dt,
+                jobs: a.jobs,
+                model: ModelSpec { case: a.case, modes: Some(a.modes), sets: a.model.sets, vehicle: a.model.vehicle },
+                deck_sets: a.deck_sets,
+            })?;
+            print!("{}", r.summary);
+            for p in &r.written {
+                eprintln!("wrote {}", p.display());
+            }
+        }
     }
     Ok(())
 }
