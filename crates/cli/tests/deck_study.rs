@@ -103,3 +103,38 @@ fn worked_study_of_docs_deck_landing() {
     }
     assert!(r.landings.iter().all(|l| l.outcome != Outcome::Failed));
 }
+
+#[test]
+fn a_vehicle_parked_on_the_heaving_deck_carries_m_g_plus_a_deck() {
+    // Newton: a vehicle resting on its legs on a deck that heaves slowly (periods of 6-12 s, far
+    // below the legs' natural frequencies of several Hz) moves with the deck, so the sum of the
+    // contact normal forces is m (g + a_z) with the deck point's vertical acceleration a_z (the
+    // deck's tilt of about 1 deg changes the normal by 1.5e-4). The deck inputs come from
+    // deckmotion (sea state 5, head seas) every 5 ms as in the study; the 5 ms means are compared
+    // with m (g + a_z) at the step's middle, after the 20 s ramp and the landing transient.
+    let spec = ModelSpec { case: 1, modes: Some(0), sets: vec!["init.vz=0".into()], vehicle: None };
+    let setup = build_setup(&spec).unwrap();
+    let base = build_inputs(&spec).unwrap();
+    let motion = sea_motion(&SeaCase { name: "SS5 head".into(), hs: 3.25, tp: 9.7, heading: 180.0 }, &[]).unwrap();
+    let (m, g) = (setup.vehicle.total_mass(), setup.vehicle.gravity);
+    let dt = 5e-3;
+    let mut sim = touchdown_sim::Simulation::with_inputs(&setup, deck_study::deck_inputs(&base, &motion.sample(0.0))).unwrap();
+    let (mut worst, mut amax): (f64, f64) = (0.0, 0.0);
+    for k in 1..=(60.0 / dt) as usize {
+        let t = (k - 1) as f64 * dt;
+        if k > 1 {
+            sim.set_inputs(deck_study::deck_inputs(&base, &motion.sample(t))).unwrap();
+        }
+        sim.advance_to(k as f64 * dt).unwrap();
+        if t >= 30.0 {
+            let az = motion.sample(t + dt / 2.0).acc[2];
+            let want = m * (g + az);
+            worst = worst.max((sim.outputs().fn_total_mean - want).abs() / (m * g));
+            amax = amax.max(az.abs());
+        }
+    }
+    eprintln!("parked: max |a_z| {amax:.3} m/s^2 ({:.1} % of g), worst |FnTotalMean - m (g + a_z)| = {:.4} % of m g", 100.0 * amax / g, 100.0 * worst);
+    assert!(amax > 0.02 * g, "the deck must heave: {amax}");
+    // the 0.5 % (measured 0.18 % of m g, with a_z up to 4 % of g)
+    assert!(worst < 0.005, "{:.4} % of m g", 100.0 * worst);
+}
