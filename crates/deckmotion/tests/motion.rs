@@ -673,7 +673,7 @@ fn bad_files_name_the_problem() {
 }
 
 #[test]
-fn sampling_allocates_nothing_and_a_table_mirrors_port_and_starboard() {
+fn a_table_mirrors_port_and_starboard_and_returns_its_grid_values() {
     // the mirrored table: sway, roll and yaw change sign from heading b to 360 - b
     let t = RaoTable::parse(&test_table_csv(), "test").unwrap();
     let (a, b) = (
@@ -691,4 +691,22 @@ fn sampling_allocates_nothing_and_a_table_mirrors_port_and_starboard() {
     let h = t.eval(0.8, 30f64.to_radians())[2];
     let want = test_heave(0.8, 30f64.to_radians());
     assert!((h.re - want.re).abs() < 1e-9 && (h.im - want.im).abs() < 1e-9);
+}
+
+#[test]
+fn the_default_barge_written_as_a_table_reads_back_to_the_same_raos() {
+    // RaoSource::to_csv writes the documented format; the reader gives back the closed form at
+    // the grid points (amplitude and phase printed in full precision)
+    let barge = RaoSource::Barge(DEFAULT_BARGE);
+    let omegas: Vec<f64> = (1..=60).map(|i| 0.05 * i as f64).collect();
+    let heads: Vec<f64> = (0..24).map(|j| 15.0 * j as f64).collect();
+    let t = RaoTable::parse(&barge.to_csv(&omegas, &heads), "barge.csv").unwrap();
+    for &w in &[0.35, 0.8, 1.5] {
+        for &b in &[0.0, 90.0, 150.0, 270.0] {
+            let (x, y) = (barge.eval(w, w, f64::to_radians(b)), t.eval(w, f64::to_radians(b)));
+            for m in 0..6 {
+                assert!((x[m].re - y[m].re).abs() < 1e-9 && (x[m].im - y[m].im).abs() < 1e-9, "w {w} b {b} dof {m}: {:?} {:?}", x[m], y[m]);
+            }
+        }
+    }
 }
