@@ -12,7 +12,8 @@
         <InitialValue variable="sea.Tp"><Real value="8.8"/></InitialValue>
         <InitialValue variable="sea.heading"><Real value="90"/></InitialValue>
         <InitialValue variable="seed"><Integer value="1"/></InitialValue>
-        <InitialValue variable="time.offset"><Real value="60"/></InitialValue>
+        <InitialValue variable="time.offset"><Real value="0"/></InitialValue>
+        <InitialValue variable="ramp"><Real value="20"/></InitialValue>
       </InitialValues>
     </Simulator>
     <Simulator name="lander" source="touchdown.fmu" stepSize="0.001">

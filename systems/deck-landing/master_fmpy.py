@@ -7,7 +7,7 @@ step both FMUs from t to t + h (touchdown moves the deck on with the given twist
 At initialisation the deck's outputs at t = 0 are set before touchdown leaves initialisation mode,
 so the vehicle is placed on the deck pose in force (init.clearance).
 
-    python master_fmpy.py DECKMOTION.fmu TOUCHDOWN.fmu [--t-end 3] [--h 0.001] [--out result.csv]
+    python master_fmpy.py DECKMOTION.fmu TOUCHDOWN.fmu [--t-end 30] [--h 0.001] [--out result.csv]
         [--deck NAME=VALUE ...] [--lander NAME=VALUE ...]
 
 Writes time, body.z, FnTotal, FnTotalMean and the deck's outputs as CSV.
@@ -24,7 +24,9 @@ DECK = ["deck.x", "deck.y", "deck.z", "deck.roll", "deck.pitch", "deck.yaw",
         "deck.vx", "deck.vy", "deck.vz", "deck.wx", "deck.wy", "deck.wz"]
 RECORD = ["body.z", "FnTotal", "FnTotalMean"]
 # the system's parameters (the same values as SystemStructure.ssd and OspSystemStructure.xml)
-DECK_PARAMS = {"sea.Hs": 1.88, "sea.Tp": 8.8, "sea.heading": 90.0, "seed": 1, "time.offset": 60.0}
+# (the deck starts at rest, in its start ramp: masters differ in whether they pass outputs to
+# inputs before leaving initialisation, and touchdown places the vehicle on the deck pose then)
+DECK_PARAMS = {"sea.Hs": 1.88, "sea.Tp": 8.8, "sea.heading": 90.0, "seed": 1, "time.offset": 0.0, "ramp": 20.0}
 LANDER_PARAMS = {"case": 1, "modes": 0}
 
 
@@ -108,7 +110,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("deck_fmu")
     ap.add_argument("lander_fmu")
-    ap.add_argument("--t-end", type=float, default=3.0)
+    ap.add_argument("--t-end", type=float, default=30.0)
     ap.add_argument("--h", type=float, default=1e-3)
     ap.add_argument("--out", default="deck_landing_fmpy.csv")
     ap.add_argument("--deck", action="append", default=[], metavar="NAME=VALUE")
