@@ -10,7 +10,7 @@ And the parked vehicle (after the landing, the deck in full motion from 20 s): F
 m (g + a_deck) within 0.5 % (the issue's bound), a_deck from the deck's vz outputs.
 
 The deck starts at rest (deckmotion's start ramp): the masters differ in passing outputs to inputs
-before leaving initialisation (fmpy's script does; libcosim did not here), and touchdown places the
+before leaving initialisation (fmpy's script does; in libcosim touchdown did not see them), and touchdown places the
 vehicle on the deck pose in force then."""
 import csv
 import pathlib
