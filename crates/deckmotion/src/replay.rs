@@ -194,13 +194,13 @@ mod tests {
                 && (dy - 2.0).abs() < 1e-12
                 && ddy.abs() < 1e-12
         );
-        let sine: Vec<f64> = x.iter().map(|t| t.sin()).collect();
+        let sine: Vec<f64> = x.iter().map(|t| libm::sin(t)).collect();
         let s = CubicSpline::new(&x, &sine);
         for t in [2.0, 4.321, 7.5] {
             let (y, dy, ddy) = s.eval(t);
-            assert!((y - t.sin()).abs() < 1e-6, "{t}");
-            assert!((dy - t.cos()).abs() < 1e-4, "{t}");
-            assert!((ddy + t.sin()).abs() < 2e-3, "{t}");
+            assert!((y - libm::sin(t)).abs() < 1e-6, "{t}");
+            assert!((dy - libm::cos(t)).abs() < 1e-4, "{t}");
+            assert!((ddy + libm::sin(t)).abs() < 2e-3, "{t}");
         }
     }
 }
