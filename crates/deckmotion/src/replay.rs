@@ -194,7 +194,7 @@ mod tests {
                 && (dy - 2.0).abs() < 1e-12
                 && ddy.abs() < 1e-12
         );
-        let sine: Vec<f64> = x.iter().map(|t| libm::sin(t)).collect();
+        let sine: Vec<f64> = x.iter().map(|&t| libm::sin(t)).collect();
         let s = CubicSpline::new(&x, &sine);
         for t in [2.0, 4.321, 7.5] {
             let (y, dy, ddy) = s.eval(t);
