@@ -125,10 +125,89 @@ enum Command {
         after_help = "Examples:\n  touchdown modal --out-dir modal\n  touchdown modal --out-dir modal5 --modes 5 --vehicle my_vehicle.toml"
     )]
     Modal(ModalArgs),
+    /// Package an FMU (zip): modelDescription.xml from the variable table, the binaries,
+    /// resources/ and documentation/index.html.
+    #[command(
+        long_about = "Package an FMU archive from its variable table and its built libraries: \
+                      modelDescription.xml (generated from the table, as the FMU's build script \
+                      does), one binary per platform folder (each checked to be a shared library \
+                      of that platform and to carry the table's GUID; an x86-64 ELF with debug \
+                      information is stripped of it), the resources directory as resources/, and \
+                      documentation/index.html (the template filled with the variables, the GUID, \
+                      the platforms and the resource files). Without options: touchdown.fmu from \
+                      target/release/libtouchdown.so into target/fmu/touchdown.fmu.",
+        after_help = "Examples:\n  cargo build --release --workspace && touchdown package\n  touchdown package --out target/cross/touchdown.fmu --binary linux64=stage/linux64/touchdown.so --binary aarch64-linux=stage/aarch64-linux/touchdown.so --binary win64=stage/win64/touchdown.dll\n  touchdown package --table crates/deckmotion/modelDescription/variables.toml --resources crates/deckmotion/resources --binary linux64=target/release/libdeckmotion.so"
+    )]
+    Package(PackageArgs),
     /// List the parameters accepted by `run --set NAME=VALUE` (type, unit, default, description).
     Params,
     /// List the output columns written by `run` (name and unit).
     Outputs,
+    /// Landings at many phases of a ship's deck motion in a sea state (docs/deck-landing.md).
+    #[command(
+        name = "deck-study",
+        long_about = "Touch down at many phases of a ship's deck motion: for each sea (--sea \
+                      NAME:HS:TP:HEADING, default the worked study's sea states 4 and 5 in head \
+                      and beam seas) the deck motion of touchdown-deckmotion (default: the 90 m x 50 m \
+                      landing barge [assumed]) drives the simulation's deck inputs every --dt; each \
+                      landing starts with the lowest footpad on the deck. Writes deck_study.csv (deck \
+                      heave velocity, roll and pitch at touchdown, peak 5 ms leg load, minimum \
+                      stability margin, outcome), deck_study.md (RMS deck motion against STANAG \
+                      4154's limits, outcome counts) and three figures (SVG and PNG).",
+        after_help = "Examples:\n  touchdown deck-study --jobs 2\n  touchdown deck-study --sea 'SS5 quartering:3.25:9.7:135' --phases 24 --deck-set ship.speed=3\n  touchdown deck-study --deck-set ship.rao=my_ship.csv --deck-set lever.x=-30"
+    )]
+    DeckStudy(DeckStudyArgs),
+}
+
+#[derive(Args, Debug)]
+struct DeckStudyArgs {
+    /// Output folder (created if missing).
+    #[arg(long = "out-dir", value_name = "DIR", default_value = "out/deck")]
+    out_dir: PathBuf,
+    /// A sea `NAME:HS:TP:HEADING` (m, s, deg; heading = direction the waves travel relative to the
+    /// bow: 180 head, 90 beam), repeatable. Default: SS4 (1.88 m, 8.8 s) and SS5 (3.25 m, 9.7 s),
+    /// head and beam.
+    #[arg(long = "sea", value_name = "NAME:HS:TP:HEADING")]
+    seas: Vec<String>,
+    /// Landings per sea.
+    #[arg(long, value_name = "N", default_value_t = 24)]
+    phases: usize,
+    /// Motion time of the first touchdown, s (after the deck motion's start ramp).
+    #[arg(long = "t-first", value_name = "T", default_value_t = 60.0)]
+    t_first: f64,
+    /// Motion time between touchdowns, s.
+    #[arg(long, value_name = "T", default_value_t = 7.3)]
+    spacing: f64,
+    /// Simulated time per landing, s.
+    #[arg(long = "t-land", value_name = "T", default_value_t = 3.0)]
+    t_land: f64,
+    /// Communication step: deck input update and load-averaging window, s.
+    #[arg(long, value_name = "DT", default_value_t = 5e-3)]
+    dt: f64,
+    /// Case whose vehicle and initial state land (vehicle.md section 10).
+    #[arg(long, value_name = "N", default_value_t = 1)]
+    case: i32,
+    /// Modes per flexible body (0 = rigid).
+    #[arg(long, value_name = "M", default_value_t = 0)]
+    modes: i32,
+    /// A deckmotion parameter NAME=VALUE (crates/deckmotion/variables.toml), repeatable.
+    #[arg(long = "deck-set", value_name = "NAME=VALUE")]
+    deck_sets: Vec<String>,
+    /// Landings in parallel (the results do not depend on it).
+    #[arg(long, value_name = "N", default_value_t = 1)]
+    jobs: usize,
+    #[command(flatten)]
+    model: ModelArgs,
+}
+
+fn parse_sea(s: &str) -> Result<commands::deck_study::SeaCase, CmdError> {
+    let parts: Vec<&str> = s.split(':').collect();
+    let bad = || CmdError::Usage(format!("--sea {s}: expected NAME:HS:TP:HEADING (m, s, deg)"));
+    if parts.len() != 4 {
+        return Err(bad());
+    }
+    let num = |t: &str| t.trim().parse::<f64>().ok().filter(|x| x.is_finite()).ok_or_else(bad);
+    Ok(commands::deck_study::SeaCase { name: parts[0].to_string(), hs: num(parts[1])?, tp: num(parts[2])?, heading: num(parts[3])? })
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -289,6 +368,37 @@ struct ModalArgs {
 }
 
 #[derive(Args, Debug)]
+struct PackageArgs {
+    /// The archive to write [default: target/fmu/<modelIdentifier>.fmu].
+    #[arg(long, value_name = "FILE")]
+    out: Option<PathBuf>,
+    /// A platform folder and its library, FOLDER=LIB (repeatable; folders linux64, aarch64-linux,
+    /// win64, x86_64-linux, x86_64-windows) [default: linux64=target/release/lib<modelIdentifier>.so].
+    #[arg(long = "binary", value_name = "FOLDER=LIB", value_parser = parse_binary)]
+    binaries: Vec<(String, PathBuf)>,
+    /// The model's variable table [default: modelDescription/variables.toml, touchdown's].
+    #[arg(long, value_name = "FILE")]
+    table: Option<PathBuf>,
+    /// The documentation page's template [default: documentation.html beside the table].
+    #[arg(long, value_name = "FILE")]
+    doc: Option<PathBuf>,
+    /// The resources directory, packaged as resources/ [default: resources/ for touchdown's
+    /// table, none for another table].
+    #[arg(long, value_name = "DIR")]
+    resources: Option<PathBuf>,
+    /// The FMU's version in modelDescription.xml [default: this build's].
+    #[arg(long = "fmu-version", value_name = "VERSION")]
+    fmu_version: Option<String>,
+}
+
+fn parse_binary(s: &str) -> Result<(String, PathBuf), String> {
+    match s.split_once('=') {
+        Some((f, p)) if !f.is_empty() && !p.is_empty() => Ok((f.to_string(), PathBuf::from(p))),
+        _ => Err(format!("`{s}`: expected FOLDER=LIB, e.g. win64=target/x86_64-pc-windows-gnu/release/touchdown.dll")),
+    }
+}
+
+#[derive(Args, Debug)]
 struct BenchArgs {
     /// Cases to time, comma-separated.
     #[arg(
@@ -426,8 +536,38 @@ fn dispatch(cmd: Command) -> Result<(), CmdError> {
             }
             print!("{}", r.table);
         }
+        Command::Package(a) => {
+            let out = touchdown_cli::package::package(&touchdown_cli::package::PackageOptions {
+                table: a.table,
+                doc: a.doc,
+                resources: a.resources,
+                binaries: a.binaries,
+                out: a.out,
+                version: a.fmu_version,
+            })?;
+            println!("wrote {}", out.display());
+        }
         Command::Params => print!("{}", commands::params_table()),
         Command::Outputs => print!("{}", commands::outputs_table()),
+        Command::DeckStudy(a) => {
+            let seas = if a.seas.is_empty() { commands::deck_study::SeaCase::worked() } else { a.seas.iter().map(|s| parse_sea(s)).collect::<Result<_, _>>()? };
+            let r = commands::deck_study(&commands::DeckStudyOptions {
+                out_dir: a.out_dir,
+                seas,
+                phases: a.phases,
+                t_first: a.t_first,
+                spacing: a.spacing,
+                t_land: a.t_land,
+                dt: a.dt,
+                jobs: a.jobs,
+                model: ModelSpec { case: a.case, modes: Some(a.modes), sets: a.model.sets, vehicle: a.model.vehicle },
+                deck_sets: a.deck_sets,
+            })?;
+            print!("{}", r.summary);
+            for p in &r.written {
+                eprintln!("wrote {}", p.display());
+            }
+        }
     }
     Ok(())
 }

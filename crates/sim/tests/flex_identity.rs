@@ -14,6 +14,13 @@
 //! main's 86eda8d, the blocks' LU written in LAPACK getf2 order and fmath: adaptive values moved by
 //! ~7e-6, one step more); any other
 //! difference means the flexible generalisation changed the rigid model.
+//!
+//! These recorded values pin the code path only; the physics oracle of the flexible model's
+//! rigid limit is `flex_stiff_limit.rs` (issue 13): with the struts' E and G multiplied by
+//! 10 .. 1e3 the flexible model converges to this rigid one as 1/E, and at 1e6 to the
+//! integration's noise. Re-recorded for the fixed-order LU kernel and `core::fmath` (issue 16:
+//! the same bits on every platform): the adaptive values moved by up to 2.5e-4 (body.az, 1 step
+//! more), the fixed-step run by up to 8e-4 (stroke; 10 steps more).
 use touchdown_sim::config::{Config, ParamValue, Setup};
 use touchdown_sim::{Inputs, SimOptions, Simulation};
 
