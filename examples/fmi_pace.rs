@@ -35,7 +35,7 @@ unsafe fn instance(stop: f64, modes: i32) -> fmi2Component {
     }));
     let name = CString::new("pace").unwrap();
     let guid = CString::new(vars::GUID).unwrap();
-    let res = CString::new(format!("file://{}", touchdown::packaging::repo_resources().display())).unwrap();
+    let res = CString::new(format!("file://{}", std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("resources").display())).unwrap();
     unsafe {
         let c = fmi2Instantiate(name.as_ptr(), fmi2CoSimulation, guid.as_ptr(), res.as_ptr(), cb, 0, 0);
         assert!(!c.is_null());
@@ -70,7 +70,7 @@ fn fmu_run(stop: f64, modes: i32, h: f64) -> (f64, i32) {
 }
 
 fn free_run(stop: f64, modes: i32) -> (f64, u64) {
-    let mut cfg = Config::from_vehicle_file(&touchdown::packaging::repo_resources().join("vehicle.toml")).expect("resources/vehicle.toml");
+    let mut cfg = Config::from_vehicle_file(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("resources").join("vehicle.toml")).expect("resources/vehicle.toml");
     cfg.set("case", ParamValue::Integer(4)).unwrap();
     cfg.set("modes", ParamValue::Integer(modes)).unwrap();
     let mut sim = Simulation::new(&cfg.resolve().unwrap()).unwrap();
