@@ -23,13 +23,16 @@ fn setup(modes: i32, stiffen: f64, tol: &str) -> Setup {
     s
 }
 
-/// Over 0..t1 at 1 ms samples: body z, stroke of leg 1, FnTotalMean.
+/// Over 0..t1 at 1 ms samples: body z, stroke of leg 1, FnTotalMean. The integrator lands on
+/// each sample (`advance_exactly_to`): outputs interpolated within a step (`advance_to`) carry
+/// the interpolant's error, which differs between the two models' step sequences (7.7e-8 m at
+/// f = 1e6, above the integration's noise this test resolves).
 fn history(modes: i32, stiffen: f64, t1: f64) -> Vec<[f64; 3]> {
     let mut sim = Simulation::build(&setup(modes, stiffen, "1e-8"), Inputs::default(), &SimOptions::default()).unwrap();
     let n = (t1 / 1e-3).round() as usize;
     (1..=n)
         .map(|i| {
-            sim.advance_to(i as f64 * 1e-3).unwrap();
+            sim.advance_exactly_to(i as f64 * 1e-3).unwrap();
             let o = sim.outputs();
             [o.body_pos[2], o.legs[0].stroke, o.fn_total_mean]
         })
