@@ -122,22 +122,23 @@ run() { # label, command...: runs it, prints its stdout and time, counts pass/fa
 run run-linux64 h_lin run "$work/out-linux64.txt" "$work/states.bin"
 run run-aarch64 h_arm run "$work/out-aarch64.txt"
 run run-win64 h_win run out-win64.txt
-# Same state in (linux64's, deserialized on each platform), 10 steps of 1 ms: the outputs agree to
-# 1e-9 relative (measured: aarch64 9e-15, win64 1e-10, relative to max(value, the unit's scale)).
+# Same state in (linux64's, deserialized on each platform), 10 steps of 1 ms: the outputs are
+# bit-identical (the bound 0: any difference fails; before the fixed-order LU and core::fmath they
+# differed by 9e-15 on aarch64 and 1e-10 on win64).
 run replay-linux64 h_lin replay "$work/states.bin" "$work/replay-linux64.txt"
 run replay-aarch64 h_arm replay "$work/states.bin" "$work/replay-aarch64.txt"
 run replay-win64 h_win replay states.bin replay-win64.txt
 cmp() { python3 scripts/cross/compare.py "$work/config.txt" "$work/$1" "$work/$2" "$3" "$4"; }
 for p in aarch64 win64; do
-    run "compare-replay-$p" cmp replay-linux64.txt "replay-$p.txt" "$p vs linux64, 10 ms from the same states" 1e-9
+    run "compare-replay-$p" cmp replay-linux64.txt "replay-$p.txt" "$p vs linux64, 10 ms from the same states" 0
 done
-# Over the whole 2 s the platforms do not agree to 1e-9: the last-bit differences of their libm
-# (glibc on x86-64 and aarch64, mingw-w64/msvcrt on Windows) and of faer's SIMD kernels (AVX2 vs
-# NEON) change the adaptive integrator's step decisions, and the runs then differ at the level of
-# its error tolerance (1e-6), most in the contact spikes, whose timing shifts. Measured: 3.9e-4 of
-# the unit's scale on both (body.az at the first impact); the bound is 1e-3.
+# Over the whole 2 s too, the platforms give the same bits (measured: 176 088 of 176 088 values):
+# the hot path's LU is written in a fixed order (faer chose AVX2 or NEON kernels at run time) and
+# the transcendental functions come from the libm crate (core::fmath; glibc and msvcrt differ in
+# the last bit). Before, the adaptive integrator's step decisions amplified those last bits to
+# 3.9e-4 of the unit's scale after 2 s. Bound 0: any difference fails.
 for p in aarch64 win64; do
-    run "compare-run-$p" cmp out-linux64.txt "out-$p.txt" "$p vs linux64, 2 s" 1e-3
+    run "compare-run-$p" cmp out-linux64.txt "out-$p.txt" "$p vs linux64, 2 s" 0
 done
 if [ -f "$root/target/fmu/touchdown.fmu" ]; then
     # the default package's binary (target/release: the host's glibc and linker) against the 2.17 one
@@ -146,7 +147,7 @@ if [ -f "$root/target/fmu/touchdown.fmu" ]; then
     if "$work/harness-linux64" run "$work/config.txt" "$work/default/binaries/linux64/touchdown.so" \
         "file://$work/default/resources" "$work/out-default.txt" >/dev/null 2>"$work/default.err"; then
         run compare-default cmp out-linux64.txt out-default.txt \
-            "target/fmu/touchdown.fmu's linux64 (host glibc) vs the glibc 2.17 linux64, 2 s" 1e-9
+            "target/fmu/touchdown.fmu's linux64 (host glibc) vs the glibc 2.17 linux64, 2 s" 0
     else
         echo "note target/fmu/touchdown.fmu is from another build (GUID differs): not compared"
     fi

@@ -2,25 +2,30 @@
 //! by a counting global allocator: after a warm-up (workspaces sized at initialisation, the
 //! first contacts met), `Simulation::advance_to` through landings, communication steps, events
 //! and input changes makes no heap allocation, rigid and flexible; so does a state save into a
-//! sized `SimState`. The counter counts only on the thread that switched it on (tests of this
-//! file run on parallel threads).
+//! sized `SimState`. The counter counts only on the thread that switched it on, into that
+//! thread's own count (tests of this file run on parallel threads: with one shared count, a test
+//! counting at the same time as another saw the other's allocations, 1 in a flexible run).
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::Ordering;
 use touchdown_sim::config::{Config, ParamValue};
 use touchdown_sim::{Inputs, SimOptions, Simulation};
 
 struct Counting;
-static COUNT: AtomicUsize = AtomicUsize::new(0);
 /// `NO_ALLOC_TRACE=1`: print a backtrace of every 1000th counted allocation (to find them).
 static TRACE: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
 thread_local! {
     static ON: Cell<bool> = const { Cell::new(false) };
+    static COUNT: Cell<usize> = const { Cell::new(0) };
 }
 
 fn note() {
     if ON.with(|c| c.get()) {
-        let n = COUNT.fetch_add(1, Ordering::Relaxed);
+        let n = COUNT.with(|c| {
+            let n = c.get();
+            c.set(n + 1);
+            n
+        });
         if TRACE.load(Ordering::Relaxed) && n % 1000 == 0 {
             ON.with(|c| c.set(false));
             eprintln!("allocation {n}:\n{}", std::backtrace::Backtrace::force_capture());
@@ -54,11 +59,11 @@ static GLOBAL: Counting = Counting;
 fn count<R>(f: impl FnOnce() -> R) -> (usize, R) {
     // Other threads' allocations are not counted (ON is per thread); this thread's are all.
     TRACE.store(std::env::var_os("NO_ALLOC_TRACE").is_some(), Ordering::Relaxed);
-    let before = COUNT.load(Ordering::Relaxed);
+    let before = COUNT.with(|c| c.get());
     ON.with(|c| c.set(true));
     let r = f();
     ON.with(|c| c.set(false));
-    (COUNT.load(Ordering::Relaxed) - before, r)
+    (COUNT.with(|c| c.get()) - before, r)
 }
 
 fn sim(case: i32, modes: i32, wind: bool) -> Simulation {
