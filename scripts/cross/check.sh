@@ -12,8 +12,8 @@
 #  4. a panic provoked inside an export is caught on every platform: fmi2Fatal, the host survives.
 #  5. load / run / unload in one process: 2000 times natively (main thread; a thread per load that
 #     exits after the unload; the same with a glibc-2.17-like thread-local destructor registry,
-#     HARNESS_TLS_NO_PIN=1) and under wine with threads (UNLOAD_WINE_THREADS); 200 times
-#     (UNLOAD_EMULATED) under qemu (0.3 s an iteration there) and under wine from the main thread.
+#     HARNESS_TLS_NO_PIN=1) and under wine (UNLOAD_WINE), from the main thread and with threads;
+#     200 times (UNLOAD_EMULATED) under qemu (0.3 s an iteration there).
 # Usage: bash scripts/cross/check.sh [FMU]   (default target/cross/touchdown.fmu)
 set -euo pipefail
 source "$(dirname "$0")/env.sh"
@@ -21,9 +21,10 @@ cd "$root"
 fmu="${1:-$cross/touchdown.fmu}"
 unload_native="${UNLOAD_NATIVE:-2000}"
 unload_emulated="${UNLOAD_EMULATED:-200}"
-# 2000 aborts the process: "fatal runtime error: out of TLS indexes" (Rust std takes a Windows TLS
-# index per load of the DLL and never frees it; a known defect, README Platforms). 200 pass.
-unload_wine_threads="${UNLOAD_WINE_THREADS:-200}"
+# The DLL pins itself at its first fmi2Instantiate (crates/fmi2 pin_module): before, every reload
+# took a new Windows TLS index for Rust's thread-locals, and 2000 reloads aborted the process
+# ("fatal runtime error: out of TLS indexes").
+unload_wine="${UNLOAD_WINE:-2000}"
 bash fmu-tests/setup.sh >/dev/null
 headers="$(fmi2_headers)"
 work="$cross/check"
@@ -177,8 +178,8 @@ run "unload-linux64-threads" h_lin unload "$unload_native" threads
 run "unload-linux64-threads-nopin" env HARNESS_TLS_NO_PIN=1 "$work/harness-linux64" unload "$work/config.txt" "$lin" "$uri_unix" "$unload_native" threads
 run "unload-aarch64-main" h_arm unload "$unload_emulated" main
 run "unload-aarch64-threads" h_arm unload "$unload_emulated" threads
-run "unload-win64-main" h_win unload "$unload_emulated" main
-run "unload-win64-threads" h_win unload "$unload_wine_threads" threads
+run "unload-win64-main" h_win unload "$unload_wine" main
+run "unload-win64-threads" h_win unload "$unload_wine" threads
 
 echo "$pass passed, $failed failed"
 [ "$failed" -eq 0 ]

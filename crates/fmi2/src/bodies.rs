@@ -157,6 +157,35 @@ pub unsafe fn set_debug_logging<M: FmuModel>(
     }
 }
 
+/// Keep this library loaded until the process exits, whatever the importer's `FreeLibrary` calls:
+/// the Windows counterpart of the Linux binary's `-z nodelete` (build.rs). Without it every reload
+/// of the DLL took a new Windows TLS index for Rust's thread-locals and never gave it back, and a
+/// host that loads and unloads the FMU (fmpy's sweeps do, per chunk) aborted after about a
+/// thousand reloads: "fatal runtime error: out of TLS indexes" (scripts/cross/check.sh, 2000
+/// reloads with threads under wine). Pinned, a reload finds the module still loaded.
+#[cfg(windows)]
+fn pin_module() {
+    #[link(name = "kernel32")]
+    extern "system" {
+        fn GetModuleHandleExW(flags: u32, module_name: *const u16, module: *mut *mut core::ffi::c_void) -> i32;
+    }
+    const GET_MODULE_HANDLE_EX_FLAG_PIN: u32 = 0x1;
+    const GET_MODULE_HANDLE_EX_FLAG_FROM_ADDRESS: u32 = 0x4;
+    let mut module = ptr::null_mut();
+    // SAFETY: with FROM_ADDRESS the name is any address inside this module (this function's);
+    // `module` receives the handle, which a pinned module never needs released.
+    let _ = unsafe {
+        GetModuleHandleExW(
+            GET_MODULE_HANDLE_EX_FLAG_PIN | GET_MODULE_HANDLE_EX_FLAG_FROM_ADDRESS,
+            pin_module as *const () as *const u16,
+            &mut module,
+        )
+    };
+}
+
+#[cfg(not(windows))]
+fn pin_module() {}
+
 unsafe fn instantiate_inner<M: FmuModel>(
     instance_name: fmi2String,
     fmu_type: fmi2Type,
@@ -168,6 +197,7 @@ unsafe fn instantiate_inner<M: FmuModel>(
     if functions.is_null() || !(functions as usize).is_multiple_of(std::mem::align_of::<fmi2CallbackFunctions>()) {
         return ptr::null_mut();
     }
+    pin_module();
     // SAFETY: non-NULL; copied, since the importer's struct may not outlive this call.
     let cb: fmi2CallbackFunctions = unsafe { *functions };
     let name = if instance_name.is_null() {
