@@ -67,7 +67,9 @@ fn lookup(ty: VarType, vr: u32) -> Result<&'static Variable, String> {
 }
 
 fn parameters() -> impl Iterator<Item = &'static Variable> {
-    VARIABLES.iter().filter(|v| v.causality == Causality::Parameter)
+    VARIABLES
+        .iter()
+        .filter(|v| v.causality == Causality::Parameter)
 }
 
 impl DeckFmu {
@@ -131,7 +133,10 @@ impl DeckFmu {
             self.settable(cx, v)?;
             if let ParamValue::Real(f) = x {
                 if !f.is_finite() {
-                    return Err(format!("parameter `{}` = {f} rejected: not a finite number", v.name));
+                    return Err(format!(
+                        "parameter `{}` = {f} rejected: not a finite number",
+                        v.name
+                    ));
                 }
             }
             c.set(v.name, x).map_err(|e| e.to_string())?;
@@ -144,9 +149,24 @@ impl DeckFmu {
         Ok(())
     }
 
-    fn get_params<T>(&mut self, vr: &[u32], ty: VarType, out: &mut [T], conv: impl Fn(ParamValue) -> Option<T>, output: impl Fn(&DeckSample, u32) -> Option<T>) -> R {
-        let need_outputs = vr.iter().any(|&r| lookup(ty, r).map(|v| v.causality == Causality::Output).unwrap_or(false));
-        let sample = if need_outputs { Some(self.outputs()?) } else { None };
+    fn get_params<T>(
+        &mut self,
+        vr: &[u32],
+        ty: VarType,
+        out: &mut [T],
+        conv: impl Fn(ParamValue) -> Option<T>,
+        output: impl Fn(&DeckSample, u32) -> Option<T>,
+    ) -> R {
+        let need_outputs = vr.iter().any(|&r| {
+            lookup(ty, r)
+                .map(|v| v.causality == Causality::Output)
+                .unwrap_or(false)
+        });
+        let sample = if need_outputs {
+            Some(self.outputs()?)
+        } else {
+            None
+        };
         for (k, &r) in vr.iter().enumerate() {
             let v = lookup(ty, r)?;
             out[k] = match v.causality {
@@ -192,9 +212,17 @@ impl FmuModel for DeckFmu {
             if let Some(m) = &self.motion {
                 let what = match m.time_range() {
                     Some((a, b)) => format!("replay of a record over [{a}, {b}] s"),
-                    None => format!("{} wave components, JONSWAP gamma {}", m.components().len(), m.gamma()),
+                    None => format!(
+                        "{} wave components, JONSWAP gamma {}",
+                        m.components().len(),
+                        m.gamma()
+                    ),
                 };
-                cx.log.log(fmi2OK, CAT_EVENTS, &format!("deck motion built: {what}; start time {} s", self.time));
+                cx.log.log(
+                    fmi2OK,
+                    CAT_EVENTS,
+                    &format!("deck motion built: {what}; start time {} s", self.time),
+                );
             }
         }
         Ok(())
@@ -206,32 +234,95 @@ impl FmuModel for DeckFmu {
     }
 
     fn get_real(&mut self, _cx: &Context, vr: &[u32], out: &mut [f64]) -> R {
-        self.get_params(vr, VarType::Real, out, |p| if let ParamValue::Real(x) = p { Some(x) } else { None }, vars::get_real_output)
+        self.get_params(
+            vr,
+            VarType::Real,
+            out,
+            |p| {
+                if let ParamValue::Real(x) = p {
+                    Some(x)
+                } else {
+                    None
+                }
+            },
+            vars::get_real_output,
+        )
     }
     fn get_integer(&mut self, _cx: &Context, vr: &[u32], out: &mut [i32]) -> R {
-        self.get_params(vr, VarType::Integer, out, |p| if let ParamValue::Integer(x) = p { Some(x) } else { None }, vars::get_integer_output)
+        self.get_params(
+            vr,
+            VarType::Integer,
+            out,
+            |p| {
+                if let ParamValue::Integer(x) = p {
+                    Some(x)
+                } else {
+                    None
+                }
+            },
+            vars::get_integer_output,
+        )
     }
     fn get_string(&mut self, _cx: &Context, vr: &[u32], out: &mut [String]) -> R {
-        self.get_params(vr, VarType::String, out, |p| if let ParamValue::String(x) = p { Some(x) } else { None }, |_, _| None)
+        self.get_params(
+            vr,
+            VarType::String,
+            out,
+            |p| {
+                if let ParamValue::String(x) = p {
+                    Some(x)
+                } else {
+                    None
+                }
+            },
+            |_, _| None,
+        )
     }
     fn set_real(&mut self, cx: &Context, vr: &[u32], v: &[f64]) -> R {
-        self.set_params(cx, vr, VarType::Real, v.iter().map(|&x| ParamValue::Real(x)).collect())
+        self.set_params(
+            cx,
+            vr,
+            VarType::Real,
+            v.iter().map(|&x| ParamValue::Real(x)).collect(),
+        )
     }
     fn set_integer(&mut self, cx: &Context, vr: &[u32], v: &[i32]) -> R {
-        self.set_params(cx, vr, VarType::Integer, v.iter().map(|&x| ParamValue::Integer(x)).collect())
+        self.set_params(
+            cx,
+            vr,
+            VarType::Integer,
+            v.iter().map(|&x| ParamValue::Integer(x)).collect(),
+        )
     }
     fn set_string(&mut self, cx: &Context, vr: &[u32], v: &[String]) -> R {
-        self.set_params(cx, vr, VarType::String, v.iter().map(|x| ParamValue::String(x.clone())).collect())
+        self.set_params(
+            cx,
+            vr,
+            VarType::String,
+            v.iter().map(|x| ParamValue::String(x.clone())).collect(),
+        )
     }
 
-    fn do_step(&mut self, _cx: &Context, t: f64, h: f64, _no_set_prior: bool) -> Result<StepOutcome, String> {
+    fn do_step(
+        &mut self,
+        _cx: &Context,
+        t: f64,
+        h: f64,
+        _no_set_prior: bool,
+    ) -> Result<StepOutcome, String> {
         let tol = 1e-9 * self.time.abs().max(1.0);
         if (t - self.time).abs() > tol {
-            return Err(format!("currentCommunicationPoint = {t} s does not match the FMU's time {} s", self.time));
+            return Err(format!(
+                "currentCommunicationPoint = {t} s does not match the FMU's time {} s",
+                self.time
+            ));
         }
         if let Some(stop) = self.exp.stop {
             if t + h > stop + 1e-9 * stop.abs().max(1.0) {
-                return Err(format!("t + h = {} s is beyond the stop time {stop} s", t + h));
+                return Err(format!(
+                    "t + h = {} s is beyond the stop time {stop} s",
+                    t + h
+                ));
             }
         }
         let m = self.motion.as_ref().ok_or("no deck motion")?;
@@ -286,7 +377,13 @@ impl FmuModel for DeckFmu {
         Ok(())
     }
 
-    fn deserialize_state(&mut self, _cx: &Context, payload: &[u8], _phase: Phase, dst: &mut DeckState) -> R {
+    fn deserialize_state(
+        &mut self,
+        _cx: &Context,
+        payload: &[u8],
+        _phase: Phase,
+        dst: &mut DeckState,
+    ) -> R {
         let mut r = Reader::new(payload);
         let time = r.f64("time")?;
         if !time.is_finite() {
@@ -295,7 +392,11 @@ impl FmuModel for DeckFmu {
         let initialized = match r.u8("initialized")? {
             0 => false,
             1 => true,
-            b => return Err(format!("serialized state: initialized flag {b} is neither 0 nor 1")),
+            b => {
+                return Err(format!(
+                    "serialized state: initialized flag {b} is neither 0 nor 1"
+                ))
+            }
         };
         let mut config = DeckConfig::default();
         for v in parameters() {
@@ -303,14 +404,25 @@ impl FmuModel for DeckFmu {
                 VarType::Real => ParamValue::Real(r.f64(v.name)?),
                 VarType::Integer => ParamValue::Integer(r.u32(v.name)? as i32),
                 VarType::String => ParamValue::String(r.string(v.name)?),
-                VarType::Boolean => return Err(format!("`{}`: deckmotion has no Boolean parameter", v.name)),
+                VarType::Boolean => {
+                    return Err(format!("`{}`: deckmotion has no Boolean parameter", v.name))
+                }
             };
-            config.set(v.name, x).map_err(|e| format!("serialized state: {e}"))?;
+            config
+                .set(v.name, x)
+                .map_err(|e| format!("serialized state: {e}"))?;
         }
         if r.remaining() != 0 {
-            return Err(format!("serialized state: {} bytes left after the parameters", r.remaining()));
+            return Err(format!(
+                "serialized state: {} bytes left after the parameters",
+                r.remaining()
+            ));
         }
-        *dst = DeckState { time, initialized, config };
+        *dst = DeckState {
+            time,
+            initialized,
+            config,
+        };
         Ok(())
     }
 }
