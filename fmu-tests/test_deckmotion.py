@@ -188,3 +188,29 @@ def test_fixed_parameters_cannot_be_set_after_initialisation(deck):
         assert "`sea.Hs` is a fixed parameter" in f.messages[-1][1], f.messages
     finally:
         f.s.freeInstance()
+
+
+def test_replay_reads_its_record_from_the_resources_and_is_deckmotion_sample(deck, tmp_path):
+    """mode = 1 with a relative replay.file: read from the FMU's resources/ directory (here the
+    extracted FMU's, where the test writes the record); the outputs equal the oracle's for the same
+    record given by its absolute path, bit for bit."""
+    md, d = deck
+    unz = tmp_path / "unzipped"
+    import shutil
+    shutil.copytree(d, unz)
+    (unz / "resources").mkdir(exist_ok=True)
+    t = np.arange(0.0, 20.0 + 1e-9, 0.1)
+    rec = np.column_stack([t, 0.1 * np.sin(0.5 * t), 0.05 * np.cos(0.7 * t), 0.8 * np.sin(0.9 * t + 0.3),
+                           0.02 * np.sin(0.6 * t), 0.01 * np.cos(0.8 * t), 0.005 * np.sin(0.2 * t)])
+    lines = ["time,surge,sway,heave,roll,pitch,yaw"] + [",".join(repr(float(x)) for x in row) for row in rec]
+    (unz / "resources" / "record.csv").write_text("\n".join(lines) + "\n")
+    params = {"mode": 1, "lever.x": -12.0, "lever.y": 5.0}
+    names, want = oracle(0.0, 0.01, 1500, {**params, "replay.file": str(unz / "resources" / "record.csv")})
+    f = Deck((md, str(unz)))
+    try:
+        f.init({**params, "replay.file": "record.csv"})
+        got = f.run(0.0, 0.01, 1500)
+    finally:
+        f.free()
+    assert np.abs(got[:, names.index("deck.z")]).max() > 0.5, "the replayed heave must come through"
+    assert np.array_equal(got, want[:, 1:]), np.abs(got - want[:, 1:]).max()
