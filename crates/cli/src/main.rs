@@ -136,7 +136,7 @@ enum Command {
                       documentation/index.html (the template filled with the variables, the GUID, \
                       the platforms and the resource files). Without options: touchdown.fmu from \
                       target/release/libtouchdown.so into target/fmu/touchdown.fmu.",
-        after_help = "Examples:\n  cargo build --release --workspace && touchdown package\n  touchdown package --out target/cross/touchdown.fmu --binary linux64=stage/linux64/touchdown.so --binary aarch64-linux=stage/aarch64-linux/touchdown.so --binary win64=stage/win64/touchdown.dll\n  touchdown package --table crates/deckmotion/modelDescription/variables.toml --resources crates/deckmotion/resources --binary linux64=target/release/libdeckmotion.so"
+        after_help = "Examples:\n  cargo build --release --workspace && touchdown package\n  touchdown package --out target/cross/touchdown.fmu --binary linux64=stage/linux64/touchdown.so --binary aarch64-linux=stage/aarch64-linux/touchdown.so --binary win64=stage/win64/touchdown.dll\n  touchdown package --table crates/deckmotion/variables.toml --doc crates/deckmotion-fmu/documentation.html --binary linux64=target/release/libdeckmotion.so"
     )]
     Package(PackageArgs),
     /// List the parameters accepted by `run --set NAME=VALUE` (type, unit, default, description).
