@@ -428,3 +428,49 @@ impl FmuModel for DeckFmu {
 }
 
 touchdown_fmi2::export_fmi2!(DeckFmu);
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every parameter type (the strings too) survives serialize -> deserialize; a payload with
+    /// bytes missing or left over is refused and leaves the destination unchanged.
+    #[test]
+    fn serialized_state_round_trips_every_parameter() {
+        let log = Logger::silent(&vars::LOG_CATEGORIES);
+        let cx = Context {
+            phase: Phase::StepComplete,
+            log: &log,
+        };
+        let mut m = DeckFmu::instantiate(None, &log).unwrap();
+        let mut st = DeckState {
+            time: 12.345,
+            initialized: true,
+            config: DeckConfig::default(),
+        };
+        st.config.set("sea.Hs", ParamValue::Real(1.88)).unwrap();
+        st.config.set("seed", ParamValue::Integer(-3)).unwrap();
+        st.config
+            .set("ship.rao", ParamValue::String("my ship.csv".into()))
+            .unwrap();
+        st.config
+            .set("replay.file", ParamValue::String("räcord.csv".into()))
+            .unwrap();
+        let mut bytes = Vec::new();
+        m.serialize_state(&cx, &st, &mut bytes).unwrap();
+        let mut back = DeckState::default();
+        m.deserialize_state(&cx, &bytes, Phase::StepComplete, &mut back)
+            .unwrap();
+        assert_eq!(back, st);
+        for bad in [
+            &bytes[..bytes.len() - 1],
+            &[bytes.as_slice(), &[0u8]].concat()[..],
+        ] {
+            let mut dst = DeckState::default();
+            assert!(m
+                .deserialize_state(&cx, bad, Phase::StepComplete, &mut dst)
+                .is_err());
+            assert_eq!(dst, DeckState::default());
+        }
+    }
+}
