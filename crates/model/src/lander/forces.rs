@@ -6,6 +6,21 @@ use touchdown_core::forces::{friction_force, impact};
 use touchdown_core::joint::RIGID_SLOT;
 use touchdown_core::math::{M3, V3};
 use nalgebra::Matrix3x6;
+use touchdown_core::forces::{ContactParams, FrictionParams, Impact};
+
+/// The IMPACT normal force and, while it presses, the friction force on the tangential part of
+/// the relative velocity, with their derivatives: the one contact law of the footpads and the
+/// cabin's rims. Returns (impact, friction force, d friction / d v_t, d friction / d Fn).
+fn contact_law(delta: f64, delta_dot: f64, v_rel: &V3, n: &V3, contact: &ContactParams, friction: &FrictionParams) -> (Impact, V3, M3, V3) {
+    let imp = impact(delta, delta_dot, contact);
+    if imp.force > 0.0 {
+        let vt = v_rel - n * v_rel.dot(n);
+        let fr = friction_force(&vt, imp.force, friction);
+        (imp, fr.force, fr.d_dvt, fr.d_dfn)
+    } else {
+        (imp, V3::zeros(), M3::zeros(), V3::zeros())
+    }
+}
 
 /// Spring of one leg, evaluated.
 #[derive(Clone, Copy, Debug)]
@@ -167,14 +182,7 @@ impl Lander {
         let v_deck = self.st.deck.vel + self.st.deck.omega.cross(&(point - o));
         let v_rel = v_p - v_deck;
         let delta_dot = -v_rel.dot(&n);
-        let imp = impact(delta, delta_dot, &self.contact);
-        let (ft, dft_dvt, dft_dfn) = if imp.force > 0.0 {
-            let vt = v_rel - n * v_rel.dot(&n);
-            let fr = friction_force(&vt, imp.force, &self.friction);
-            (fr.force, fr.d_dvt, fr.d_dfn)
-        } else {
-            (V3::zeros(), M3::zeros(), V3::zeros())
-        };
+        let (imp, ft, dft_dvt, dft_dfn) = contact_law(delta, delta_dot, &v_rel, &n, &self.contact, &self.friction);
         ContactEval {
             delta,
             delta_dot,
@@ -222,14 +230,7 @@ impl Lander {
         let v_deck = self.st.deck.vel + self.st.deck.omega.cross(&(point - o));
         let v_rel = kc.point_vel(&pb) - v_deck;
         let delta_dot = -v_rel.dot(&n);
-        let imp = impact(delta, delta_dot, &cyl.contact);
-        let (ft, dft_dvt, dft_dfn) = if imp.force > 0.0 {
-            let vt = v_rel - n * v_rel.dot(&n);
-            let fr = friction_force(&vt, imp.force, &cyl.friction);
-            (fr.force, fr.d_dvt, fr.d_dfn)
-        } else {
-            (V3::zeros(), M3::zeros(), V3::zeros())
-        };
+        let (imp, ft, dft_dvt, dft_dfn) = contact_law(delta, delta_dot, &v_rel, &n, &cyl.contact, &cyl.friction);
         let jp = kc.point_jac(&pb);
         ContactEval {
             delta,
