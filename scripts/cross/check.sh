@@ -102,18 +102,43 @@ x86_64-w64-mingw32-gcc "${cflags[@]}" -shared "$root/fmu-tests/cross/bcryptprimi
     -o "$work/bcryptprimitives.dll" -ladvapi32 -static-libgcc
 python3 scripts/cross/harness_config.py "$fmu" "$work/config.txt" >/dev/null
 export RUST_BACKTRACE=0 WINEPREFIX="$cross/wineprefix" WINEDEBUG=-all WINEDLLOVERRIDES="mscoree,mshtml="
+wine_server() { # (re)start this prefix's wineserver, persistent until killed
+    wineserver -k 2>/dev/null || true
+    wineserver -w 2>/dev/null || true
+    wineserver -p
+}
+wine_server
+trap 'wineserver -k 2>/dev/null || true' EXIT
 uri_unix="file://$work/fmu/resources"
 uri_win="file:///$(winepath -w "$work/fmu/resources" 2>/dev/null | tr '\\' '/')"
 winlib="$(winepath -w "$win" 2>/dev/null)"
 wincfg="$(winepath -w "$work/config.txt" 2>/dev/null)"
 h_lin() { "$work/harness-linux64" "$1" "$work/config.txt" "$lin" "$uri_unix" "${@:2}"; }
 h_arm() { qemu-aarch64 -L /usr/aarch64-linux-gnu "$work/harness-aarch64" "$1" "$work/config.txt" "$arm" "$uri_unix" "${@:2}"; }
-h_win() { (cd "$work" && wine harness-win64.exe "$1" "$wincfg" "$winlib" "$uri_win" "${@:2}" </dev/null); }
+# One wineserver for the whole check (persistent until the trap kills it): a CI run once failed
+# with "wine client error:0: recvmsg: Connection reset by peer" from wine itself, before the
+# harness printed anything, as a server shut down between two wine processes (6 of 6 local
+# repeats of that run passed). If wine's client still loses its server, the run is repeated once
+# and says so; a failure of the harness itself is never repeated.
+h_win_once() { (cd "$work" && wine harness-win64.exe "$1" "$wincfg" "$winlib" "$uri_win" "${@:2}" </dev/null); }
+h_win() {
+    local err="$work/h_win.err" rc=0
+    h_win_once "$@" 2>"$err" || rc=$?
+    if [ "$rc" -ne 0 ] && grep -q '^wine client error' "$err"; then
+        echo "note wine lost its server ($(grep -m1 '^wine client error' "$err")): run repeated once" >&2
+        wine_server
+        rc=0
+        h_win_once "$@" 2>"$err" || rc=$?
+    fi
+    cat "$err" >&2
+    return "$rc"
+}
 run() { # label, command...: runs it, prints its stdout and time, counts pass/fail
     local label="$1" t=$SECONDS out
     shift
     if out="$("$@" 2>"$work/$label.err")"; then
         ok "$label ($((SECONDS - t)) s): $out"
+        grep '^note wine' "$work/$label.err" || true
     else
         bad "$label (exit $?): $out"
         tail -5 "$work/$label.err" | sed 's/^/     /'
