@@ -86,9 +86,12 @@ def test_hover_with_thrust_command_equal_to_weight(fmu_path):
                                                    "init.clearance": 1.0}),
                      stop_time=2.0, output_interval=0.01, output=["body.az", "thrust.T", "FnTotal"])
     late = r["time"] > 0.1
-    # thrust = m g exactly (WEIGHT is the model's mass times g): measured max |az| 5.5e-9 m/s^2
-    # after 0.1 s (the hanging legs' settling; 5.8e-7 before); bound 2e-8 (was 0.05)
-    assert np.max(np.abs(r["body.az"][late])) < 2e-8
+    # thrust = m g exactly (WEIGHT is the model's mass times g): measured max |az| 1.79e-7 m/s^2
+    # after 0.1 s (the hanging legs' settling), 0 once they have settled. Since issue 12 the 10 ms
+    # samples lie inside the integrator's steps and body.az there is the second derivative of the
+    # step's quintic interpolant (5.5e-9 at the step ends; the tolerance's acceleration scale,
+    # tol / h^2, is ~1e-2 m/s^2); bound 6e-7 (was 2e-8 landing on the samples, 0.05 before that)
+    assert np.max(np.abs(r["body.az"][late])) < 6e-7
     assert np.all(r["FnTotal"] == 0)
     assert r["thrust.T"][-1] == pytest.approx(WEIGHT, rel=1e-9)
 

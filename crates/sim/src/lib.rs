@@ -82,12 +82,26 @@ enum ViewKind {
 }
 
 /// The state at the current time when it is held (see [`ViewKind::Held`]).
-#[derive(Clone, Debug)]
+#[derive(Debug)]
 struct HeldView {
     state: StepState,
     ledger: LedgerAt,
     frames: BodyFrames,
     reactions: [LegReactions; LEGS],
+}
+
+// By hand so that `clone_from` (the backup at every communication step) reuses the state's
+// vectors: the derived one allocates (tests/no_alloc.rs).
+impl Clone for HeldView {
+    fn clone(&self) -> Self {
+        HeldView { state: self.state.clone(), ledger: self.ledger, frames: self.frames, reactions: self.reactions }
+    }
+    fn clone_from(&mut self, o: &Self) {
+        self.state.clone_from(&o.state);
+        self.ledger = o.ledger;
+        self.frames = o.frames;
+        self.reactions = o.reactions;
+    }
 }
 
 /// Complete restorable state of a [`Simulation`] (opaque). Reuse one with

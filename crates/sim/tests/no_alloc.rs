@@ -1,7 +1,7 @@
 //! ARCHITECTURE.md's invariant "no allocation in the stepping loop" (issue 13, item 7), checked
 //! by a counting global allocator: after a warm-up (workspaces sized at initialisation, the
 //! first contacts met), `Simulation::advance_to` through landings, communication steps, events
-//! and input changes makes no heap allocation, rigid and flexible; so does a state save into a
+//! and input changes, with the outputs read at every communication step, makes no heap allocation, rigid and flexible; so does a state save into a
 //! sized `SimState`. The counter counts only on the thread that switched it on, into that
 //! thread's own count (tests of this file run on parallel threads: with one shared count, a test
 //! counting at the same time as another saw the other's allocations, 1 in a flexible run).
@@ -101,6 +101,9 @@ fn stepping_allocates_nothing(case: i32, modes: i32) {
                 s.set_inputs(inp).unwrap();
             }
             s.advance_to(i as f64 * 1e-3).unwrap();
+            // every output read at every communication step, as an FMU master does (the
+            // outputs are evaluated lazily at the interpolated state)
+            std::hint::black_box(s.outputs());
             if i % 100 == 0 {
                 s.save_state_into(&mut st);
             }

@@ -32,6 +32,25 @@ impl Run {
             .flat_map(|&k| (0..o.len() - 5).map(move |i| (o[i + 5].legs[k].impulse - o[i].legs[k].impulse) / 5e-3))
             .fold(f64::NEG_INFINITY, f64::max)
     }
+    /// Peak of `f` over the legs and the samples outside the footpads' touchdown spikes: a
+    /// sample is inside one when some leg's contact force exceeds twice its 5 ms mean (from the
+    /// impulse, the window [t - 2 ms, t + 3 ms] shifted inside the record at its ends) plus
+    /// 1 kN. Such spikes (up to MN, tens of microseconds: row 8) are sampled by chance; the
+    /// chance decides the raw peak (case 6: 1.04 MN at 1.814 s from the step's interpolant,
+    /// 176 kN at 1.907 s landing on the grid, both samples inside a touchdown), not the model.
+    fn max_outside_spikes(&self, f: impl Fn(&touchdown_sim::LegOutputs) -> f64) -> f64 {
+        let o = &self.out;
+        let n = o.len();
+        let mut best = f64::NEG_INFINITY;
+        for i in 0..n {
+            let a = i.saturating_sub(2).min(n - 6);
+            let spike = (0..4).any(|k| o[i].legs[k].fn_ > 2.0 * (o[a + 5].legs[k].impulse - o[a].legs[k].impulse) / 5e-3 + 1e3);
+            if !spike {
+                best = o[i].legs.iter().map(&f).fold(best, f64::max);
+            }
+        }
+        best
+    }
     /// Earliest time after which the cabin speed stays below 0.01 m/s and its rate below
     /// 0.1 deg/s (the summary's settle time).
     fn settle_time(&self) -> f64 {
@@ -90,12 +109,37 @@ fn reproduction_rows_3_4_6_7_8_11() {
     quoted("case 5 peak main-joint force, kN", mj(5) * 1e-3, 143.4, 0.1);
     quoted("case 6 peak main-joint force, kN", mj(6) * 1e-3, 157.7, 0.1);
     assert!(l4 > l5.max(l6) && mj(4) > mj(5).max(mj(6)), "1-2-1 loads the legs more than 2-2");
-    // Row 6: the auxiliary-strut reaction, of the order of the contact force.
+    // Row 6: the auxiliary-strut reaction, of the order of the contact force (outside the
+    // touchdown spikes, whose samples are chance: see max_outside_spikes).
     println!("row 6:");
-    let aux: Vec<f64> = (1..=6).map(|c| r(c).max_over_legs(&all, |l| l.aux_joint_force)).collect();
+    let aux: Vec<f64> = (1..=6).map(|c| r(c).max_outside_spikes(|l| l.aux_joint_force)).collect();
+    println!("  peak aux joint force per case outside the spikes, kN: {:?}", aux.iter().map(|a| (a * 1e-2).round() * 0.1).collect::<Vec<_>>());
+    // of the order of the contact force: the peak 5 ms leg load of the same case
+    for c in 1..=6 {
+        let ratio = aux[c - 1] / r(c).peak_leg_load(&all);
+        assert!((0.2..2.0).contains(&ratio), "case {c}: peak aux joint force / peak leg load = {ratio}");
+    }
     let (amin, amax) = (aux.iter().cloned().fold(f64::INFINITY, f64::min), aux.iter().cloned().fold(0.0, f64::max));
+    // The statistic does not depend on where the samples fall inside the steps: case 6
+    // landing on every sample (advance_exactly_to: other internal steps, other touchdown
+    // instants by microseconds) gives the same peak (measured 0.0 %; bound 0.1 %, a few times
+    // the tolerance's effect on the loads, rigid_convergence), while its raw peak is 176 kN
+    // against the interpolated run's 1.04 MN.
+    let exact6 = {
+        let mut sim = Simulation::new(&setup(6, &[])).unwrap();
+        let mut out = vec![*sim.outputs()];
+        for &t in &grid(1e-3, 10.0) {
+            sim.advance_exactly_to(t).unwrap();
+            out.push(*sim.outputs());
+        }
+        Run { out }
+    };
+    let (raw_i, raw_e) = (r(6).max_over_legs(&all, |l| l.aux_joint_force), exact6.max_over_legs(&all, |l| l.aux_joint_force));
+    let (sp_i, sp_e) = (aux[5], exact6.max_outside_spikes(|l| l.aux_joint_force));
+    println!("  case 6 peak aux joint force: raw {:.1} kN (interpolated) vs {:.1} kN (on the grid); outside the spikes {:.2} vs {:.2} kN", raw_i * 1e-3, raw_e * 1e-3, sp_i * 1e-3, sp_e * 1e-3);
+    assert!((sp_i / sp_e - 1.0).abs() < 1e-3, "outside the spikes the peaks agree: {sp_i} vs {sp_e}");
     quoted("smallest peak aux joint force of the six cases, kN", amin * 1e-3, 43.0, 1.0);
-    quoted("largest peak aux joint force of the six cases, kN", amax * 1e-3, 176.0, 1.0);
+    quoted("largest peak aux joint force of the six cases, kN", amax * 1e-3, 141.0, 1.0);
     // Row 7: the 2-2 cases oscillate laterally more; the contact forces settle to steady,
     // unequal values under the wind (downwind leg 3 highest).
     println!("row 7:");

@@ -1,7 +1,11 @@
 //! Convergence evidence: tightening the integrator tolerance tenfold (1e-6 -> 1e-7) changes the
-//! peak stroke by ~3e-6 and the peak leg load (contact force averaged over a centred 5 ms
+//! peak stroke by 2e-5 to 3e-5 and the peak leg load (contact force averaged over a centred 5 ms
 //! window, from `leg[k].impulse`) by ~1e-4 (README, docs/evidence-rigid.md): asserted at about
-//! three times the measured figures (issue 13; the bounds were 0.5 % and 1 % before).
+//! three times the measured figures (issue 13; the bounds were 0.5 % and 1 % before). Since
+//! issue 12 the integrator steps at its own pace and the 0.25 ms samples come from its
+//! interpolant: it takes 228 steps in case 1 where landing on every sample took ~2000, so the
+//! figures are the integrator's own error at the tolerance (a tenth of a tolerance-sized error
+//! on a 0.07-0.16 m stroke: 1.4e-6 to 3.5e-6 m), no longer that of a grid-forced step.
 //!
 //! Run: `cargo test --release --test rigid_convergence -- --nocapture` (figures are printed).
 mod rigid_common;
@@ -38,26 +42,26 @@ fn tenfold(case: i32, loose: &str, tight: &str, stroke_bound: f64, load_bound: f
 
 #[test]
 fn tolerance_tenfold_case1() {
-    // measured: strokes 3.09e-6, leg loads 4.7e-6 (the peak sits on a smooth maximum)
-    tenfold(1, "1e-6", "1e-7", 1e-5, 2e-5);
+    // measured: strokes 2.03e-5, leg loads 4.5e-6 (the peak sits on a smooth maximum)
+    tenfold(1, "1e-6", "1e-7", 6e-5, 1.5e-5);
 }
 
 #[test]
 fn tolerance_tenfold_case4() {
-    // measured: strokes 2.9e-7, leg loads 1.44e-4 (leg 1: its 5 ms window straddles the first
+    // measured: strokes 3.2e-5, leg loads 1.46e-4 (leg 1: its 5 ms window straddles the first
     // contact's spike, which the tolerance resolves differently)
-    tenfold(4, "1e-6", "1e-7", 1e-6, 5e-4);
+    tenfold(4, "1e-6", "1e-7", 1e-4, 5e-4);
 }
 
 /// Supplementary: the same measure one decade looser, 1e-5 -> 1e-6.
 #[test]
 fn tolerance_tenfold_from_1e5_case4() {
-    // measured: strokes 3.28e-6, leg loads 4.58e-4
-    tenfold(4, "1e-5", "1e-6", 1e-5, 1.5e-3);
+    // measured: strokes 2.5e-5, leg loads 6.1e-4
+    tenfold(4, "1e-5", "1e-6", 1e-4, 2e-3);
 }
 
 #[test]
 fn tolerance_tenfold_from_1e5_case1() {
-    // measured: strokes 2.5e-6, leg loads 5.4e-5
-    tenfold(1, "1e-5", "1e-6", 1e-5, 2e-4);
+    // measured: strokes 8.8e-5 (4.3 times the decade below: the method's tol^(2/3)), leg loads 4.9e-5
+    tenfold(1, "1e-5", "1e-6", 3e-4, 2e-4);
 }

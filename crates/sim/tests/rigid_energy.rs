@@ -63,15 +63,19 @@ fn energy_conserved_without_damping_and_friction() {
     for i in 1..drift.len() {
         assert!(drift[i] < drift[i - 1] / 3.0, "the drift must fall with the tolerance: {drift:?}");
     }
-    let (w1, _, l1, st1, f1) = conservative_landing(0.8, "1e-6");
-    println!("  rho_inf 0.8, tol 1e-6: max |E - E0|/KE0 = {w1:.3e} (at the end: {l1:+.3e}), {st1} steps; {}", f1.as_deref().unwrap_or("completed 2 s"));
-    // Less numerical damping (rho_inf 0.8) is not robust: the index-3 method needs it to damp
-    // the spurious algebraic oscillations this stiff contact excites (known limitation, README
-    // and docs/formulation.md; measured: stops at 0.06 s). Asserted, so that the documents are
-    // corrected when it no longer holds; up to where it runs the drift is small (measured
-    // 5.0e-5 of KE0, bound 2e-4).
-    assert!(f1.is_some(), "rho_inf 0.8 now completes the 2 s: update README / docs/formulation.md (rho_inf >= 0.8 not robust)");
-    assert!(w1 < 2e-4, "rho_inf 0.8: energy drift {w1:e} of KE0 while it ran");
+    // Less numerical damping: before issue 12 rho_inf 0.8 stopped at 0.06 s (the index-3
+    // method's spurious algebraic oscillations at the stiff contact, with steps forced onto the
+    // 10 ms samples); at the integrator's own pace 0.8 and 0.9 complete the 2 s (measured drift
+    // 7.8e-4 and 2.25e-3 of KE0; bounds 3x). rho_inf = 1 (no numerical damping) still fails
+    // (step size collapse at 0.142 s, measured once: 1.4 M steps, too slow for a test; README,
+    // docs/formulation.md).
+    for (rho, bound) in [(0.8, 2.5e-3), (0.9, 7e-3)] {
+        let (w1, _, l1, st1, f1) = conservative_landing(rho, "1e-6");
+        println!("  rho_inf {rho}, tol 1e-6: max |E - E0|/KE0 = {w1:.3e} (at the end: {l1:+.3e}), {st1} steps; {}", f1.as_deref().unwrap_or("completed 2 s"));
+        assert!(f1.is_none(), "rho_inf {rho}: the 2 s run must complete: {}", f1.unwrap());
+        assert!(w1 < bound, "rho_inf {rho}: energy drift {w1:e} of KE0");
+        assert!(l1 <= 0.0, "rho_inf {rho}: the integrator may dissipate energy, never create it ({l1:e})");
+    }
 }
 
 /// Max |energy.residual| / KE0 over 10 s at 10 ms samples, case `case` rigid, with everything on.
