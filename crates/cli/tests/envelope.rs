@@ -237,7 +237,7 @@ t_end = 3.0
     child.wait().unwrap();
     let before = std::fs::read_to_string(&table).unwrap();
     let done = before.lines().count() - 1;
-    assert!(done >= 5 && done < 16, "{done} rows when killed");
+    assert!((5..16).contains(&done), "{done} rows when killed");
     // a write cut short by the kill
     std::fs::write(&table, format!("{before}15,-1.2")).unwrap();
     let o = td(&["envelope", s(&plan), "--out-dir", s(&part), "--jobs", "1", "--quiet"]);

@@ -5,6 +5,7 @@
 //! - `Point`: one global component `e_k . (p_i - p_j)` of a point coincidence;
 //! - `Perp`: `(A_i a) . (A_j b) = 0`, two directions kept perpendicular;
 //! - `Offset`: `(A_i f) . (p_j - p_i) = 0`, a point kept on a plane/line of body `i`.
+//!
 //! A revolute joint is 3 `Point` + 2 `Perp` rows, a cylindrical joint 2 `Offset` + 2 `Perp` rows.
 //! For each row: value `Phi`, Jacobian rows w.r.t. `q_i` and `q_j`, and
 //! `gamma = -(Phi_q q_dot)_q q_dot` (so that `Phi_q q_ddot = gamma`).

@@ -55,7 +55,7 @@ fn butterworth(order: usize, fc: f64, dt: f64) -> Vec<Biquad> {
 /// # Panics
 /// On an odd or zero `order`, a non-positive `dt` or `fc`, or `fc` at or above Nyquist.
 pub fn lowpass_zero_phase(x: &[f64], dt: f64, fc: f64, order: usize) -> Vec<f64> {
-    assert!(order >= 2 && order % 2 == 0, "order must be even and >= 2");
+    assert!(order >= 2 && order.is_multiple_of(2), "order must be even and >= 2");
     assert!(dt > 0.0 && fc > 0.0 && fc * dt < 0.5, "need 0 < fc < 1 / (2 dt)");
     let n = x.len();
     if n < 2 {

@@ -8,6 +8,7 @@
 //!    frequency and the static stiffness at the cylinder for a lateral force at P;
 //! 2. case 2's design loads (peak main-joint and auxiliary-joint forces, 5 ms leg loads, the peak
 //!    of body.az low-passed at 100 Hz) for N = 2, 3 and 5 against N = 10.
+//!
 //! The literal basis (`flex.basis = "lowest"`) is measured too, for the record (docs).
 //!
 //! Run: `cargo test --release -p touchdown-sim --test flex_convergence -- --nocapture` (prints the

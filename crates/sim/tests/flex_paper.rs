@@ -8,6 +8,7 @@
 //!    of `body.az` low-passed at 100 Hz (zero-phase Butterworth, `core::signal`) over 0-0.5 s, in
 //!    % of the reference's RMS (the RMS, not the standard deviation); and the assembled struts'
 //!    bending frequency against N.
+//!
 //! The runs use tolerance 1e-8, where the numerical error of `body.az` is checked to be far below
 //! the differences measured (at the default 1e-6 it is ~3 % of the RMS: phase errors of the
 //! ringing, which the position error test admits).

@@ -26,7 +26,7 @@ fn note() {
             c.set(n + 1);
             n
         });
-        if TRACE.load(Ordering::Relaxed) && n % 1000 == 0 {
+        if TRACE.load(Ordering::Relaxed) && n.is_multiple_of(1000) {
             ON.with(|c| c.set(false));
             eprintln!("allocation {n}:\n{}", std::backtrace::Backtrace::force_capture());
             ON.with(|c| c.set(true));

@@ -41,7 +41,7 @@ fn grid(dt: f64, t_end: f64) -> Vec<f64> {
 
 /// The outputs' bits (all but the mean forces, which are means over the last advance).
 fn bits(o: &Outputs) -> Vec<u64> {
-    let mut v = vec![o.body_pos, o.body_vel, o.body_acc, o.body_theta, o.body_omega, o.deck_force, o.deck_moment].concat();
+    let mut v = [o.body_pos, o.body_vel, o.body_acc, o.body_theta, o.body_omega, o.deck_force, o.deck_moment].concat();
     for l in &o.legs {
         v.extend([l.fn_, l.ft, l.stroke, l.stroke_rate, l.spring_force, l.impulse, l.main_joint_force, l.aux_joint_force, l.foot_joint_force]);
     }

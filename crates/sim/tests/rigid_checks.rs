@@ -186,7 +186,7 @@ fn impossible_aux_inertia_rejected() {
     std::fs::write(&path, &text).unwrap();
     let r = touchdown_sim::config::Config::from_vehicle_file(&path);
     let _ = std::fs::remove_dir_all(&dir);
-    let msg = r.err().expect("the file must be rejected").to_string();
+    let msg = r.expect_err("the file must be rejected").to_string();
     println!("  via Config::from_vehicle_file: {msg}");
     assert!(msg.contains("legs.aux.inertia"), "{msg}");
 }

@@ -67,7 +67,9 @@ fn split_diff(a: &[f64], b: &[f64]) -> (f64, f64) {
 /// Compare the two topologies on case 4 at the output times; returns (max rel diff of body
 /// states, max |stroke diff| m, max rel |spring force diff|, max rel |Fn diff|, max joint-force
 /// rel diffs [B, aux, C], max constraint violation of each run).
-fn compare(extra: &[(&str, &str)], opts_red: SimOptions, opts_min: SimOptions, times: &[f64]) -> ([f64; 4], [f64; 3], (f64, f64), (f64, f64, f64)) {
+type Comparison = ([f64; 4], [f64; 3], (f64, f64), (f64, f64, f64));
+
+fn compare(extra: &[(&str, &str)], opts_red: SimOptions, opts_min: SimOptions, times: &[f64]) -> Comparison {
     let s = setup(4, extra);
     let mut a = sim_with(&s, &opts_red);
     let mut b = sim_with(&s, &opts_min);

@@ -200,8 +200,8 @@ pub fn pace_bench(opts: &PaceBenchOptions) -> Result<String, CmdError> {
     s.push_str("| model | run | median wall (s) | min (s) | max (s) | / free run | internal steps | Newton iterations |\n");
     s.push_str("|---|---|---|---|---|---|---|---|\n");
     for &m in &opts.modes {
-        let setup = build_setup(&ModelSpec { case: case, modes: Some(m), ..Default::default() })?;
-        let inputs = build_inputs(&ModelSpec { case: case, modes: Some(m), ..Default::default() })?;
+        let setup = build_setup(&ModelSpec { case, modes: Some(m), ..Default::default() })?;
+        let inputs = build_inputs(&ModelSpec { case, modes: Some(m), ..Default::default() })?;
         let mut free = f64::NAN;
         for d in drives {
             let mut walls = Vec::with_capacity(opts.repeat);

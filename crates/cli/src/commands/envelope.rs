@@ -262,8 +262,7 @@ pub fn envelope(opts: &EnvelopeOptions) -> Result<EnvelopeReport, CmdError> {
     let start = Instant::now();
     let ran = AtomicUsize::new(0);
     let budget = opts.limit.unwrap_or(usize::MAX);
-    let complete;
-    if study.c.kind == Kind::Boundary {
+    let complete = if study.c.kind == Kind::Boundary {
         let per = study.boundary_iterations();
         let total = study.design.len() as u64 * per;
         let bar = progress_bar(total, opts.quiet);
@@ -275,7 +274,7 @@ pub fn envelope(opts: &EnvelopeOptions) -> Result<EnvelopeReport, CmdError> {
             r.0
         });
         bar.finish_and_clear();
-        complete = finished.iter().all(|&f| f);
+        finished.iter().all(|&f| f)
     } else {
         let pending: Vec<usize> = {
             let rows = app.rows.lock().unwrap_or_else(|p| p.into_inner());
@@ -292,8 +291,8 @@ pub fn envelope(opts: &EnvelopeOptions) -> Result<EnvelopeReport, CmdError> {
             bar.inc(1);
         });
         bar.finish_and_clear();
-        complete = todo.len() == pending.len();
-    }
+        todo.len() == pending.len()
+    };
     let wall = start.elapsed().as_secs_f64();
     if let Some(e) = app.error.lock().unwrap_or_else(|p| p.into_inner()).take() {
         return Err(runtime(e));

@@ -127,7 +127,7 @@ pub fn sym_generalized_eigen_blocked(
     // M' = D M D has identity diagonal blocks, K' = D K D, the same eigenvalues, eigenvectors
     // x = D x'. Without it, small rotational masses in oblique axes inflate the rounding errors of
     // L^-1 K L^-T (rigid-body modes of a free beam came out at ~1 Hz instead of ~0).
-    let bs = if block > 1 && n % block == 0 {
+    let bs = if block > 1 && n.is_multiple_of(block) {
         block
     } else {
         1

@@ -710,7 +710,7 @@ mod tests {
         for i in 0..n {
             assert!((b[i] - x[i]).abs() < 1e-12, "{i}: {} vs {}", b[i], x[i]);
         }
-        a[0 * n + 5] = 1.0;
+        a[5] = 1.0; // row 0, column 5: outside the pattern
         assert!(matches!(ba.factor(&a), Err(LinalgError::Pattern { row: 0, col: 5, .. })));
     }
 

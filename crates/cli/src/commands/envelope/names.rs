@@ -121,8 +121,8 @@ pub fn param_text(name: &str, t: ParamType, v: f64) -> Result<String, String> {
             }
         }
         ParamType::Boolean => match v {
-            x if x == 0.0 => Ok("false".into()),
-            x if x == 1.0 => Ok("true".into()),
+            0.0 => Ok("false".into()),
+            1.0 => Ok("true".into()),
             _ => Err(format!("`{name}` is a Boolean parameter: use true/false (or 1/0), not {v}")),
         },
         ParamType::String => Err(format!("`{name}` is a String parameter")),

@@ -49,6 +49,7 @@ pub struct Plan {
 /// `[model]`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
+#[derive(Default)]
 pub struct ModelSection {
     /// Base case: 0 = custom (interface.md defaults), 1..6 = the paper's cases.
     #[serde(default)]
@@ -61,11 +62,6 @@ pub struct ModelSection {
     pub vehicle: String,
 }
 
-impl Default for ModelSection {
-    fn default() -> Self {
-        ModelSection { case: 0, modes: 0, vehicle: String::new() }
-    }
-}
 
 /// `[design]`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -483,7 +479,7 @@ pub fn norm_cdf(x: f64) -> f64 {
 
 /// Inverse standard normal CDF (Acklam's algorithm, relative error below 1.15e-9), p in (0, 1).
 pub fn norm_inv(p: f64) -> f64 {
-    const A: [f64; 6] = [-3.969683028665376e+01, 2.209460984245205e+02, -2.759285104469687e+02, 1.383577518672690e+02, -3.066479806614716e+01, 2.506628277459239e+00];
+    const A: [f64; 6] = [-3.969683028665376e+01, 2.209460984245205e+02, -2.759285104469687e+02, 1.383_577_518_672_69e2, -3.066479806614716e+01, 2.506628277459239e+00];
     const B: [f64; 5] = [-5.447609879822406e+01, 1.615858368580409e+02, -1.556989798598866e+02, 6.680131188771972e+01, -1.328068155288572e+01];
     const C: [f64; 6] = [-7.784894002430293e-03, -3.223964580411365e-01, -2.400758277161838e+00, -2.549732539343734e+00, 4.374664141464968e+00, 2.938163982698783e+00];
     const D: [f64; 4] = [7.784695709041462e-03, 3.224671290700398e-01, 2.445134137142996e+00, 3.754408661907416e+00];

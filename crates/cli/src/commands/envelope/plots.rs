@@ -303,7 +303,11 @@ fn draw_ranking<DB: DrawingBackend>(root: &DrawingArea<DB, plotters::coord::Shif
     root.present().map_err(|e| e.to_string())
 }
 
-fn both(dir: &Path, stem: &str, size: (u32, u32), draw: &dyn Fn(&DrawingArea<SVGBackend, plotters::coord::Shift>) -> Result<(), String>, draw_png: &dyn Fn(&DrawingArea<BitMapBackend, plotters::coord::Shift>) -> Result<(), String>) -> Result<Vec<String>, String> {
+/// A figure drawn on an SVG / a PNG backend's drawing area.
+type DrawSvg<'a> = &'a dyn for<'b> Fn(&DrawingArea<SVGBackend<'b>, plotters::coord::Shift>) -> Result<(), String>;
+type DrawPng<'a> = &'a dyn for<'b> Fn(&DrawingArea<BitMapBackend<'b>, plotters::coord::Shift>) -> Result<(), String>;
+
+fn both(dir: &Path, stem: &str, size: (u32, u32), draw: DrawSvg<'_>, draw_png: DrawPng<'_>) -> Result<Vec<String>, String> {
     let svg = dir.join(format!("{stem}.svg"));
     let png = dir.join(format!("{stem}.png"));
     {
