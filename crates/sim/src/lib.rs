@@ -873,6 +873,74 @@ impl Simulation {
         }
     }
 
+    /// The feedthrough of the inputs at the current time: the first-order change of every
+    /// output when the inputs change by `d` (its Real fields are the changes; `thrust_cutoff` is
+    /// ignored), at the state the outputs are read at ([`outputs`](Self::outputs): the
+    /// frontier, the interpolated or the held state; the lander's state fixed), analytic: the
+    /// deck's pose and twist through the contact geometry into the contact law's derivatives
+    /// (`Lander::contact_tangent`), the deck wrench and the stability margin
+    /// (`Lander::stability_margin_tangent`); `thrust.T` with respect to `thrust.command`. A new
+    /// pose input re-anchors the deck at the current time as [`set_inputs`](Self::set_inputs)
+    /// does (the derivative is at the deck's pose now; the attitude inputs turn it about the axes
+    /// of `Lander::deck_attitude_axes`). Outputs that depend on no input at the same instant
+    /// (state, accelerations, joint reactions, means, integrals) have zero change; so have
+    /// Boolean and Integer outputs. No allocation.
+    pub fn input_sensitivity(&self, d: &Inputs) -> Outputs {
+        use touchdown_model::lander::{ContactTangent, DeckTangent};
+        let mut ev = self.eval.borrow_mut();
+        let ev = &mut *ev;
+        self.sync_view(&mut ev.lander, &mut ev.state);
+        let led = self.view_ledger();
+        let st = match self.st.kind {
+            ViewKind::Frontier => &self.ga.st.cur,
+            ViewKind::Interpolated => &ev.state,
+            ViewKind::Held => &self.st.held.state,
+        };
+        let t = self.st.now;
+        let lander = &mut ev.lander;
+        lander.set_state(&st.q, &st.v);
+        let axes = lander.deck_attitude_axes(t);
+        let dt = DeckTangent {
+            d_pos: V3::from(d.deck_pos),
+            d_rot: axes[0] * d.deck_rpy[0] + axes[1] * d.deck_rpy[1] + axes[2] * d.deck_rpy[2],
+            d_vel: V3::from(d.deck_vel),
+            d_omega: V3::from(d.deck_omega),
+        };
+        let contacts: [ContactEval; LEGS] = std::array::from_fn(|k| lander.contact_eval(k, t));
+        let cabin: [ContactEval; CABIN_CONTACTS] = std::array::from_fn(|e| lander.cabin_contact_eval(e, t));
+        let dc: [ContactTangent; LEGS] = std::array::from_fn(|k| lander.contact_tangent(k, t, &contacts[k], &dt));
+        let dcab: [ContactTangent; CABIN_CONTACTS] = std::array::from_fn(|e| lander.cabin_contact_tangent(&cabin[e], t, &dt));
+        let mut o = Outputs { time: 0.0, ..Outputs::default() };
+        let mut dse = 0.0;
+        for k in 0..LEGS {
+            let (ce, ct) = (&contacts[k], &dc[k]);
+            let lo = &mut o.legs[k];
+            lo.fn_ = ct.d_fn;
+            let ftn = ce.ft.norm();
+            lo.ft = if ftn > 0.0 { ce.ft.dot(&ct.d_ft) / ftn } else { 0.0 };
+            lo.penetration = if ce.delta > 0.0 { ct.d_delta } else { 0.0 };
+            o.fn_total += ct.d_fn;
+            dse += ct.d_stored;
+        }
+        for e in 0..CABIN_CONTACTS {
+            o.body_contact_fn += dcab[e].d_fn;
+            if cabin[e].delta > 0.0 {
+                dse += dcab[e].d_stored;
+            }
+        }
+        let (df, dm) = lander.deck_wrench_tangent(&dt, contacts.iter().chain(&cabin).zip(dc.iter().chain(&dcab)), t);
+        o.deck_force = df.into();
+        o.deck_moment = dm.into();
+        let th = lander.thrust();
+        o.thrust = if th.mode == 2 && th.cutoff.is_none() { d.thrust_command } else { 0.0 };
+        o.stability_margin = lander.stability_margin_tangent(t, &dt.d_rot).1;
+        // energy.strain holds the contacts' elastic energy; energy.dissipated is the absorbed
+        // work minus the stored energy's change inside a step (`LedgerAt::dissipated`).
+        let dd = if led.stored0.is_nan() { 0.0 } else { -dse };
+        o.energy = Energy { kinetic: 0.0, potential: 0.0, strain: dse, dissipated: dd, work: 0.0, residual: -(dse + dd) };
+        o
+    }
+
     /// All outputs at the current time.
     fn evaluate(&self) -> Outputs {
         let mut ev = self.eval.borrow_mut();

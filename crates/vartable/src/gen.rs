@@ -663,6 +663,25 @@ fn rust_code(table: &Table, vars: &[Var], guid: &str, source: &str) -> String {
     dispatch(w, "Integer", "i32", "output", &|a| format!("i32::try_from({a}).unwrap_or(i32::MAX)"));
     dispatch(w, "Boolean", "bool", "input", &|a| a.to_string());
     dispatch(w, "Boolean", "bool", "output", &|a| a.to_string());
+    // The Real inputs each Real output depends on between steps (the `dependencies` of the
+    // table, as <ModelStructure><Outputs>): the sparsity of fmi2GetDirectionalDerivative.
+    writeln!(w, "/// Value references of the Real inputs the Real output `vr` depends on between steps (the table's").unwrap();
+    writeln!(w, "/// `dependencies`, as `<ModelStructure><Outputs>`, Boolean inputs left out), or `None` if `vr` is not").unwrap();
+    writeln!(w, "/// a Real output.").unwrap();
+    writeln!(w, "#[allow(unused_variables, clippy::match_single_binding)]").unwrap();
+    writeln!(w, "pub fn real_output_dependencies(vr: u32) -> Option<&'static [u32]> {{").unwrap();
+    writeln!(w, "    match vr {{").unwrap();
+    for v in vars.iter().filter(|v| v.ty == "Real" && v.causality == "output") {
+        let (d, _) = v.deps.as_ref().unwrap();
+        let ins: Vec<String> = dependency_indices(&table.group, vars, &v.name, d)
+            .into_iter()
+            .map(|i| &vars[i - 1])
+            .filter(|x| x.ty == "Real")
+            .map(|x| x.vr.to_string())
+            .collect();
+        writeln!(w, "        {} => Some(&[{}]),", v.vr, ins.join(", ")).unwrap();
+    }
+    writeln!(w, "        _ => None,\n    }}\n}}").unwrap();
     for (ty, rty) in [("Real", "f64"), ("Boolean", "bool"), ("Integer", "i32")] {
         writeln!(w, "/// Set the {ty} input `vr` in `u`; `false` if `vr` is not one.").unwrap();
         writeln!(w, "#[allow(unused_variables, clippy::match_single_binding)]").unwrap();

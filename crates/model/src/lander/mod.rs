@@ -29,6 +29,7 @@ mod frames;
 mod initial;
 mod ledger;
 mod reactions;
+mod sensitivity;
 mod stability;
 
 pub use crate::error::ModelError;
@@ -39,7 +40,8 @@ pub use forces::{ContactEval, SpringEval};
 pub use frames::BodyFrames;
 pub use ledger::{Ledger, LedgerAt, StepBooking};
 use ledger::{LedgerMemo, STEP_ENERGY_FACTOR};
-pub use stability::signed_distance_to_hull;
+pub use sensitivity::{ContactTangent, DeckTangent};
+pub use stability::{signed_distance_to_hull, signed_distance_to_hull_tangent};
 
 /// Number of legs.
 pub const LEGS: usize = 4;
