@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 use super::state::{self, apply_params, is_fmu_parameter, tolerance_in_force, Experiment, ParamSet, SavedState, Val, ACCEPT_MASTER_TOLERANCE};
 use touchdown_fmi2::types::*;
-use touchdown_fmi2::{Context, FmuModel, Logger, Phase, StepOutcome, CAT_EVENTS, CAT_WARNING};
+use touchdown_fmi2::{Context, FmuModel, InArray, Logger, OutArray, Phase, StepOutcome, CAT_EVENTS, CAT_WARNING};
 use touchdown_sim::config::{Config, ParamValue};
 use touchdown_sim::{Inputs, Outputs, SimError, SimState, Simulation};
 use crate::vars::{self, Causality, VarType, VARIABLES};
@@ -48,6 +48,9 @@ impl Stage {
         self.sim_mut().ok_or_else(|| "no simulation".to_string())
     }
 }
+
+/// Inputs with every field zero: the seed of one input's change (`Simulation::input_sensitivity`).
+const ZERO_INPUTS: Inputs = Inputs { thrust_command: 0.0, thrust_cutoff: false, deck_pos: [0.0; 3], deck_rpy: [0.0; 3], deck_vel: [0.0; 3], deck_omega: [0.0; 3], wind_speed: 0.0, wind_direction_deg: 0.0 };
 
 /// One touchdown instance's model data.
 pub struct TouchdownFmu {
@@ -402,6 +405,57 @@ impl FmuModel for TouchdownFmu {
 
     fn last_successful_time(&self) -> f64 {
         self.last_successful_time
+    }
+
+    // ------------------------------ directional derivatives ------------------------------
+
+    /// `fmi2GetDirectionalDerivative` (FMI 2.0 section 2.1.9): `dv_unknown = J dv_known` at the
+    /// current point, `J` the partial derivatives of the Real outputs `unknown` with respect to
+    /// the Real inputs `known`, the state fixed (the feedthrough: `Simulation::input_sensitivity`,
+    /// analytic), restricted to each output's declared dependencies (<ModelStructure><Outputs>,
+    /// `vars::real_output_dependencies`). Between steps only: in Initialization Mode the inputs
+    /// are initial values that place the vehicle (not a feedthrough). Every reference and seed is
+    /// checked before anything is written; no allocation.
+    fn get_directional_derivative(&mut self, cx: &Context, unknown: InArray<'_, u32>, known: InArray<'_, u32>, dv_known: InArray<'_, f64>, dv_unknown: OutArray<'_, f64>) -> R {
+        if cx.phase == Phase::InitializationMode {
+            return Err("not provided in Initialization Mode: the inputs are initial values there (the vehicle is placed on the deck pose they give), not a feedthrough; call it after fmi2ExitInitializationMode".into());
+        }
+        let (unknown, known, seed) = (unknown.get()?, known.get()?, dv_known.get()?);
+        for &r in unknown {
+            match vars::find(VarType::Real, r) {
+                Some(v) if v.causality == Causality::Output => {}
+                Some(v) => return Err(format!("unknown value reference {r} (`{}`) is a {:?}: the unknowns must be Real outputs", v.name, v.causality)),
+                None => return Err(format!("unknown value reference {r} is no Real variable: the unknowns must be Real outputs")),
+            }
+        }
+        for (&r, &x) in known.iter().zip(seed) {
+            match vars::find(VarType::Real, r) {
+                Some(v) if v.causality == Causality::Input => {
+                    if !x.is_finite() {
+                        return Err(format!("dvKnown of `{}` is {x}: not a finite number", v.name));
+                    }
+                }
+                Some(v) => return Err(format!("known value reference {r} (`{}`) is a {:?}: the knowns must be Real inputs (derivatives with respect to parameters are not provided)", v.name, v.causality)),
+                None => return Err(format!("known value reference {r} is no Real variable: the knowns must be Real inputs")),
+            }
+        }
+        let sim = self.stage.sim().ok_or_else(|| "no simulation (initialisation failed or not done)".to_string())?;
+        let out = dv_unknown.get()?;
+        out.fill(0.0);
+        for (&r, &x) in known.iter().zip(seed) {
+            if x == 0.0 {
+                continue;
+            }
+            let mut d = ZERO_INPUTS;
+            vars::set_real_input(&mut d, r, x);
+            let o = sim.input_sensitivity(&d);
+            for (y, &u) in out.iter_mut().zip(unknown) {
+                if vars::real_output_dependencies(u).is_some_and(|deps| deps.contains(&r)) {
+                    *y += vars::get_real_output(&o, u).unwrap_or(0.0);
+                }
+            }
+        }
+        Ok(())
     }
 
     // ------------------------------ FMU state ------------------------------

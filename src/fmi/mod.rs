@@ -9,8 +9,9 @@
 //! table), catches panics (`fmi2Fatal`), logs through the importer's logger with the format
 //! `"%s"`, and keeps the FMU-state envelope; see its crate documentation.
 //!
-//! Not supported (logged, `fmi2Error`): directional derivatives (`providesDirectionalDerivative =
-//! false`), input derivatives (`canInterpolateInputs = false`), output derivatives
+//! Directional derivatives (`providesDirectionalDerivative = true`): the outputs' feedthrough of
+//! the inputs between steps, analytic (`TouchdownFmu::get_directional_derivative`).
+//! Not supported (logged, `fmi2Error`): input derivatives (`canInterpolateInputs = false`), output derivatives
 //! (`maxOutputDerivativeOrder = 0`), `fmi2CancelStep` (`canRunAsynchronuously = false`).
 
 pub mod instance;
