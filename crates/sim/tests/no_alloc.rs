@@ -124,3 +124,23 @@ fn rigid_stepping_allocates_nothing() {
 fn flexible_stepping_allocates_nothing() {
     stepping_allocates_nothing(4, 3);
 }
+
+/// The feedthrough Jacobian (`Simulation::input_sensitivity`, behind fmi2GetDirectionalDerivative)
+/// allocates nothing: one tangent per input at a paced (interpolated) state in contact, flexible.
+#[test]
+fn input_sensitivity_allocates_nothing() {
+    let mut s = sim(4, 3, true);
+    s.advance_to(0.05).unwrap();
+    assert!(s.outputs().fn_total > 0.0, "in contact");
+    let seeds: Vec<Inputs> = (0..12)
+        .map(|k| {
+            let mut d = Inputs { wind_speed: 0.0, wind_direction_deg: 0.0, ..Inputs::default() };
+            [&mut d.deck_pos, &mut d.deck_rpy, &mut d.deck_vel, &mut d.deck_omega][k / 3][k % 3] = 1.0;
+            d
+        })
+        .collect();
+    std::hint::black_box(s.input_sensitivity(&seeds[0]));
+    let (n, sum) = count(|| seeds.iter().map(|d| s.input_sensitivity(d).fn_total).sum::<f64>());
+    assert!(sum != 0.0, "the contact forces depend on the deck");
+    assert_eq!(n, 0, "{n} heap allocations in 12 input_sensitivity calls");
+}
