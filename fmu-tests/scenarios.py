@@ -64,7 +64,8 @@ def illegal_state_machine_calls(unzipdir, guid):
     expect_error(L.fmi2SetRealInputDerivatives(c, uints(1000), 1, (c_int * 1)(1), reals(1.0)), "SetRealInputDerivatives")
     r.init()
     dv = (c_double * 1)(1.0)
-    expect_error(L.fmi2GetDirectionalDerivative(c, z, 1, uints(1000), 1, dv, x), "GetDirectionalDerivative")
+    # (provided since issue 12: refused when a known is not an input, here parameter 2, init.vz)
+    expect_error(L.fmi2GetDirectionalDerivative(c, z, 1, uints(2), 1, dv, x), "GetDirectionalDerivative w.r.t. a parameter")
     # in `terminated`
     r.init()
     assert L.fmi2Terminate(c) == OK
