@@ -244,6 +244,8 @@ fn the_feedthrough_jacobian_matches_central_differences() {
     u.deck_pos = [1e-6, 0.0, 0.0];
     s.set_inputs(u).unwrap();
     assert!(s.outputs().body_contact_fn > 1e4, "the cabin rests on the deck: {}", s.outputs().body_contact_fn);
+    // (tipped over: the margin's outside branch, the distance to the nearest edge segment)
+    assert!(s.outputs().stability_margin < 0.0, "margin {}", s.outputs().stability_margin);
     check("cabin on the deck", &s, &mut worst, &mut at_rounding);
     assert_eq!(contact_seen, [1, 1, 1]);
     for (g, w) in &worst {
