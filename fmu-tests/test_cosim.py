@@ -267,6 +267,10 @@ def test_declared_output_dependencies_are_exact(md, unzipdir):
         s.step(1e-3)
     s.set(deck__vz=0.01, deck__wx=0.002, deck__wy=-0.001, deck__vx=0.003)
     s.step(1e-3)
+    # one more step with the inputs unchanged: the integrator steps at its own pace (issue 12),
+    # so this communication point lies inside an internal step, where the outputs come from the
+    # step's interpolant (right after an input change it lands on the point: a step's end)
+    s.step(1e-3)
     assert all(s.get(f"leg[{k}].inContact") for k in LEGS)
     st = s.s.getFMUstate()
 
