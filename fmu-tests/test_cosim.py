@@ -147,6 +147,40 @@ def test_an_accumulated_time_grid_reaches_the_stop_time(md, unzipdir):
     s.free()
 
 
+@pytest.mark.parametrize("modes", [0, 3])
+def test_the_master_step_does_not_change_the_results(md, unzipdir, modes):
+    """Issue 9 item 3: the outputs at common times do not depend on the master's communication
+    step (before issue 12 the flexible FnTotal at 0.5 s was 119 417 / 115 520 / 113 328 / 113 060
+    N for h = 0.1 / 1 / 10 / 50 ms). The default vehicle for 2 s with h = 1, 10 and 50 ms
+    accumulated as t += h, and one 2 s step: FnTotal and the contact impulses (whose 5 ms
+    differences are the leg loads) at every 50 ms and at the end. Measured through the
+    Simulation API (crates/sim/tests/grid_independence.rs, 10 s, 0.1-50 ms): within 8e-10 of the
+    peaks; bound 1e-8 of the peak (the issue asked for 0.5 %)."""
+    names = ["FnTotal"] + [f"leg[{k}].impulse" for k in LEGS]
+
+    def run(h, t_end=2.0):
+        s = Slave(md, unzipdir, params={"modes": modes})
+        s.init()
+        rec = {}
+        while s.t < t_end - 1e-12:
+            s.step(min(h, t_end - s.t))
+            k = round(s.t / 0.05)
+            if abs(s.t - 0.05 * k) < 1e-9:
+                rec[k] = np.array(s.get(*names))
+        s.free()
+        return rec
+
+    fine = run(1e-3)
+    peak_fn = max(v[0] for v in fine.values())
+    peak_imp = max(np.max(v[1:]) for v in fine.values())
+    for h in [1e-2, 5e-2, 2.0]:
+        other = run(h)
+        assert set(other) <= set(fine) and 40 in other
+        for k, v in other.items():
+            assert abs(v[0] - fine[k][0]) <= 1e-8 * peak_fn, (h, k * 0.05, v[0], fine[k][0])
+            assert np.max(np.abs(v[1:] - fine[k][1:])) <= 1e-8 * peak_imp, (h, k * 0.05)
+
+
 def _fn_series(md, unzipdir, tolerance, params, n=300):
     s = Slave(md, unzipdir, params={"modes": 0, "case": 4, **params})
     s.init(tolerance=tolerance)
