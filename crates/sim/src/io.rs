@@ -97,6 +97,35 @@ impl Default for Inputs {
     }
 }
 
+/// Highest order of the input derivatives a [`crate::Simulation`] follows.
+pub const INPUT_DERIVATIVE_ORDER: usize = touchdown_model::lander::INPUT_ORDERS;
+
+/// Time derivatives of the continuous inputs at the time they are set (input interpolation,
+/// `fmi2SetRealInputDerivatives`): `[order - 1][axis]`. Between two settings an input follows
+/// `u(t) = u(t0) + sum_k u^(k)(t0) (t - t0)^k / k!` from the time `t0` of the last setting (of
+/// values or derivatives). All zero (the default): held inputs (the deck moves on with its twist).
+///
+/// The deck's origin follows one polynomial per axis whose coefficient of order `k` is
+/// `deck_pos[k-1]` when that is non-zero, else the twist's: `deck.v` itself for `k = 1`,
+/// `deck_vel[k-2]` for `k >= 2`; the deck's velocity is the time derivative of that polynomial
+/// (so pose and twist stay consistent whichever of them the master differentiates; a master
+/// that gives both consistently gets the same motion either way). The deck's attitude, angular
+/// velocity and the wind have no derivatives (held over a step; the rotation still turns with
+/// `deck.w`).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct InputDerivatives {
+    pub thrust_command: [f64; INPUT_DERIVATIVE_ORDER],
+    pub deck_pos: [[f64; 3]; INPUT_DERIVATIVE_ORDER],
+    pub deck_vel: [[f64; 3]; INPUT_DERIVATIVE_ORDER],
+}
+
+impl InputDerivatives {
+    /// Whether every derivative is zero (held inputs).
+    pub fn is_zero(&self) -> bool {
+        *self == InputDerivatives::default()
+    }
+}
+
 /// Outputs of one leg (`leg[k].*`).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct LegOutputs {

@@ -14,7 +14,7 @@ pub mod io;
 pub mod vars;
 
 pub use touchdown_model::lander::Topology;
-pub use io::{Energy, Inputs, LegOutputs, Outputs, RunParams, TOLERANCE_RANGE};
+pub use io::{Energy, InputDerivatives, Inputs, LegOutputs, Outputs, RunParams, INPUT_DERIVATIVE_ORDER, TOLERANCE_RANGE};
 
 use touchdown_core::fmath;
 use touchdown_core::bytes::{ByteReader, ByteWriter};
@@ -126,6 +126,8 @@ pub struct SimState {
     /// The inputs changed at `now`: the next advance lands on its target.
     land: bool,
     inputs: Inputs,
+    /// The inputs' time derivatives in force since the last setting (issue 12 item 3).
+    derivs: InputDerivatives,
 }
 
 impl SimState {
@@ -150,6 +152,7 @@ impl SimState {
         self.fn_total_mean = o.fn_total_mean;
         self.land = o.land;
         self.inputs = o.inputs;
+        self.derivs = o.derivs;
     }
 }
 
@@ -160,6 +163,8 @@ impl SimState {
 struct Evaluator {
     lander: Lander,
     state: StepState,
+    /// The state moved along its Taylor expansion ([`Simulation::outputs_shifted`]).
+    shifted: StepState,
     react: [Option<(u64, f64, [LegReactions; LEGS])>; 2],
 }
 
@@ -205,8 +210,10 @@ const STATE_MAGIC: u64 = 0x5344_4e57_4f44_4854; // "THDOWNDS" little-endian-ish 
 /// 4: the bodies' reference orientations, the tip-over time, the cabin contact; 5: mean contact
 /// forces of the last step in the outputs; 6: the pace (issue 12): the current time inside the
 /// last internal step, the state at that step's start, the ledger's step booking, the held view
-/// and the landing flag; the outputs themselves are no longer stored (evaluated on demand).
-const STATE_VERSION: u64 = 6;
+/// and the landing flag; the outputs themselves are no longer stored (evaluated on demand);
+/// 7: the input polynomials (issue 12 item 3): the inputs' derivatives, the deck's higher
+/// coefficients and the thrust command's reference time and derivatives.
+const STATE_VERSION: u64 = 7;
 
 fn check_finite(name: &str, v: f64) -> Result<(), SimError> {
     if v.is_finite() {
@@ -250,7 +257,7 @@ impl Simulation {
         }
         let (mut lander, q_ref) = Lander::with_modes(&setup.vehicle, opts.topology, r.modes as usize).map_err(|e| SimError::Build(e.to_string()))?;
         lander.set_energy_step_test(opts.energy_step_test);
-        lander.set_thrust(ThrustState { mode: r.thrust_mode, t0: r.thrust_t0, command: inputs.thrust_command, cutoff: None });
+        lander.set_thrust(ThrustState::held(r.thrust_mode, r.thrust_t0, inputs.thrust_command, 0.0));
         apply_environment(&mut lander, r.wind_enable, &inputs, 0.0);
         let r_gb = rot_x(r.init_roll_deg.to_radians()) * rot_y(r.init_pitch_deg.to_radians()) * rot_z(r.init_yaw_deg.to_radians());
         let w = V3::from(r.init_w_deg).map(f64::to_radians);
@@ -278,8 +285,9 @@ impl Simulation {
             fn_total_mean: 0.0,
             land: false,
             inputs,
+            derivs: InputDerivatives::default(),
         };
-        let eval = Evaluator { lander: lander.clone(), state: StepState::new(n, m), react: [None, None] };
+        let eval = Evaluator { lander: lander.clone(), state: StepState::new(n, m), shifted: StepState::new(n, m), react: [None, None] };
         let now_lander = RefCell::new(lander.clone());
         let mut s = Simulation { setup: setup.clone(), lander, ga, backup: st.clone(), st, serialized_len: 0, eval: RefCell::new(eval), out: OnceCell::new(), now_lander, now_ok: Cell::new(false) };
         // No step yet: the mean forces are the instantaneous ones.
@@ -312,6 +320,10 @@ impl Simulation {
     }
     pub fn inputs(&self) -> &Inputs {
         &self.st.inputs
+    }
+    /// The inputs' time derivatives in force (see [`set_inputs_with_derivatives`](Self::set_inputs_with_derivatives)).
+    pub fn input_derivatives(&self) -> &InputDerivatives {
+        &self.st.derivs
     }
     /// The lander model (read-only: bodies, joints, the redundancy found), with its kinematics
     /// (bodies' positions, velocities) and environment at the current time [`time`](Self::time):
@@ -380,8 +392,21 @@ impl Simulation {
     /// [`ViewKind::Held`]), and the next advance lands on its target. Inputs equal to those in
     /// force change nothing.
     pub fn set_inputs(&mut self, inputs: Inputs) -> Result<(), SimError> {
+        self.set_inputs_with_derivatives(inputs, &InputDerivatives::default())
+    }
+
+    /// Replace the inputs and their time derivatives (input interpolation): from the current
+    /// time `t0` on, each input with derivatives follows its Taylor polynomial
+    /// (see [`InputDerivatives`] for the deck's rule), evaluated wherever the model is (every
+    /// residual and Jacobian evaluation inside the internal steps), until the next call.
+    /// [`set_inputs`](Self::set_inputs) is this with zero derivatives (held inputs). As there,
+    /// a change inside an internal step rolls back and the next advance lands on its target;
+    /// values and derivatives equal to those in force change nothing. Every derivative must be
+    /// finite; on error nothing changes.
+    pub fn set_inputs_with_derivatives(&mut self, inputs: Inputs, derivs: &InputDerivatives) -> Result<(), SimError> {
         validate_inputs(&inputs)?;
-        if inputs == self.st.inputs {
+        validate_derivatives(derivs)?;
+        if inputs == self.st.inputs && *derivs == self.st.derivs {
             return Ok(());
         }
         self.save_into_backup();
@@ -391,7 +416,7 @@ impl Simulation {
                 return Err(e);
             }
         }
-        self.apply_inputs(inputs);
+        self.apply_inputs(inputs, derivs);
         self.st.land = true;
         self.invalidate();
         if let Some(n) = self.outputs().first_non_finite() {
@@ -434,13 +459,15 @@ impl Simulation {
         self.check_frontier()
     }
 
-    fn apply_inputs(&mut self, inputs: Inputs) {
+    fn apply_inputs(&mut self, inputs: Inputs, d: &InputDerivatives) {
         let t = self.time();
         let mut lt = *self.lander.thrust();
         if lt.mode == 2 && inputs.thrust_cutoff && !self.st.inputs.thrust_cutoff && lt.cutoff.is_none() {
             lt.cutoff = Some((t, inputs.thrust_command));
         }
         lt.command = inputs.thrust_command;
+        lt.t_ref = t;
+        lt.rate = d.thrust_command;
         self.lander.set_thrust(lt);
         // The deck moves on with its twist from the pose last set. A new position input places
         // its origin, a new attitude input its attitude, the twist inputs replace the twist; what
@@ -460,8 +487,22 @@ impl Simulation {
         }
         deck.vel = given.vel;
         deck.omega = given.omega;
+        // The input polynomials from `t` (the rule of `InputDerivatives`): per axis, the
+        // coefficient of order k of the origin's motion is the pose's derivative when non-zero,
+        // else the twist's (its value for k = 1, its derivative of order k - 1 above).
+        for a in 0..3 {
+            if d.deck_pos[0][a] != 0.0 {
+                deck.vel[a] = d.deck_pos[0][a];
+            }
+            for j in 0..INPUT_DERIVATIVE_ORDER {
+                let k = j + 2;
+                let from_pose = if k <= INPUT_DERIVATIVE_ORDER { d.deck_pos[k - 1][a] } else { 0.0 };
+                deck.hi[j][a] = if from_pose != 0.0 { from_pose } else { d.deck_vel[k - 2][a] };
+            }
+        }
         self.lander.set_deck(deck);
         self.st.inputs = inputs;
+        self.st.derivs = *d;
     }
 
     /// Advance to time `t` (> current time) at the integrator's own pace: the internal steps go
@@ -713,6 +754,10 @@ impl Simulation {
         }
         w.f64(i.wind_speed);
         w.f64(i.wind_direction_deg);
+        let d = &s.derivs;
+        for x in d.thrust_command.iter().chain(d.deck_pos.iter().flatten()).chain(d.deck_vel.iter().flatten()) {
+            w.f64(*x);
+        }
     }
 
     /// Restore from bytes written by `serialize_state` of a simulation with the same setup.
@@ -773,6 +818,10 @@ impl Simulation {
             }
             i.wind_speed = r.finite()?;
             i.wind_direction_deg = r.finite()?;
+            let d = &mut st.derivs;
+            for x in d.thrust_command.iter_mut().chain(d.deck_pos.iter_mut().flatten()).chain(d.deck_vel.iter_mut().flatten()) {
+                *x = r.finite()?;
+            }
             if r.remaining() != 0 {
                 return Err(format!("{} trailing bytes", r.remaining()));
             }
@@ -885,8 +934,40 @@ impl Simulation {
             ViewKind::Interpolated => &ev.state,
             ViewKind::Held => &self.st.held.state,
         };
-        let t = self.st.now;
-        let lander = &mut ev.lander;
+        self.evaluate_with(&mut ev.lander, st, self.st.now, &frames, &reactions, &led)
+    }
+
+    /// The outputs at the current state moved along its Taylor expansion to `time() + dt`:
+    /// coordinates `q + v dt + q_ddot dt^2/2`, velocities `v + q_ddot dt`, the inputs'
+    /// polynomials at `time() + dt` (accelerations, ledger and joint reactions as at the current
+    /// time). A central difference of two of these over `2 dt` is the time derivative of an
+    /// output along the motion — the chain rule `y_q v + y_v q_ddot + y_t` — to `O(dt^2)`
+    /// (`fmi2GetRealOutputDerivatives` of the continuous outputs; the ledger's running
+    /// quantities and the joint reactions are not differentiated this way).
+    pub fn outputs_shifted(&self, dt: f64) -> Outputs {
+        let mut ev = self.eval.borrow_mut();
+        let ev = &mut *ev;
+        let frames = self.sync_view(&mut ev.lander, &mut ev.state);
+        let reactions = self.view_reactions(ev);
+        let led = self.view_ledger();
+        let st = match self.st.kind {
+            ViewKind::Frontier => &self.ga.st.cur,
+            ViewKind::Interpolated => &ev.state,
+            ViewKind::Held => &self.st.held.state,
+        };
+        let sh = &mut ev.shifted;
+        sh.copy_from(st);
+        sh.t = st.t + dt;
+        for i in 0..sh.q.len() {
+            sh.q[i] = st.q[i] + dt * (st.v[i] + 0.5 * dt * st.qdd[i]);
+            sh.v[i] = st.v[i] + dt * st.qdd[i];
+        }
+        self.evaluate_with(&mut ev.lander, &ev.shifted, self.st.now + dt, &frames, &reactions, &led)
+    }
+
+    /// All outputs of the model state `st` at time `t` (the view's reference orientations,
+    /// joint reactions and ledger).
+    fn evaluate_with(&self, lander: &mut Lander, st: &StepState, t: f64, frames: &BodyFrames, reactions: &[LegReactions; LEGS], led: &LedgerAt) -> Outputs {
         lander.set_state(&st.q, &st.v);
         let mut o = Outputs { time: t, ..Outputs::default() };
         let kc = *lander.kin(0);
@@ -1030,7 +1111,7 @@ fn write_lander_state(s: &LanderState, w: &mut ByteWriter<'_>) {
     write_frames(&s.frames, w);
     let d = &s.deck;
     w.f64(d.t_ref);
-    for x in d.pos.iter().chain(d.rot.iter()).chain(d.vel.iter()).chain(d.omega.iter()) {
+    for x in d.pos.iter().chain(d.rot.iter()).chain(d.vel.iter()).chain(d.omega.iter()).chain(d.hi.iter().flatten()) {
         w.f64(*x);
     }
     let th = &s.thrust;
@@ -1041,6 +1122,8 @@ fn write_lander_state(s: &LanderState, w: &mut ByteWriter<'_>) {
     let (tc, tv) = th.cutoff.unwrap_or((0.0, 0.0));
     w.f64(tc);
     w.f64(tv);
+    w.f64(th.t_ref);
+    th.rate.iter().for_each(|&x| w.f64(x));
     for x in s.wind_force.iter() {
         w.f64(*x);
     }
@@ -1088,7 +1171,7 @@ fn read_lander_state(s: &mut LanderState, r: &mut ByteReader<'_>) -> Result<(), 
     read_frames(&mut s.frames, r)?;
     let d = &mut s.deck;
     d.t_ref = r.finite()?;
-    for x in d.pos.iter_mut().chain(d.rot.iter_mut()).chain(d.vel.iter_mut()).chain(d.omega.iter_mut()) {
+    for x in d.pos.iter_mut().chain(d.rot.iter_mut()).chain(d.vel.iter_mut()).chain(d.omega.iter_mut()).chain(d.hi.iter_mut().flatten()) {
         *x = r.finite()?;
     }
     let th = &mut s.thrust;
@@ -1102,6 +1185,10 @@ fn read_lander_state(s: &mut LanderState, r: &mut ByteReader<'_>) -> Result<(), 
     let has = r.bool()?;
     let (tc, tv) = (r.finite()?, r.finite()?);
     th.cutoff = if has { Some((tc, tv)) } else { None };
+    th.t_ref = r.finite()?;
+    for x in th.rate.iter_mut() {
+        *x = r.finite()?;
+    }
     for x in s.wind_force.iter_mut() {
         *x = r.finite()?;
     }
@@ -1180,6 +1267,17 @@ fn validate_inputs(i: &Inputs) -> Result<(), SimError> {
         return Err(SimError::InvalidValue { name: "wind.speed".into(), reason: format!("{} m/s is outside 0..100 m/s", i.wind_speed) });
     }
     check_finite("wind.direction", i.wind_direction_deg)?;
+    Ok(())
+}
+
+fn validate_derivatives(d: &InputDerivatives) -> Result<(), SimError> {
+    for k in 0..INPUT_DERIVATIVE_ORDER {
+        check_finite(&format!("der(thrust.command, {})", k + 1), d.thrust_command[k])?;
+        for (a, (n, nv)) in ["deck.x", "deck.y", "deck.z"].iter().zip(["deck.vx", "deck.vy", "deck.vz"]).enumerate() {
+            check_finite(&format!("der({n}, {})", k + 1), d.deck_pos[k][a])?;
+            check_finite(&format!("der({nv}, {})", k + 1), d.deck_vel[k][a])?;
+        }
+    }
     Ok(())
 }
 

@@ -208,7 +208,7 @@ impl Lander {
             wind_enable: false,
             st: LanderState {
                 deck: Deck::default(),
-                thrust: ThrustState { mode: 0, t0: veh.thrust.t0, command: 0.0, cutoff: None },
+                thrust: ThrustState::held(0, veh.thrust.t0, 0.0, 0.0),
                 wind_force: V3::zeros(),
                 ledger: Ledger::default(),
                 frames: BodyFrames::default(),

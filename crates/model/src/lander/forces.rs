@@ -179,7 +179,7 @@ impl Lander {
                 jm[j] = kf.a * cc.cols[j];
             }
         }
-        let v_deck = self.st.deck.vel + self.st.deck.omega.cross(&(point - o));
+        let v_deck = self.st.deck.velocity(t) + self.st.deck.omega.cross(&(point - o));
         let v_rel = v_p - v_deck;
         let delta_dot = -v_rel.dot(&n);
         let (imp, ft, dft_dvt, dft_dfn) = contact_law(delta, delta_dot, &v_rel, &n, &self.contact, &self.friction);
@@ -227,7 +227,7 @@ impl Lander {
         let pb = cyl.caps[e] - u * cyl.contact.radius;
         let point = kc.point(&pb);
         let delta = -(point - o).dot(&n);
-        let v_deck = self.st.deck.vel + self.st.deck.omega.cross(&(point - o));
+        let v_deck = self.st.deck.velocity(t) + self.st.deck.omega.cross(&(point - o));
         let v_rel = kc.point_vel(&pb) - v_deck;
         let delta_dot = -v_rel.dot(&n);
         let (imp, ft, dft_dvt, dft_dfn) = contact_law(delta, delta_dot, &v_rel, &n, &cyl.contact, &cyl.friction);

@@ -33,7 +33,7 @@ mod stability;
 
 pub use crate::error::ModelError;
 pub use crate::leg::Topology;
-pub use environment::{Deck, ThrustState};
+pub use environment::{Deck, ThrustState, INPUT_ORDERS};
 pub use flex::{flex_inertia, flexible_parts, full_modal_parts, part_models, PartModel, FIXED_INTERFACE_MODES};
 pub use forces::{ContactEval, SpringEval};
 pub use frames::BodyFrames;
