@@ -5,9 +5,9 @@ use std::path::{Path, PathBuf};
 
 use super::state::{self, apply_params, is_fmu_parameter, tolerance_in_force, Experiment, ParamSet, SavedState, Val, ACCEPT_MASTER_TOLERANCE};
 use touchdown_fmi2::types::*;
-use touchdown_fmi2::{Context, FmuModel, Logger, Phase, StepOutcome, CAT_EVENTS, CAT_WARNING};
+use touchdown_fmi2::{Context, FmuModel, InArray, Logger, OutArray, Phase, StepOutcome, CAT_EVENTS, CAT_WARNING};
 use touchdown_sim::config::{Config, ParamValue};
-use touchdown_sim::{Inputs, Outputs, SimError, SimState, Simulation};
+use touchdown_sim::{InputDerivatives, Inputs, Outputs, SimError, SimState, Simulation, INPUT_DERIVATIVE_ORDER};
 use crate::vars::{self, Causality, VarType, VARIABLES};
 
 // Log category bits of touchdown's own categories, after touchdown-fmi2's six standard ones
@@ -57,6 +57,8 @@ pub struct TouchdownFmu {
     exp: Experiment,
     stage: Stage,
     inputs: Inputs,
+    /// The inputs' derivatives set by fmi2SetRealInputDerivatives (in force until set again).
+    derivs: InputDerivatives,
     last_successful_time: f64,
     scratch: Option<SimState>,
 }
@@ -201,7 +203,8 @@ impl FmuModel for TouchdownFmu {
     const STATE_MAGIC: [u8; 8] = *b"TOUCHDWN";
     const STATE_VERSION: u32 = state::PAYLOAD_VERSION;
     // The capabilities of the variable table's [model] (modelDescription.xml's <CoSimulation>):
-    // inputs are held over a communication step (the deck moves on with its twist inputs).
+    // input interpolation and output derivatives (issue 12 item 3, `set_real_input_derivatives`
+    // and `get_real_output_derivatives` below).
     const CAN_INTERPOLATE_INPUTS: bool = vars::CAN_INTERPOLATE_INPUTS;
     const MAX_OUTPUT_DERIVATIVE_ORDER: u32 = vars::MAX_OUTPUT_DERIVATIVE_ORDER;
     const PROVIDES_DIRECTIONAL_DERIVATIVE: bool = vars::PROVIDES_DIRECTIONAL_DERIVATIVE;
@@ -228,6 +231,7 @@ impl FmuModel for TouchdownFmu {
             exp,
             stage: Stage::Setup,
             inputs: Inputs::default(),
+            derivs: InputDerivatives::default(),
             last_successful_time: 0.0,
             scratch: None,
         })
@@ -250,6 +254,10 @@ impl FmuModel for TouchdownFmu {
 
     fn exit_initialization_mode(&mut self, cx: &Context) -> R {
         let sim = self.stage.build(&self.config, self.inputs)?;
+        if !self.derivs.is_zero() {
+            // derivatives set before the end of initialisation act from the start time on
+            sim.set_inputs_with_derivatives(self.inputs, &self.derivs).map_err(|e| e.to_string())?;
+        }
         self.last_successful_time = self.exp.start;
         if cx.log.enabled(CAT_EVENTS) {
             let gaps = sim.footpad_gaps();
@@ -305,6 +313,7 @@ impl FmuModel for TouchdownFmu {
         self.config = config;
         self.stage = Stage::Setup;
         self.inputs = Inputs::default();
+        self.derivs = InputDerivatives::default();
         self.last_successful_time = 0.0;
         Ok(())
     }
@@ -404,6 +413,106 @@ impl FmuModel for TouchdownFmu {
         self.last_successful_time
     }
 
+    // ------------------------------ input and output derivatives ------------------------------
+
+    /// `fmi2SetRealInputDerivatives` (issue 12 item 3). FMI 2.0.4, section 4.2.1: the function
+    /// "sets the n-th time derivative of real input variables", its restrictions "are the same as
+    /// for the fmi2SetReal function", and "inputs and their derivatives are set with respect to
+    /// the beginning of a communication time step": from the communication point `tc` at which
+    /// they are set, an input follows `u(tc) + u'(tc) (t - tc) + u''(tc) (t - tc)^2 / 2 + ...`
+    /// inside the next step. The standard gives no rule that resets derivatives; here they behave
+    /// like values: in force until set again (a derivative set to 0 ends it), each setting of a
+    /// value or derivative re-anchoring the polynomial at the current time. Provided for
+    /// `thrust.command`, `deck.x/y/z` and `deck.vx/vy/vz`, orders 1..=3 (the deck rule of
+    /// `touchdown_sim::InputDerivatives`: pose and twist consistent); any other input, a higher
+    /// order or a non-finite value is refused by name and nothing changes.
+    fn set_real_input_derivatives(&mut self, cx: &Context, vr: InArray<'_, u32>, order: InArray<'_, i32>, value: InArray<'_, f64>) -> R {
+        let (vr, order, value) = (vr.get()?, order.get()?, value.get()?);
+        let mut cand = self.derivs;
+        for k in 0..vr.len() {
+            let idx = Self::lookup(VarType::Real, vr[k])?;
+            let name = VARIABLES[idx].name;
+            if VARIABLES[idx].causality != Causality::Input {
+                return Err(format!("`{name}` is not an input: only inputs have derivatives to set"));
+            }
+            let o = order[k];
+            if o < 1 || o as usize > INPUT_DERIVATIVE_ORDER {
+                return Err(format!("`{name}`: derivative order {o} (order[{k}]) is not provided: orders 1..={INPUT_DERIVATIVE_ORDER}"));
+            }
+            let x = value[k];
+            if !x.is_finite() {
+                return Err(format!("`{name}`: derivative of order {o} = {x} is not a finite number"));
+            }
+            let j = o as usize - 1;
+            let slot = match name {
+                "thrust.command" => &mut cand.thrust_command[j],
+                "deck.x" => &mut cand.deck_pos[j][0],
+                "deck.y" => &mut cand.deck_pos[j][1],
+                "deck.z" => &mut cand.deck_pos[j][2],
+                "deck.vx" => &mut cand.deck_vel[j][0],
+                "deck.vy" => &mut cand.deck_vel[j][1],
+                "deck.vz" => &mut cand.deck_vel[j][2],
+                _ => {
+                    return Err(format!(
+                        "`{name}`: input derivatives are provided for thrust.command, deck.x/y/z and deck.vx/vy/vz only (the deck's attitude, its angular velocity and the wind are held over a step)"
+                    ))
+                }
+            };
+            *slot = x;
+        }
+        if !matches!(cx.phase, Phase::Instantiated | Phase::InitializationMode) {
+            if let Some(sim) = self.stage.sim_mut() {
+                sim.set_inputs_with_derivatives(self.inputs, &cand).map_err(|e| e.to_string())?;
+            }
+        }
+        self.derivs = cand;
+        Ok(())
+    }
+
+    /// `fmi2GetRealOutputDerivatives` (issue 12 item 3) at the current time. Exact from the
+    /// state: `body.x/y/z` order 1 = `body.vx/vy/vz`, order 2 = `body.ax/ay/az`; `body.vx/vy/vz`
+    /// order 1 = `body.ax/ay/az`. Order 1 of the other continuous outputs listed in
+    /// [`chain_rule_output`]: the chain rule along the motion, `y_q v + y_v q_ddot + y_t` (the
+    /// inputs' polynomials included), as a central difference of the outputs on the state's
+    /// Taylor expansion over +-[`CHAIN_DT`] (`Simulation::outputs_shifted`; error `O(CHAIN_DT^2)`).
+    /// Every other output or order is refused naming the variable (fmi2Error), nothing written.
+    fn get_real_output_derivatives(&mut self, cx: &Context, vr: InArray<'_, u32>, order: InArray<'_, i32>, value: OutArray<'_, f64>) -> R {
+        let (vr, order) = (vr.get()?, order.get()?);
+        let mut chain = false;
+        for k in 0..vr.len() {
+            let idx = Self::lookup(VarType::Real, vr[k])?;
+            let v = &VARIABLES[idx];
+            if v.causality != Causality::Output {
+                return Err(format!("`{}` is not an output: derivatives are provided for outputs", v.name));
+            }
+            match output_derivative(v.name, order[k])? {
+                OutDer::Chain => chain = true,
+                OutDer::Vel(_) | OutDer::Acc(_) => {}
+            }
+        }
+        self.prepare_outputs(cx)?;
+        let sim = self.stage.sim().ok_or("no simulation")?;
+        let shifted = chain.then(|| (sim.outputs_shifted(CHAIN_DT), sim.outputs_shifted(-CHAIN_DT)));
+        let o = sim.outputs();
+        let out = value.get()?;
+        for k in 0..vr.len() {
+            let name = VARIABLES[Self::lookup(VarType::Real, vr[k])?].name;
+            out[k] = match output_derivative(name, order[k])? {
+                OutDer::Vel(a) => o.body_vel[a],
+                OutDer::Acc(a) => o.body_acc[a],
+                OutDer::Chain => {
+                    let (p, m) = shifted.as_ref().ok_or("no shifted outputs")?;
+                    let (yp, ym) = (f64::output(p, vr[k]), f64::output(m, vr[k]));
+                    match (yp, ym) {
+                        (Some(a), Some(b)) => (a - b) / (2.0 * CHAIN_DT),
+                        _ => return Err(format!("`{name}` is not a Real output")),
+                    }
+                }
+            };
+        }
+        Ok(())
+    }
+
     // ------------------------------ FMU state ------------------------------
 
     /// Save the complete state into `dst` (reusing its allocations).
@@ -411,6 +520,7 @@ impl FmuModel for TouchdownFmu {
         dst.params.clone_from(&self.params);
         dst.exp = self.exp;
         dst.inputs = self.inputs;
+        dst.derivs = self.derivs;
         dst.last_successful_time = self.last_successful_time;
         match self.stage.sim() {
             Some(sim) => dst.sim.save(sim),
@@ -424,15 +534,15 @@ impl FmuModel for TouchdownFmu {
         if let Some(s) = st.sim.get() {
             if let Some(sim) = same_setup_sim(&mut self.stage, &self.params, &self.exp, &st.params, &st.exp) {
                 sim.restore_state(s).map_err(|e| e.to_string())?;
-                if *sim.inputs() != st.inputs {
-                    sim.set_inputs(st.inputs).map_err(|e| e.to_string())?;
+                if *sim.inputs() != st.inputs || *sim.input_derivatives() != st.derivs {
+                    sim.set_inputs_with_derivatives(st.inputs, &st.derivs).map_err(|e| e.to_string())?;
                 }
             } else {
                 let (config, _) = build_config(self.resources.as_deref(), &st.params, &st.exp)?;
                 let mut sim = make_sim(&config)?;
                 sim.restore_state(s).map_err(|e| e.to_string())?;
-                if *sim.inputs() != st.inputs {
-                    sim.set_inputs(st.inputs).map_err(|e| e.to_string())?;
+                if *sim.inputs() != st.inputs || *sim.input_derivatives() != st.derivs {
+                    sim.set_inputs_with_derivatives(st.inputs, &st.derivs).map_err(|e| e.to_string())?;
                 }
                 self.config = config;
                 self.stage = Stage::Built(Box::new(sim));
@@ -447,6 +557,7 @@ impl FmuModel for TouchdownFmu {
         self.params.clone_from(&st.params);
         self.exp = st.exp;
         self.inputs = st.inputs;
+        self.derivs = st.derivs;
         self.last_successful_time = st.last_successful_time;
         Ok(())
     }
@@ -507,6 +618,7 @@ impl FmuModel for TouchdownFmu {
         dst.params = d.params;
         dst.exp = d.exp;
         dst.inputs = d.inputs;
+        dst.derivs = d.derivs;
         dst.last_successful_time = d.last_successful_time;
         Ok(())
     }
@@ -678,11 +790,77 @@ impl TouchdownFmu {
             touchdown_sim::check_inputs(&cand).map_err(|e| e.to_string())?;
             self.stage = Stage::Setup;
         } else if let Some(sim) = self.stage.sim_mut() {
-            sim.set_inputs(cand).map_err(|e| e.to_string())?;
+            sim.set_inputs_with_derivatives(cand, &self.derivs).map_err(|e| e.to_string())?;
         }
         self.inputs = cand;
         Ok(())
     }
+}
+
+/// Half-width of the central difference of the chain-rule output derivatives, s (1e-6 s: the
+/// truncation `dt^2 |y'''| / 6` and the rounding `eps |y| / dt` both far below the outputs'
+/// integration error).
+pub const CHAIN_DT: f64 = 1e-6;
+
+/// How `fmi2GetRealOutputDerivatives` gives a derivative.
+enum OutDer {
+    /// `body.v` component (exact).
+    Vel(usize),
+    /// `body.a` component (exact).
+    Acc(usize),
+    /// The chain rule along the motion.
+    Chain,
+}
+
+/// The continuous outputs whose first derivative is the chain rule along the motion (functions
+/// of the coordinates, velocities, time and inputs only).
+pub fn chain_rule_output(name: &str) -> bool {
+    let base = match name.strip_prefix("leg[") {
+        Some(rest) => rest.split_once("].").map(|(_, b)| b).unwrap_or(name),
+        None => name,
+    };
+    let leg = name.starts_with("leg[");
+    if leg {
+        matches!(base, "Fn" | "Ft" | "penetration" | "footX" | "footY" | "footZ" | "stroke" | "strokeRate" | "springForce")
+    } else {
+        name.starts_with("body.theta[")
+            || matches!(
+                name,
+                "body.tilt" | "body.wx" | "body.wy" | "body.wz" | "body.contactFn" | "FnTotal" | "thrust.T" | "stability.margin" | "energy.kinetic" | "energy.potential" | "energy.strain" | "deck.Fx" | "deck.Fy" | "deck.Fz" | "deck.Mx" | "deck.My" | "deck.Mz"
+            )
+    }
+}
+
+/// The derivative of order `o` of output `name`, or why it is not provided.
+fn output_derivative(name: &str, o: i32) -> Result<OutDer, String> {
+    let axis = |n: &str, names: [&str; 3]| names.iter().position(|x| *x == n);
+    if let Some(a) = axis(name, ["body.x", "body.y", "body.z"]) {
+        return match o {
+            1 => Ok(OutDer::Vel(a)),
+            2 => Ok(OutDer::Acc(a)),
+            _ => Err(format!("`{name}`: derivative order {o} is not provided (1: body.v, 2: body.a)")),
+        };
+    }
+    if let Some(a) = axis(name, ["body.vx", "body.vy", "body.vz"]) {
+        return match o {
+            1 => Ok(OutDer::Acc(a)),
+            _ => Err(format!("`{name}`: derivative order {o} is not provided (order 1 only: the state has no jerk)")),
+        };
+    }
+    if chain_rule_output(name) {
+        return match o {
+            1 => Ok(OutDer::Chain),
+            _ => Err(format!("`{name}`: derivative order {o} is not provided (order 1 only: the chain rule along the state needs the accelerations' derivative for order 2)")),
+        };
+    }
+    let why = if name.starts_with("body.a") {
+        "the accelerations' time derivative (jerk) is not part of the state"
+    } else if name.ends_with("JointForce") {
+        "joint reactions come from the constraint multipliers, whose time derivative the state does not carry"
+    } else {
+        "a running, mean or discrete quantity (ledger, step means, peak values, times)"
+    };
+    Err(format!("`{name}`: no time derivative is provided ({why})"))
 }
 
 fn contacts(o: &Outputs) -> [bool; 4] {

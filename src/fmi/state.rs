@@ -5,7 +5,7 @@
 use touchdown_fmi2::envelope::{put_str, Reader};
 pub use touchdown_fmi2::Experiment;
 use touchdown_sim::config::{Config, ConfigError, ParamValue};
-use touchdown_sim::{Inputs, SimState, Simulation};
+use touchdown_sim::{InputDerivatives, Inputs, SimState, Simulation, INPUT_DERIVATIVE_ORDER};
 use crate::vars::{self, Causality, VarType, VARIABLES};
 
 /// A parameter value set explicitly by the importer (FMI level; converted to [`ParamValue`]).
@@ -125,6 +125,8 @@ pub struct SavedState {
     pub(crate) params: ParamSet,
     pub(crate) exp: Experiment,
     pub(crate) inputs: Inputs,
+    /// The inputs' derivatives set (fmi2SetRealInputDerivatives), in force until set again.
+    pub(crate) derivs: InputDerivatives,
     pub(crate) last_successful_time: f64,
     pub(crate) sim: SavedSim,
 }
@@ -163,12 +165,14 @@ impl SavedSim {
 //   flags        u32      bit 0 has simulation, bit 1 stop time defined, bit 2 tolerance defined
 //   start, stop, tolerance, last successful time: 4 x f64
 //   inputs       14 x f64 + 1 byte (thrust_command, cutoff, deck pos/rpy/vel/omega, wind speed/direction)
+//   derivatives  21 x f64 (orders 1..=3 of thrust_command, then deck pos x/y/z and deck vel x/y/z per order)
 //   vehicle      u32 length + UTF-8
 //   explicit     u32 count, each: type u8, value reference u32, value (f64 | i32 | u8 | u32 len + UTF-8)
 //   simulation   u64 length + the bytes of Simulation::serialize_state
 
 /// Version of the payload's layout (the envelope's `payload version`).
-pub const PAYLOAD_VERSION: u32 = 1;
+/// 2: the input derivatives (issue 12 item 3).
+pub const PAYLOAD_VERSION: u32 = 2;
 
 fn ty_code(t: VarType) -> u8 {
     match t {
@@ -198,6 +202,9 @@ pub fn encode(st: &SavedState, out: &mut Vec<u8>, sim: impl FnOnce(&mut Vec<u8>)
     }
     out.extend_from_slice(&u.wind_speed.to_le_bytes());
     out.extend_from_slice(&u.wind_direction_deg.to_le_bytes());
+    for v in derivative_fields(&st.derivs) {
+        out.extend_from_slice(&v.to_le_bytes());
+    }
     put_str(out, &st.params.vehicle);
     out.extend_from_slice(&(st.params.explicit.len() as u32).to_le_bytes());
     for (i, v) in &st.params.explicit {
@@ -228,6 +235,7 @@ pub struct Decoded<'a> {
     pub exp: Experiment,
     pub last_successful_time: f64,
     pub inputs: Inputs,
+    pub derivs: InputDerivatives,
     pub params: ParamSet,
     pub sim_bytes: &'a [u8],
 }
@@ -265,6 +273,19 @@ pub fn decode(payload: &[u8]) -> Result<Decoded<'_>, String> {
     let arrays = [inputs.deck_pos, inputs.deck_rpy, inputs.deck_vel, inputs.deck_omega];
     if reals.iter().chain(arrays.iter().flatten()).any(|v| !v.is_finite()) {
         return Err("non-finite time or input value".into());
+    }
+    let mut derivs = InputDerivatives::default();
+    for k in 0..INPUT_DERIVATIVE_ORDER {
+        derivs.thrust_command[k] = r.f64("input derivatives")?;
+        for a in 0..3 {
+            derivs.deck_pos[k][a] = r.f64("input derivatives")?;
+        }
+        for a in 0..3 {
+            derivs.deck_vel[k][a] = r.f64("input derivatives")?;
+        }
+    }
+    if derivative_fields(&derivs).any(|v| !v.is_finite()) {
+        return Err("non-finite input derivative".into());
     }
     let vehicle = r.string("vehicle")?;
     let n = r.u32("parameter count")? as usize;
@@ -320,7 +341,12 @@ pub fn decode(payload: &[u8]) -> Result<Decoded<'_>, String> {
     if r.remaining() != 0 {
         return Err(format!("{} trailing bytes", r.remaining()));
     }
-    Ok(Decoded { has_sim, exp, last_successful_time: lst, inputs, params, sim_bytes })
+    Ok(Decoded { has_sim, exp, last_successful_time: lst, inputs, derivs, params, sim_bytes })
+}
+
+/// The derivatives in their serialized order.
+fn derivative_fields(d: &InputDerivatives) -> impl Iterator<Item = f64> + '_ {
+    (0..INPUT_DERIVATIVE_ORDER).flat_map(move |k| std::iter::once(d.thrust_command[k]).chain(d.deck_pos[k]).chain(d.deck_vel[k]))
 }
 
 #[cfg(test)]
