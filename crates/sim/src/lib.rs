@@ -1271,11 +1271,13 @@ fn validate_inputs(i: &Inputs) -> Result<(), SimError> {
 }
 
 fn validate_derivatives(d: &InputDerivatives) -> Result<(), SimError> {
+    // (Names formatted only on error: no allocation for valid derivatives, tests/no_alloc.rs.)
+    let finite = |name: &dyn Fn() -> String, v: f64| if v.is_finite() { Ok(()) } else { check_finite(&name(), v) };
     for k in 0..INPUT_DERIVATIVE_ORDER {
-        check_finite(&format!("der(thrust.command, {})", k + 1), d.thrust_command[k])?;
+        finite(&|| format!("der(thrust.command, {})", k + 1), d.thrust_command[k])?;
         for (a, (n, nv)) in ["deck.x", "deck.y", "deck.z"].iter().zip(["deck.vx", "deck.vy", "deck.vz"]).enumerate() {
-            check_finite(&format!("der({n}, {})", k + 1), d.deck_pos[k][a])?;
-            check_finite(&format!("der({nv}, {})", k + 1), d.deck_vel[k][a])?;
+            finite(&|| format!("der({n}, {})", k + 1), d.deck_pos[k][a])?;
+            finite(&|| format!("der({nv}, {})", k + 1), d.deck_vel[k][a])?;
         }
     }
     Ok(())

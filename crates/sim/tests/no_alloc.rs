@@ -98,7 +98,13 @@ fn stepping_allocates_nothing(case: i32, modes: i32) {
                 // an input change (the deck moves, the wind turns)
                 inp.deck_vel[2] = 0.01 * (i as f64 * 0.01).sin();
                 inp.wind_direction_deg = 180.0 + i as f64 * 0.01;
-                s.set_inputs(inp).unwrap();
+                // with input polynomials (issue 12 item 3) every other time
+                let mut d = touchdown_sim::InputDerivatives::default();
+                if i % 100 == 0 {
+                    d.deck_pos[1][2] = 0.05;
+                    d.deck_vel[1][2] = -0.3;
+                }
+                s.set_inputs_with_derivatives(inp, &d).unwrap();
             }
             s.advance_to(i as f64 * 1e-3).unwrap();
             // every output read at every communication step, as an FMU master does (the
