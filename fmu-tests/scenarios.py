@@ -59,9 +59,12 @@ def illegal_state_machine_calls(unzipdir, guid):
     r.init()
     expect_error(L.fmi2GetReal(c, uints(99999), 1, x), "unknown value reference")
     r.init()
-    expect_error(L.fmi2GetRealOutputDerivatives(c, z, 1, (c_int * 1)(1), x), "GetRealOutputDerivatives")
+    # provided (issue 12 item 3): orders 1..=2 of body.z, 1..=3 of thrust.command; beyond refused
+    assert L.fmi2GetRealOutputDerivatives(c, z, 1, (c_int * 1)(1), x) == OK
+    expect_error(L.fmi2GetRealOutputDerivatives(c, z, 1, (c_int * 1)(3), x), "GetRealOutputDerivatives order 3")
     r.init()
-    expect_error(L.fmi2SetRealInputDerivatives(c, uints(1000), 1, (c_int * 1)(1), reals(1.0)), "SetRealInputDerivatives")
+    assert L.fmi2SetRealInputDerivatives(c, uints(1000), 1, (c_int * 1)(1), reals(1.0)) == OK
+    expect_error(L.fmi2SetRealInputDerivatives(c, uints(1000), 1, (c_int * 1)(4), reals(1.0)), "SetRealInputDerivatives order 4")
     r.init()
     dv = (c_double * 1)(1.0)
     expect_error(L.fmi2GetDirectionalDerivative(c, z, 1, uints(1000), 1, dv, x), "GetDirectionalDerivative")

@@ -10,10 +10,39 @@ with each other (checked) so the reference is not just the code under test.
 Run: `bash fmu-tests/run.sh -q -k interpolation` (prints the measured errors and slopes with -s)."""
 import math
 
+from ctypes import byref
+
 import numpy as np
 import pytest
+from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE, fmi2CallbackFunctions,
+                       fmi2CallbackLoggerTYPE, fmi2StepFinishedTYPE)
+from fmpy.logging import addLoggerProxy
 
+from fmuharness import set_start_values
 from test_cosim import Slave
+
+
+class LoggedSlave(Slave):
+    """A Slave whose logger callbacks live as long as it does and keep the messages (fmpy's
+    default callbacks of FMU2Slave.instantiate() are not kept alive: a message logged later, e.g.
+    an fmi2Error, may call freed memory)."""
+
+    def __init__(self, md, unzipdir, name, params):
+        self.vr = {v.name: v.valueReference for v in md.modelVariables}
+        self.types = {v.name: v.type for v in md.modelVariables}
+        self.messages = []
+
+        def log(env, inst, status, cat, msg):
+            self.messages.append((status, msg.decode("utf-8", "replace")))
+
+        self._log = fmi2CallbackLoggerTYPE(log)
+        self.cb = fmi2CallbackFunctions(self._log, fmi2CallbackAllocateMemoryTYPE(), fmi2CallbackFreeMemoryTYPE(),
+                                        fmi2StepFinishedTYPE(), None)
+        addLoggerProxy(byref(self.cb))
+        self.s = FMU2Slave(guid=md.guid, unzipDirectory=unzipdir, modelIdentifier="touchdown", instanceName=name)
+        self.s.instantiate(callbacks=self.cb, loggingOn=True)
+        set_start_values(self.s, md, params)
+        self.t = 0.0
 
 A = 0.02                 # heave amplitude, m
 W = 4.0 * math.pi        # 2 Hz
@@ -104,7 +133,7 @@ def test_output_derivatives(md, unzipdir):
     """body.z's derivatives are body.vz and body.az (exact); FnTotal's first derivative (the
     chain rule along the motion) against a central difference of the output over +-20 us steps;
     the derivatives not provided are refused (fmi2Error) naming the variable."""
-    s = Slave(md, unzipdir, name="outder", params=PARAMS)
+    s = LoggedSlave(md, unzipdir, "outder", PARAMS)
     z, vz, az, jz = heave(0.0)
     s.init(deck__z=z, deck__vz=vz)
     vr = [s.vr["deck.z"], s.vr["deck.vz"]]
@@ -125,11 +154,18 @@ def test_output_derivatives(md, unzipdir):
     print(f"\nd FnTotal/dt at {tc} s: {rate:.6e} N/s, central difference {fd:.6e} N/s")
     # the central difference's error is h^2/6 |F^(3)|: measured 0.22 % (1.3 % over +-20 us); bound 1 %
     assert abs(rate - fd) < 1e-2 * abs(fd), (rate, fd)
-    for name, order in [("leg[1].mainJointForce", 1), ("body.az", 1), ("FnTotal", 2), ("body.vz", 2), ("energy.work", 1)]:
+    refused = [("leg[1].mainJointForce", 1), ("body.az", 1), ("FnTotal", 2), ("body.vz", 2), ("energy.work", 1)]
+    for name, order in refused:
         with pytest.raises(Exception):
             s.s.getRealOutputDerivatives([s.vr[name]], [order])
-    with pytest.raises(Exception):
-        s.s.setRealInputDerivatives([s.vr["deck.roll"]], [1], [0.1])
-    with pytest.raises(Exception):
-        s.s.setRealInputDerivatives([s.vr["deck.z"]], [4], [0.1])
+        assert s.messages and s.messages[-1][0] == 3 and f"`{name}`" in s.messages[-1][1], s.messages[-1:]
+        s.s.reset()  # fmi2Error puts the instance in `error`
+        s.t = 0.0
+        s.init(deck__z=z, deck__vz=vz)
+    for name, order in [("deck.roll", 1), ("deck.z", 4), ("wind.speed", 1)]:
+        with pytest.raises(Exception):
+            s.s.setRealInputDerivatives([s.vr[name]], [order], [0.1])
+        assert s.messages and s.messages[-1][0] == 3 and f"`{name}`" in s.messages[-1][1], s.messages[-1:]
+        s.s.reset()
+        s.init(deck__z=z, deck__vz=vz)
     s.free()
