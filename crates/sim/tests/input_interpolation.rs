@@ -8,7 +8,10 @@
 //!   held runs converge to the interpolated one (independent path: no derivative is used);
 //! - a thrust ramp in free flight against the closed form of the vertical velocity
 //!   `vz0 + (T0 tau + T1 tau^2 / 2) / M - g tau`;
-//! - the serialized state with polynomials in force continues bit-identically.
+//! - the serialized state with polynomials in force continues bit-identically;
+//! - derivatives set inside an internal step (roll-back) against a run that landed there;
+//! - the chain-rule output rate (`outputs_shifted`) against a central difference of the
+//!   trajectory.
 //!
 //! Run: `cargo test --release -p touchdown-sim --test input_interpolation -- --nocapture`.
 mod rigid_common;
@@ -218,9 +221,9 @@ fn output_derivatives_along_the_motion_match_finite_differences_of_the_outputs()
     let fp = sim.outputs().fn_total;
     let fd = (fp - fm) / (2.0 * h);
     println!("d FnTotal/dt at {tc} s: chain rule {rate:.6e} N/s, central difference of the trajectory over +-{h} s {fd:.6e} N/s");
-    // The central difference has error h^2/6 |F'''| (and the interpolant's); bound 1 % of the
-    // rate (measured printed).
-    assert!((rate - fd).abs() < 1e-2 * rate.abs().max(1e5), "{rate} vs {fd}");
+    // The central difference has error h^2/6 |F^(3)| (and the interpolant's): measured 0.16 %;
+    // bound 0.5 %.
+    assert!((rate - fd).abs() < 5e-3 * rate.abs().max(1e5), "{rate} vs {fd}");
 }
 
 #[test]
@@ -233,3 +236,43 @@ fn the_deck_heave_derivatives_are_consistent() {
     assert!((vz - h[1]).abs() < A * W * (W * 1e-3f64).powi(3));
 }
 
+
+#[test]
+fn derivatives_set_inside_an_internal_step_act_from_that_time() {
+    // At its own pace the integrator is past the current time: a change of the derivatives
+    // alone rolls back and lands on it, as if the run had landed there (the oracle run).
+    let s = setup(1, &[]);
+    let (u, d) = poly_inputs(0.0);
+    let t_set = 0.0123;
+    let mut a = Simulation::new(&s).unwrap();
+    a.set_inputs(u).unwrap();
+    a.advance_to(0.005).unwrap(); // (lands: inputs were set)
+    a.advance_to(t_set).unwrap();
+    assert!(a.frontier_time() > a.time(), "the set must fall inside an internal step");
+    a.set_inputs_with_derivatives(u, &d).unwrap();
+    assert_eq!(a.frontier_time(), a.time(), "rolled back to the current time");
+    let mut b = Simulation::new(&s).unwrap();
+    b.set_inputs(u).unwrap();
+    b.advance_to(0.005).unwrap();
+    b.advance_exactly_to(t_set).unwrap();
+    b.set_inputs_with_derivatives(u, &d).unwrap();
+    let mut worst = (0.0f64, 0.0f64);
+    for t in [0.02, 0.05, 0.1] {
+        a.advance_to(t).unwrap();
+        b.advance_to(t).unwrap();
+        let (oa, ob) = (a.outputs(), b.outputs());
+        worst.0 = worst.0.max((oa.body_pos[2] - ob.body_pos[2]).abs());
+        worst.1 = worst.1.max((oa.fn_total - ob.fn_total).abs() / ob.fn_total.abs().max(1.0));
+    }
+    // Control: the derivatives ignored (held deck from t_set on).
+    let mut c = Simulation::new(&s).unwrap();
+    c.set_inputs(u).unwrap();
+    c.advance_to(0.005).unwrap();
+    c.advance_to(0.1).unwrap();
+    let control = (c.outputs().body_pos[2] - b.outputs().body_pos[2]).abs();
+    println!("roll-back vs landing run: max |d body.z| {:.3e} m, max relative |d FnTotal| {:.3e}; held control off by {control:.3e} m", worst.0, worst.1);
+    // The two runs differ by their internal step sequences only (tolerance 1e-6): measured
+    // 1.33e-7 m and 2.2e-3; bounds 4 x and 3 x. The control shows the derivatives act.
+    assert!(worst.0 < 5e-7 && worst.1 < 7e-3, "{worst:?}");
+    assert!(control > 100.0 * worst.0, "control {control} vs {worst:?}");
+}
