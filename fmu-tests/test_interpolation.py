@@ -169,3 +169,46 @@ def test_output_derivatives(md, unzipdir):
         s.s.reset()
         s.init(deck__z=z, deck__vz=vz)
     s.free()
+
+
+def test_fmu_state_keeps_the_input_polynomials(md, unzipdir):
+    """Get/set and serialize/deserialize of the FMU state with input derivatives in force (set
+    once, not again): the runs from the restored states are bit-identical to the original, and
+    differ from a run whose derivatives were dropped."""
+    def series(s, n=40, h=0.0025):
+        out = []
+        for _ in range(n):
+            s.step(h)
+            out.append(s.get("body.z", "FnTotal", "deck.Fz"))
+        return np.array(out)
+
+    a = LoggedSlave(md, unzipdir, "stateA", PARAMS)
+    z, vz, az, jz = heave(0.0)
+    a.init(deck__z=z, deck__vz=vz)
+    vr = [a.vr["deck.z"], a.vr["deck.vz"]]
+    a.s.setRealInputDerivatives(vr + vr, [1, 1, 2, 2], [vz, az, az, jz])
+    a.s.setRealInputDerivatives([a.vr["thrust.command"]], [1], [1e4])
+    series(a, 7)
+    t_saved = a.t
+    st = a.s.getFMUstate()
+    blob = a.s.serializeFMUstate(st)
+    first = series(a)
+    a.s.setFMUstate(st)
+    a.t = t_saved
+    assert np.array_equal(series(a), first)
+    b = LoggedSlave(md, unzipdir, "stateB", PARAMS)
+    b.init()
+    st_b = b.s.deSerializeFMUstate(blob)
+    b.s.setFMUstate(st_b)
+    b.t = t_saved
+    assert np.array_equal(series(b), first)
+    # derivatives dropped (set to 0) at the saved point: another motion
+    a.s.setFMUstate(st)
+    a.t = t_saved
+    a.s.setRealInputDerivatives(vr + vr, [1, 1, 2, 2], [0.0, 0.0, 0.0, 0.0])
+    dropped = series(a)
+    assert np.abs(dropped[:, 0] - first[:, 0]).max() > 1e-5
+    a.s.freeFMUstate(st)
+    b.s.freeFMUstate(st_b)
+    a.free()
+    b.free()
