@@ -9,9 +9,11 @@
 //! table), catches panics (`fmi2Fatal`), logs through the importer's logger with the format
 //! `"%s"`, and keeps the FMU-state envelope; see its crate documentation.
 //!
-//! Not supported (logged, `fmi2Error`): directional derivatives (`providesDirectionalDerivative =
-//! false`), input derivatives (`canInterpolateInputs = false`), output derivatives
-//! (`maxOutputDerivativeOrder = 0`), `fmi2CancelStep` (`canRunAsynchronuously = false`).
+//! Input derivatives (`canInterpolateInputs = true`) and output derivatives
+//! (`maxOutputDerivativeOrder = 2`): see `TouchdownFmu::set_real_input_derivatives` and
+//! `get_real_output_derivatives` (issue 12 item 3). Not supported (logged, `fmi2Error`):
+//! directional derivatives (`providesDirectionalDerivative = false`), `fmi2CancelStep`
+//! (`canRunAsynchronuously = false`).
 
 pub mod instance;
 pub mod state;
