@@ -212,3 +212,30 @@ def test_fmu_state_keeps_the_input_polynomials(md, unzipdir):
     b.s.freeFMUstate(st_b)
     a.free()
     b.free()
+
+
+def test_derivatives_set_in_initialization_mode_act_from_the_start(md, unzipdir):
+    """fmi2SetRealInputDerivatives is allowed where fmi2SetReal is: set in initialisation mode,
+    the derivatives act from the start time, as when set right after it."""
+    z, vz, _, _ = heave(0.0)
+    acc = 2.0  # a deck acceleration, m/s^2 (deck.z order 2 and deck.vz order 1, consistent)
+    runs = []
+    for when in ("init", "after", "never"):
+        s = LoggedSlave(md, unzipdir, f"init-{when}", PARAMS)
+        vr = [s.vr["deck.z"], s.vr["deck.vz"]]
+        s.s.setupExperiment(startTime=0.0)
+        s.s.enterInitializationMode()
+        s.set(deck__z=z, deck__vz=vz)
+        if when == "init":
+            s.s.setRealInputDerivatives(vr, [2, 1], [acc, acc])
+        s.s.exitInitializationMode()
+        if when == "after":
+            s.s.setRealInputDerivatives(vr, [2, 1], [acc, acc])
+        out = []
+        for _ in range(20):
+            s.step(0.005)
+            out.append(s.get("body.z", "FnTotal"))
+        runs.append(np.array(out))
+        s.free()
+    assert np.array_equal(runs[0], runs[1])
+    assert np.abs(runs[0][:, 0] - runs[2][:, 0]).max() > 1e-4, "the derivatives act"
