@@ -11,8 +11,10 @@
 //!
 //! Directional derivatives (`providesDirectionalDerivative = true`): the outputs' feedthrough of
 //! the inputs between steps, analytic (`TouchdownFmu::get_directional_derivative`).
-//! Not supported (logged, `fmi2Error`): input derivatives (`canInterpolateInputs = false`), output derivatives
-//! (`maxOutputDerivativeOrder = 0`), `fmi2CancelStep` (`canRunAsynchronuously = false`).
+//! Input derivatives (`canInterpolateInputs = true`) and output derivatives
+//! (`maxOutputDerivativeOrder = 2`): see `TouchdownFmu::set_real_input_derivatives` and
+//! `get_real_output_derivatives` (issue 12 item 3). Not supported (logged, `fmi2Error`):
+//! `fmi2CancelStep` (`canRunAsynchronuously = false`).
 
 pub mod instance;
 pub mod state;
