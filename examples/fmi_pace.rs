@@ -48,9 +48,14 @@ unsafe fn instance(stop: f64, modes: i32) -> fmi2Component {
     }
 }
 
-/// Wall time of `n` DoSteps of `h`, all real outputs read after each, and the internal steps.
-fn fmu_run(stop: f64, modes: i32, h: f64) -> (f64, i32) {
-    let outs: Vec<u32> = vars::VARIABLES.iter().filter(|v| v.causality == vars::Causality::Output && v.ty == vars::VarType::Real).map(|v| v.vr).collect();
+/// Wall time of `n` DoSteps of `h`, all real outputs read after each (or all but the joint
+/// reactions, which the FMU then does not compute), and the internal steps.
+fn fmu_run(stop: f64, modes: i32, h: f64, reactions: bool) -> (f64, i32) {
+    let outs: Vec<u32> = vars::VARIABLES
+        .iter()
+        .filter(|v| v.causality == vars::Causality::Output && v.ty == vars::VarType::Real && (reactions || !v.name.ends_with("JointForce")))
+        .map(|v| v.vr)
+        .collect();
     let mut vals = vec![0.0; outs.len()];
     let n = (stop / h).round() as usize;
     // SAFETY: valid component from `instance`, freed once; buffers of the right lengths.
@@ -87,25 +92,27 @@ fn main() {
     println!("| model | run | median wall (s) | / free run | internal steps |");
     println!("|---|---|---|---|---|");
     for modes in [0, 3] {
-        let (mut free, mut f1, mut f10) = (Vec::new(), Vec::new(), Vec::new());
-        let (mut s_free, mut s1, mut s10) = (0, 0, 0);
+        let runs = [(1e-3, true), (1e-2, true), (1e-3, false), (1e-2, false)];
+        let mut free = Vec::new();
+        let mut walls = vec![Vec::new(); runs.len()];
+        let (mut s_free, mut steps) = (0, vec![0; runs.len()]);
         for _ in 0..rounds {
             let (w, s) = free_run(stop, modes);
             free.push(w);
             s_free = s;
-            let (w, s) = fmu_run(stop, modes, 1e-3);
-            f1.push(w);
-            s1 = s;
-            let (w, s) = fmu_run(stop, modes, 1e-2);
-            f10.push(w);
-            s10 = s;
+            for (k, &(h, r)) in runs.iter().enumerate() {
+                let (w, s) = fmu_run(stop, modes, h, r);
+                walls[k].push(w);
+                steps[k] = s;
+            }
         }
         let label = if modes == 0 { "rigid".to_string() } else { format!("{modes} modes") };
         let mf = median(free);
         println!("| {label} | free run (one advance_to) | {mf:.3} | 1.00 | {s_free} |");
-        let m1 = median(f1);
-        println!("| {label} | FMU, fmi2DoStep 1 ms + fmi2GetReal of all real outputs | {m1:.3} | {:.2} | {s1} |", m1 / mf);
-        let m10 = median(f10);
-        println!("| {label} | FMU, fmi2DoStep 10 ms + fmi2GetReal of all real outputs | {m10:.3} | {:.2} | {s10} |", m10 / mf);
+        for (k, &(h, r)) in runs.iter().enumerate() {
+            let m = median(walls[k].clone());
+            let what = if r { "all real outputs" } else { "all real outputs but the joint reactions" };
+            println!("| {label} | FMU, fmi2DoStep {} ms + fmi2GetReal of {what} | {m:.3} | {:.2} | {} |", h * 1e3, m / mf, steps[k]);
+        }
     }
 }

@@ -265,7 +265,7 @@ impl FmuModel for TouchdownFmu {
         if cx.log.enabled(CAT_EVENTS) {
             let gaps = sim.footpad_gaps();
             let low = (0..4).min_by(|&a, &b| gaps[a].total_cmp(&gaps[b])).unwrap_or(0);
-            let (i, b) = (&self.inputs, sim.outputs().body_pos);
+            let (i, b) = (&self.inputs, sim.outputs_except_reactions().body_pos);
             cx.log.log(
                 fmi2OK,
                 CAT_EVENTS,
@@ -370,13 +370,13 @@ impl FmuModel for TouchdownFmu {
             return Ok(StepOutcome::Completed);
         }
         // (The outputs are evaluated on demand: read them here only for the contact log.)
-        let contacts_before = if cx.log.enabled(CAT_CONTACT) { contacts(sim.outputs()) } else { [false; 4] };
+        let contacts_before = if cx.log.enabled(CAT_CONTACT) { contacts(sim.outputs_except_reactions()) } else { [false; 4] };
         let steps_before = sim.stats().steps;
         match sim.advance_to(target) {
             Ok(()) => {
                 self.last_successful_time = start + sim.time();
                 if cx.log.enabled(CAT_CONTACT) {
-                    let o = sim.outputs();
+                    let o = sim.outputs_except_reactions();
                     let after = contacts(o);
                     for k in 0..4 {
                         if after[k] != contacts_before[k] {
@@ -547,7 +547,8 @@ impl FmuModel for TouchdownFmu {
         self.prepare_outputs(cx)?;
         let sim = self.stage.sim().ok_or("no simulation")?;
         let shifted = chain.then(|| (sim.outputs_shifted(CHAIN_DT), sim.outputs_shifted(-CHAIN_DT)));
-        let o = sim.outputs();
+        // (no joint reaction has a derivative here: refused above)
+        let o = sim.outputs_except_reactions();
         let out = value.get()?;
         for k in 0..vr.len() {
             let name = VARIABLES[Self::lookup(VarType::Real, vr[k])?].name;
@@ -730,7 +731,10 @@ impl TouchdownFmu {
         if vr.iter().any(|&r| T::output(&Outputs::default(), r).is_some()) {
             self.prepare_outputs(cx)?;
         }
-        let outputs = self.stage.sim().map(Simulation::outputs);
+        // The joint reactions are computed only when one of them is read (most of the outputs'
+        // cost in a rigid run: `Simulation::outputs_except_reactions`).
+        let reactions = vr.iter().any(|&r| vars::index_of(T::TYPE, r).is_some_and(|i| VARIABLES[i].causality == Causality::Output && VARIABLES[i].name.ends_with("JointForce")));
+        let outputs = self.stage.sim().map(|s| if reactions { s.outputs() } else { s.outputs_except_reactions() });
         for (k, &r) in vr.iter().enumerate() {
             let idx = Self::lookup(T::TYPE, r)?;
             out[k] = match VARIABLES[idx].causality {

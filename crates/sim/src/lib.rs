@@ -199,6 +199,9 @@ pub struct Simulation {
     serialized_len: usize,
     eval: RefCell<Evaluator>,
     out: OnceCell<Outputs>,
+    /// The outputs without the joint reactions (their fields NaN), when only those were asked
+    /// for ([`outputs_except_reactions`](Simulation::outputs_except_reactions)).
+    out_base: OnceCell<Outputs>,
     /// The lander with its kinematics at the current time ([`lander`](Simulation::lander)),
     /// synchronised on first use after a change (`now_ok`; a change needs `&mut self`, so no
     /// guard of it is alive then).
@@ -289,7 +292,7 @@ impl Simulation {
         };
         let eval = Evaluator { lander: lander.clone(), state: StepState::new(n, m), shifted: StepState::new(n, m), react: [None, None] };
         let now_lander = RefCell::new(lander.clone());
-        let mut s = Simulation { setup: setup.clone(), lander, ga, backup: st.clone(), st, serialized_len: 0, eval: RefCell::new(eval), out: OnceCell::new(), now_lander, now_ok: Cell::new(false) };
+        let mut s = Simulation { setup: setup.clone(), lander, ga, backup: st.clone(), st, serialized_len: 0, eval: RefCell::new(eval), out: OnceCell::new(), out_base: OnceCell::new(), now_lander, now_ok: Cell::new(false) };
         // No step yet: the mean forces are the instantaneous ones.
         let o = *s.outputs();
         if let Some(n) = o.first_non_finite() {
@@ -353,6 +356,7 @@ impl Simulation {
     /// Drop what was evaluated at the current time (outputs, the lander's view).
     fn invalidate(&mut self) {
         self.out = OnceCell::new();
+        self.out_base = OnceCell::new();
         self.now_ok.set(false);
     }
     /// The integrator's current state (coordinates, velocities, accelerations, multipliers): the
@@ -680,7 +684,31 @@ impl Simulation {
 
     /// The outputs at the current time (evaluated on first use after a change).
     pub fn outputs(&self) -> &Outputs {
-        self.out.get_or_init(|| self.evaluate())
+        self.out.get_or_init(|| match self.out_base.get() {
+            Some(b) => {
+                let mut o = *b;
+                let mut ev = self.eval.borrow_mut();
+                let reactions = self.view_reactions(&mut ev);
+                for (lo, r) in o.legs.iter_mut().zip(&reactions) {
+                    set_reactions(lo, r);
+                }
+                o
+            }
+            None => self.evaluate(true),
+        })
+    }
+
+    /// The outputs at the current time but the joint reactions (`main_joint_force`,
+    /// `aux_joint_force`, `foot_joint_force`: NaN here unless [`outputs`](Self::outputs) was
+    /// called at this time). The reactions take the minimum-norm multipliers of each leg's
+    /// redundant joints at both ends of the internal step: most of the cost of the outputs in a
+    /// rigid run (a master at 10 ms: 2.1x the free run's instructions with them, 1.1x without;
+    /// README, *Co-simulation pace*), so the FMU computes them only when one is read.
+    pub fn outputs_except_reactions(&self) -> &Outputs {
+        if let Some(o) = self.out.get() {
+            return o;
+        }
+        self.out_base.get_or_init(|| self.evaluate(false))
     }
 
     pub fn save_state(&self) -> SimState {
@@ -990,12 +1018,12 @@ impl Simulation {
         o
     }
 
-    /// All outputs at the current time.
-    fn evaluate(&self) -> Outputs {
+    /// All outputs at the current time (the joint reactions NaN without `reactions`).
+    fn evaluate(&self, reactions: bool) -> Outputs {
         let mut ev = self.eval.borrow_mut();
         let ev = &mut *ev;
         let frames = self.sync_view(&mut ev.lander, &mut ev.state);
-        let reactions = self.view_reactions(ev);
+        let reactions = if reactions { self.view_reactions(ev) } else { [[[f64::NAN; 3]; 3]; LEGS] };
         let led = self.view_ledger();
         let st = match self.st.kind {
             ViewKind::Frontier => &self.ga.st.cur,
@@ -1011,12 +1039,12 @@ impl Simulation {
     /// time). A central difference of two of these over `2 dt` is the time derivative of an
     /// output along the motion — the chain rule `y_q v + y_v q_ddot + y_t` — to `O(dt^2)`
     /// (`fmi2GetRealOutputDerivatives` of the continuous outputs; the ledger's running
-    /// quantities and the joint reactions are not differentiated this way).
+    /// quantities and the joint reactions are not differentiated this way: the reactions are NaN).
     pub fn outputs_shifted(&self, dt: f64) -> Outputs {
         let mut ev = self.eval.borrow_mut();
         let ev = &mut *ev;
         let frames = self.sync_view(&mut ev.lander, &mut ev.state);
-        let reactions = self.view_reactions(ev);
+        let reactions = [[[f64::NAN; 3]; 3]; LEGS];
         let led = self.view_ledger();
         let st = match self.st.kind {
             ViewKind::Frontier => &self.ga.st.cur,
@@ -1058,8 +1086,8 @@ impl Simulation {
         for k in 0..LEGS {
             let sp = &springs[k];
             let ce = &contacts[k];
-            let [fb, fa, fc] = reactions[k].map(V3::from);
             let lo = &mut o.legs[k];
+            set_reactions(lo, &reactions[k]);
             lo.fn_ = ce.fn_;
             lo.ft = ce.ft.norm();
             lo.penetration = ce.delta.max(0.0);
@@ -1069,9 +1097,6 @@ impl Simulation {
             lo.stroke_rate = sp.sdot;
             lo.spring_force = sp.force;
             lo.impulse = led.impulse[k];
-            lo.main_joint_force = fb.norm();
-            lo.aux_joint_force = fa.norm();
-            lo.foot_joint_force = fc.norm();
             lo.bottomed = led.bottomed[k] || (led.bottoming[k] && sp.s > s_bottom);
             lo.peak_deflection = led.peak_deflection[k].max(lander.tip_deflection(k));
             lo.fn_mean = self.st.fn_mean[k];
@@ -1352,6 +1377,14 @@ fn validate_derivatives(d: &InputDerivatives) -> Result<(), SimError> {
 }
 
 /// Deck pose/twist and wind force from the inputs, in force from time `t`.
+/// The joint-reaction outputs of a leg from its joint forces (B, auxiliary, C).
+fn set_reactions(lo: &mut LegOutputs, r: &LegReactions) {
+    let [fb, fa, fc] = r.map(V3::from);
+    lo.main_joint_force = fb.norm();
+    lo.aux_joint_force = fa.norm();
+    lo.foot_joint_force = fc.norm();
+}
+
 fn apply_environment(lander: &mut Lander, wind_enable: bool, i: &Inputs, t: f64) {
     lander.set_deck(Deck::from_inputs(t, i.deck_pos, i.deck_rpy, i.deck_vel, i.deck_omega));
     let dir = i.wind_direction_deg.to_radians();

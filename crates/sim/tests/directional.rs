@@ -45,7 +45,9 @@ fn check(label: &str, s: &Simulation, worst: &mut Vec<(String, f64)>, at_roundin
     let y0 = *s.outputs();
     let ins: Vec<_> = VARIABLES.iter().filter(|v| v.causality == Causality::Input && v.ty == VarType::Real).collect();
     let outs: Vec<_> = VARIABLES.iter().filter(|v| v.causality == Causality::Output && v.ty == VarType::Real).collect();
-    let mut entries: Vec<Vec<(&str, u32, f64, f64, f64)>> = vec![Vec::new(); outs.len()];
+    // per output: (input name, input vr, analytic, central difference, rounding scale)
+    type Entry<'a> = (&'a str, u32, f64, f64, f64);
+    let mut entries: Vec<Vec<Entry>> = vec![Vec::new(); outs.len()];
     for iv in &ins {
         let mut d = zero_inputs();
         set_real_input(&mut d, iv.vr, 1.0);
@@ -145,7 +147,7 @@ fn check(label: &str, s: &Simulation, worst: &mut Vec<(String, f64)>, at_roundin
 }
 
 fn group_of(name: &str) -> String {
-    let n = name.split('.').last().unwrap();
+    let n = name.split('.').next_back().unwrap();
     if name.starts_with("leg[") { format!("leg.{n}") } else if name.starts_with("deck.") { "deck wrench".into() } else { name.to_string() }
 }
 

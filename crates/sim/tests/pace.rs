@@ -205,3 +205,27 @@ fn a_state_saved_inside_a_step_continues_bit_identically() {
         }
     }
 }
+
+/// The outputs without the joint reactions (what the FMU evaluates unless a reaction is read)
+/// are the full outputs' other fields bit for bit, the reactions NaN there; asking for the full
+/// outputs afterwards gives the same bits as asking for them at once.
+#[test]
+fn outputs_except_reactions_are_the_outputs_but_the_reactions() {
+    for modes in [0, 3] {
+        let (mut a, mut b) = (sim(modes, 1e-6), sim(modes, 1e-6));
+        for t in grid(7e-3, 0.7) {
+            a.advance_to(t).unwrap();
+            b.advance_to(t).unwrap();
+            let base = *a.outputs_except_reactions();
+            let full = *b.outputs();
+            assert!(base.legs.iter().all(|l| l.main_joint_force.is_nan() && l.aux_joint_force.is_nan() && l.foot_joint_force.is_nan()));
+            let mut patched = base;
+            for (p, f) in patched.legs.iter_mut().zip(&full.legs) {
+                (p.main_joint_force, p.aux_joint_force, p.foot_joint_force) = (f.main_joint_force, f.aux_joint_force, f.foot_joint_force);
+            }
+            assert_eq!(bits(&patched), bits(&full), "modes {modes}, t {t}: other fields differ");
+            assert_eq!(bits(a.outputs()), bits(&full), "modes {modes}, t {t}: full outputs after the partial ones differ");
+            assert!(full.legs.iter().all(|l| l.main_joint_force.is_finite()));
+        }
+    }
+}

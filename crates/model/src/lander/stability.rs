@@ -22,7 +22,10 @@ pub fn signed_distance_to_hull(p: (f64, f64), pts: &mut [(f64, f64)]) -> f64 {
 /// the distance to the nearest edge segment (outside): its derivative is the active edge's
 /// (the hull's vertex set, the order and the active edge held: a one-sided derivative where
 /// two edges tie).
-pub fn signed_distance_to_hull_tangent(p: (f64, f64), dp: (f64, f64), pts: &mut [((f64, f64), (f64, f64))]) -> (f64, f64) {
+/// A footprint point in the deck plane and its first-order change.
+pub type PointTangent = ((f64, f64), (f64, f64));
+
+pub fn signed_distance_to_hull_tangent(p: (f64, f64), dp: (f64, f64), pts: &mut [PointTangent]) -> (f64, f64) {
     // Sort by angle about the centroid (4 points: the hull of a leg pattern).
     let n = pts.len() as f64;
     let cx = pts.iter().map(|q| q.0 .0).sum::<f64>() / n;
