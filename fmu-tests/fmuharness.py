@@ -95,19 +95,40 @@ def reals(*v):
     return (c_double * len(v))(*v)
 
 
+# fmpy's logger proxy (fmpy/logging.c, which formats the variadic message) keeps ONE logger in a
+# C global, replaced by every addLoggerProxy call: with a logger per instance, every instance's
+# messages went to the last registered one, and once that one's Python object was freed the next
+# message from any instance called freed memory (a segfault in logging.so, seen with fmpy 0.3.x).
+# So one dispatcher lives as long as the process and routes each message by the instance's
+# componentEnvironment to its own handler.
+_HANDLERS = {}
+
+
+def _dispatch(env, inst, status, cat, msg):
+    handler = _HANDLERS.get(env)
+    if handler is not None:
+        handler(status, msg.decode("utf-8", "replace"))
+
+
+_DISPATCH = fmi2CallbackLoggerTYPE(_dispatch)
+
+
+def logging_callbacks(messages):
+    """fmi2CallbackFunctions whose logger appends (status, message) to `messages` (a list)."""
+    from fmpy.logging import addLoggerProxy
+    key = len(_HANDLERS) + 1
+    _HANDLERS[key] = lambda status, msg: messages.append((status, msg))
+    cb = fmi2CallbackFunctions(_DISPATCH, fmi2CallbackAllocateMemoryTYPE(), fmi2CallbackFreeMemoryTYPE(),
+                               fmi2StepFinishedTYPE(), key)
+    addLoggerProxy(byref(cb))
+    return cb
+
+
 class Raw:
     def __init__(self, unzipdir, guid, name=b"raw", logging_on=0):
         self.lib = load(unzipdir)
         self.messages = []
-
-        def log(env, inst, status, cat, msg):
-            self.messages.append((status, msg.decode("utf-8", "replace")))
-
-        self._log = fmi2CallbackLoggerTYPE(log)
-        self.callbacks = fmi2CallbackFunctions(self._log, fmi2CallbackAllocateMemoryTYPE(),
-                                               fmi2CallbackFreeMemoryTYPE(), fmi2StepFinishedTYPE(), None)
-        from fmpy.logging import addLoggerProxy
-        addLoggerProxy(byref(self.callbacks))
+        self.callbacks = logging_callbacks(self.messages)
         self.guid = guid.encode()
         self.uri = (pathlib.Path(unzipdir) / "resources").as_uri().encode()
         self.c = self.lib.fmi2Instantiate(name, 1, self.guid, self.uri, byref(self.callbacks), 0, logging_on)

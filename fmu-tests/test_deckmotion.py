@@ -14,15 +14,14 @@ touchdown-fmi2), packaged by fmu-tests/run.sh into target/fmu/deckmotion.fmu (or
 import os
 import pathlib
 import subprocess
-from ctypes import byref
 
 import numpy as np
 import pytest
 from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
-                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2StepFinishedTYPE)
-from fmpy.logging import addLoggerProxy
+from fmpy.fmi2 import FMU2Slave
+
+from fmuharness import logging_callbacks
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 DECK_FMU = pathlib.Path(os.environ.get("DECKMOTION_FMU", ROOT / "target" / "fmu" / "deckmotion.fmu"))
@@ -50,14 +49,7 @@ class Deck:
         self.vars = {v.name: v for v in md.modelVariables}
         self.outputs = [v.name for v in md.modelVariables if v.causality == "output"]
         self.messages = []
-
-        def log(env, inst, status, cat, msg):
-            self.messages.append((status, msg.decode("utf-8", "replace")))
-
-        self._log = fmi2CallbackLoggerTYPE(log)
-        self.cb = fmi2CallbackFunctions(self._log, fmi2CallbackAllocateMemoryTYPE(), fmi2CallbackFreeMemoryTYPE(),
-                                        fmi2StepFinishedTYPE(), None)
-        addLoggerProxy(byref(self.cb))
+        self.cb = logging_callbacks(self.messages)
         self.s = FMU2Slave(guid=md.guid, unzipDirectory=d, modelIdentifier=md.coSimulation.modelIdentifier,
                            instanceName=name)
         self.s.instantiate(callbacks=self.cb, loggingOn=True)

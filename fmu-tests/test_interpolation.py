@@ -10,35 +10,24 @@ with each other (checked) so the reference is not just the code under test.
 Run: `bash fmu-tests/run.sh -q -k interpolation` (prints the measured errors and slopes with -s)."""
 import math
 
-from ctypes import byref
 
 import numpy as np
 import pytest
-from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE, fmi2CallbackFunctions,
-                       fmi2CallbackLoggerTYPE, fmi2StepFinishedTYPE)
-from fmpy.logging import addLoggerProxy
+from fmpy.fmi2 import FMU2Slave
 
-from fmuharness import set_start_values
+from fmuharness import logging_callbacks, set_start_values
 from test_cosim import Slave
 
 
 class LoggedSlave(Slave):
-    """A Slave whose logger callbacks live as long as it does and keep the messages (fmpy's
-    default callbacks of FMU2Slave.instantiate() are not kept alive: a message logged later, e.g.
-    an fmi2Error, may call freed memory)."""
+    """A Slave that keeps its messages (fmuharness.logging_callbacks: one dispatcher for every
+    instance, as fmpy's logger proxy holds a single logger)."""
 
     def __init__(self, md, unzipdir, name, params):
         self.vr = {v.name: v.valueReference for v in md.modelVariables}
         self.types = {v.name: v.type for v in md.modelVariables}
         self.messages = []
-
-        def log(env, inst, status, cat, msg):
-            self.messages.append((status, msg.decode("utf-8", "replace")))
-
-        self._log = fmi2CallbackLoggerTYPE(log)
-        self.cb = fmi2CallbackFunctions(self._log, fmi2CallbackAllocateMemoryTYPE(), fmi2CallbackFreeMemoryTYPE(),
-                                        fmi2StepFinishedTYPE(), None)
-        addLoggerProxy(byref(self.cb))
+        self.cb = logging_callbacks(self.messages)
         self.s = FMU2Slave(guid=md.guid, unzipDirectory=unzipdir, modelIdentifier="touchdown", instanceName=name)
         self.s.instantiate(callbacks=self.cb, loggingOn=True)
         set_start_values(self.s, md, params)
