@@ -10,14 +10,14 @@ use std::ffi::CString;
 use std::time::Instant;
 
 use touchdown::fmi::*;
+use touchdown::vars::{self, vr};
 use touchdown_sim::config::{Config, ParamValue};
 use touchdown_sim::Simulation;
-use touchdown::vars::{self, vr};
 
 /// The case-4 rigid simulation through the `Simulation` API.
 fn api_sim() -> Simulation {
-    let mut cfg = Config::from_vehicle_file(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("resources").join("vehicle.toml"))
-        .expect("resources/vehicle.toml");
+    let mut cfg =
+        Config::from_vehicle_file(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("resources").join("vehicle.toml")).expect("resources/vehicle.toml");
     cfg.set("case", ParamValue::Integer(4)).unwrap();
     cfg.set("modes", ParamValue::Integer(0)).unwrap(); // rigid: the overhead is per call
     Simulation::new(&cfg.resolve().unwrap()).unwrap()
@@ -117,11 +117,7 @@ fn main() {
         for i in 0..2000 {
             assert_eq!(fmi2DoStep(c, i as f64 * h, h, 1), fmi2OK);
         }
-        let outs: Vec<u32> = vars::VARIABLES
-            .iter()
-            .filter(|v| v.causality == vars::Causality::Output && v.ty == vars::VarType::Real)
-            .map(|v| v.vr)
-            .collect();
+        let outs: Vec<u32> = vars::VARIABLES.iter().filter(|v| v.causality == vars::Causality::Output && v.ty == vars::VarType::Real).map(|v| v.vr).collect();
         let mut vals = vec![0.0; outs.len()];
         let reps = 2000;
         let t0 = Instant::now();

@@ -16,7 +16,11 @@ use touchdown_sim::Simulation;
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
     let n = v.len();
-    if n % 2 == 1 { v[n / 2] } else { 0.5 * (v[n / 2 - 1] + v[n / 2]) }
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
 }
 
 /// A case-4 instance with `modes` through the exported C functions, initialised with stop time
@@ -75,7 +79,8 @@ fn fmu_run(stop: f64, modes: i32, h: f64, reactions: bool) -> (f64, i32) {
 }
 
 fn free_run(stop: f64, modes: i32) -> (f64, u64) {
-    let mut cfg = Config::from_vehicle_file(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("resources").join("vehicle.toml")).expect("resources/vehicle.toml");
+    let mut cfg =
+        Config::from_vehicle_file(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("resources").join("vehicle.toml")).expect("resources/vehicle.toml");
     cfg.set("case", ParamValue::Integer(4)).unwrap();
     cfg.set("modes", ParamValue::Integer(modes)).unwrap();
     let mut sim = Simulation::new(&cfg.resolve().unwrap()).unwrap();

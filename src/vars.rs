@@ -24,12 +24,7 @@ mod tests {
         assert!(xml.contains(&format!("guid=\"{GUID}\"")));
         assert!(xml.contains("modelIdentifier=\"touchdown\""));
         assert!(xml.contains("variableNamingConvention=\"structured\""));
-        for flag in [
-            "canHandleVariableCommunicationStepSize",
-            "canGetAndSetFMUstate",
-            "canSerializeFMUstate",
-            "canNotUseMemoryManagementFunctions",
-        ] {
+        for flag in ["canHandleVariableCommunicationStepSize", "canGetAndSetFMUstate", "canSerializeFMUstate", "canNotUseMemoryManagementFunctions"] {
             assert!(xml.contains(&format!("{flag}=\"true\"")), "{flag}");
         }
         assert_eq!(xml.matches("<ScalarVariable").count(), VARIABLES.len());

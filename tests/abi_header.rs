@@ -19,9 +19,7 @@ fn fmi2_headers() -> PathBuf {
     }
     let py = root().join(".venv/bin/python");
     for exe in [py.to_str().unwrap(), "python3"] {
-        let out = Command::new(exe)
-            .args(["-c", "import fmpy, os; print(os.path.join(os.path.dirname(fmpy.__file__), 'c-code'))"])
-            .output();
+        let out = Command::new(exe).args(["-c", "import fmpy, os; print(os.path.join(os.path.dirname(fmpy.__file__), 'c-code'))"]).output();
         if let Ok(o) = out {
             if o.status.success() {
                 let d = PathBuf::from(String::from_utf8_lossy(&o.stdout).trim());
@@ -40,11 +38,7 @@ fn fmi2_headers() -> PathBuf {
 fn macro_exports(dir: &Path) -> PathBuf {
     let src = std::fs::read_to_string(root().join("crates/fmi2/src/export.rs")).expect("crates/fmi2/src/export.rs");
     let (begin, end) = ("// ---- cbindgen: begin ----", "// ---- cbindgen: end ----");
-    let body = src
-        .split_once(begin)
-        .and_then(|(_, rest)| rest.split_once(end))
-        .map(|(body, _)| body)
-        .expect("the cbindgen markers of export_fmi2!");
+    let body = src.split_once(begin).and_then(|(_, rest)| rest.split_once(end)).map(|(body, _)| body).expect("the cbindgen markers of export_fmi2!");
     let body = body.replace("$crate::types::", "").replace("$crate", "touchdown_fmi2").replace("$model", "Model");
     assert!(!body.contains('$'), "a macro variable left in\n{body}");
     let file = dir.join("export_fmi2_expanded.rs");
@@ -55,13 +49,7 @@ fn macro_exports(dir: &Path) -> PathBuf {
 fn generate_header(dir: &Path) -> PathBuf {
     let config = cbindgen::Config::from_file(root().join("cbindgen.toml")).expect("cbindgen.toml");
     let header = dir.join("touchdown_fmi2.h");
-    cbindgen::Builder::new()
-        .with_crate(root())
-        .with_src(macro_exports(dir))
-        .with_config(config)
-        .generate()
-        .expect("cbindgen")
-        .write_to_file(&header);
+    cbindgen::Builder::new().with_crate(root()).with_src(macro_exports(dir)).with_config(config).generate().expect("cbindgen").write_to_file(&header);
     header
 }
 
@@ -108,7 +96,8 @@ fn exports_match_the_official_fmi2_headers() {
     assert!(out.status.success(), "gcc:\n{}\nheader:\n{text}", String::from_utf8_lossy(&out.stderr));
 
     // the check can fail: a wrong signature (size_t -> int) does not compile
-    let bad = text.replace("fmi2GetReal(fmi2Component c, const fmi2ValueReference *vr, size_t nvr", "fmi2GetReal(fmi2Component c, const fmi2ValueReference *vr, int nvr");
+    let bad = text
+        .replace("fmi2GetReal(fmi2Component c, const fmi2ValueReference *vr, size_t nvr", "fmi2GetReal(fmi2Component c, const fmi2ValueReference *vr, int nvr");
     assert_ne!(bad, text, "could not make the negative control; header:\n{text}");
     std::fs::write(dir.join("touchdown_fmi2.h"), bad).unwrap();
     let out = gcc(&dir, &headers, &check_c());

@@ -23,14 +23,7 @@ struct Callbacks {
 
 /// Logger receiving (env, instance, status, category, format, one argument): the FMU always
 /// passes "%s" and the text, so the non-variadic definition reads it correctly on x86_64/aarch64.
-unsafe extern "C" fn logger(
-    env: *mut c_void,
-    _name: *const c_char,
-    status: Status,
-    _cat: *const c_char,
-    fmt: *const c_char,
-    arg: *const c_char,
-) {
+unsafe extern "C" fn logger(env: *mut c_void, _name: *const c_char, status: Status, _cat: *const c_char, fmt: *const c_char, arg: *const c_char) {
     let log = unsafe { &*(env as *const Mutex<Vec<(Status, String)>>) };
     let fmt = unsafe { CStr::from_ptr(fmt) }.to_string_lossy().into_owned();
     assert_eq!(fmt, "%s", "the message must be passed as data");

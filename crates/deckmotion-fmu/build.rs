@@ -12,10 +12,7 @@ fn main() {
     let map_path = out.join("exports.map");
     std::fs::write(&map_path, exports_map()).unwrap();
     if std::env::var("CARGO_CFG_TARGET_OS").unwrap_or_default() == "linux" {
-        println!(
-            "cargo:rustc-cdylib-link-arg=-Wl,--version-script={}",
-            map_path.display()
-        );
+        println!("cargo:rustc-cdylib-link-arg=-Wl,--version-script={}", map_path.display());
         println!("cargo:rustc-cdylib-link-arg=-Wl,-z,nodelete");
     }
 }

@@ -11,9 +11,5 @@ fn main() {
     let out = PathBuf::from(std::env::var("OUT_DIR").unwrap());
     let table = Generated::from_file_for_build(&manifest.join("variables.toml"));
     std::fs::write(out.join("vars_gen.rs"), table.rust_code()).unwrap();
-    std::fs::write(
-        out.join("modelDescription.xml"),
-        table.model_description(env!("CARGO_PKG_VERSION")),
-    )
-    .unwrap();
+    std::fs::write(out.join("modelDescription.xml"), table.model_description(env!("CARGO_PKG_VERSION"))).unwrap();
 }

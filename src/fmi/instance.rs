@@ -4,11 +4,11 @@
 use std::path::{Path, PathBuf};
 
 use super::state::{self, apply_params, is_fmu_parameter, tolerance_in_force, Experiment, ParamSet, SavedState, Val, ACCEPT_MASTER_TOLERANCE};
+use crate::vars::{self, Causality, VarType, VARIABLES};
 use touchdown_fmi2::types::*;
 use touchdown_fmi2::{Context, FmuModel, InArray, Logger, OutArray, Phase, StepOutcome, CAT_EVENTS, CAT_WARNING};
 use touchdown_sim::config::{Config, ParamValue};
 use touchdown_sim::{InputDerivatives, Inputs, Outputs, SimError, SimState, Simulation, INPUT_DERIVATIVE_ORDER};
-use crate::vars::{self, Causality, VarType, VARIABLES};
 
 // Log category bits of touchdown's own categories, after touchdown-fmi2's six standard ones
 // (order of `vars::LOG_CATEGORIES`).
@@ -50,7 +50,16 @@ impl Stage {
 }
 
 /// Inputs with every field zero: the seed of one input's change (`Simulation::input_sensitivity`).
-const ZERO_INPUTS: Inputs = Inputs { thrust_command: 0.0, thrust_cutoff: false, deck_pos: [0.0; 3], deck_rpy: [0.0; 3], deck_vel: [0.0; 3], deck_omega: [0.0; 3], wind_speed: 0.0, wind_direction_deg: 0.0 };
+const ZERO_INPUTS: Inputs = Inputs {
+    thrust_command: 0.0,
+    thrust_cutoff: false,
+    deck_pos: [0.0; 3],
+    deck_rpy: [0.0; 3],
+    deck_vel: [0.0; 3],
+    deck_omega: [0.0; 3],
+    wind_speed: 0.0,
+    wind_direction_deg: 0.0,
+};
 
 /// One touchdown instance's model data.
 pub struct TouchdownFmu {
@@ -388,12 +397,7 @@ impl FmuModel for TouchdownFmu {
                 }
                 if cx.log.enabled(CAT_SOLVER) {
                     let steps = sim.stats().steps;
-                    let msg = format!(
-                        "step to {} s: {} internal steps ({} in total)",
-                        t + h,
-                        steps.saturating_sub(steps_before),
-                        steps
-                    );
+                    let msg = format!("step to {} s: {} internal steps ({} in total)", t + h, steps.saturating_sub(steps_before), steps);
                     cx.log.log(fmi2OK, CAT_SOLVER, &msg);
                 }
                 Ok(StepOutcome::Completed)
@@ -425,7 +429,14 @@ impl FmuModel for TouchdownFmu {
     /// `vars::real_output_dependencies`). Between steps only: in Initialization Mode the inputs
     /// are initial values that place the vehicle (not a feedthrough). Every reference and seed is
     /// checked before anything is written; no allocation.
-    fn get_directional_derivative(&mut self, cx: &Context, unknown: InArray<'_, u32>, known: InArray<'_, u32>, dv_known: InArray<'_, f64>, dv_unknown: OutArray<'_, f64>) -> R {
+    fn get_directional_derivative(
+        &mut self,
+        cx: &Context,
+        unknown: InArray<'_, u32>,
+        known: InArray<'_, u32>,
+        dv_known: InArray<'_, f64>,
+        dv_unknown: OutArray<'_, f64>,
+    ) -> R {
         if cx.phase == Phase::InitializationMode {
             return Err("not provided in Initialization Mode: the inputs are initial values there (the vehicle is placed on the deck pose they give), not a feedthrough; call it after fmi2ExitInitializationMode".into());
         }
@@ -444,7 +455,12 @@ impl FmuModel for TouchdownFmu {
                         return Err(format!("dvKnown of `{}` is {x}: not a finite number", v.name));
                     }
                 }
-                Some(v) => return Err(format!("known value reference {r} (`{}`) is a {:?}: the knowns must be Real inputs (derivatives with respect to parameters are not provided)", v.name, v.causality)),
+                Some(v) => {
+                    return Err(format!(
+                        "known value reference {r} (`{}`) is a {:?}: the knowns must be Real inputs (derivatives with respect to parameters are not provided)",
+                        v.name, v.causality
+                    ))
+                }
                 None => return Err(format!("known value reference {r} is no Real variable: the knowns must be Real inputs")),
             }
         }
@@ -733,7 +749,9 @@ impl TouchdownFmu {
         }
         // The joint reactions are computed only when one of them is read (most of the outputs'
         // cost in a rigid run: `Simulation::outputs_except_reactions`).
-        let reactions = vr.iter().any(|&r| vars::index_of(T::TYPE, r).is_some_and(|i| VARIABLES[i].causality == Causality::Output && VARIABLES[i].name.ends_with("JointForce")));
+        let reactions = vr
+            .iter()
+            .any(|&r| vars::index_of(T::TYPE, r).is_some_and(|i| VARIABLES[i].causality == Causality::Output && VARIABLES[i].name.ends_with("JointForce")));
         let outputs = self.stage.sim().map(|s| if reactions { s.outputs() } else { s.outputs_except_reactions() });
         for (k, &r) in vr.iter().enumerate() {
             let idx = Self::lookup(T::TYPE, r)?;
@@ -751,11 +769,9 @@ impl TouchdownFmu {
         let v = &VARIABLES[idx];
         match v.causality {
             Causality::Output => Err(format!("`{}` is an output and cannot be set", v.name)),
-            Causality::Parameter if !matches!(cx.phase, Phase::Instantiated | Phase::InitializationMode) => Err(format!(
-                "`{}` is a fixed parameter: it can be set only before fmi2ExitInitializationMode (state is {})",
-                v.name,
-                cx.phase.name()
-            )),
+            Causality::Parameter if !matches!(cx.phase, Phase::Instantiated | Phase::InitializationMode) => {
+                Err(format!("`{}` is a fixed parameter: it can be set only before fmi2ExitInitializationMode (state is {})", v.name, cx.phase.name()))
+            }
             _ => Ok(()),
         }
     }
@@ -884,7 +900,23 @@ pub fn chain_rule_output(name: &str) -> bool {
         name.starts_with("body.theta[")
             || matches!(
                 name,
-                "body.tilt" | "body.wx" | "body.wy" | "body.wz" | "body.contactFn" | "FnTotal" | "thrust.T" | "stability.margin" | "energy.kinetic" | "energy.potential" | "energy.strain" | "deck.Fx" | "deck.Fy" | "deck.Fz" | "deck.Mx" | "deck.My" | "deck.Mz"
+                "body.tilt"
+                    | "body.wx"
+                    | "body.wy"
+                    | "body.wz"
+                    | "body.contactFn"
+                    | "FnTotal"
+                    | "thrust.T"
+                    | "stability.margin"
+                    | "energy.kinetic"
+                    | "energy.potential"
+                    | "energy.strain"
+                    | "deck.Fx"
+                    | "deck.Fy"
+                    | "deck.Fz"
+                    | "deck.Mx"
+                    | "deck.My"
+                    | "deck.Mz"
             )
     }
 }
@@ -908,7 +940,9 @@ fn output_derivative(name: &str, o: i32) -> Result<OutDer, String> {
     if chain_rule_output(name) {
         return match o {
             1 => Ok(OutDer::Chain),
-            _ => Err(format!("`{name}`: derivative order {o} is not provided (order 1 only: the chain rule along the state needs the accelerations' derivative for order 2)")),
+            _ => Err(format!(
+                "`{name}`: derivative order {o} is not provided (order 1 only: the chain rule along the state needs the accelerations' derivative for order 2)"
+            )),
         };
     }
     let why = if name.starts_with("body.a") {

@@ -2,11 +2,11 @@
 //! tolerance policy), the touchdown payload of a saved FMU state (`SavedState`) and its
 //! pointer-free byte format inside touchdown-fmi2's envelope (magic, format version, GUID, phase,
 //! checksum are the envelope's). No unsafe here.
+use crate::vars::{self, Causality, VarType, VARIABLES};
 use touchdown_fmi2::envelope::{put_str, Reader};
 pub use touchdown_fmi2::Experiment;
 use touchdown_sim::config::{Config, ConfigError, ParamValue};
 use touchdown_sim::{InputDerivatives, Inputs, SimState, Simulation, INPUT_DERIVATIVE_ORDER};
-use crate::vars::{self, Causality, VarType, VARIABLES};
 
 /// A parameter value set explicitly by the importer (FMI level; converted to [`ParamValue`]).
 #[derive(Clone, Debug, PartialEq)]
@@ -106,10 +106,9 @@ pub fn apply_params(base: &mut Config, p: &ParamSet, exp: &Experiment) -> Result
             let (tol, _) = tolerance_in_force(default, None, p, exp);
             if tol == m {
                 base.set("solver.tolerance", ParamValue::Real(tol)).map_err(|e| match e {
-                    ConfigError::InvalidValue { name, reason } => ConfigError::InvalidValue {
-                        name,
-                        reason: format!("the tolerance {m:e} of fmi2SetupExperiment would replace it: {reason}"),
-                    },
+                    ConfigError::InvalidValue { name, reason } => {
+                        ConfigError::InvalidValue { name, reason: format!("the tolerance {m:e} of fmi2SetupExperiment would replace it: {reason}") }
+                    }
                     e => e,
                 })?;
             }
@@ -251,11 +250,7 @@ pub fn decode(payload: &[u8]) -> Result<Decoded<'_>, String> {
     let stop = r.f64("stop time")?;
     let tol = r.f64("tolerance")?;
     let lst = r.f64("last successful time")?;
-    let exp = Experiment {
-        start,
-        stop: (flags & 2 != 0).then_some(stop),
-        tolerance: (flags & 4 != 0).then_some(tol),
-    };
+    let exp = Experiment { start, stop: (flags & 2 != 0).then_some(stop), tolerance: (flags & 4 != 0).then_some(tol) };
     let mut inputs = Inputs { thrust_command: r.f64("inputs")?, ..Inputs::default() };
     inputs.thrust_cutoff = match r.u8("inputs")? {
         0 => false,
@@ -354,11 +349,7 @@ mod tests {
     use super::*;
 
     fn sample() -> SavedState {
-        let mut st = SavedState {
-            exp: Experiment { start: 0.5, stop: Some(10.0), tolerance: None },
-            last_successful_time: 1.25,
-            ..SavedState::default()
-        };
+        let mut st = SavedState { exp: Experiment { start: 0.5, stop: Some(10.0), tolerance: None }, last_successful_time: 1.25, ..SavedState::default() };
         st.inputs.deck_pos[2] = 0.3;
         st.inputs.thrust_cutoff = true;
         st.params.vehicle = "/tmp/v.toml".into();

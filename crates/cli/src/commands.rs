@@ -109,20 +109,15 @@ pub fn build_setup(spec: &ModelSpec) -> Result<Setup, CmdError> {
     let mut cfg = match &spec.vehicle {
         Some(p) => {
             if !p.is_file() {
-                return Err(usage(format!(
-                    "vehicle file `{}` does not exist or is not a file",
-                    p.display()
-                )));
+                return Err(usage(format!("vehicle file `{}` does not exist or is not a file", p.display())));
             }
             Config::from_vehicle_file(p).map_err(config_error)?
         }
         None => Config::reference(),
     };
-    cfg.set_from_str("case", &spec.case.to_string())
-        .map_err(|e| usage(format!("--case {}: {e}", spec.case)))?;
+    cfg.set_from_str("case", &spec.case.to_string()).map_err(|e| usage(format!("--case {}: {e}", spec.case)))?;
     if let Some(m) = spec.modes {
-        cfg.set_from_str("modes", &m.to_string())
-            .map_err(|e| usage(format!("--modes {m}: {e}")))?;
+        cfg.set_from_str("modes", &m.to_string()).map_err(|e| usage(format!("--modes {m}: {e}")))?;
     }
     for s in &spec.sets {
         let (name, value) = split_set(s)?;
@@ -131,10 +126,7 @@ pub fn build_setup(spec: &ModelSpec) -> Result<Setup, CmdError> {
         }
         cfg.set_from_str(name, value).map_err(|e| {
             let hint = match e {
-                ConfigError::UnknownName { .. } => format!(
-                    " (nor an input: {})",
-                    input_names().join(", ")
-                ),
+                ConfigError::UnknownName { .. } => format!(" (nor an input: {})", input_names().join(", ")),
                 _ => String::new(),
             };
             usage(format!("--set {s}: {e}{hint}"))
@@ -146,9 +138,7 @@ pub fn build_setup(spec: &ModelSpec) -> Result<Setup, CmdError> {
 fn split_set(s: &str) -> Result<(&str, &str), CmdError> {
     match s.split_once('=') {
         Some((name, value)) => Ok((name.trim(), value)),
-        None => Err(usage(format!(
-            "--set `{s}`: expected NAME=VALUE (see `touchdown params` for the names)"
-        ))),
+        None => Err(usage(format!("--set `{s}`: expected NAME=VALUE (see `touchdown params` for the names)"))),
     }
 }
 
@@ -158,11 +148,7 @@ fn input_variable(name: &str) -> Option<&'static vars::Variable> {
 }
 
 fn input_names() -> Vec<&'static str> {
-    vars::VARIABLES
-        .iter()
-        .filter(|v| v.causality == Causality::Input)
-        .map(|v| v.name)
-        .collect()
+    vars::VARIABLES.iter().filter(|v| v.causality == Causality::Input).map(|v| v.name).collect()
 }
 
 /// The inputs in force at t = 0: interface.md's start values, with each `--set NAME=VALUE` of
@@ -211,11 +197,7 @@ fn sim_error_message(e: &SimError, setup: &Setup, modes_given: bool) -> String {
         if modes_given {
             let _ = write!(m, "; pass --modes 0 for the rigid model");
         } else {
-            let _ = write!(
-                m,
-                "; case {} uses {} modes by default — pass --modes 0 to run it rigid",
-                setup.run.case, setup.run.modes
-            );
+            let _ = write!(m, "; case {} uses {} modes by default — pass --modes 0 to run it rigid", setup.run.case, setup.run.modes);
         }
     }
     m
@@ -241,10 +223,7 @@ pub struct RunRecord {
 impl RunRecord {
     /// Last recorded time, s.
     pub fn t_last(&self) -> f64 {
-        self.table
-            .get("time")
-            .and_then(|t| t.last().copied())
-            .unwrap_or(0.0)
+        self.table.get("time").and_then(|t| t.last().copied()).unwrap_or(0.0)
     }
 
     /// One line: samples, steps, wall time and the energy residual (at the end and largest,
@@ -255,15 +234,7 @@ impl RunRecord {
         let last = res.last().copied().unwrap_or(f64::NAN);
         let max = res.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
         let ke0 = col("energy.kinetic").first().copied().unwrap_or(0.0);
-        let rel = if ke0 > 0.0 {
-            format!(
-                " = {:.2e} of the initial kinetic energy {:.0} J",
-                max / ke0,
-                ke0
-            )
-        } else {
-            String::new()
-        };
+        let rel = if ke0 > 0.0 { format!(" = {:.2e} of the initial kinetic energy {:.0} J", max / ke0, ke0) } else { String::new() };
         format!(
             "{} samples to t = {} s, {} steps ({} rejected, {} Newton iterations, {} factorizations, {} dependent constraint equations eliminated), wall {:.3} s; energy residual {:.3e} J at the end, max |residual| {:.3e} J{}",
             self.table.len(),
@@ -287,14 +258,7 @@ impl RunRecord {
 /// ([`Simulation::advance_to`]). See [`simulate_paced`] for the other pacing.
 /// `on_sample` is called after each recorded sample. A simulation that cannot be built is an
 /// error; one that fails while integrating returns the record so far with `failure` set.
-pub fn simulate(
-    setup: &Setup,
-    inputs: &Inputs,
-    t_end: f64,
-    dt: f64,
-    modes_given: bool,
-    on_sample: &mut dyn FnMut(),
-) -> Result<RunRecord, CmdError> {
+pub fn simulate(setup: &Setup, inputs: &Inputs, t_end: f64, dt: f64, modes_given: bool, on_sample: &mut dyn FnMut()) -> Result<RunRecord, CmdError> {
     simulate_paced(setup, inputs, t_end, dt, modes_given, false, on_sample)
 }
 
@@ -322,14 +286,7 @@ pub fn simulate_paced(
     })?;
     let (table, failure) = record_outputs(&mut sim, &times, exact_grid, on_sample);
     let dependent_equations = sim.lander().dependent_rows();
-    Ok(RunRecord {
-        table,
-        stats: sim.stats(),
-        wall: start.elapsed(),
-        modes: setup.run.modes,
-        dependent_equations,
-        failure,
-    })
+    Ok(RunRecord { table, stats: sim.stats(), wall: start.elapsed(), modes: setup.run.modes, dependent_equations, failure })
 }
 
 /// Record the outputs of `sim` at `times` (the first one its current time), advancing to each at
@@ -370,20 +327,10 @@ pub struct RunOptions {
 }
 
 fn create(path: &Path) -> Result<BufWriter<File>, CmdError> {
-    File::create(path).map(BufWriter::new).map_err(|e| {
-        usage(format!(
-            "cannot create output file `{}`: {e}",
-            path.display()
-        ))
-    })
+    File::create(path).map(BufWriter::new).map_err(|e| usage(format!("cannot create output file `{}`: {e}", path.display())))
 }
 
-fn write_table(
-    table: &Table,
-    format: Format,
-    w: BufWriter<File>,
-    path: &Path,
-) -> Result<(), CmdError> {
+fn write_table(table: &Table, format: Format, w: BufWriter<File>, path: &Path) -> Result<(), CmdError> {
     match format {
         Format::Csv => write_csv(table, w),
         Format::Json => write_json(table, w),
@@ -400,29 +347,12 @@ pub fn run(opts: &RunOptions) -> Result<String, CmdError> {
     output_times(opts.t_end, opts.dt).map_err(|e| usage(format!("--t-end/--dt: {e}")))?;
     let format = Format::for_path(opts.format, &opts.out);
     let w = create(&opts.out)?; // before simulating: a bad path fails at once
-    let r = simulate_paced(
-        &setup,
-        &inputs,
-        opts.t_end,
-        opts.dt,
-        opts.model.modes.is_some(),
-        opts.exact_grid,
-        &mut || {},
-    )?;
+    let r = simulate_paced(&setup, &inputs, opts.t_end, opts.dt, opts.model.modes.is_some(), opts.exact_grid, &mut || {})?;
     write_table(&r.table, format, w, &opts.out)?;
-    let head = format!(
-        "case {}, {}: {}",
-        setup.run.case,
-        model_label(r.modes),
-        r.summary_line()
-    );
+    let head = format!("case {}, {}: {}", setup.run.case, model_label(r.modes), r.summary_line());
     match &r.failure {
         None => Ok(format!("{head}; wrote {}", opts.out.display())),
-        Some(f) => Err(runtime(format!(
-            "{f}\n{head}; the samples up to t = {} s were written to {}",
-            r.t_last(),
-            opts.out.display()
-        ))),
+        Some(f) => Err(runtime(format!("{f}\n{head}; the samples up to t = {} s were written to {}", r.t_last(), opts.out.display()))),
     }
 }
 
@@ -440,30 +370,18 @@ pub use envelope::{envelope, EnvelopeOptions};
 pub use fit::{fit, fit_figure, profile_toml, read_two_columns, FitOptions, FitReport};
 pub use tables::{outputs_table, params_table};
 
-
 #[cfg(test)]
 mod tests {
     use super::*;
 
     #[test]
     fn set_errors_are_usage_and_name_the_parameter() {
-        let spec = |s: &str| ModelSpec {
-            case: 1,
-            modes: Some(0),
-            sets: vec![s.into()],
-            vehicle: None,
-        };
+        let spec = |s: &str| ModelSpec { case: 1, modes: Some(0), sets: vec![s.into()], vehicle: None };
         let e = build_setup(&spec("contact.stifness=1e8")).unwrap_err();
         assert_eq!(e.exit_code(), 2);
-        assert!(
-            e.message().contains("contact.stifness") && e.message().contains("contact.stiffness"),
-            "{e}"
-        );
+        assert!(e.message().contains("contact.stifness") && e.message().contains("contact.stiffness"), "{e}");
         let e = build_setup(&spec("contact.stiffness=abc")).unwrap_err();
-        assert!(
-            e.message().contains("contact.stiffness") && e.message().contains("abc"),
-            "{e}"
-        );
+        assert!(e.message().contains("contact.stiffness") && e.message().contains("abc"), "{e}");
         let e = build_setup(&spec("nonsense")).unwrap_err();
         assert!(e.message().contains("NAME=VALUE"), "{e}");
         let s = build_setup(&spec("init.vz=-2.45")).unwrap();
@@ -473,11 +391,7 @@ mod tests {
 
     #[test]
     fn case_default_modes_run_the_flexible_model() {
-        let setup = build_setup(&ModelSpec {
-            case: 3,
-            ..Default::default()
-        })
-        .unwrap();
+        let setup = build_setup(&ModelSpec { case: 3, ..Default::default() }).unwrap();
         assert_eq!(setup.run.modes, 3);
         // 30 ms into case 3's 2.45 m/s landing the flexible main struts have deflected (measured
         // 3.1 mm in case 2 by 50 ms; the rigid model reports exactly 0)
@@ -489,11 +403,7 @@ mod tests {
 
     #[test]
     fn simulate_records_every_output_time() {
-        let setup = build_setup(&ModelSpec {
-            case: 1,
-            ..Default::default()
-        })
-        .unwrap();
+        let setup = build_setup(&ModelSpec { case: 1, ..Default::default() }).unwrap();
         let mut n = 0;
         let r = simulate(&setup, &Inputs::default(), 0.02, 0.01, false, &mut || n += 1).unwrap();
         assert!(r.failure.is_none());
@@ -510,31 +420,17 @@ mod tests {
         std::fs::create_dir_all(&dir).unwrap();
         let p = dir.join("a.csv");
         std::fs::write(&p, "t,y\n0,1\n\n# note\n0.5, 0.25\n").unwrap();
-        assert_eq!(
-            read_two_columns(&p).unwrap(),
-            (vec![0.0, 0.5], vec![1.0, 0.25])
-        );
+        assert_eq!(read_two_columns(&p).unwrap(), (vec![0.0, 0.5], vec![1.0, 0.25]));
         std::fs::write(&p, "0 1\n0.5 0.25\n").unwrap();
         assert_eq!(read_two_columns(&p).unwrap().1, vec![1.0, 0.25]);
         std::fs::write(&p, "t,y\n0,1\n0.5,x\n").unwrap();
         let e = read_two_columns(&p).unwrap_err();
         assert!(e.message().contains("line 3"), "{e}");
         std::fs::write(&p, "0,1,2\n").unwrap();
-        assert!(read_two_columns(&p)
-            .unwrap_err()
-            .message()
-            .contains("2 columns"));
+        assert!(read_two_columns(&p).unwrap_err().message().contains("2 columns"));
         std::fs::write(&p, "t,y\n").unwrap();
-        assert!(read_two_columns(&p)
-            .unwrap_err()
-            .message()
-            .contains("no data"));
-        assert_eq!(
-            read_two_columns(&dir.join("missing.csv"))
-                .unwrap_err()
-                .exit_code(),
-            2
-        );
+        assert!(read_two_columns(&p).unwrap_err().message().contains("no data"));
+        assert_eq!(read_two_columns(&dir.join("missing.csv")).unwrap_err().exit_code(), 2);
         std::fs::remove_dir_all(&dir).ok();
     }
 
@@ -552,9 +448,6 @@ mod tests {
     fn format_from_name() {
         assert_eq!(Format::for_path(None, Path::new("a.JSON")), Format::Json);
         assert_eq!(Format::for_path(None, Path::new("a.csv")), Format::Csv);
-        assert_eq!(
-            Format::for_path(Some(Format::Csv), Path::new("a.json")),
-            Format::Csv
-        );
+        assert_eq!(Format::for_path(Some(Format::Csv), Path::new("a.json")), Format::Csv);
     }
 }

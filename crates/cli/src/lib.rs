@@ -19,8 +19,7 @@ pub mod writer;
 
 pub use series::{column_index, output_times, resample, Column, Recorder, Table, COLUMNS};
 pub use summary::{
-    landing_mode, leg_load_peak, leg_load_series, settle_time, write_summary_json,
-    write_summary_md, LandingMode, LegSummary, RunSummary, SummaryOptions,
+    landing_mode, leg_load_peak, leg_load_series, settle_time, write_summary_json, write_summary_md, LandingMode, LegSummary, RunSummary, SummaryOptions,
 };
 
 /// Errors of the CLI library. Every message names the offending file, column or value.
@@ -64,9 +63,6 @@ pub enum CliError {
 
 impl CliError {
     pub(crate) fn bad(name: impl Into<String>, reason: impl Into<String>) -> CliError {
-        CliError::BadData {
-            name: name.into(),
-            reason: reason.into(),
-        }
+        CliError::BadData { name: name.into(), reason: reason.into() }
     }
 }

@@ -241,20 +241,10 @@ struct SimArgs {
     #[arg(long, value_name = "M", allow_negative_numbers = true)]
     modes: Option<i32>,
     /// End time of the simulation, s.
-    #[arg(
-        long = "t-end",
-        value_name = "T",
-        default_value_t = 10.0,
-        allow_negative_numbers = true
-    )]
+    #[arg(long = "t-end", value_name = "T", default_value_t = 10.0, allow_negative_numbers = true)]
     t_end: f64,
     /// Output interval, s (the end time is always written too).
-    #[arg(
-        long,
-        value_name = "DT",
-        default_value_t = 1e-3,
-        allow_negative_numbers = true
-    )]
+    #[arg(long, value_name = "DT", default_value_t = 1e-3, allow_negative_numbers = true)]
     dt: f64,
     /// Land the integrator exactly on every output time (internal steps shortened or split to
     /// end on the grid). Default: the integrator steps at its own pace and the outputs at the
@@ -401,12 +391,7 @@ fn parse_binary(s: &str) -> Result<(String, PathBuf), String> {
 #[derive(Args, Debug)]
 struct BenchArgs {
     /// Cases to time, comma-separated.
-    #[arg(
-        long,
-        value_delimiter = ',',
-        value_name = "N,...",
-        default_value = "1,2,3,4,5,6"
-    )]
+    #[arg(long, value_delimiter = ',', value_name = "N,...", default_value = "1,2,3,4,5,6")]
     cases: Vec<i32>,
     /// Repeats per case; the median is reported.
     #[arg(long, value_name = "N", default_value_t = 5)]
@@ -421,12 +406,7 @@ struct BenchArgs {
     #[arg(long)]
     pace: bool,
     /// Simulated time per run, s.
-    #[arg(
-        long = "t-end",
-        value_name = "T",
-        default_value_t = 10.0,
-        allow_negative_numbers = true
-    )]
+    #[arg(long = "t-end", value_name = "T", default_value_t = 10.0, allow_negative_numbers = true)]
     t_end: f64,
 }
 
@@ -441,12 +421,7 @@ fn dispatch(cmd: Command) -> Result<(), CmdError> {
     match cmd {
         Command::Run(a) => {
             let line = commands::run(&commands::RunOptions {
-                model: ModelSpec {
-                    case: a.case,
-                    modes: a.sim.modes,
-                    sets: a.model.sets,
-                    vehicle: a.model.vehicle,
-                },
+                model: ModelSpec { case: a.case, modes: a.sim.modes, sets: a.model.sets, vehicle: a.model.vehicle },
                 t_end: a.sim.t_end,
                 dt: a.sim.dt,
                 format: format_of(a.format),
@@ -482,11 +457,7 @@ fn dispatch(cmd: Command) -> Result<(), CmdError> {
         }
         Command::FitThrust(a) => {
             let to_stdout = a.out.is_none();
-            let r = commands::fit(&commands::FitOptions {
-                input: a.input,
-                out: a.out.clone(),
-                plot: a.plot,
-            })?;
+            let r = commands::fit(&commands::FitOptions { input: a.input, out: a.out.clone(), plot: a.plot })?;
             print!("{}", r.report);
             if to_stdout {
                 print!("\n{}", r.toml);
@@ -508,12 +479,7 @@ fn dispatch(cmd: Command) -> Result<(), CmdError> {
                     t_end: a.t_end,
                 })?
             } else {
-                commands::bench(&commands::BenchOptions {
-                    cases: a.cases,
-                    repeat: a.repeat,
-                    modes: a.modes,
-                    t_end: a.t_end,
-                })?
+                commands::bench(&commands::BenchOptions { cases: a.cases, repeat: a.repeat, modes: a.modes, t_end: a.t_end })?
             };
             print!("{t}");
         }
@@ -526,11 +492,7 @@ fn dispatch(cmd: Command) -> Result<(), CmdError> {
             print!("{t}");
         }
         Command::Modal(a) => {
-            let r = modal::modal(&modal::ModalOptions {
-                out_dir: a.out_dir,
-                modes: Some(a.modes),
-                vehicle: a.vehicle,
-            })?;
+            let r = modal::modal(&modal::ModalOptions { out_dir: a.out_dir, modes: Some(a.modes), vehicle: a.vehicle })?;
             for line in &r.status {
                 eprintln!("{line}");
             }
@@ -550,7 +512,8 @@ fn dispatch(cmd: Command) -> Result<(), CmdError> {
         Command::Params => print!("{}", commands::params_table()),
         Command::Outputs => print!("{}", commands::outputs_table()),
         Command::DeckStudy(a) => {
-            let seas = if a.seas.is_empty() { commands::deck_study::SeaCase::worked() } else { a.seas.iter().map(|s| parse_sea(s)).collect::<Result<_, _>>()? };
+            let seas =
+                if a.seas.is_empty() { commands::deck_study::SeaCase::worked() } else { a.seas.iter().map(|s| parse_sea(s)).collect::<Result<_, _>>()? };
             let r = commands::deck_study(&commands::DeckStudyOptions {
                 out_dir: a.out_dir,
                 seas,

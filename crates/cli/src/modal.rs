@@ -59,11 +59,7 @@ pub fn file_name(part: FlexPart) -> String {
 /// [`FIXED_INTERFACE_MODES`]), in [`FlexPart::ALL`] order.
 pub fn computed_parts(veh: &Vehicle, modes: usize) -> Result<Vec<(FlexPart, ModalBody)>, String> {
     let mut own = veh.clone();
-    for t in [
-        &mut own.flex.main_strut,
-        &mut own.flex.spring_rod,
-        &mut own.flex.aux_strut,
-    ] {
+    for t in [&mut own.flex.main_strut, &mut own.flex.spring_rod, &mut own.flex.aux_strut] {
         t.modal_file = None;
         t.modal = None;
     }
@@ -82,20 +78,13 @@ pub fn computed_parts(veh: &Vehicle, modes: usize) -> Result<Vec<(FlexPart, Moda
 
 /// Writes [`computed_parts`] of `veh` into `dir` (which must exist) as [`file_name`] files.
 /// Returns the paths and the bodies. A failing write is a [`CmdError::Runtime`] naming the file.
-pub fn write_modal_files(
-    veh: &Vehicle,
-    modes: usize,
-    dir: &Path,
-) -> Result<Vec<(PathBuf, ModalBody)>, CmdError> {
-    let parts = computed_parts(veh, modes)
-        .map_err(|e| CmdError::Runtime(format!("cannot compute the modal data: {e}")))?;
+pub fn write_modal_files(veh: &Vehicle, modes: usize, dir: &Path) -> Result<Vec<(PathBuf, ModalBody)>, CmdError> {
+    let parts = computed_parts(veh, modes).map_err(|e| CmdError::Runtime(format!("cannot compute the modal data: {e}")))?;
     let mut out = Vec::with_capacity(parts.len());
     for (part, body) in parts {
         let path = dir.join(file_name(part));
-        let text = to_toml_string(&body)
-            .map_err(|e| CmdError::Runtime(format!("{}: {e}", path.display())))?;
-        std::fs::write(&path, text)
-            .map_err(|e| CmdError::Runtime(format!("cannot write {}: {e}", path.display())))?;
+        let text = to_toml_string(&body).map_err(|e| CmdError::Runtime(format!("{}: {e}", path.display())))?;
+        std::fs::write(&path, text).map_err(|e| CmdError::Runtime(format!("cannot write {}: {e}", path.display())))?;
         out.push((path, body));
     }
     Ok(out)
@@ -117,13 +106,9 @@ pub fn modal(opts: &ModalOptions) -> Result<ModalReport, CmdError> {
     let (veh, source) = match &opts.vehicle {
         Some(p) => {
             if !p.is_file() {
-                return Err(CmdError::Usage(format!(
-                    "vehicle file `{}` does not exist or is not a file",
-                    p.display()
-                )));
+                return Err(CmdError::Usage(format!("vehicle file `{}` does not exist or is not a file", p.display())));
             }
-            let v = Vehicle::from_file(p)
-                .map_err(|e| CmdError::Usage(format!("vehicle file `{}`: {e}", p.display())))?;
+            let v = Vehicle::from_file(p).map_err(|e| CmdError::Usage(format!("vehicle file `{}`: {e}", p.display())))?;
             (v, p.display().to_string())
         }
         None => (Vehicle::reference(), "the reference vehicle".to_string()),
@@ -131,27 +116,13 @@ pub fn modal(opts: &ModalOptions) -> Result<ModalReport, CmdError> {
     let mut status = Vec::new();
     for part in FlexPart::ALL {
         if let Some(f) = &veh.tube(part).modal_file {
-            status.push(format!(
-                "note: flex.{}.modal_file = {} ignored: this command writes touchdown's own FE modal data",
-                part.key(),
-                f.display()
-            ));
+            status.push(format!("note: flex.{}.modal_file = {} ignored: this command writes touchdown's own FE modal data", part.key(), f.display()));
         }
     }
-    std::fs::create_dir_all(&opts.out_dir).map_err(|e| {
-        CmdError::Runtime(format!(
-            "cannot create --out-dir {}: {e}",
-            opts.out_dir.display()
-        ))
-    })?;
+    std::fs::create_dir_all(&opts.out_dir).map_err(|e| CmdError::Runtime(format!("cannot create --out-dir {}: {e}", opts.out_dir.display())))?;
     let written = write_modal_files(&veh, modes, &opts.out_dir)?;
     for ((path, _), part) in written.iter().zip(FlexPart::ALL) {
-        status.push(format!(
-            "wrote {} ({}, interface points {})",
-            path.display(),
-            part.name(),
-            part.interface_names().join(", ")
-        ));
+        status.push(format!("wrote {} ({}, interface points {})", path.display(), part.name(), part.interface_names().join(", ")));
     }
     let mut table = String::new();
     let damping = match veh.flex.modal_damping() {
@@ -184,9 +155,5 @@ pub fn modal(opts: &ModalOptions) -> Result<ModalReport, CmdError> {
         }
         let _ = writeln!(table);
     }
-    Ok(ModalReport {
-        status,
-        table,
-        files: written.into_iter().map(|(p, _)| p).collect(),
-    })
+    Ok(ModalReport { status, table, files: written.into_iter().map(|(p, _)| p).collect() })
 }

@@ -252,10 +252,7 @@ pub fn package_fmu_platforms(src: &FmuSource, binaries: &[(&str, &Path)], resour
     for &(folder, path) in binaries {
         let Some(kind) = PLATFORMS.iter().find(|k| k.folder == folder) else {
             let known: Vec<_> = PLATFORMS.iter().map(|k| k.folder).collect();
-            return Err(PackageError::Binary {
-                path: path.into(),
-                reason: format!("unknown platform folder `{folder}` (known: {})", known.join(", ")),
-            });
+            return Err(PackageError::Binary { path: path.into(), reason: format!("unknown platform folder `{folder}` (known: {})", known.join(", ")) });
         };
         if bins.iter().any(|(k, _): &(&PlatformKind, _)| k.folder == folder) {
             return Err(PackageError::Binary { path: path.into(), reason: format!("binaries/{folder} given twice") });
@@ -360,10 +357,8 @@ pub struct Platform {
 pub fn dll_imports(path: &Path) -> Option<Vec<String>> {
     ["objdump", "x86_64-w64-mingw32-objdump"].iter().find_map(|tool| {
         let o = std::process::Command::new(tool).arg("-p").arg(path).output().ok().filter(|o| o.status.success())?;
-        let mut dlls: Vec<String> = String::from_utf8_lossy(&o.stdout)
-            .lines()
-            .filter_map(|l| l.trim().strip_prefix("DLL Name: ").map(str::to_string))
-            .collect();
+        let mut dlls: Vec<String> =
+            String::from_utf8_lossy(&o.stdout).lines().filter_map(|l| l.trim().strip_prefix("DLL Name: ").map(str::to_string)).collect();
         dlls.sort_by_key(|d| d.to_ascii_lowercase());
         dlls.dedup_by(|a, b| a.eq_ignore_ascii_case(b));
         Some(dlls)
@@ -445,9 +440,7 @@ pub fn documentation(src: &FmuSource, platforms: &[Platform], resources: &[Strin
             } else {
                 let glibc = p.glibc.as_deref().unwrap_or("unknown (objdump not available at packaging time)");
                 let gcc = if p.libgcc_s { "and <code>libgcc_s.so.1</code>" } else { "and no <code>libgcc_s</code> (the unwinder is linked in)" };
-                format!(
-                    "It needs <b>glibc {glibc}</b> or newer (the highest <code>GLIBC_</code> symbol version it references) {gcc}."
-                )
+                format!("It needs <b>glibc {glibc}</b> or newer (the highest <code>GLIBC_</code> symbol version it references) {gcc}.")
             };
             format!("<li><code>{}</code> ({}). {needs}</li>\n", p.file, p.description)
         })
@@ -472,13 +465,7 @@ mod tests {
     }
 
     fn linux64(glibc: &str, libgcc_s: bool) -> Platform {
-        Platform {
-            file: "binaries/linux64/touchdown.so".into(),
-            description: "Linux x86-64".into(),
-            glibc: Some(glibc.into()),
-            libgcc_s,
-            dlls: None,
-        }
+        Platform { file: "binaries/linux64/touchdown.so".into(), description: "Linux x86-64".into(), glibc: Some(glibc.into()), libgcc_s, dlls: None }
     }
 
     #[test]
@@ -611,10 +598,7 @@ mod tests {
         let mut z = zip::ZipArchive::new(std::fs::File::open(&out).unwrap()).unwrap();
         let mut names: Vec<String> = z.file_names().map(|n| n.unwrap().into_owned()).collect();
         names.sort();
-        assert_eq!(
-            names,
-            ["binaries/linux64/touchdown.so", "documentation/index.html", "modelDescription.xml", "resources/a.txt", "resources/sub/b.csv"]
-        );
+        assert_eq!(names, ["binaries/linux64/touchdown.so", "documentation/index.html", "modelDescription.xml", "resources/a.txt", "resources/sub/b.csv"]);
         let mut md = String::new();
         std::io::Read::read_to_string(&mut z.by_name("modelDescription.xml").unwrap(), &mut md).unwrap();
         assert_eq!(md, src.model_description);

@@ -30,28 +30,15 @@ pub struct Series<'a> {
 impl<'a> Series<'a> {
     /// A series borrowing its data.
     pub fn new(label: impl Into<String>, x: &'a [f64], y: &'a [f64]) -> Series<'a> {
-        Series {
-            label: label.into(),
-            x: Cow::Borrowed(x),
-            y: Cow::Borrowed(y),
-            markers: false,
-        }
+        Series { label: label.into(), x: Cow::Borrowed(x), y: Cow::Borrowed(y), markers: false }
     }
     /// A series drawn as markers (one small circle per point), borrowing its data.
     pub fn points(label: impl Into<String>, x: &'a [f64], y: &'a [f64]) -> Series<'a> {
-        Series {
-            markers: true,
-            ..Series::new(label, x, y)
-        }
+        Series { markers: true, ..Series::new(label, x, y) }
     }
     /// A series whose y values are computed (e.g. scaled to kN, or a difference of two runs).
     pub fn with_y(label: impl Into<String>, x: &'a [f64], y: Vec<f64>) -> Series<'a> {
-        Series {
-            label: label.into(),
-            x: Cow::Borrowed(x),
-            y: Cow::Owned(y),
-            markers: false,
-        }
+        Series { label: label.into(), x: Cow::Borrowed(x), y: Cow::Owned(y), markers: false }
     }
     /// A series with `y` multiplied by `factor` (e.g. `1e-3` for N -> kN).
     pub fn scaled(label: impl Into<String>, x: &'a [f64], y: &[f64], factor: f64) -> Series<'a> {
@@ -97,10 +84,7 @@ pub struct Panel<'a> {
 impl<'a> Panel<'a> {
     /// A panel with a y axis label and no series yet.
     pub fn new(y_label: impl Into<String>) -> Panel<'a> {
-        Panel {
-            y_label: y_label.into(),
-            ..Default::default()
-        }
+        Panel { y_label: y_label.into(), ..Default::default() }
     }
     /// Add a series.
     pub fn with(mut self, s: Series<'a>) -> Panel<'a> {
@@ -144,14 +128,7 @@ pub struct Figure<'a> {
 impl<'a> Figure<'a> {
     /// An empty figure, 1200 px wide, 420 px per panel.
     pub fn new(title: impl Into<String>, x_label: impl Into<String>) -> Figure<'a> {
-        Figure {
-            title: title.into(),
-            x_label: x_label.into(),
-            x_range: None,
-            panels: Vec::new(),
-            width: 1200,
-            panel_height: 420,
-        }
+        Figure { title: title.into(), x_label: x_label.into(), x_range: None, panels: Vec::new(), width: 1200, panel_height: 420 }
     }
     /// Add a panel below the others.
     pub fn panel(mut self, p: Panel<'a>) -> Figure<'a> {
@@ -197,14 +174,9 @@ const COLORS: [RGBColor; 10] = [
 pub(crate) fn register_fonts() -> Result<(), CliError> {
     // plotters keeps its ab_glyph fonts in its own process-wide table; registering the same
     // embedded bytes again just replaces the entry.
-    let err = |_| CliError::Plot {
-        what: "fonts".into(),
-        reason: "embedded DejaVu font rejected".into(),
-    };
-    plotters::style::register_font("sans-serif", FontStyle::Normal, dejavu::sans::regular())
-        .map_err(err)?;
-    plotters::style::register_font("sans-serif", FontStyle::Bold, dejavu::sans::bold())
-        .map_err(err)?;
+    let err = |_| CliError::Plot { what: "fonts".into(), reason: "embedded DejaVu font rejected".into() };
+    plotters::style::register_font("sans-serif", FontStyle::Normal, dejavu::sans::regular()).map_err(err)?;
+    plotters::style::register_font("sans-serif", FontStyle::Bold, dejavu::sans::bold()).map_err(err)?;
     Ok(())
 }
 
@@ -220,13 +192,7 @@ enum Corner {
 impl Corner {
     /// The legend's box in data coordinates, `(x_min, x_max, y_min, y_max)`, for a box of
     /// fractions `fw`, `fh` of the plot area.
-    fn data_box(
-        self,
-        (x0, x1): (f64, f64),
-        (y0, y1): (f64, f64),
-        fw: f64,
-        fh: f64,
-    ) -> (f64, f64, f64, f64) {
+    fn data_box(self, (x0, x1): (f64, f64), (y0, y1): (f64, f64), fw: f64, fh: f64) -> (f64, f64, f64, f64) {
         let (w, h) = (fw * (x1 - x0), fh * (y1 - y0));
         let (xa, xb) = match self {
             Corner::UR | Corner::LR => (x1 - w, x1),
@@ -246,38 +212,23 @@ fn check(fig: &Figure) -> Result<(f64, f64), CliError> {
         return Err(CliError::bad(&fig.title, "figure has no panel"));
     }
     if fig.width < 200 || fig.panel_height < 120 || fig.width > 20000 || fig.panel_height > 20000 {
-        return Err(CliError::bad(
-            &fig.title,
-            format!(
-                "size {} x {} px per panel is out of range",
-                fig.width, fig.panel_height
-            ),
-        ));
+        return Err(CliError::bad(&fig.title, format!("size {} x {} px per panel is out of range", fig.width, fig.panel_height)));
     }
     for p in &fig.panels {
         for s in &p.series {
             if s.x.len() != s.y.len() {
-                return Err(CliError::bad(
-                    &s.label,
-                    format!("{} x values but {} y values", s.x.len(), s.y.len()),
-                ));
+                return Err(CliError::bad(&s.label, format!("{} x values but {} y values", s.x.len(), s.y.len())));
             }
         }
         if let Some((lo, hi)) = p.y_range {
             if !(lo.is_finite() && hi.is_finite() && hi > lo) {
-                return Err(CliError::bad(
-                    &p.y_label,
-                    format!("bad y range ({lo}, {hi})"),
-                ));
+                return Err(CliError::bad(&p.y_label, format!("bad y range ({lo}, {hi})")));
             }
         }
     }
     if let Some((lo, hi)) = fig.x_range {
         if !(lo.is_finite() && hi.is_finite() && hi > lo) {
-            return Err(CliError::bad(
-                &fig.x_label,
-                format!("bad x range ({lo}, {hi})"),
-            ));
+            return Err(CliError::bad(&fig.x_label, format!("bad x range ({lo}, {hi})")));
         }
         return Ok((lo, hi));
     }
@@ -306,12 +257,7 @@ fn widen((lo, hi): (f64, f64), default: (f64, f64)) -> (f64, f64) {
 
 /// Pieces of the polyline `(x, y)` inside the rectangle, clipped exactly (Liang-Barsky);
 /// non-finite points break the line.
-pub(crate) fn clip_polyline(
-    x: &[f64],
-    y: &[f64],
-    (x0, x1): (f64, f64),
-    (y0, y1): (f64, f64),
-) -> Vec<Vec<(f64, f64)>> {
+pub(crate) fn clip_polyline(x: &[f64], y: &[f64], (x0, x1): (f64, f64), (y0, y1): (f64, f64)) -> Vec<Vec<(f64, f64)>> {
     let mut out = Vec::new();
     let mut cur: Vec<(f64, f64)> = Vec::new();
     let finite = |i: usize| x[i].is_finite() && y[i].is_finite();
@@ -362,16 +308,8 @@ pub(crate) fn clip_polyline(
             cur.clear();
             continue;
         }
-        let a = if t0 > 0.0 {
-            (px + t0 * dx, py + t0 * dy)
-        } else {
-            (px, py)
-        };
-        let b = if t1 < 1.0 {
-            (px + t1 * dx, py + t1 * dy)
-        } else {
-            (qx, qy)
-        };
+        let a = if t0 > 0.0 { (px + t0 * dx, py + t0 * dy) } else { (px, py) };
+        let b = if t1 < 1.0 { (px + t1 * dx, py + t1 * dy) } else { (qx, qy) };
         if t0 > 0.0 || cur.is_empty() {
             if cur.len() > 1 {
                 out.push(std::mem::take(&mut cur));
@@ -471,10 +409,7 @@ fn tick(v: f64, span: f64) -> String {
 }
 
 fn plot_err<E: std::fmt::Display>(what: &str) -> impl Fn(E) -> CliError + '_ {
-    move |e| CliError::Plot {
-        what: what.to_string(),
-        reason: e.to_string(),
-    }
+    move |e| CliError::Plot { what: what.to_string(), reason: e.to_string() }
 }
 
 fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, fig: &Figure) -> Result<(), CliError>
@@ -484,10 +419,7 @@ where
     let what = fig.title.as_str();
     let (x0, x1) = check(fig)?;
     root.fill(&WHITE).map_err(plot_err(what))?;
-    let body = root
-        .margin(8, 0, 0, 0)
-        .titled(&fig.title, FontDesc::new(FONT, 34.0, FontStyle::Bold))
-        .map_err(plot_err(what))?;
+    let body = root.margin(8, 0, 0, 0).titled(&fig.title, FontDesc::new(FONT, 34.0, FontStyle::Bold)).map_err(plot_err(what))?;
     let areas = body.split_evenly((fig.panels.len(), 1));
     let n = fig.panels.len();
     let y_label_px = 115;
@@ -501,15 +433,8 @@ where
             .iter()
             .map(|s| {
                 if s.markers {
-                    let inside = |(x, y): &(f64, f64)| {
-                        *x >= x0 && *x <= x1 && *y >= wide_y.0 && *y <= wide_y.1
-                    };
-                    let p: Vec<(f64, f64)> =
-                        s.x.iter()
-                            .copied()
-                            .zip(s.y.iter().copied())
-                            .filter(inside)
-                            .collect();
+                    let inside = |(x, y): &(f64, f64)| *x >= x0 && *x <= x1 && *y >= wide_y.0 && *y <= wide_y.1;
+                    let p: Vec<(f64, f64)> = s.x.iter().copied().zip(s.y.iter().copied()).filter(inside).collect();
                     vec![p]
                 } else {
                     clip_polyline(&s.x, &s.y, (x0, x1), wide_y)
@@ -529,45 +454,21 @@ where
             }
         };
         // legend box as fractions of the plot area (estimated from the label lengths)
-        let plot_h = (fig.panel_height as f64
-            - if bottom { 70.0 } else { 40.0 }
-            - 16.0
-            - if panel.title.is_some() { 36.0 } else { 0.0 })
-        .max(50.0);
-        let chars = panel
-            .series
-            .iter()
-            .map(|s| s.label.chars().count())
-            .max()
-            .unwrap_or(0);
+        let plot_h = (fig.panel_height as f64 - if bottom { 70.0 } else { 40.0 } - 16.0 - if panel.title.is_some() { 36.0 } else { 0.0 }).max(50.0);
+        let chars = panel.series.iter().map(|s| s.label.chars().count()).max().unwrap_or(0);
         let fw = ((50.0 + 9.5 * chars as f64 + 12.0) / plot_px as f64).min(0.9);
         let fh = ((20.0 + 26.0 * panel.series.len() as f64 + 12.0) / plot_h).min(0.9);
         let corner = match panel.legend {
             Legend::Auto if !panel.series.is_empty() => {
                 let hidden = |c: Corner| {
                     let (xa, xb, ya, yb) = c.data_box((x0, x1), (y0, y1), fw, fh);
-                    clipped
-                        .iter()
-                        .flatten()
-                        .flatten()
-                        .filter(|p| p.0 >= xa && p.0 <= xb && p.1 >= ya && p.1 <= yb)
-                        .count()
+                    clipped.iter().flatten().flatten().filter(|p| p.0 >= xa && p.0 <= xb && p.1 >= ya && p.1 <= yb).count()
                 };
-                let best = [Corner::UR, Corner::UL, Corner::LR, Corner::LL]
-                    .into_iter()
-                    .map(|c| (hidden(c), c))
-                    .min_by_key(|(n, _)| *n)
-                    .unwrap();
+                let best = [Corner::UR, Corner::UL, Corner::LR, Corner::LL].into_iter().map(|c| (hidden(c), c)).min_by_key(|(n, _)| *n).unwrap();
                 if best.0 > 0 && panel.y_range.is_none() && fh < 0.6 {
                     // make room above the data in the right-hand columns the legend covers
                     let xa = x1 - fw * (x1 - x0);
-                    let top = clipped
-                        .iter()
-                        .flatten()
-                        .flatten()
-                        .filter(|p| p.0 >= xa)
-                        .map(|p| p.1)
-                        .fold(f64::NEG_INFINITY, f64::max);
+                    let top = clipped.iter().flatten().flatten().filter(|p| p.0 >= xa).map(|p| p.1).fold(f64::NEG_INFINITY, f64::max);
                     if top.is_finite() {
                         let m = 0.02 * (y1 - y0);
                         y1 = y1.max((top + m - fh * y0) / (1.0 - fh));
@@ -588,16 +489,11 @@ where
             (y0, y1) = widen((y0, y0), (0.0, 1.0));
         }
         let mut cb = ChartBuilder::on(area);
-        cb.margin(8)
-            .margin_right(40)
-            .y_label_area_size(y_label_px)
-            .x_label_area_size(if bottom { 70 } else { 40 });
+        cb.margin(8).margin_right(40).y_label_area_size(y_label_px).x_label_area_size(if bottom { 70 } else { 40 });
         if let Some(t) = &panel.title {
             cb.caption(t, (FONT, 26));
         }
-        let mut chart = cb
-            .build_cartesian_2d(x0..x1, y0..y1)
-            .map_err(plot_err(what))?;
+        let mut chart = cb.build_cartesian_2d(x0..x1, y0..y1).map_err(plot_err(what))?;
         let (xs, ys) = (x1 - x0, y1 - y0);
         let fx = move |v: &f64| tick(*v, xs);
         let fy = move |v: &f64| tick(*v, ys);
@@ -665,20 +561,14 @@ where
                 .peekable();
             if pieces.peek().is_none() {
                 // keep the legend entry of a series with nothing visible
-                let ann = chart
-                    .draw_series(LineSeries::new(Vec::<(f64, f64)>::new(), style))
-                    .map_err(plot_err(what))?;
-                ann.label(s.label.as_str())
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style));
+                let ann = chart.draw_series(LineSeries::new(Vec::<(f64, f64)>::new(), style)).map_err(plot_err(what))?;
+                ann.label(s.label.as_str()).legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style));
                 continue;
             }
             for piece in pieces {
-                let ann = chart
-                    .draw_series(LineSeries::new(piece, style))
-                    .map_err(plot_err(what))?;
+                let ann = chart.draw_series(LineSeries::new(piece, style)).map_err(plot_err(what))?;
                 if first {
-                    ann.label(s.label.as_str())
-                        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style));
+                    ann.label(s.label.as_str()).legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style));
                     first = false;
                 }
             }
@@ -720,10 +610,7 @@ pub fn render_svg(fig: &Figure) -> Result<String, CliError> {
 /// Write the figure as an SVG file.
 pub fn write_svg(fig: &Figure, path: &Path) -> Result<(), CliError> {
     let s = render_svg(fig)?;
-    std::fs::write(path, s).map_err(|e| CliError::Io {
-        what: path.display().to_string(),
-        source: e,
-    })
+    std::fs::write(path, s).map_err(|e| CliError::Io { what: path.display().to_string(), source: e })
 }
 
 /// Write the figure as a PNG file (rasterised by plotters with the embedded font).
@@ -732,10 +619,7 @@ pub fn write_png(fig: &Figure, path: &Path) -> Result<(), CliError> {
     check(fig)?;
     let root = BitMapBackend::new(path, (fig.width, fig.height())).into_drawing_area();
     draw(&root, fig).map_err(|e| match e {
-        CliError::Plot { what, reason } => CliError::Plot {
-            what,
-            reason: format!("{reason} (writing {})", path.display()),
-        },
+        CliError::Plot { what, reason } => CliError::Plot { what, reason: format!("{reason} (writing {})", path.display()) },
         other => other,
     })
 }
@@ -758,34 +642,22 @@ mod tests {
 
     fn demo<'a>(t: &'a [f64], a: &'a [f64], b: &'a [f64]) -> Figure<'a> {
         Figure::new("Vertical motion & <case 1>", axis_label("time", "s"))
-            .panel(
-                Panel::new(axis_label("vertical displacement", "m"))
-                    .titled("rigid vs flexible")
-                    .with(Series::new("rigid (N = 0)", t, a))
-                    .with(Series::new("flexible (N = 5)", t, b)),
-            )
-            .panel(
-                Panel::new(axis_label("difference", "mm"))
-                    .legend(Legend::LowerRight)
-                    .with(Series::with_y(
-                        "flexible - rigid",
-                        t,
-                        a.iter().zip(b).map(|(x, y)| (y - x) * 1e3).collect(),
-                    )),
-            )
+            .panel(Panel::new(axis_label("vertical displacement", "m")).titled("rigid vs flexible").with(Series::new("rigid (N = 0)", t, a)).with(Series::new(
+                "flexible (N = 5)",
+                t,
+                b,
+            )))
+            .panel(Panel::new(axis_label("difference", "mm")).legend(Legend::LowerRight).with(Series::with_y(
+                "flexible - rigid",
+                t,
+                a.iter().zip(b).map(|(x, y)| (y - x) * 1e3).collect(),
+            )))
     }
 
     fn data() -> (Vec<f64>, Vec<f64>, Vec<f64>) {
         let t = crate::output_times(2.0, 1e-4).unwrap();
-        let a: Vec<f64> = t
-            .iter()
-            .map(|x| 5.0 - 0.2 * (1.0 - (-3.0 * x).exp()))
-            .collect();
-        let b: Vec<f64> = t
-            .iter()
-            .zip(&a)
-            .map(|(x, y)| y + 0.002 * (40.0 * x).sin() * (-x).exp())
-            .collect();
+        let a: Vec<f64> = t.iter().map(|x| 5.0 - 0.2 * (1.0 - (-3.0 * x).exp())).collect();
+        let b: Vec<f64> = t.iter().zip(&a).map(|(x, y)| y + 0.002 * (40.0 * x).sin() * (-x).exp()).collect();
         (t, a, b)
     }
 
@@ -808,11 +680,7 @@ mod tests {
             assert!(svg.contains(needle), "missing {needle}");
         }
         // thinned: 20001 points per series become at most ~4 per pixel column
-        let points: usize = svg
-            .lines()
-            .filter(|l| l.contains("<polyline"))
-            .map(|l| l.matches(',').count())
-            .sum();
+        let points: usize = svg.lines().filter(|l| l.contains("<polyline")).map(|l| l.matches(',').count()).sum();
         assert!(points < 3 * 4 * 1200, "{points} points");
         // balanced tags (a crude well-formedness check: every opened <text> is closed)
         assert_eq!(svg.matches("<text").count(), svg.matches("</text>").count());
@@ -821,28 +689,13 @@ mod tests {
     /// x coordinates (px) of the points of the coloured (data) polylines of an SVG.
     fn data_xs(svg: &str) -> Vec<f64> {
         let mut xs = Vec::new();
-        for l in svg
-            .lines()
-            .filter(|l| l.starts_with("<polyline") && !l.contains("stroke=\"#000000\""))
-        {
+        for l in svg.lines().filter(|l| l.starts_with("<polyline") && !l.contains("stroke=\"#000000\"")) {
             let c = &COLORS[0];
-            if !l
-                .to_uppercase()
-                .contains(&format!("#{:02X}{:02X}{:02X}", c.0, c.1, c.2))
-            {
+            if !l.to_uppercase().contains(&format!("#{:02X}{:02X}{:02X}", c.0, c.1, c.2)) {
                 continue;
             }
-            let pts = l
-                .split("points=\"")
-                .nth(1)
-                .unwrap()
-                .split('"')
-                .next()
-                .unwrap();
-            xs.extend(
-                pts.split_whitespace()
-                    .map(|p| p.split(',').next().unwrap().parse::<f64>().unwrap()),
-            );
+            let pts = l.split("points=\"").nth(1).unwrap().split('"').next().unwrap();
+            xs.extend(pts.split_whitespace().map(|p| p.split(',').next().unwrap().parse::<f64>().unwrap()));
         }
         xs
     }
@@ -854,16 +707,11 @@ mod tests {
         let detail = render_svg(&demo(&t, &a, &b).x_range(0.0, 0.3)).unwrap();
         let tick = |s: &str, v: &str| s.contains(&format!(">\n{v}\n</text>"));
         assert!(tick(&full, "1.2") && !tick(&full, "0.25"));
-        assert!(
-            tick(&detail, "0.25") && !tick(&detail, "1.2"),
-            "detail ticks stop at 0.3 s"
-        );
+        assert!(tick(&detail, "0.25") && !tick(&detail, "1.2"), "detail ticks stop at 0.3 s");
         // every drawn point of the detail lies inside the plot area (the data run to 2 s)
         let xs = data_xs(&detail);
         assert!(xs.len() > 100);
-        let (lo, hi) = xs.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |r, x| {
-            (r.0.min(*x), r.1.max(*x))
-        });
+        let (lo, hi) = xs.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |r, x| (r.0.min(*x), r.1.max(*x)));
         assert!(lo >= 100.0 && hi <= 1200.0 - 30.0, "x from {lo} to {hi} px");
         assert!(hi > 1100.0, "the detail fills the width: {hi}");
     }
@@ -890,14 +738,7 @@ mod tests {
         let fig = |y: &[f64], l: Legend| {
             let y = y.to_vec();
             let tt = t.clone();
-            render_svg(
-                &Figure::new("legend", "t").panel(Panel::new("y").legend(l).with(Series::with_y(
-                    "a long legend label",
-                    &tt,
-                    y,
-                ))),
-            )
-            .unwrap()
+            render_svg(&Figure::new("legend", "t").panel(Panel::new("y").legend(l).with(Series::with_y("a long legend label", &tt, y)))).unwrap()
         };
         // data in every corner: the auto legend gets head room above the data
         assert!(max_y_tick(&fig(&busy, Legend::Auto)) > 110.0);
@@ -911,18 +752,12 @@ mod tests {
         let x = [0.0, 1.0, 2.0, 3.0];
         let y = [1.0, 2.0, f64::NAN, 4.0];
         let fit = [1.0, 2.0, 3.0, 4.0];
-        let f = Figure::new("fit", "t").panel(
-            Panel::new("thrust (kN)")
-                .with(Series::points("measured", &x, &y))
-                .with(Series::new("fit", &x, &fit)),
-        );
+        let f = Figure::new("fit", "t").panel(Panel::new("thrust (kN)").with(Series::points("measured", &x, &y)).with(Series::new("fit", &x, &fit)));
         let svg = render_svg(&f).unwrap();
         // 3 finite data points + 1 legend marker
         assert_eq!(svg.matches("<circle").count(), 4, "{svg}");
         assert!(svg.contains("measured") && svg.contains("fit"));
-        let f = Figure::new("fit", "t")
-            .x_range(0.5, 2.5)
-            .panel(Panel::new("y").with(Series::points("measured", &x, &y)));
+        let f = Figure::new("fit", "t").x_range(0.5, 2.5).panel(Panel::new("y").with(Series::points("measured", &x, &y)));
         assert_eq!(render_svg(&f).unwrap().matches("<circle").count(), 2);
     }
 
@@ -961,15 +796,11 @@ mod tests {
         let f = Figure::new("f", "t").panel(Panel::new("y").with(Series::new("bad", &t, short)));
         let e = render_svg(&f).unwrap_err();
         assert!(e.to_string().contains("bad"), "{e}");
-        let f = Figure::new("f", "t")
-            .panel(Panel::new("y").with(Series::new("ok", &t, &a)))
-            .x_range(1.0, 1.0);
+        let f = Figure::new("f", "t").panel(Panel::new("y").with(Series::new("ok", &t, &a))).x_range(1.0, 1.0);
         assert!(render_svg(&f).is_err());
         // all-NaN data still draws (empty axes), a panel with no series too
         let nan = vec![f64::NAN; t.len()];
-        let f = Figure::new("f", "t")
-            .panel(Panel::new("y").with(Series::new("nan", &t, &nan)))
-            .panel(Panel::new("z"));
+        let f = Figure::new("f", "t").panel(Panel::new("y").with(Series::new("nan", &t, &nan))).panel(Panel::new("z"));
         assert!(render_svg(&f).unwrap().contains("nan"));
     }
 

@@ -35,12 +35,11 @@ impl Column {
 /// their names and units). Built once from the generated [`vars::VARIABLES`]; immutable.
 pub static COLUMNS: std::sync::LazyLock<Vec<Column>> = std::sync::LazyLock::new(|| {
     let mut c = vec![Column { name: "time", unit: "s", output: None }];
-    c.extend(
-        vars::VARIABLES
-            .iter()
-            .filter(|v| v.causality == Causality::Output && v.ty != VarType::String)
-            .map(|v| Column { name: v.name, unit: v.unit.unwrap_or(""), output: Some((v.ty, v.vr)) }),
-    );
+    c.extend(vars::VARIABLES.iter().filter(|v| v.causality == Causality::Output && v.ty != VarType::String).map(|v| Column {
+        name: v.name,
+        unit: v.unit.unwrap_or(""),
+        output: Some((v.ty, v.vr)),
+    }));
     c
 });
 
@@ -54,23 +53,14 @@ pub fn column_index(name: &str) -> Option<usize> {
 /// Errors when `dt` or `t_end` is not finite and positive.
 pub fn output_times(t_end: f64, dt: f64) -> Result<Vec<f64>, CliError> {
     if !(dt.is_finite() && dt > 0.0) {
-        return Err(CliError::bad(
-            "output interval",
-            format!("must be finite and > 0, got {dt}"),
-        ));
+        return Err(CliError::bad("output interval", format!("must be finite and > 0, got {dt}")));
     }
     if !(t_end.is_finite() && t_end > 0.0) {
-        return Err(CliError::bad(
-            "end time",
-            format!("must be finite and > 0, got {t_end}"),
-        ));
+        return Err(CliError::bad("end time", format!("must be finite and > 0, got {t_end}")));
     }
     let n = t_end / dt;
     if n > 1e8 {
-        return Err(CliError::bad(
-            "output interval",
-            format!("{dt} s gives {n:.3e} samples up to {t_end} s (at most 1e8)"),
-        ));
+        return Err(CliError::bad("output interval", format!("{dt} s gives {n:.3e} samples up to {t_end} s (at most 1e8)")));
     }
     // Tolerate `t_end / dt` landing a hair off an integer.
     let mut n_full = (n * (1.0 + 1e-12)).floor() as usize;
@@ -92,16 +82,10 @@ pub fn output_times(t_end: f64, dt: f64) -> Result<Vec<f64>, CliError> {
 /// Errors when the lengths differ or `t_src` is not strictly increasing.
 pub fn resample(t_src: &[f64], y_src: &[f64], t_dst: &[f64]) -> Result<Vec<f64>, CliError> {
     if t_src.len() != y_src.len() {
-        return Err(CliError::bad(
-            "resample",
-            format!("{} values for {} times", y_src.len(), t_src.len()),
-        ));
+        return Err(CliError::bad("resample", format!("{} values for {} times", y_src.len(), t_src.len())));
     }
     if t_src.iter().any(|t| !t.is_finite()) || t_src.windows(2).any(|w| w[1] <= w[0]) {
-        return Err(CliError::bad(
-            "resample",
-            "source times not finite and strictly increasing",
-        ));
+        return Err(CliError::bad("resample", "source times not finite and strictly increasing"));
     }
     let n = t_src.len();
     Ok(t_dst
@@ -131,15 +115,8 @@ pub struct Table {
 impl Table {
     /// An empty table with these columns (`(name, unit)`), each with room for `capacity` rows.
     /// Errors on a repeated or empty name.
-    pub fn new<S: AsRef<str>, U: AsRef<str>>(
-        columns: &[(S, U)],
-        capacity: usize,
-    ) -> Result<Table, CliError> {
-        let mut t = Table {
-            names: Vec::new(),
-            units: Vec::new(),
-            cols: Vec::new(),
-        };
+    pub fn new<S: AsRef<str>, U: AsRef<str>>(columns: &[(S, U)], capacity: usize) -> Result<Table, CliError> {
+        let mut t = Table { names: Vec::new(), units: Vec::new(), cols: Vec::new() };
         for (n, u) in columns {
             t.check_new_name(n.as_ref())?;
             t.names.push(n.as_ref().to_string());
@@ -161,22 +138,10 @@ impl Table {
 
     /// Add a column of values (with its unit). Errors when the name is taken or the length differs
     /// from the other columns'.
-    pub fn push_column(
-        &mut self,
-        name: &str,
-        unit: &str,
-        values: Vec<f64>,
-    ) -> Result<(), CliError> {
+    pub fn push_column(&mut self, name: &str, unit: &str, values: Vec<f64>) -> Result<(), CliError> {
         self.check_new_name(name)?;
         if !self.cols.is_empty() && values.len() != self.len() {
-            return Err(CliError::bad(
-                name,
-                format!(
-                    "has {} values, the table has {} rows",
-                    values.len(),
-                    self.len()
-                ),
-            ));
+            return Err(CliError::bad(name, format!("has {} values, the table has {} rows", values.len(), self.len())));
         }
         self.names.push(name.to_string());
         self.units.push(unit.to_string());
@@ -187,14 +152,7 @@ impl Table {
     /// Append one row (one value per column, in column order).
     pub fn push_row(&mut self, row: &[f64]) -> Result<(), CliError> {
         if row.len() != self.cols.len() {
-            return Err(CliError::bad(
-                "row",
-                format!(
-                    "has {} values, the table has {} columns",
-                    row.len(),
-                    self.cols.len()
-                ),
-            ));
+            return Err(CliError::bad("row", format!("has {} values, the table has {} columns", row.len(), self.cols.len())));
         }
         for (c, v) in self.cols.iter_mut().zip(row) {
             c.push(*v);
@@ -224,35 +182,22 @@ impl Table {
     }
     /// The column called `name`, if present.
     pub fn get(&self, name: &str) -> Option<&[f64]> {
-        self.names
-            .iter()
-            .position(|n| n == name)
-            .map(|i| self.cols[i].as_slice())
+        self.names.iter().position(|n| n == name).map(|i| self.cols[i].as_slice())
     }
     /// The column called `name`, or [`CliError::MissingColumn`].
     pub fn column(&self, name: &str) -> Result<&[f64], CliError> {
-        self.get(name)
-            .ok_or_else(|| CliError::MissingColumn(name.to_string()))
+        self.get(name).ok_or_else(|| CliError::MissingColumn(name.to_string()))
     }
     /// The unit of column `name`, if present.
     pub fn unit(&self, name: &str) -> Option<&str> {
-        self.names
-            .iter()
-            .position(|n| n == name)
-            .map(|i| self.units[i].as_str())
+        self.names.iter().position(|n| n == name).map(|i| self.units[i].as_str())
     }
     /// The `time` column, checked to be finite and strictly increasing.
     pub fn time(&self) -> Result<&[f64], CliError> {
         let t = self.column("time")?;
         for w in t.windows(2) {
             if !w[0].is_finite() || !w[1].is_finite() || w[1] <= w[0] {
-                return Err(CliError::bad(
-                    "time",
-                    format!(
-                        "not finite and strictly increasing ({} then {})",
-                        w[0], w[1]
-                    ),
-                ));
+                return Err(CliError::bad("time", format!("not finite and strictly increasing ({} then {})", w[0], w[1])));
             }
         }
         Ok(t)
@@ -310,11 +255,7 @@ mod tests {
         assert_eq!(COLUMNS.len(), 1 + n_out);
         for (i, c) in COLUMNS.iter().enumerate() {
             assert!(!c.name.is_empty());
-            assert!(
-                COLUMNS[..i].iter().all(|d| d.name != c.name),
-                "duplicate {}",
-                c.name
-            );
+            assert!(COLUMNS[..i].iter().all(|d| d.name != c.name), "duplicate {}", c.name);
         }
         assert_eq!(COLUMNS[0].name, "time");
         for k in 1..=4 {
@@ -336,10 +277,7 @@ mod tests {
                 "bottomed",
                 "peakDeflection",
             ] {
-                assert!(
-                    column_index(&format!("leg[{k}].{s}")).is_some(),
-                    "leg[{k}].{s}"
-                );
+                assert!(column_index(&format!("leg[{k}].{s}")).is_some(), "leg[{k}].{s}");
             }
         }
         for n in [
@@ -365,21 +303,9 @@ mod tests {
 
     #[test]
     fn accessors_read_the_right_fields() {
-        let mut o = Outputs {
-            time: 1.25,
-            solver_steps: 42,
-            tipped_over: true,
-            tipped_over_time: 0.75,
-            body_contact_fn: 5.0,
-            ..Default::default()
-        };
+        let mut o = Outputs { time: 1.25, solver_steps: 42, tipped_over: true, tipped_over_time: 0.75, body_contact_fn: 5.0, ..Default::default() };
         o.body_vel = [1.0, 2.0, 3.0];
-        o.legs[2] = LegOutputs {
-            fn_: 7.0,
-            in_contact: true,
-            foot: [0.1, 0.2, 0.3],
-            ..Default::default()
-        };
+        o.legs[2] = LegOutputs { fn_: 7.0, in_contact: true, foot: [0.1, 0.2, 0.3], ..Default::default() };
         o.legs[3].peak_deflection = 0.004;
         let mut r = Recorder::with_capacity(4);
         r.record(&o);
@@ -403,10 +329,7 @@ mod tests {
         let mut r = Recorder::with_capacity(100);
         let p = r.table().columns()[5].as_ptr();
         for i in 0..100 {
-            r.record(&Outputs {
-                time: i as f64,
-                ..Default::default()
-            });
+            r.record(&Outputs { time: i as f64, ..Default::default() });
         }
         assert_eq!(r.table().columns()[5].as_ptr(), p);
         assert_eq!(r.len(), 100);

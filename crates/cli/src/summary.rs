@@ -28,12 +28,7 @@ pub struct SummaryOptions {
 
 impl Default for SummaryOptions {
     fn default() -> Self {
-        SummaryOptions {
-            leg_load_window: 0.005,
-            mode_grouping: 0.005,
-            settle_speed: 0.01,
-            settle_rate_deg: 0.1,
-        }
+        SummaryOptions { leg_load_window: 0.005, mode_grouping: 0.005, settle_speed: 0.01, settle_rate_deg: 0.1 }
     }
 }
 
@@ -87,24 +82,11 @@ impl LandingMode {
         if self.groups.is_empty() {
             return "none".to_string();
         }
-        self.groups
-            .iter()
-            .map(|g| g.len().to_string())
-            .collect::<Vec<_>>()
-            .join("-")
+        self.groups.iter().map(|g| g.len().to_string()).collect::<Vec<_>>().join("-")
     }
     /// The groups spelled out, e.g. `1, 2+4, 3`.
     pub fn order(&self) -> String {
-        self.groups
-            .iter()
-            .map(|g| {
-                g.iter()
-                    .map(|k| k.to_string())
-                    .collect::<Vec<_>>()
-                    .join("+")
-            })
-            .collect::<Vec<_>>()
-            .join(", ")
+        self.groups.iter().map(|g| g.iter().map(|k| k.to_string()).collect::<Vec<_>>().join("+")).collect::<Vec<_>>().join(", ")
     }
 }
 
@@ -180,10 +162,7 @@ fn interp(t: &[f64], y: &[f64], x: f64) -> f64 {
 
 fn check_pair(t: &[f64], y: &[f64], name: &str) -> Result<(), CliError> {
     if t.len() != y.len() {
-        return Err(CliError::bad(
-            name,
-            format!("{} values for {} times", y.len(), t.len()),
-        ));
+        return Err(CliError::bad(name, format!("{} values for {} times", y.len(), t.len())));
     }
     if t.len() < 2 {
         return Err(CliError::bad(name, "needs at least 2 samples"));
@@ -214,10 +193,7 @@ fn check_pair(t: &[f64], y: &[f64], name: &str) -> Result<(), CliError> {
 pub fn leg_load_peak(t: &[f64], impulse: &[f64], w: f64) -> Result<Option<(f64, f64)>, CliError> {
     check_pair(t, impulse, "impulse")?;
     if !(w.is_finite() && w > 0.0) {
-        return Err(CliError::bad(
-            "leg-load window",
-            format!("must be finite and > 0, got {w}"),
-        ));
+        return Err(CliError::bad("leg-load window", format!("must be finite and > 0, got {w}")));
     }
     let h = 0.5 * w;
     let n = t.len();
@@ -248,35 +224,18 @@ pub fn leg_load_peak(t: &[f64], impulse: &[f64], w: f64) -> Result<Option<(f64, 
 pub fn leg_load_series(t: &[f64], impulse: &[f64], w: f64) -> Result<Vec<f64>, CliError> {
     check_pair(t, impulse, "impulse")?;
     if !(w.is_finite() && w > 0.0) {
-        return Err(CliError::bad(
-            "leg-load window",
-            format!("must be finite and > 0, got {w}"),
-        ));
+        return Err(CliError::bad("leg-load window", format!("must be finite and > 0, got {w}")));
     }
     let h = 0.5 * w;
     let (lo, hi) = (t[0] + h, t[t.len() - 1] - h);
-    Ok(t.iter()
-        .map(|&c| {
-            if c >= lo && c <= hi {
-                (interp(t, impulse, c + h) - interp(t, impulse, c - h)) / w
-            } else {
-                f64::NAN
-            }
-        })
-        .collect())
+    Ok(t.iter().map(|&c| if c >= lo && c <= hi { (interp(t, impulse, c + h) - interp(t, impulse, c - h)) / w } else { f64::NAN }).collect())
 }
 
 /// Earliest time after which `speed < speed_max` and `rate < rate_max` hold at every remaining
 /// sample (any units, as long as they match). The crossing inside the last output interval where a
 /// criterion failed is interpolated linearly; `Some(t[0])` when both hold throughout; `None` when
 /// they fail at the last sample (not settled by the end). NaN counts as failing.
-pub fn settle_time(
-    t: &[f64],
-    speed: &[f64],
-    rate: &[f64],
-    speed_max: f64,
-    rate_max: f64,
-) -> Result<Option<f64>, CliError> {
+pub fn settle_time(t: &[f64], speed: &[f64], rate: &[f64], speed_max: f64, rate_max: f64) -> Result<Option<f64>, CliError> {
     check_pair(t, speed, "speed")?;
     check_pair(t, rate, "angular rate")?;
     let ok = |i: usize| speed[i] < speed_max && rate[i] < rate_max;
@@ -306,11 +265,7 @@ pub fn settle_time(
 /// first leg (anchored at the group's first contact, so a chain of close contacts cannot grow a
 /// group without bound). Equal times keep leg order.
 pub fn landing_mode(first_contact: &[Option<f64>], grouping: f64) -> LandingMode {
-    let mut legs: Vec<(f64, usize)> = first_contact
-        .iter()
-        .enumerate()
-        .filter_map(|(i, t)| t.filter(|x| x.is_finite()).map(|x| (x, i + 1)))
-        .collect();
+    let mut legs: Vec<(f64, usize)> = first_contact.iter().enumerate().filter_map(|(i, t)| t.filter(|x| x.is_finite()).map(|x| (x, i + 1))).collect();
     legs.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
     let mut m = LandingMode::default();
     for (t, k) in legs {
@@ -339,10 +294,7 @@ impl RunSummary {
             ("settle rate", opts.settle_rate_deg),
         ] {
             if !(v.is_finite() && v >= 0.0) {
-                return Err(CliError::bad(
-                    name,
-                    format!("must be finite and >= 0, got {v}"),
-                ));
+                return Err(CliError::bad(name, format!("must be finite and >= 0, got {v}")));
             }
         }
         let t = table.time()?;
@@ -359,11 +311,7 @@ impl RunSummary {
             let inc = c("inContact")?;
             let first_contact = (0..n).find(|&i| inc[i] > 0.5 || imp[i] > 0.0).map(|i| t[i]);
             let (peak_fn, peak_fn_time) = max_with_time(t, fnc, |x| x);
-            let ll = if opts.leg_load_window > 0.0 {
-                leg_load_peak(t, imp, opts.leg_load_window)?
-            } else {
-                None
-            };
+            let ll = if opts.leg_load_window > 0.0 { leg_load_peak(t, imp, opts.leg_load_window)? } else { None };
             legs.push(LegSummary {
                 leg: k,
                 first_contact,
@@ -372,12 +320,7 @@ impl RunSummary {
                 peak_leg_load: ll.map(|x| x.0),
                 peak_leg_load_time: ll.map(|x| x.1),
                 peak_stroke: max_of(c("stroke")?),
-                peak_spring_force: max_of(
-                    &c("springForce")?
-                        .iter()
-                        .map(|x| x.abs())
-                        .collect::<Vec<_>>(),
-                ),
+                peak_spring_force: max_of(&c("springForce")?.iter().map(|x| x.abs()).collect::<Vec<_>>()),
                 peak_main_joint: max_of(c("mainJointForce")?),
                 peak_aux_joint: max_of(c("auxJointForce")?),
                 peak_foot_joint: max_of(c("footJointForce")?),
@@ -391,23 +334,9 @@ impl RunSummary {
         let (x, y) = (col("body.x")?, col("body.y")?);
         let (vx, vy, vz) = (col("body.vx")?, col("body.vy")?, col("body.vz")?);
         let (wx, wy, wz) = (col("body.wx")?, col("body.wy")?, col("body.wz")?);
-        let speed: Vec<f64> = (0..n)
-            .map(|i| (vx[i] * vx[i] + vy[i] * vy[i] + vz[i] * vz[i]).sqrt())
-            .collect();
-        let rate_deg: Vec<f64> = (0..n)
-            .map(|i| {
-                (wx[i] * wx[i] + wy[i] * wy[i] + wz[i] * wz[i])
-                    .sqrt()
-                    .to_degrees()
-            })
-            .collect();
-        let settle = settle_time(
-            t,
-            &speed,
-            &rate_deg,
-            opts.settle_speed,
-            opts.settle_rate_deg,
-        )?;
+        let speed: Vec<f64> = (0..n).map(|i| (vx[i] * vx[i] + vy[i] * vy[i] + vz[i] * vz[i]).sqrt()).collect();
+        let rate_deg: Vec<f64> = (0..n).map(|i| (wx[i] * wx[i] + wy[i] * wy[i] + wz[i] * wz[i]).sqrt().to_degrees()).collect();
+        let settle = settle_time(t, &speed, &rate_deg, opts.settle_speed, opts.settle_rate_deg)?;
         let margin = col("stability.margin")?;
         let (neg_min, min_t) = max_with_time(t, margin, |m| -m);
         let res = col("energy.residual")?;
@@ -446,14 +375,8 @@ fn yes_no(b: bool) -> &'static str {
 /// Write the markdown summary of several runs (`(label, summary)`): a table of vehicle metrics
 /// (one row per run) and a table of leg metrics (one row per run and leg). Forces in kN, strokes
 /// in mm.
-pub fn write_summary_md<W: Write>(
-    runs: &[(&str, &RunSummary)],
-    mut out: W,
-) -> Result<(), CliError> {
-    let io = |e: std::io::Error| CliError::Io {
-        what: "summary".into(),
-        source: e,
-    };
+pub fn write_summary_md<W: Write>(runs: &[(&str, &RunSummary)], mut out: W) -> Result<(), CliError> {
+    let io = |e: std::io::Error| CliError::Io { what: "summary".into(), source: e };
     let ms = |s: f64| format!("{:.1}", s * 1e3);
     let mut s = String::new();
     s.push_str("## Vehicle\n\n");
@@ -462,13 +385,7 @@ pub fn write_summary_md<W: Write>(
     );
     s.push_str("|---|---|---|---|---|---|---|---|---|---|---|\n");
     for (label, r) in runs {
-        let times = r
-            .landing_mode
-            .times
-            .iter()
-            .map(|t| format!("{t:.4}"))
-            .collect::<Vec<_>>()
-            .join(", ");
+        let times = r.landing_mode.times.iter().map(|t| format!("{t:.4}")).collect::<Vec<_>>().join(", ");
         s.push_str(&format!(
             "| {} | {} | {} | {} | {:.3} | {:.4} | {} | {:.4} | {} | {} | {} |\n",
             label,
@@ -533,22 +450,10 @@ pub fn write_summary_json<W: Write>(runs: &[(&str, &RunSummary)], out: W) -> Res
         landing_mode: String,
         summary: &'a RunSummary,
     }
-    let entries: Vec<Entry> = runs
-        .iter()
-        .map(|(run, s)| Entry {
-            run,
-            landing_mode: s.landing_mode.code(),
-            summary: s,
-        })
-        .collect();
+    let entries: Vec<Entry> = runs.iter().map(|(run, s)| Entry { run, landing_mode: s.landing_mode.code(), summary: s }).collect();
     let mut out = std::io::BufWriter::new(out);
     serde_json::to_writer_pretty(&mut out, &entries).map_err(|e| CliError::Json(e.to_string()))?;
-    out.write_all(b"\n")
-        .and_then(|_| out.flush())
-        .map_err(|e| CliError::Io {
-            what: "summary JSON".into(),
-            source: e,
-        })
+    out.write_all(b"\n").and_then(|_| out.flush()).map_err(|e| CliError::Io { what: "summary JSON".into(), source: e })
 }
 
 #[cfg(test)]
@@ -570,12 +475,7 @@ mod tests {
     fn leg_load_of_a_short_pulse_is_its_impulse_over_the_window() {
         // 1 ms pulse of 1 MN: 1000 N s over 5 ms = 200 kN, for fine and coarse sampling, and
         // with the pulse not aligned to samples.
-        for (dt, a) in [
-            (1e-4, 0.0100),
-            (1e-3, 0.0100),
-            (1e-3, 0.01037),
-            (2e-3, 0.0213),
-        ] {
+        for (dt, a) in [(1e-4, 0.0100), (1e-3, 0.0100), (1e-3, 0.01037), (2e-3, 0.0213)] {
             let t = grid(0.1, dt);
             let j = pulse_impulse(&t, a, a + 1e-3, 1e6);
             // the sampled impulse must be exact at samples; a pulse inside one interval is
@@ -584,13 +484,7 @@ mod tests {
             assert!((peak - 2e5).abs() < 1e-6 * 2e5, "dt {dt}: {peak}");
             assert!((at - (a + 5e-4)).abs() <= 2.5e-3 + dt, "centre {at}");
             // raw sampled force would have been 1 MN; a window narrower than the pulse sees it all
-            let (p1, _) = leg_load_peak(
-                &grid(0.1, 1e-4),
-                &pulse_impulse(&grid(0.1, 1e-4), a, a + 1e-3, 1e6),
-                5e-4,
-            )
-            .unwrap()
-            .unwrap();
+            let (p1, _) = leg_load_peak(&grid(0.1, 1e-4), &pulse_impulse(&grid(0.1, 1e-4), a, a + 1e-3, 1e6), 5e-4).unwrap().unwrap();
             assert!((p1 - 1e6).abs() < 1e-3, "{p1}");
         }
     }
@@ -615,10 +509,7 @@ mod tests {
         let (peak, at) = leg_load_peak(&t, &j, 5e-3).unwrap().unwrap();
         assert!((at - 0.9975).abs() < 1e-9, "{at}");
         assert!((peak - 997.5).abs() < 1e-3, "{peak}");
-        assert_eq!(
-            leg_load_peak(&[0.0, 0.001], &[0.0, 1.0], 5e-3).unwrap(),
-            None
-        );
+        assert_eq!(leg_load_peak(&[0.0, 0.001], &[0.0, 1.0], 5e-3).unwrap(), None);
         assert!(leg_load_peak(&[0.0, 0.001], &[0.0], 5e-3).is_err());
         assert!(leg_load_peak(&[0.0, 0.0], &[0.0, 1.0], 5e-4).is_err());
         assert!(leg_load_peak(&t, &j, -1.0).is_err());
@@ -654,10 +545,7 @@ mod tests {
         // a NaN is not "below"
         let mut nan = zero.clone();
         nan[5000] = f64::NAN;
-        assert_eq!(
-            settle_time(&t, &nan, &zero, 0.01, 0.1).unwrap(),
-            Some(t[5001])
-        );
+        assert_eq!(settle_time(&t, &nan, &zero, 0.01, 0.1).unwrap(), Some(t[5001]));
     }
 
     #[test]
@@ -675,10 +563,7 @@ mod tests {
         // anchored grouping: 0, 4, 8 ms with 5 ms gives 2-1, not one chained group of 3
         let m = landing_mode(&[Some(0.0), Some(0.004), Some(0.008), None], 0.005);
         assert_eq!(m.code(), "2-1");
-        assert_eq!(
-            landing_mode(&[None, None, None, None], 0.005).code(),
-            "none"
-        );
+        assert_eq!(landing_mode(&[None, None, None, None], 0.005).code(), "none");
     }
 
     /// A synthetic run: leg 1 touches at 10 ms with a 0.5 ms spike of 2 MN, legs 2 and 4 at 50 ms,
@@ -688,10 +573,7 @@ mod tests {
         let mut r = Recorder::with_capacity(t.len());
         let touch = [0.010, 0.050, 0.100, 0.050];
         for &x in &t {
-            let mut o = Outputs {
-                time: x,
-                ..Default::default()
-            };
+            let mut o = Outputs { time: x, ..Default::default() };
             let v = if x < 2.0 { -1.8 * (1.0 - x / 2.0) } else { 0.0 };
             o.body_vel = [0.0, 0.0, v];
             o.body_pos = [0.3 * x.min(1.0), -0.4 * x.min(1.0), 5.0];
@@ -748,25 +630,16 @@ mod tests {
         assert!((rel - 81.0 / (0.5 * 1e4 * 1.8 * 1.8)).abs() < 1e-15);
         assert!(!s.tipped_over);
         // the summary does not depend on the output interval for the leg load
-        let coarse =
-            RunSummary::from_table(&synthetic_run(2e-3), &SummaryOptions::default()).unwrap();
+        let coarse = RunSummary::from_table(&synthetic_run(2e-3), &SummaryOptions::default()).unwrap();
         assert!((coarse.legs[0].peak_leg_load.unwrap() - 2.5e5).abs() < 1e-3);
 
         let mut md = Vec::new();
         write_summary_md(&[("case 4", &s), ("case 4 coarse", &coarse)], &mut md).unwrap();
         let md = String::from_utf8(md).unwrap();
         assert!(md.contains("| case 4 | 1-2-1 | 1, 2+4, 3 |"), "{md}");
-        assert!(
-            md.contains("| case 4 | 1 | 0.0100 | 50.0 | 250.0 |"),
-            "{md}"
-        );
+        assert!(md.contains("| case 4 | 1 | 0.0100 | 50.0 | 250.0 |"), "{md}");
         assert!(md.contains("5.0 ms window"));
-        assert_eq!(
-            md.lines()
-                .filter(|l| l.starts_with("| case 4 coarse |"))
-                .count(),
-            5
-        );
+        assert_eq!(md.lines().filter(|l| l.starts_with("| case 4 coarse |")).count(), 5);
     }
 
     #[test]
@@ -777,10 +650,7 @@ mod tests {
         missing.push_row(&[1.0]).unwrap();
         let e = RunSummary::from_table(&missing, &SummaryOptions::default()).unwrap_err();
         assert!(e.to_string().contains("leg[1].Fn"), "{e}");
-        let bad = SummaryOptions {
-            leg_load_window: f64::NAN,
-            ..Default::default()
-        };
+        let bad = SummaryOptions { leg_load_window: f64::NAN, ..Default::default() };
         let e = RunSummary::from_table(&tab, &bad).unwrap_err();
         assert!(e.to_string().contains("leg-load window"), "{e}");
     }

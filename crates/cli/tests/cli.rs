@@ -31,19 +31,14 @@ fn run_writes_csv_with_the_interface_header() {
     assert_eq!(code(&o), 0, "{}", stderr(&o));
     // one summary line on stderr with steps, wall time and energy residual
     let e = stderr(&o);
-    assert!(
-        e.contains("steps") && e.contains("wall") && e.contains("energy residual"),
-        "{e}"
-    );
+    assert!(e.contains("steps") && e.contains("wall") && e.contains("energy residual"), "{e}");
     let text = std::fs::read_to_string(&out).unwrap();
     let mut lines = text.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
     let names: Vec<&str> = COLUMNS.iter().map(|c| c.name).collect();
     assert_eq!(header[0], "time");
     assert_eq!(header, names);
-    let rows: Vec<Vec<f64>> = lines
-        .map(|l| l.split(',').map(|x| x.parse::<f64>().unwrap()).collect())
-        .collect();
+    let rows: Vec<Vec<f64>> = lines.map(|l| l.split(',').map(|x| x.parse::<f64>().unwrap()).collect()).collect();
     assert_eq!(rows.len(), 6); // 0, 0.01, ..., 0.05
     for (i, r) in rows.iter().enumerate() {
         assert_eq!(r.len(), header.len());
@@ -61,8 +56,7 @@ fn run_json_parses() {
     let out = d.join("run.dat");
     let o = td(&run_args(&["--format", "json"], s(&out)));
     assert_eq!(code(&o), 0, "{}", stderr(&o));
-    let v: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
     let cols = v["columns"].as_object().unwrap();
     assert_eq!(cols.len(), COLUMNS.len());
     let t = cols["time"].as_array().unwrap();
@@ -78,10 +72,7 @@ fn unknown_set_name_is_a_usage_error_with_suggestion() {
     let o = td(&run_args(&["--set", "contact.stifness=1e8"], s(&out)));
     assert_eq!(code(&o), 2);
     let e = stderr(&o);
-    assert!(
-        e.contains("contact.stifness") && e.contains("did you mean `contact.stiffness`"),
-        "{e}"
-    );
+    assert!(e.contains("contact.stifness") && e.contains("did you mean `contact.stiffness`"), "{e}");
     let o = td(&run_args(&["--set", "no-equals-sign"], s(&out)));
     assert_eq!(code(&o), 2);
     assert!(stderr(&o).contains("NAME=VALUE"));
@@ -91,20 +82,11 @@ fn unknown_set_name_is_a_usage_error_with_suggestion() {
 fn bad_set_values_are_usage_errors_naming_the_parameter() {
     let d = tmp("set-value");
     let out = d.join("x.csv");
-    for v in [
-        "contact.stiffness=-1",
-        "contact.stiffness=abc",
-        "modes=1.5",
-        "wind.enable=maybe",
-    ] {
+    for v in ["contact.stiffness=-1", "contact.stiffness=abc", "modes=1.5", "wind.enable=maybe"] {
         let o = td(&run_args(&["--set", v], s(&out)));
         assert_eq!(code(&o), 2, "{v}");
         let name = v.split('=').next().unwrap();
-        assert!(
-            stderr(&o).contains(&format!("`{name}`")),
-            "{v}: {}",
-            stderr(&o)
-        );
+        assert!(stderr(&o).contains(&format!("`{name}`")), "{v}: {}", stderr(&o));
     }
     // a value check across two parameters, made at resolve time
     let o = td(&run_args(&["--set", "contact.vFriction=0.05"], s(&out)));
@@ -137,17 +119,10 @@ fn paper_aux_inertia_is_rejected_by_name() {
     let d = tmp("vehicle-aux");
     std::fs::create_dir_all(d.join("data")).unwrap();
     for f in ["spring_stiffness.csv", "spring_damping.csv"] {
-        std::fs::copy(
-            Path::new(ROOT).join("resources/data").join(f),
-            d.join("data").join(f),
-        )
-        .unwrap();
+        std::fs::copy(Path::new(ROOT).join("resources/data").join(f), d.join("data").join(f)).unwrap();
     }
     let text = std::fs::read_to_string(Path::new(ROOT).join("resources/vehicle.toml")).unwrap();
-    let bad = text.replace(
-        "inertia = [65.8, 55.3, 10.5]",
-        "inertia = [65.8, 55.3, 1.18]",
-    );
+    let bad = text.replace("inertia = [65.8, 55.3, 10.5]", "inertia = [65.8, 55.3, 1.18]");
     assert_ne!(bad, text);
     // the unmodified copy runs
     std::fs::write(d.join("good.toml"), &text).unwrap();
@@ -182,10 +157,7 @@ fn flexible_default_runs() {
 }
 
 fn rms_of(report: &str) -> f64 {
-    let line = report
-        .lines()
-        .find(|l| l.contains("RMS residual ="))
-        .unwrap_or_else(|| panic!("no RMS line in {report}"));
+    let line = report.lines().find(|l| l.contains("RMS residual =")).unwrap_or_else(|| panic!("no RMS line in {report}"));
     line.rsplit('=').next().unwrap().trim().parse().unwrap()
 }
 
@@ -195,8 +167,7 @@ fn vehicle_with_profile(snippet: &str) -> Vehicle {
     let start = text.find("[thrust.profile]").unwrap();
     let end = start + text[start..].find("\n[wind]").unwrap();
     let new = format!("{}{}\n{}", &text[..start], snippet, &text[end..]);
-    Vehicle::from_toml_str(&new, Some(&Path::new(ROOT).join("resources")))
-        .unwrap_or_else(|e| panic!("{e}\n{new}"))
+    Vehicle::from_toml_str(&new, Some(&Path::new(ROOT).join("resources"))).unwrap_or_else(|e| panic!("{e}\n{new}"))
 }
 
 #[test]
@@ -204,14 +175,7 @@ fn fit_thrust_on_the_shared_curve() {
     let d = tmp("fit");
     let data = Path::new(ROOT).join("resources/data/thrust_aftereffect_measured.csv");
     let (toml_path, svg) = (d.join("profile.toml"), d.join("fig03.svg"));
-    let o = td(&[
-        "fit-thrust",
-        s(&data),
-        "--out",
-        s(&toml_path),
-        "--plot",
-        s(&svg),
-    ]);
+    let o = td(&["fit-thrust", s(&data), "--out", s(&toml_path), "--plot", s(&svg)]);
     assert_eq!(code(&o), 0, "{}", stderr(&o));
     let report = stdout(&o);
     let rms = rms_of(&report);
@@ -221,14 +185,8 @@ fn fit_thrust_on_the_shared_curve() {
     let v = vehicle_with_profile(&snippet);
     let p = v.thrust.profile;
     // the paper-shape profile: stages of 0.25, 0.15, 0.10 amplitude, f(0) near 1
-    assert!(
-        (p.p0 - 0.5).abs() < 0.01 && (p.f(0.0) - 1.0).abs() < 0.01,
-        "{p:?}"
-    );
-    assert!(
-        (p.p[0] + 0.25).abs() < 0.01 && (p.p[2] + 0.10).abs() < 0.01,
-        "{p:?}"
-    );
+    assert!((p.p0 - 0.5).abs() < 0.01 && (p.f(0.0) - 1.0).abs() < 0.01, "{p:?}");
+    assert!((p.p[0] + 0.25).abs() < 0.01 && (p.p[2] + 0.10).abs() < 0.01, "{p:?}");
     let svg_text = std::fs::read_to_string(&svg).unwrap();
     assert!(svg_text.starts_with("<svg") && svg_text.contains("residual"));
 
@@ -274,15 +232,9 @@ fn cases_rigid_writes_everything() {
         assert_eq!(csv.lines().count(), 7, "case {n}");
     }
     let summary = std::fs::read_to_string(d.join("summary.md")).unwrap();
-    assert!(
-        summary.contains("rigid (modes 0)") && summary.contains("## Legs"),
-        "{summary}"
-    );
+    assert!(summary.contains("rigid (modes 0)") && summary.contains("## Legs"), "{summary}");
     for n in 1..=6 {
-        assert!(
-            summary.contains(&format!("| case {n} |")),
-            "case {n} missing in\n{summary}"
-        );
+        assert!(summary.contains(&format!("| case {n} |")), "case {n} missing in\n{summary}");
     }
     for stem in [
         "fig10_speed_comparison",
@@ -334,10 +286,7 @@ fn bench_prints_a_table() {
     let o = td(&["bench", "--cases", "1", "--repeat", "1", "--t-end", "0.01"]);
     assert_eq!(code(&o), 0, "{}", stderr(&o));
     let t = stdout(&o);
-    let row = t
-        .lines()
-        .find(|l| l.starts_with("| 1 |"))
-        .unwrap_or_else(|| panic!("{t}"));
+    let row = t.lines().find(|l| l.starts_with("| 1 |")).unwrap_or_else(|| panic!("{t}"));
     let cells: Vec<&str> = row.split('|').map(str::trim).collect();
     assert!(cells[6].parse::<u64>().unwrap() > 0, "steps in {row}");
     let o = td(&["bench", "--cases", "1,7"]);
@@ -351,11 +300,7 @@ fn params_and_outputs_list_everything() {
     assert_eq!(code(&o), 0);
     let t = stdout(&o);
     for p in touchdown_sim::config::Config::parameters() {
-        assert!(
-            t.contains(&format!("| {} | {} |", p.name, p.param_type)),
-            "{}",
-            p.name
-        );
+        assert!(t.contains(&format!("| {} | {} |", p.name, p.param_type)), "{}", p.name);
     }
     // unit, default and description as the variable table writes them (its unit is in the
     // description: FMI's unit definitions cannot express N/m^e)
@@ -364,11 +309,7 @@ fn params_and_outputs_list_everything() {
     assert_eq!(code(&o), 0);
     let t = stdout(&o);
     for c in COLUMNS.iter() {
-        assert!(
-            t.contains(&format!("| {} | {} |", c.name, c.unit)),
-            "{}",
-            c.name
-        );
+        assert!(t.contains(&format!("| {} | {} |", c.name, c.unit)), "{}", c.name);
     }
 }
 
@@ -384,10 +325,7 @@ fn help_and_version() {
     assert!(stdout(&o).contains("fit-thrust") && stdout(&o).contains("Exit codes"));
     let o = td(&["--version"]);
     assert_eq!(code(&o), 0);
-    assert_eq!(
-        stdout(&o).trim(),
-        format!("touchdown {}", env!("CARGO_PKG_VERSION"))
-    );
+    assert_eq!(stdout(&o).trim(), format!("touchdown {}", env!("CARGO_PKG_VERSION")));
     let o = td(&["no-such-command"]);
     assert_eq!(code(&o), 2);
     let o = td(&[]);

@@ -78,9 +78,23 @@ leg_load = 3.5e5
         let t_stop = num(r, "t_stop");
         let csv = dir.join(format!("run{}.csv", r["index"]));
         let args = [
-            "run", "--case", "4", "--modes", "0", "--set", "contact.muStatic=0.5",
-            "--set", &format!("init.vx={}", r["init.vx"]), "--set", &format!("init.vz={}", r["init.vz"]),
-            "--t-end", &r["t_stop"], "--dt", "0.002", "--out", s(&csv),
+            "run",
+            "--case",
+            "4",
+            "--modes",
+            "0",
+            "--set",
+            "contact.muStatic=0.5",
+            "--set",
+            &format!("init.vx={}", r["init.vx"]),
+            "--set",
+            &format!("init.vz={}", r["init.vz"]),
+            "--t-end",
+            &r["t_stop"],
+            "--dt",
+            "0.002",
+            "--out",
+            s(&csv),
         ];
         let o = td(&args);
         assert_eq!(code(&o), 0, "{}", stderr(&o));
@@ -108,7 +122,15 @@ leg_load = 3.5e5
         assert_eq!(num(r, "steps"), *tab.column("solver.steps").unwrap().last().unwrap(), "row {k} steps");
         // the classification follows from the metrics and the plan's limit
         let ll = (1..=4).map(|n| num(r, &format!("leg_load_{n}"))).fold(f64::NAN, f64::max);
-        let expect = if sum.tipped_over { "tipped_over" } else if sum.any_bottomed { "bottomed" } else if ll > 3.5e5 { "leg_overload" } else { "stable" };
+        let expect = if sum.tipped_over {
+            "tipped_over"
+        } else if sum.any_bottomed {
+            "bottomed"
+        } else if ll > 3.5e5 {
+            "leg_overload"
+        } else {
+            "stable"
+        };
         assert_eq!(r["outcome"], expect, "row {k}");
     }
     // the heavy landing (3 m/s, lateral 2.5 m/s) is the overload, the gentle one is stable
@@ -260,9 +282,7 @@ fn early_stop_keeps_the_metrics_of_a_full_run() {
     // Case 4 rigid: stopped once settled for 0.5 s vs simulated to 10 s with the same schedule.
     let dir = tmp("env", "early");
     let text = |early: bool| {
-        format!(
-            "[model]\ncase = 4\nmodes = 0\n[design]\nkind = \"grid\"\n[[vary]]\nname = \"init.vx\"\nvalues = [-1.5, 0.0]\n[run]\nearly_stop = {early}\n"
-        )
+        format!("[model]\ncase = 4\nmodes = 0\n[design]\nkind = \"grid\"\n[[vary]]\nname = \"init.vx\"\nvalues = [-1.5, 0.0]\n[run]\nearly_stop = {early}\n")
     };
     let (a, b) = (write(&dir, "early.toml", &text(true)), write(&dir, "full.toml", &text(false)));
     for (p, o) in [(&a, "a"), (&b, "b")] {

@@ -136,8 +136,7 @@ impl RigidInertia {
         let mtr = -kin.a * skew(&self.first_moment) * kin.b;
         m.fixed_view_mut::<3, 3>(0, 3).copy_from(&mtr);
         m.fixed_view_mut::<3, 3>(3, 0).copy_from(&mtr.transpose());
-        m.fixed_view_mut::<3, 3>(3, 3)
-            .copy_from(&(kin.b.transpose() * self.inertia * kin.b));
+        m.fixed_view_mut::<3, 3>(3, 3).copy_from(&(kin.b.transpose() * self.inertia * kin.b));
         m
     }
 
@@ -156,9 +155,7 @@ impl RigidInertia {
     pub fn kinetic_energy(&self, kin: &BodyKin) -> f64 {
         let vd = kin.a.transpose() * kin.rd; // body-frame velocity of the origin
         let w = &kin.wb;
-        0.5 * self.mass * kin.rd.norm_squared()
-            + vd.dot(&w.cross(&self.first_moment))
-            + 0.5 * w.dot(&(self.inertia * w))
+        0.5 * self.mass * kin.rd.norm_squared() + vd.dot(&w.cross(&self.first_moment)) + 0.5 * w.dot(&(self.inertia * w))
     }
 
     /// Global position of the centre of mass.
@@ -166,7 +163,6 @@ impl RigidInertia {
         kin.point(&(self.first_moment / self.mass))
     }
 }
-
 
 /// Largest number of modal coordinates per flexible body: the lander's auxiliary frame with the
 /// Craig-Bampton basis has `12 + N` (3 interface nodes x 6 - 6 constraint modes, plus `N <= 20`
@@ -444,11 +440,7 @@ impl FlexInertia {
                 mm += m.ad[k] * self.i6[k * n + l] * m.ad[l];
             }
         }
-        0.5 * self.rigid.mass * kin.rd.norm_squared()
-            + vb.dot(&(w.cross(&t.s) + i3ad))
-            + 0.5 * w.dot(&(t.j * w))
-            + w.dot(&nad)
-            + 0.5 * mm
+        0.5 * self.rigid.mass * kin.rd.norm_squared() + vb.dot(&(w.cross(&t.s) + i3ad)) + 0.5 * w.dot(&(t.j * w)) + w.dot(&nad) + 0.5 * mm
     }
 
     /// Generalized mass matrix, `(6+N)^2` row-major into `out`:
@@ -703,7 +695,9 @@ mod tests {
         assert!((acc - kin.zeta(&u)).norm() < 1e-6, "{acc} vs {}", kin.zeta(&u));
         // The global angular velocity and the offset Jacobian [I, -skew(rho) K] agree with the
         // body-fixed point's Jacobian.
-        let ad = (kin_of(&(0..6).map(|i| q[i] + v[i] * 1e-6).collect::<Vec<_>>(), &v).a - kin_of(&(0..6).map(|i| q[i] - v[i] * 1e-6).collect::<Vec<_>>(), &v).a) / 2e-6;
+        let ad = (kin_of(&(0..6).map(|i| q[i] + v[i] * 1e-6).collect::<Vec<_>>(), &v).a
+            - kin_of(&(0..6).map(|i| q[i] - v[i] * 1e-6).collect::<Vec<_>>(), &v).a)
+            / 2e-6;
         let w = ad * kin.a.transpose();
         assert!((V3::new(w[(2, 1)], w[(0, 2)], w[(1, 0)]) - kin.omega()).norm() < 1e-8);
         assert!((kin.offset_jac(&(kin.a * u)) - j).norm() < 1e-13);

@@ -97,86 +97,43 @@ pub enum FitError {
 pub fn fit_thrust(t: &[f64], y: &[f64]) -> Result<ThrustFit, FitError> {
     check_data(t, y)?;
     let start = starting_values(t, y);
-    let problem = ThrustProblem {
-        t: t.to_vec(),
-        y: y.to_vec(),
-        x: start,
-        jacobians: Cell::new(0),
-    };
-    let (problem, report) = LevenbergMarquardt::new()
-        .with_ftol(1e-12)
-        .with_xtol(1e-10)
-        .with_gtol(1e-12)
-        .with_patience(200)
-        .minimize(problem);
-    let converged = report.termination.was_successful()
-        || matches!(
-            report.termination,
-            TerminationReason::NoImprovementPossible(_)
-        );
+    let problem = ThrustProblem { t: t.to_vec(), y: y.to_vec(), x: start, jacobians: Cell::new(0) };
+    let (problem, report) = LevenbergMarquardt::new().with_ftol(1e-12).with_xtol(1e-10).with_gtol(1e-12).with_patience(200).minimize(problem);
+    let converged = report.termination.was_successful() || matches!(report.termination, TerminationReason::NoImprovementPossible(_));
     match report.termination {
         TerminationReason::Numerical(what) | TerminationReason::User(what) => {
             return Err(FitError::Numerical(what.to_string()));
         }
-        TerminationReason::WrongDimensions(what) => {
-            return Err(FitError::Numerical(what.to_string()))
-        }
+        TerminationReason::WrongDimensions(what) => return Err(FitError::Numerical(what.to_string())),
         _ => {}
     }
     let profile = canonical(&problem.x);
-    let ssr: f64 = t
-        .iter()
-        .zip(y)
-        .map(|(&tk, &yk)| (profile.f(tk) - yk).powi(2))
-        .sum();
+    let ssr: f64 = t.iter().zip(y).map(|(&tk, &yk)| (profile.f(tk) - yk).powi(2)).sum();
     let rms = (ssr / t.len() as f64).sqrt();
     if !rms.is_finite() || profile.validate().is_err() {
-        return Err(FitError::Numerical(
-            "non-finite fitted parameters".to_string(),
-        ));
+        return Err(FitError::Numerical("non-finite fitted parameters".to_string()));
     }
-    Ok(ThrustFit {
-        profile,
-        rms,
-        iterations: problem.jacobians.get(),
-        converged,
-    })
+    Ok(ThrustFit { profile, rms, iterations: problem.jacobians.get(), converged })
 }
 
 fn check_data(t: &[f64], y: &[f64]) -> Result<(), FitError> {
     if t.len() != y.len() {
-        return Err(FitError::LengthMismatch {
-            t: t.len(),
-            y: y.len(),
-        });
+        return Err(FitError::LengthMismatch { t: t.len(), y: y.len() });
     }
     if t.len() < MIN_POINTS {
-        return Err(FitError::TooFewPoints {
-            n: t.len(),
-            min: MIN_POINTS,
-        });
+        return Err(FitError::TooFewPoints { n: t.len(), min: MIN_POINTS });
     }
     for (i, (&tk, &yk)) in t.iter().zip(y).enumerate() {
         if !tk.is_finite() {
-            return Err(FitError::NonFinite {
-                column: "t",
-                index: i,
-            });
+            return Err(FitError::NonFinite { column: "t", index: i });
         }
         if !yk.is_finite() {
-            return Err(FitError::NonFinite {
-                column: "y",
-                index: i,
-            });
+            return Err(FitError::NonFinite { column: "y", index: i });
         }
     }
     for i in 1..t.len() {
         if t[i] <= t[i - 1] {
-            return Err(FitError::NotIncreasing {
-                index: i,
-                value: t[i],
-                previous: t[i - 1],
-            });
+            return Err(FitError::NotIncreasing { index: i, value: t[i], previous: t[i - 1] });
         }
     }
     Ok(())
@@ -217,13 +174,7 @@ impl LeastSquaresProblem<f64, Dyn, U10> for ThrustProblem {
     }
 
     fn residuals(&self) -> Option<OVector<f64, Dyn>> {
-        Some(OVector::<f64, Dyn>::from_iterator(
-            self.t.len(),
-            self.t
-                .iter()
-                .zip(&self.y)
-                .map(|(&t, &y)| model(&self.x, t) - y),
-        ))
+        Some(OVector::<f64, Dyn>::from_iterator(self.t.len(), self.t.iter().zip(&self.y).map(|(&t, &y)| model(&self.x, t) - y)))
     }
 
     fn jacobian(&self) -> Option<OMatrix<f64, Dyn, U10>> {
@@ -264,11 +215,7 @@ fn canonical(x: &Params) -> ThrustProfile {
         p0: x[0],
         p: [terms[0].0, terms[1].0, terms[2].0],
         alpha: [terms[0].1, terms[1].1, terms[2].1],
-        beta: [
-            -terms[0].1 * terms[0].2,
-            -terms[1].1 * terms[1].2,
-            -terms[2].1 * terms[2].2,
-        ],
+        beta: [-terms[0].1 * terms[0].2, -terms[1].1 * terms[1].2, -terms[2].1 * terms[2].2],
     }
 }
 
@@ -333,12 +280,7 @@ fn change_times(t: &[f64], y: &[f64]) -> [f64; 3] {
 /// with the sum of squared residuals. Allocation-free in the data length.
 fn linear_amplitudes(t: &[f64], y: &[f64], alpha: &[f64; 3], tau: &[f64; 3]) -> ([f64; 4], f64) {
     let row = |tk: f64| {
-        nalgebra::Vector4::new(
-            1.0,
-            fmath::tanh(alpha[0] * (tk - tau[0])),
-            fmath::tanh(alpha[1] * (tk - tau[1])),
-            fmath::tanh(alpha[2] * (tk - tau[2])),
-        )
+        nalgebra::Vector4::new(1.0, fmath::tanh(alpha[0] * (tk - tau[0])), fmath::tanh(alpha[1] * (tk - tau[1])), fmath::tanh(alpha[2] * (tk - tau[2])))
     };
     let mut ata = nalgebra::Matrix4::<f64>::zeros();
     let mut aty = nalgebra::Vector4::<f64>::zeros();
@@ -348,15 +290,8 @@ fn linear_amplitudes(t: &[f64], y: &[f64], alpha: &[f64; 3], tau: &[f64; 3]) -> 
         aty += a * yk;
     }
     let tol = 1e-13 * ata.norm();
-    let sol = ata
-        .svd(true, true)
-        .solve(&aty, tol)
-        .unwrap_or_else(|_| nalgebra::Vector4::zeros());
-    let sse = t
-        .iter()
-        .zip(y)
-        .map(|(&tk, &yk)| (row(tk).dot(&sol) - yk).powi(2))
-        .sum();
+    let sol = ata.svd(true, true).solve(&aty, tol).unwrap_or_else(|_| nalgebra::Vector4::zeros());
+    let sse = t.iter().zip(y).map(|(&tk, &yk)| (row(tk).dot(&sol) - yk).powi(2)).sum();
     ([sol[0], sol[1], sol[2], sol[3]], sse)
 }
 
@@ -368,13 +303,7 @@ fn starting_values(t: &[f64], y: &[f64]) -> Params {
     let mut bounds = [t[0]; 5];
     bounds[1..4].copy_from_slice(&tau);
     bounds[4] = t[n - 1];
-    let gaps: Vec<f64> = (0..3)
-        .map(|i| {
-            (bounds[i + 1] - bounds[i])
-                .min(bounds[i + 2] - bounds[i + 1])
-                .max(dt)
-        })
-        .collect();
+    let gaps: Vec<f64> = (0..3).map(|i| (bounds[i + 1] - bounds[i]).min(bounds[i + 2] - bounds[i + 1]).max(dt)).collect();
     let mut alpha = [0.0; 3];
     for i in 0..3 {
         alpha[i] = 4.0 / gaps[i];
@@ -398,9 +327,7 @@ fn starting_values(t: &[f64], y: &[f64]) -> Params {
         }
     }
     let (p, _) = linear_amplitudes(t, y, &alpha, &tau);
-    Params::from_column_slice(&[
-        p[0], p[1], p[2], p[3], alpha[0], alpha[1], alpha[2], tau[0], tau[1], tau[2],
-    ])
+    Params::from_column_slice(&[p[0], p[1], p[2], p[3], alpha[0], alpha[1], alpha[2], tau[0], tau[1], tau[2]])
 }
 
 #[cfg(test)]
@@ -426,34 +353,18 @@ mod tests {
         }
     }
 
-    fn synthetic(
-        truth: &ThrustProfile,
-        sigma: f64,
-        seed: u64,
-        n: usize,
-        tmax: f64,
-    ) -> (Vec<f64>, Vec<f64>) {
+    fn synthetic(truth: &ThrustProfile, sigma: f64, seed: u64, n: usize, tmax: f64) -> (Vec<f64>, Vec<f64>) {
         let mut rng = Rng(seed);
         let t: Vec<f64> = (0..n).map(|k| tmax * k as f64 / (n - 1) as f64).collect();
-        let y = t
-            .iter()
-            .map(|&tk| truth.f(tk) + sigma * rng.normal())
-            .collect();
+        let y = t.iter().map(|&tk| truth.f(tk) + sigma * rng.normal()).collect();
         (t, y)
     }
 
     #[test]
     fn jacobian_matches_finite_differences() {
         let (t, y) = synthetic(&ThrustProfile::reference(), 0.01, 3, 60, 3.0);
-        let x = Params::from_column_slice(&[
-            0.5, -0.25, -0.15, -0.1, 28.7, 24.5, 17.0, 0.31, 0.88, 1.62,
-        ]);
-        let mut pr = ThrustProblem {
-            t,
-            y,
-            x,
-            jacobians: Cell::new(0),
-        };
+        let x = Params::from_column_slice(&[0.5, -0.25, -0.15, -0.1, 28.7, 24.5, 17.0, 0.31, 0.88, 1.62]);
+        let mut pr = ThrustProblem { t, y, x, jacobians: Cell::new(0) };
         let j = pr.jacobian().unwrap();
         for c in 0..10 {
             let h = 1e-6 * x[c].abs().max(1e-3);
@@ -467,10 +378,7 @@ mod tests {
             let rm = pr.residuals().unwrap();
             let fd = (rp - rm) / (2.0 * h);
             let err = (fd - j.column(c)).norm();
-            assert!(
-                err < 1e-6 * j.column(c).norm().max(1e-3),
-                "column {c}: {err}"
-            );
+            assert!(err < 1e-6 * j.column(c).norm().max(1e-3), "column {c}: {err}");
         }
         assert_eq!(pr.jacobians.get(), 1);
     }
@@ -483,47 +391,28 @@ mod tests {
         let fit = fit_thrust(&t, &y).unwrap();
         assert!(fit.converged, "{fit:?}");
         assert!(fit.iterations > 0);
-        assert!(
-            (fit.rms / sigma - 1.0).abs() < 0.1,
-            "rms {} vs sigma {sigma}",
-            fit.rms
-        );
-        let max_dev = (0..=3000)
-            .map(|k| 3e-3 * k as f64)
-            .map(|tt| (fit.profile.f(tt) - truth.f(tt)).abs())
-            .fold(0.0, f64::max);
+        assert!((fit.rms / sigma - 1.0).abs() < 0.1, "rms {} vs sigma {sigma}", fit.rms);
+        let max_dev = (0..=3000).map(|k| 3e-3 * k as f64).map(|tt| (fit.profile.f(tt) - truth.f(tt)).abs()).fold(0.0, f64::max);
         assert!(max_dev < 3.0 * sigma, "max |f_fit - f_true| = {max_dev}");
         // Drop times and heights close to the truth.
         for i in 0..3 {
             let tau = -fit.profile.beta[i] / fit.profile.alpha[i];
             let tau0 = -truth.beta[i] / truth.alpha[i];
             assert!((tau - tau0).abs() < 0.01, "stage {i}: tau {tau} vs {tau0}");
-            assert!(
-                (fit.profile.p[i] - truth.p[i]).abs() < 0.01,
-                "stage {i}: p {}",
-                fit.profile.p[i]
-            );
+            assert!((fit.profile.p[i] - truth.p[i]).abs() < 0.01, "stage {i}: p {}", fit.profile.p[i]);
         }
     }
 
     #[test]
     fn recovers_a_different_rising_and_falling_curve() {
         // Not the reference shape: a rise then two drops of unequal size, other times and widths.
-        let truth = ThrustProfile {
-            p0: 0.3,
-            p: [0.2, -0.35, -0.1],
-            alpha: [10.0, 40.0, 6.0],
-            beta: [-2.0, -30.0, -15.0],
-        };
+        let truth = ThrustProfile { p0: 0.3, p: [0.2, -0.35, -0.1], alpha: [10.0, 40.0, 6.0], beta: [-2.0, -30.0, -15.0] };
         let sigma = 0.005;
         let (t, y) = synthetic(&truth, sigma, 7, 400, 4.0);
         let fit = fit_thrust(&t, &y).unwrap();
         assert!(fit.converged);
         assert!((fit.rms / sigma - 1.0).abs() < 0.1, "rms {}", fit.rms);
-        let max_dev = (0..=4000)
-            .map(|k| 1e-3 * k as f64)
-            .map(|tt| (fit.profile.f(tt) - truth.f(tt)).abs())
-            .fold(0.0, f64::max);
+        let max_dev = (0..=4000).map(|k| 1e-3 * k as f64).map(|tt| (fit.profile.f(tt) - truth.f(tt)).abs()).fold(0.0, f64::max);
         assert!(max_dev < 3.0 * sigma, "max dev {max_dev}");
     }
 
@@ -539,17 +428,11 @@ mod tests {
             t.push(tk);
             tk += 0.004 + 0.012 * rng.uniform();
         }
-        let y: Vec<f64> = t
-            .iter()
-            .map(|&tk| truth.f(tk) + sigma * rng.normal())
-            .collect();
+        let y: Vec<f64> = t.iter().map(|&tk| truth.f(tk) + sigma * rng.normal()).collect();
         let fit = fit_thrust(&t, &y).unwrap();
         assert!(fit.converged);
         assert!((fit.rms / sigma - 1.0).abs() < 0.1, "rms {}", fit.rms);
-        let max_dev = t
-            .iter()
-            .map(|&tt| (fit.profile.f(tt) - truth.f(tt)).abs())
-            .fold(0.0, f64::max);
+        let max_dev = t.iter().map(|&tt| (fit.profile.f(tt) - truth.f(tt)).abs()).fold(0.0, f64::max);
         assert!(max_dev < 3.0 * sigma, "max dev {max_dev}");
     }
 
@@ -584,28 +467,14 @@ mod tests {
         assert!(fit.converged);
         assert!((fit.rms - 0.0080).abs() < 0.0005, "rms {}", fit.rms);
         for i in 0..3 {
-            assert!(
-                (fit.profile.p[i] - r.p[i]).abs() < 0.01,
-                "p[{i}] = {}",
-                fit.profile.p[i]
-            );
-            assert!(
-                (fit.profile.alpha[i] / r.alpha[i] - 1.0).abs() < 0.15,
-                "alpha[{i}] = {}",
-                fit.profile.alpha[i]
-            );
-            let (tau, tau0) = (
-                -fit.profile.beta[i] / fit.profile.alpha[i],
-                -r.beta[i] / r.alpha[i],
-            );
+            assert!((fit.profile.p[i] - r.p[i]).abs() < 0.01, "p[{i}] = {}", fit.profile.p[i]);
+            assert!((fit.profile.alpha[i] / r.alpha[i] - 1.0).abs() < 0.15, "alpha[{i}] = {}", fit.profile.alpha[i]);
+            let (tau, tau0) = (-fit.profile.beta[i] / fit.profile.alpha[i], -r.beta[i] / r.alpha[i]);
             assert!((tau - tau0).abs() < 0.01, "tau[{i}] = {tau}");
         }
         assert!((fit.profile.p0 - r.p0).abs() < 0.01);
         // The fitted curve stays within the noise of the reference curve.
-        let max_dev = (0..=300)
-            .map(|k| 0.01 * k as f64)
-            .map(|tt| (fit.profile.f(tt) - r.f(tt)).abs())
-            .fold(0.0, f64::max);
+        let max_dev = (0..=300).map(|k| 0.01 * k as f64).map(|tt| (fit.profile.f(tt) - r.f(tt)).abs()).fold(0.0, f64::max);
         assert!(max_dev < 0.02, "max |f_fit - f_ref| = {max_dev}");
     }
 
@@ -613,42 +482,18 @@ mod tests {
     fn bad_data_are_errors_naming_the_problem() {
         let t: Vec<f64> = (0..20).map(|k| k as f64 * 0.1).collect();
         let y = vec![1.0; 20];
-        assert_eq!(
-            fit_thrust(&t[..5], &y[..5]),
-            Err(FitError::TooFewPoints {
-                n: 5,
-                min: MIN_POINTS
-            })
-        );
-        assert_eq!(
-            fit_thrust(&t, &y[..19]),
-            Err(FitError::LengthMismatch { t: 20, y: 19 })
-        );
+        assert_eq!(fit_thrust(&t[..5], &y[..5]), Err(FitError::TooFewPoints { n: 5, min: MIN_POINTS }));
+        assert_eq!(fit_thrust(&t, &y[..19]), Err(FitError::LengthMismatch { t: 20, y: 19 }));
         let mut yb = y.clone();
         yb[7] = f64::NAN;
-        assert_eq!(
-            fit_thrust(&t, &yb),
-            Err(FitError::NonFinite {
-                column: "y",
-                index: 7
-            })
-        );
+        assert_eq!(fit_thrust(&t, &yb), Err(FitError::NonFinite { column: "y", index: 7 }));
         let mut tb = t.clone();
         tb[3] = f64::INFINITY;
-        assert_eq!(
-            fit_thrust(&tb, &y),
-            Err(FitError::NonFinite {
-                column: "t",
-                index: 3
-            })
-        );
+        assert_eq!(fit_thrust(&tb, &y), Err(FitError::NonFinite { column: "t", index: 3 }));
         let mut tu = t.clone();
         tu.swap(10, 11);
         let e = fit_thrust(&tu, &y).unwrap_err();
-        assert!(
-            matches!(e, FitError::NotIncreasing { index: 11, .. }),
-            "{e:?}"
-        );
+        assert!(matches!(e, FitError::NotIncreasing { index: 11, .. }), "{e:?}");
         assert!(e.to_string().contains("t[11]"), "{e}");
     }
 

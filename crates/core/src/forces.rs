@@ -100,10 +100,7 @@ pub fn step(x: f64, x0: f64, h0: f64, x1: f64, h1: f64) -> (f64, f64) {
         let w = x1 - x0;
         let u = (x - x0) / w;
         let dh = h1 - h0;
-        (
-            h0 + dh * u * u * (3.0 - 2.0 * u),
-            dh * 6.0 * u * (1.0 - u) / w,
-        )
+        (h0 + dh * u * u * (3.0 - 2.0 * u), dh * 6.0 * u * (1.0 - u) / w)
     }
 }
 
@@ -129,13 +126,7 @@ pub struct Impact {
 #[inline]
 pub fn impact(delta: f64, delta_dot: f64, p: &ContactParams) -> Impact {
     if delta <= 0.0 {
-        return Impact {
-            force: 0.0,
-            d_ddelta: 0.0,
-            d_ddot: 0.0,
-            clipped: false,
-            stored: 0.0,
-        };
+        return Impact { force: 0.0, d_ddelta: 0.0, d_ddot: 0.0, clipped: false, stored: 0.0 };
     }
     let e = p.exponent;
     let de1 = fmath::powf(delta, e - 1.0);
@@ -145,21 +136,9 @@ pub fn impact(delta: f64, delta_dot: f64, p: &ContactParams) -> Impact {
     let (c, dc) = step(delta, 0.0, 0.0, p.dmax, p.damping);
     let f = elastic + c * delta_dot;
     if f < 0.0 {
-        Impact {
-            force: 0.0,
-            d_ddelta: 0.0,
-            d_ddot: 0.0,
-            clipped: true,
-            stored,
-        }
+        Impact { force: 0.0, d_ddelta: 0.0, d_ddot: 0.0, clipped: true, stored }
     } else {
-        Impact {
-            force: f,
-            d_ddelta: d_elastic + dc * delta_dot,
-            d_ddot: c,
-            clipped: false,
-            stored,
-        }
+        Impact { force: f, d_ddelta: d_elastic + dc * delta_dot, d_ddot: c, clipped: false, stored }
     }
 }
 
@@ -167,13 +146,7 @@ impl ContactParams {
     /// Reference footpad contact (vehicle.md section 5): `k = 1e8 N/m^2`, `e = 2`,
     /// `c_max = 1e7 N s/m`, `d_max = 1e-4 m`, sphere radius 0.20 m.
     pub fn reference() -> Self {
-        ContactParams {
-            stiffness: 1e8,
-            exponent: 2.0,
-            damping: 1e7,
-            dmax: 1e-4,
-            radius: 0.2,
-        }
+        ContactParams { stiffness: 1e8, exponent: 2.0, damping: 1e7, dmax: 1e-4, radius: 0.2 }
     }
 
     /// Checks the parameters; the error message names the offending field.
@@ -181,10 +154,7 @@ impl ContactParams {
         positive("contact.stiffness", self.stiffness)?;
         finite("contact.exponent", self.exponent)?;
         if self.exponent < 1.0 {
-            return Err(format!(
-                "contact.exponent must be >= 1, got {}",
-                self.exponent
-            ));
+            return Err(format!("contact.exponent must be >= 1, got {}", self.exponent));
         }
         non_negative("contact.damping", self.damping)?;
         positive("contact.dmax", self.dmax)?;
@@ -206,10 +176,7 @@ pub fn friction_mu(v: f64, p: &FrictionParams) -> (f64, f64) {
     if v < p.v_stiction {
         // STEP(v, -vs, -mus, vs, mus) simplifies to mus w (3 - w^2) / 2, w = v / vs.
         let w = v / p.v_stiction;
-        (
-            0.5 * p.mu_static * w * (3.0 - w * w),
-            1.5 * p.mu_static / p.v_stiction * (1.0 - w * w),
-        )
+        (0.5 * p.mu_static * w * (3.0 - w * w), 1.5 * p.mu_static / p.v_stiction * (1.0 - w * w))
     } else {
         step(v, p.v_stiction, p.mu_static, p.v_friction, p.mu_dynamic)
     }
@@ -251,23 +218,14 @@ pub fn friction_force(vt: &Vector3<f64>, fn_: f64, p: &FrictionParams) -> Fricti
     };
     let force = -fn_ * g * vt;
     let d_dvt = -fn_ * (Matrix3::identity() * g + dd * vt * vt.transpose());
-    Friction {
-        force,
-        d_dvt,
-        d_dfn: -g * vt,
-    }
+    Friction { force, d_dvt, d_dfn: -g * vt }
 }
 
 impl FrictionParams {
     /// Reference footpad friction (vehicle.md section 5): `mu_s = 0.6`, `mu_d = 0.4`,
     /// `v_s = 0.1 m/s`, `v_d = 1.0 m/s`.
     pub fn reference() -> Self {
-        FrictionParams {
-            mu_static: 0.6,
-            mu_dynamic: 0.4,
-            v_stiction: 0.1,
-            v_friction: 1.0,
-        }
+        FrictionParams { mu_static: 0.6, mu_dynamic: 0.4, v_stiction: 0.1, v_friction: 1.0 }
     }
 
     /// Checks the parameters; the error message names the offending field.
@@ -277,10 +235,7 @@ impl FrictionParams {
         positive("friction.v_stiction", self.v_stiction)?;
         finite("friction.v_friction", self.v_friction)?;
         if self.v_friction <= self.v_stiction {
-            return Err(format!(
-                "friction.v_friction ({}) must be > friction.v_stiction ({})",
-                self.v_friction, self.v_stiction
-            ));
+            return Err(format!("friction.v_friction ({}) must be > friction.v_stiction ({})", self.v_friction, self.v_stiction));
         }
         Ok(())
     }
@@ -290,12 +245,7 @@ impl ThrustProfile {
     /// Reference aftereffect (vehicle.md section 6): `p0 = 0.5`, `p = (-0.25, -0.15, -0.10)`,
     /// `alpha = (28.7, 24.5, 17.0) 1/s`, `beta = (-8.61, -22.05, -27.2)`.
     pub fn reference() -> Self {
-        ThrustProfile {
-            p0: 0.5,
-            p: [-0.25, -0.15, -0.10],
-            alpha: [28.7, 24.5, 17.0],
-            beta: [-8.61, -22.05, -27.2],
-        }
+        ThrustProfile { p0: 0.5, p: [-0.25, -0.15, -0.10], alpha: [28.7, 24.5, 17.0], beta: [-8.61, -22.05, -27.2] }
     }
 
     /// Normalised thrust `f(t) = p0 + sum p_i tanh(alpha_i t + beta_i)` at `t` s after cut-off
@@ -336,12 +286,7 @@ impl WindParams {
     /// Reference wind (vehicle.md section 7): `rho = 1.29 kg/m^3`, `C_w = 0.9`, `S = 45.3 m^2`,
     /// centre of pressure at `z_B = 7.70 m`.
     pub fn reference() -> Self {
-        WindParams {
-            density: 1.29,
-            cw: 0.9,
-            area: 45.3,
-            height: 7.70,
-        }
+        WindParams { density: 1.29, cw: 0.9, area: 45.3, height: 7.70 }
     }
 
     /// Wind force `0.5 rho v |v| C_w S`, N, for wind speed `speed` (m/s); the sign follows the
@@ -382,10 +327,7 @@ mod tests {
         for k in 1..40 {
             let x = 0.2 + 1.6 * k as f64 / 40.0;
             let fd = cd(|x| step(x, 0.2, -1.0, 1.8, 3.0).0, x, 1e-6);
-            assert!(
-                close(fd, step(x, 0.2, -1.0, 1.8, 3.0).1, 1e-7, 1e-8),
-                "x={x}"
-            );
+            assert!(close(fd, step(x, 0.2, -1.0, 1.8, 3.0).1, 1e-7, 1e-8), "x={x}");
         }
         // C1 at the ends: the slope vanishes there.
         assert!(step(0.2 + 1e-9, 0.2, -1.0, 1.8, 3.0).1.abs() < 1e-7);
@@ -408,30 +350,18 @@ mod tests {
     fn impact_no_contact_and_clipping() {
         let p = ContactParams::reference();
         let z = impact(-1e-3, -5.0, &p);
-        assert_eq!(
-            (z.force, z.d_ddelta, z.d_ddot, z.clipped, z.stored),
-            (0.0, 0.0, 0.0, false, 0.0)
-        );
+        assert_eq!((z.force, z.d_ddelta, z.d_ddot, z.clipped, z.stored), (0.0, 0.0, 0.0, false, 0.0));
         assert_eq!(impact(0.0, 3.0, &p).force, 0.0);
         // Separating fast: damping would pull, max(0, .) clips.
         let c = impact(1e-3, -1.0, &p);
         assert!(c.clipped && c.force == 0.0 && c.d_ddelta == 0.0 && c.d_ddot == 0.0);
         assert!(c.stored > 0.0);
-        assert!(
-            impact(f64::NAN, 0.0, &p).force.is_nan(),
-            "NaN must propagate"
-        );
+        assert!(impact(f64::NAN, 0.0, &p).force.is_nan(), "NaN must propagate");
     }
 
     #[test]
     fn impact_derivatives_match_finite_differences() {
-        for p in [
-            ContactParams::reference(),
-            ContactParams {
-                exponent: 1.5,
-                ..ContactParams::reference()
-            },
-        ] {
+        for p in [ContactParams::reference(), ContactParams { exponent: 1.5, ..ContactParams::reference() }] {
             for &delta in &[2e-5, 5e-5, 9.9e-5, 1.5e-4, 3e-3, 1.517e-2] {
                 for &dd in &[-0.05, 0.0, 0.3, 1.8] {
                     let i = impact(delta, dd, &p);
@@ -443,20 +373,11 @@ mod tests {
                     let ro = 4.0 * f64::EPSILON * i.force.abs() / hd;
                     let fd_d = cd(|x| impact(x, dd, &p).force, delta, hd);
                     let fd_v = cd(|v| impact(delta, v, &p).force, dd, 1e-6);
-                    assert!(
-                        close(fd_d, i.d_ddelta, 1e-6, ro),
-                        "delta={delta} dd={dd}: {fd_d} vs {}",
-                        i.d_ddelta
-                    );
+                    assert!(close(fd_d, i.d_ddelta, 1e-6, ro), "delta={delta} dd={dd}: {fd_d} vs {}", i.d_ddelta);
                     assert!(close(fd_v, i.d_ddot, 1e-7, 1e-6), "delta={delta} dd={dd}");
                     // Stored energy is the integral of the elastic part: d stored / d delta = k delta^e.
                     let fd_s = cd(|x| impact(x, 0.0, &p).stored, delta, hd);
-                    assert!(close(
-                        fd_s,
-                        p.stiffness * fmath::powf(delta, p.exponent),
-                        1e-6,
-                        1e-9
-                    ));
+                    assert!(close(fd_s, p.stiffness * fmath::powf(delta, p.exponent), 1e-6, 1e-9));
                 }
             }
         }
@@ -466,23 +387,13 @@ mod tests {
     fn contact_validation_names_field() {
         assert!(ContactParams::reference().validate().is_ok());
         let r = ContactParams::reference();
-        let e = ContactParams {
-            stiffness: 0.0,
-            ..r
-        }
-        .validate()
-        .unwrap_err();
+        let e = ContactParams { stiffness: 0.0, ..r }.validate().unwrap_err();
         assert!(e.contains("stiffness"), "{e}");
         let e = ContactParams { exponent: 0.5, ..r }.validate().unwrap_err();
         assert!(e.contains("exponent"), "{e}");
         let e = ContactParams { dmax: -1.0, ..r }.validate().unwrap_err();
         assert!(e.contains("dmax"), "{e}");
-        let e = ContactParams {
-            radius: f64::NAN,
-            ..r
-        }
-        .validate()
-        .unwrap_err();
+        let e = ContactParams { radius: f64::NAN, ..r }.validate().unwrap_err();
         assert!(e.contains("radius"), "{e}");
         let e = ContactParams { damping: -1.0, ..r }.validate().unwrap_err();
         assert!(e.contains("damping"), "{e}");
@@ -497,10 +408,7 @@ mod tests {
             let v = 0.1 * k as f64 / 20.0;
             let s = step(v, -0.1, -0.6, 0.1, 0.6);
             let m = friction_mu(v, &p);
-            assert!(
-                close(m.0, s.0, 1e-14, 1e-15) && close(m.1, s.1, 1e-12, 1e-12),
-                "v={v}"
-            );
+            assert!(close(m.0, s.0, 1e-14, 1e-15) && close(m.1, s.1, 1e-12, 1e-12), "v={v}");
         }
         assert!(close(friction_mu(0.1, &p).0, 0.6, 1e-15, 0.0));
         assert!(close(friction_mu(0.55, &p).0, 0.5, 1e-15, 0.0));
@@ -514,10 +422,7 @@ mod tests {
         // Continuity at v_s and v_d (value and slope).
         for v in [0.1, 1.0] {
             let (a, b) = (friction_mu(v - 1e-10, &p), friction_mu(v + 1e-10, &p));
-            assert!(
-                (a.0 - b.0).abs() < 1e-8 && (a.1 - b.1).abs() < 1e-7,
-                "v={v}"
-            );
+            assert!((a.0 - b.0).abs() < 1e-8 && (a.1 - b.1).abs() < 1e-7, "v={v}");
         }
         // Odd extension.
         assert_eq!(friction_mu(-0.03, &p).0, -friction_mu(0.03, &p).0);
@@ -529,9 +434,7 @@ mod tests {
         for c in 0..3 {
             let mut e = Vector3::zeros();
             e[c] = h;
-            let col = (friction_force(&(vt + e), fn_, p).force
-                - friction_force(&(vt - e), fn_, p).force)
-                / (2.0 * h);
+            let col = (friction_force(&(vt + e), fn_, p).force - friction_force(&(vt - e), fn_, p).force) / (2.0 * h);
             j.set_column(c, &col);
         }
         j
@@ -541,14 +444,7 @@ mod tests {
     fn friction_force_direction_magnitude_and_jacobian() {
         let p = FrictionParams::reference();
         let fn_ = 23_005.0;
-        for &(vx, vy) in &[
-            (0.03, -0.02),
-            (0.07, 0.069),
-            (0.2, 0.1),
-            (-0.6, 0.3),
-            (1.5, -2.0),
-            (0.0999, 0.0),
-        ] {
+        for &(vx, vy) in &[(0.03, -0.02), (0.07, 0.069), (0.2, 0.1), (-0.6, 0.3), (1.5, -2.0), (0.0999, 0.0)] {
             let vt = Vector3::new(vx, vy, 0.0);
             let fr = friction_force(&vt, fn_, &p);
             let v = vt.norm();
@@ -558,14 +454,8 @@ mod tests {
             assert!((fr.force.normalize() + vt / v).norm() < 1e-12);
             let h = 1e-7 * v.max(1e-3);
             let jf = fd_jac(vt, fn_, &p, h);
-            assert!(
-                (jf - fr.d_dvt).norm() < 1e-5 * fr.d_dvt.norm(),
-                "vt={vt:?}\n{jf}\n{}",
-                fr.d_dvt
-            );
-            let fd_n = (friction_force(&vt, fn_ + 1.0, &p).force
-                - friction_force(&vt, fn_ - 1.0, &p).force)
-                / 2.0;
+            assert!((jf - fr.d_dvt).norm() < 1e-5 * fr.d_dvt.norm(), "vt={vt:?}\n{jf}\n{}", fr.d_dvt);
+            let fd_n = (friction_force(&vt, fn_ + 1.0, &p).force - friction_force(&vt, fn_ - 1.0, &p).force) / 2.0;
             assert!((fd_n - fr.d_dfn).norm() < 1e-10 * fr.d_dfn.norm().max(1e-12));
         }
     }
@@ -593,33 +483,13 @@ mod tests {
     fn friction_validation_names_field() {
         let r = FrictionParams::reference();
         assert!(r.validate().is_ok());
-        let e = FrictionParams {
-            v_friction: 0.05,
-            ..r
-        }
-        .validate()
-        .unwrap_err();
+        let e = FrictionParams { v_friction: 0.05, ..r }.validate().unwrap_err();
         assert!(e.contains("v_friction") && e.contains("v_stiction"), "{e}");
-        let e = FrictionParams {
-            v_stiction: 0.0,
-            ..r
-        }
-        .validate()
-        .unwrap_err();
+        let e = FrictionParams { v_stiction: 0.0, ..r }.validate().unwrap_err();
         assert!(e.contains("v_stiction"), "{e}");
-        let e = FrictionParams {
-            mu_dynamic: -0.1,
-            ..r
-        }
-        .validate()
-        .unwrap_err();
+        let e = FrictionParams { mu_dynamic: -0.1, ..r }.validate().unwrap_err();
         assert!(e.contains("mu_dynamic"), "{e}");
-        let e = FrictionParams {
-            mu_static: f64::INFINITY,
-            ..r
-        }
-        .validate()
-        .unwrap_err();
+        let e = FrictionParams { mu_static: f64::INFINITY, ..r }.validate().unwrap_err();
         assert!(e.contains("mu_static"), "{e}");
     }
 
@@ -633,14 +503,8 @@ mod tests {
         assert_eq!(r5(t.f(1.0)), 0.20222);
         assert!((t.f(2.0) - 2.5e-7).abs() < 0.05e-7, "f(2) = {:e}", t.f(2.0));
         // f(0) falls short of 1 by 2 p_i exp(2 beta_i): about 1.66e-8 (first stage dominates).
-        let short: f64 = (0..3)
-            .map(|i| -2.0 * t.p[i] * fmath::exp(2.0 * t.beta[i]))
-            .sum();
-        assert!(
-            ((1.0 - t.f(0.0)) - short).abs() < 1e-15,
-            "1 - f(0) = {:e}",
-            1.0 - t.f(0.0)
-        );
+        let short: f64 = (0..3).map(|i| -2.0 * t.p[i] * fmath::exp(2.0 * t.beta[i])).sum();
+        assert!(((1.0 - t.f(0.0)) - short).abs() < 1e-15, "1 - f(0) = {:e}", 1.0 - t.f(0.0));
         assert!(1.0 - t.f(0.0) > 1.6e-8 && 1.0 - t.f(0.0) < 1.7e-8);
     }
 
@@ -655,12 +519,7 @@ mod tests {
         // Peak decline rate of the first stage: p1 alpha1 at t1 = 0.3 s.
         assert!(close(t.df(0.3), -0.25 * 28.7, 1e-3, 0.0));
         assert!(t.df(1e3).abs() < 1e-300 && t.df(1e3).is_finite());
-        let e = ThrustProfile {
-            alpha: [1.0, -1.0, 1.0],
-            ..t
-        }
-        .validate()
-        .unwrap_err();
+        let e = ThrustProfile { alpha: [1.0, -1.0, 1.0], ..t }.validate().unwrap_err();
         assert!(e.contains("alpha[1]"), "{e}");
     }
 

@@ -135,16 +135,7 @@ pub struct GaSettings {
 
 impl Default for GaSettings {
     fn default() -> Self {
-        GaSettings {
-            rho_inf: 0.6,
-            tol: 1e-6,
-            h_max: 1e-2,
-            h_min: 1e-12,
-            h_restart: 1e-6,
-            constraint_tol: 1e-10,
-            max_newton: 10,
-            adaptive: true,
-        }
+        GaSettings { rho_inf: 0.6, tol: 1e-6, h_max: 1e-2, h_min: 1e-12, h_restart: 1e-6, constraint_tol: 1e-10, max_newton: 10, adaptive: true }
     }
 }
 
@@ -237,7 +228,17 @@ impl Clone for StepState {
 
 impl Clone for LinPoint {
     fn clone(&self) -> Self {
-        LinPoint { valid: self.valid, t: self.t, q: self.q.clone(), v: self.v.clone(), qdd: self.qdd.clone(), lam: self.lam.clone(), cv: self.cv, ck: self.ck, h: self.h }
+        LinPoint {
+            valid: self.valid,
+            t: self.t,
+            q: self.q.clone(),
+            v: self.v.clone(),
+            qdd: self.qdd.clone(),
+            lam: self.lam.clone(),
+            cv: self.cv,
+            ck: self.ck,
+            h: self.h,
+        }
     }
     fn clone_from(&mut self, o: &Self) {
         (self.valid, self.t, self.cv, self.ck, self.h) = (o.valid, o.t, o.cv, o.ck, o.h);
@@ -433,7 +434,16 @@ impl GenAlpha {
             gamma,
             n,
             m,
-            st: GaState { cur: cur.clone(), qdd_prev: vec![0.0; n], lam_prev: vec![0.0; m], h_prev: 0.0, err_prev: 0.0, h_next: settings.h_restart.min(settings.h_max), stats: GaStats::default(), lin },
+            st: GaState {
+                cur: cur.clone(),
+                qdd_prev: vec![0.0; n],
+                lam_prev: vec![0.0; m],
+                h_prev: 0.0,
+                err_prev: 0.0,
+                h_next: settings.h_restart.min(settings.h_max),
+                stats: GaStats::default(),
+                lin,
+            },
             lu: BlockArrowLu::new(nt, groups, border),
             lu_generation_matches: false,
             mat: vec![0.0; nt * nt],
@@ -730,7 +740,11 @@ impl GenAlpha {
         let err_acc;
         loop {
             if h < self.settings.h_min {
-                return Err(IntegrationError::StepTooSmall { t: t0, h_min: self.settings.h_min, reason: "Newton failed to converge or error test failed repeatedly".into() });
+                return Err(IntegrationError::StepTooSmall {
+                    t: t0,
+                    h_min: self.settings.h_min,
+                    reason: "Newton failed to converge or error test failed repeatedly".into(),
+                });
             }
             model.begin_step(&self.st.cur);
             let ok = self.newton(model, h);

@@ -67,11 +67,7 @@ impl Row {
                 let bg = kj.a * b;
                 set_rot(&mut ji, ki.rot_row(&bg, &a), 1.0);
                 set_rot(&mut jj, kj.rot_row(&ag, &b), 1.0);
-                let gamma = if with_gamma {
-                    -(ki.zeta(&a).dot(&bg) + 2.0 * ki.vector_rate(&a).dot(&kj.vector_rate(&b)) + ag.dot(&kj.zeta(&b)))
-                } else {
-                    0.0
-                };
+                let gamma = if with_gamma { -(ki.zeta(&a).dot(&bg) + 2.0 * ki.vector_rate(&a).dot(&kj.vector_rate(&b)) + ag.dot(&kj.zeta(&b))) } else { 0.0 };
                 RowEval { phi: ag.dot(&bg), ji, jj, gamma }
             }
             Row::Offset { f, ui, uj } => {
@@ -380,17 +376,7 @@ impl Joint {
     /// Cylindrical joint of a planar loop with hinge axes along `normal`, reduced by hand to its two
     /// in-plane equations (the in-plane perpendicular offset and the in-plane angle); the two
     /// out-of-plane equations are implied by the loop's revolutes.
-    pub fn planar_cylindrical(
-        name: &str,
-        bi: usize,
-        bj: usize,
-        pi: V3,
-        pj: V3,
-        axis: V3,
-        normal: V3,
-        ri0: V3,
-        rj0: V3,
-    ) -> Joint {
+    pub fn planar_cylindrical(name: &str, bi: usize, bj: usize, pi: V3, pj: V3, axis: V3, normal: V3, ri0: V3, rj0: V3) -> Joint {
         let u = axis.normalize();
         let g = normal.normalize().cross(&u).normalize(); // in-plane, perpendicular to the axis
         let rows = vec![Row::Offset { f: g, ui: pi - ri0, uj: pj - rj0 }, Row::Perp { a: g, b: u }];
@@ -425,16 +411,12 @@ mod tests {
                 let (mut qp, mut qm) = (qi, qi);
                 qp[c] += h;
                 qm[c] -= h;
-                let d = (row.eval(&kin(&qp, &vi), &kin(&qj, &vj), false).phi
-                    - row.eval(&kin(&qm, &vi), &kin(&qj, &vj), false).phi)
-                    / (2.0 * h);
+                let d = (row.eval(&kin(&qp, &vi), &kin(&qj, &vj), false).phi - row.eval(&kin(&qm, &vi), &kin(&qj, &vj), false).phi) / (2.0 * h);
                 assert!((d - ev.ji[c]).abs() < 1e-8, "{row:?} ji[{c}]");
                 let (mut qp, mut qm) = (qj, qj);
                 qp[c] += h;
                 qm[c] -= h;
-                let d = (row.eval(&kin(&qi, &vi), &kin(&qp, &vj), false).phi
-                    - row.eval(&kin(&qi, &vi), &kin(&qm, &vj), false).phi)
-                    / (2.0 * h);
+                let d = (row.eval(&kin(&qi, &vi), &kin(&qp, &vj), false).phi - row.eval(&kin(&qi, &vi), &kin(&qm, &vj), false).phi) / (2.0 * h);
                 assert!((d - ev.jj[c]).abs() < 1e-8, "{row:?} jj[{c}]");
             }
             // Second derivative of phi along the straight path (q_ddot = 0) equals -gamma.
@@ -466,11 +448,7 @@ mod tests {
         }
         // Rotated about x instead: the orientation rows see it.
         let qj = [1.0, 0.0, 0.0, 0.1, 0.0, 0.0];
-        let worst = j
-            .rows
-            .iter()
-            .map(|r| r.eval(&kin(&qi, &[0.0; 6]), &kin(&qj, &[0.0; 6]), false).phi.abs())
-            .fold(0.0, f64::max);
+        let worst = j.rows.iter().map(|r| r.eval(&kin(&qi, &[0.0; 6]), &kin(&qj, &[0.0; 6]), false).phi.abs()).fold(0.0, f64::max);
         assert!(worst > 0.05);
     }
 

@@ -59,11 +59,7 @@ pub fn cardan_bdot_thd(th: &V3, thd: &V3) -> V3 {
     let (s2, c2) = fmath::sin_cos(th.y);
     let (s3, c3) = fmath::sin_cos(th.z);
     let (d1, d2, d3) = (thd.x, thd.y, thd.z);
-    V3::new(
-        (-s2 * c3 * d2 - c2 * s3 * d3) * d1 + c3 * d3 * d2,
-        (s2 * s3 * d2 - c2 * c3 * d3) * d1 - s3 * d3 * d2,
-        c2 * d2 * d1,
-    )
+    V3::new((-s2 * c3 * d2 - c2 * s3 * d3) * d1 + c3 * d3 * d2, (s2 * s3 * d2 - c2 * c3 * d3) * d1 - s3 * d3 * d2, c2 * d2 * d1)
 }
 
 /// Cardan 1-2-3 angles of a rotation matrix: `theta2` in [-pi/2, pi/2], `theta1`, `theta3` in

@@ -78,10 +78,7 @@ impl Akima {
     /// line through them (as SciPy).
     pub fn new(x: &[f64], y: &[f64]) -> Result<Akima, SplineError> {
         if x.len() != y.len() {
-            return Err(SplineError::LengthMismatch {
-                x: x.len(),
-                y: y.len(),
-            });
+            return Err(SplineError::LengthMismatch { x: x.len(), y: y.len() });
         }
         let n = x.len();
         if n < 2 {
@@ -89,25 +86,15 @@ impl Akima {
         }
         for (i, (&xi, &yi)) in x.iter().zip(y).enumerate() {
             if !xi.is_finite() {
-                return Err(SplineError::NonFinite {
-                    column: "x",
-                    index: i,
-                });
+                return Err(SplineError::NonFinite { column: "x", index: i });
             }
             if !yi.is_finite() {
-                return Err(SplineError::NonFinite {
-                    column: "y",
-                    index: i,
-                });
+                return Err(SplineError::NonFinite { column: "y", index: i });
             }
         }
         for i in 1..n {
             if x[i] <= x[i - 1] {
-                return Err(SplineError::NotIncreasing {
-                    index: i,
-                    value: x[i],
-                    previous: x[i - 1],
-                });
+                return Err(SplineError::NotIncreasing { index: i, value: x[i], previous: x[i - 1] });
             }
         }
 
@@ -129,17 +116,11 @@ impl Akima {
             // Node i: m_{i-2} = m[i], m_{i-1} = m[i+1], m_i = m[i+2], m_{i+1} = m[i+3].
             let f1 = |i: usize| (m[i + 3] - m[i + 2]).abs();
             let f2 = |i: usize| (m[i + 1] - m[i]).abs();
-            let fmax = (0..n)
-                .map(|i| f1(i) + f2(i))
-                .fold(f64::NEG_INFINITY, f64::max);
+            let fmax = (0..n).map(|i| f1(i) + f2(i)).fold(f64::NEG_INFINITY, f64::max);
             for (i, ti) in t.iter_mut().enumerate() {
                 let (a, b) = (f1(i), f2(i));
                 let f12 = a + b;
-                *ti = if f12 > BREAK_MULT * fmax {
-                    m[i + 1] + (b / f12) * (m[i + 2] - m[i + 1])
-                } else {
-                    0.5 * (m[i + 3] + m[i])
-                };
+                *ti = if f12 > BREAK_MULT * fmax { m[i + 1] + (b / f12) * (m[i + 2] - m[i + 1]) } else { 0.5 * (m[i + 3] + m[i]) };
             }
         }
 
@@ -155,15 +136,7 @@ impl Akima {
             cum.push(cum[k] + poly_integral(&cf, h));
             coef.push(cf);
         }
-        Ok(Akima {
-            x: x.to_vec(),
-            coef,
-            cum,
-            y_first: y[0],
-            y_last: y[n - 1],
-            t_first: t[0],
-            t_last: t[n - 1],
-        })
+        Ok(Akima { x: x.to_vec(), coef, cum, y_first: y[0], y_last: y[n - 1], t_first: t[0], t_last: t[n - 1] })
     }
 
     /// Smallest tabulated abscissa `x_0`.
@@ -195,10 +168,7 @@ impl Akima {
         let k = self.segment(x);
         let [a, b, c, d] = self.coef[k];
         let u = x - self.x[k];
-        (
-            a + u * (b + u * (c + u * d)),
-            b + u * (2.0 * c + u * 3.0 * d),
-        )
+        (a + u * (b + u * (c + u * d)), b + u * (2.0 * c + u * 3.0 * d))
     }
 
     /// Exact integral of the spline from `x_0` to `x` (negative for `x < x_0`), including the
@@ -240,11 +210,7 @@ mod tests {
         text.lines()
             .filter(|l| !l.trim().is_empty() && !l.starts_with('#'))
             .skip(1)
-            .map(|l| {
-                l.split(',')
-                    .map(|v| v.trim().parse::<f64>().unwrap())
-                    .collect()
-            })
+            .map(|l| l.split(',').map(|v| v.trim().parse::<f64>().unwrap()).collect())
             .collect()
     }
 
@@ -270,20 +236,8 @@ mod tests {
             let (v, d) = spline.eval(r[0]);
             let ev = (v - r[1]).abs() / r[1].abs().max(1e-3 * vscale);
             let ed = (d - r[2]).abs() / r[2].abs().max(1e-3 * dscale);
-            assert!(
-                ev < 1e-9,
-                "value at x={}: {} vs scipy {} (rel {ev:e})",
-                r[0],
-                v,
-                r[1]
-            );
-            assert!(
-                ed < 1e-8,
-                "derivative at x={}: {} vs scipy {} (rel {ed:e})",
-                r[0],
-                d,
-                r[2]
-            );
+            assert!(ev < 1e-9, "value at x={}: {} vs scipy {} (rel {ev:e})", r[0], v, r[1]);
+            assert!(ed < 1e-8, "derivative at x={}: {} vs scipy {} (rel {ed:e})", r[0], d, r[2]);
             max_ev = max_ev.max(ev);
             max_ed = max_ed.max(ed);
         }
@@ -292,26 +246,17 @@ mod tests {
 
     #[test]
     fn matches_scipy_stiffness_table() {
-        check_oracle(
-            &table(STIFF),
-            include_str!("../../../tests/fixtures/akima_spring_stiffness.csv"),
-        );
+        check_oracle(&table(STIFF), include_str!("../../../tests/fixtures/akima_spring_stiffness.csv"));
     }
 
     #[test]
     fn matches_scipy_damping_table() {
-        check_oracle(
-            &table(DAMP),
-            include_str!("../../../tests/fixtures/akima_spring_damping.csv"),
-        );
+        check_oracle(&table(DAMP), include_str!("../../../tests/fixtures/akima_spring_damping.csv"));
     }
 
     #[test]
     fn matches_scipy_synthetic_flat_table() {
-        check_oracle(
-            &table(SYNTH),
-            include_str!("../../../tests/fixtures/akima_synthetic.csv"),
-        );
+        check_oracle(&table(SYNTH), include_str!("../../../tests/fixtures/akima_synthetic.csv"));
     }
 
     #[test]
@@ -353,10 +298,7 @@ mod tests {
                 let fd = (s.eval(x + h).0 - s.eval(x - h).0) / (2.0 * h);
                 let d = s.eval(x).1;
                 let scale = s.eval(x).0.abs().max(1.0) / span;
-                assert!(
-                    (fd - d).abs() < 1e-6 * scale.max(d.abs()),
-                    "x={x}: fd {fd} vs {d}"
-                );
+                assert!((fd - d).abs() < 1e-6 * scale.max(d.abs()), "x={x}: fd {fd} vs {d}");
             }
         }
     }
@@ -370,15 +312,8 @@ mod tests {
                 let (vl, dl) = s.eval(r[0] - e);
                 let (vr, dr) = s.eval(r[0] + e);
                 // Values continuous: the jump is only the slope times the 2e gap.
-                assert!(
-                    (vr - vl - 2.0 * e * dl).abs()
-                        <= 1e-6 * (2.0 * e * dl).abs() + 1e-9 * vl.abs().max(1.0)
-                );
-                assert!(
-                    (dl - dr).abs() <= 1e-5 * dl.abs().max(1.0),
-                    "x={}: {dl} {dr}",
-                    r[0]
-                );
+                assert!((vr - vl - 2.0 * e * dl).abs() <= 1e-6 * (2.0 * e * dl).abs() + 1e-9 * vl.abs().max(1.0));
+                assert!((dl - dr).abs() <= 1e-5 * dl.abs().max(1.0), "x={}: {dl} {dr}", r[0]);
             }
         }
     }
@@ -409,13 +344,7 @@ mod tests {
             let s = table(text);
             let (a, b) = (s.x_min(), s.x_max());
             let span = b - a;
-            for &x in &[
-                a + 0.3 * span,
-                b,
-                b + 0.25 * span,
-                a - 0.2 * span,
-                a + 0.77 * span,
-            ] {
+            for &x in &[a + 0.3 * span, b, b + 0.25 * span, a - 0.2 * span, a + 0.77 * span] {
                 let exact = s.integral_from_start(x);
                 // Many sub-intervals so the (only C1) node kinks are resolved well.
                 let q = quad(&s, a, x, 20_000);
@@ -466,28 +395,10 @@ mod tests {
 
     #[test]
     fn bad_tables_are_errors_naming_the_problem() {
-        assert_eq!(
-            Akima::new(&[1.0], &[1.0]),
-            Err(SplineError::TooFewPoints(1))
-        );
-        assert_eq!(
-            Akima::new(&[1.0, 2.0, 3.0], &[1.0, 2.0]),
-            Err(SplineError::LengthMismatch { x: 3, y: 2 })
-        );
-        assert_eq!(
-            Akima::new(&[0.0, 1.0, f64::NAN], &[1.0, 2.0, 3.0]),
-            Err(SplineError::NonFinite {
-                column: "x",
-                index: 2
-            })
-        );
-        assert_eq!(
-            Akima::new(&[0.0, 1.0, 2.0], &[1.0, f64::INFINITY, 3.0]),
-            Err(SplineError::NonFinite {
-                column: "y",
-                index: 1
-            })
-        );
+        assert_eq!(Akima::new(&[1.0], &[1.0]), Err(SplineError::TooFewPoints(1)));
+        assert_eq!(Akima::new(&[1.0, 2.0, 3.0], &[1.0, 2.0]), Err(SplineError::LengthMismatch { x: 3, y: 2 }));
+        assert_eq!(Akima::new(&[0.0, 1.0, f64::NAN], &[1.0, 2.0, 3.0]), Err(SplineError::NonFinite { column: "x", index: 2 }));
+        assert_eq!(Akima::new(&[0.0, 1.0, 2.0], &[1.0, f64::INFINITY, 3.0]), Err(SplineError::NonFinite { column: "y", index: 1 }));
         let e = Akima::new(&[0.0, 1.0, 1.0, 2.0], &[0.0; 4]).unwrap_err();
         assert!(matches!(e, SplineError::NotIncreasing { index: 2, .. }));
         assert!(e.to_string().contains("x[2]"), "{e}");

@@ -7,8 +7,8 @@ use std::path::{Path, PathBuf};
 /// Method names of `f64` that call the C library (sqrt, abs, powi, ... are exact or
 /// deterministic and allowed; `f64::log(base)` is left out: its name is the FMU logger's method).
 const PLATFORM_LIBM: &[&str] = &[
-    "sin", "cos", "tan", "asin", "acos", "atan", "atan2", "sinh", "cosh", "tanh", "asinh", "acosh", "atanh", "exp",
-    "exp2", "exp_m1", "ln", "log2", "log10", "ln_1p", "powf", "hypot", "cbrt", "sin_cos",
+    "sin", "cos", "tan", "asin", "acos", "atan", "atan2", "sinh", "cosh", "tanh", "asinh", "acosh", "atanh", "exp", "exp2", "exp_m1", "ln", "log2", "log10",
+    "ln_1p", "powf", "hypot", "cbrt", "sin_cos",
 ];
 
 fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {

@@ -17,10 +17,7 @@ fn main() {
         eprintln!("usage: deck_samples T0 H N [NAME=VALUE ...]");
         std::process::exit(2);
     }
-    let num = |s: &str| {
-        s.parse::<f64>()
-            .unwrap_or_else(|_| panic!("`{s}` is not a number"))
-    };
+    let num = |s: &str| s.parse::<f64>().unwrap_or_else(|_| panic!("`{s}` is not a number"));
     let (t0, h) = (num(&args[0]), num(&args[1]));
     let n: usize = args[2].parse().expect("N: an integer");
     let mut c = DeckConfig::default();
@@ -28,28 +25,13 @@ fn main() {
         let (k, v) = a.split_once('=').expect("NAME=VALUE");
         c.set_from_str(k, v).unwrap_or_else(|e| panic!("{e}"));
     }
-    let m = DeckMotion::new(&c.resolve(Path::new("")).unwrap_or_else(|e| panic!("{e}")))
-        .unwrap_or_else(|e| panic!("{e}"));
-    let outs: Vec<_> = VARIABLES
-        .iter()
-        .filter(|v| v.causality == Causality::Output)
-        .collect();
-    println!(
-        "time,{}",
-        outs.iter().map(|v| v.name).collect::<Vec<_>>().join(",")
-    );
+    let m = DeckMotion::new(&c.resolve(Path::new("")).unwrap_or_else(|e| panic!("{e}"))).unwrap_or_else(|e| panic!("{e}"));
+    let outs: Vec<_> = VARIABLES.iter().filter(|v| v.causality == Causality::Output).collect();
+    println!("time,{}", outs.iter().map(|v| v.name).collect::<Vec<_>>().join(","));
     for k in 0..n {
         let t = (t0 + k as f64 * h) + h;
         let s = m.sample(t);
-        let vals: Vec<String> = outs
-            .iter()
-            .map(|v| {
-                format!(
-                    "{:?}",
-                    vars::get_real_output(&s, v.vr).expect("a Real output")
-                )
-            })
-            .collect();
+        let vals: Vec<String> = outs.iter().map(|v| format!("{:?}", vars::get_real_output(&s, v.vr).expect("a Real output"))).collect();
         println!("{t:?},{}", vals.join(","));
     }
 }

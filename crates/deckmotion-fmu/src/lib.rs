@@ -61,28 +61,16 @@ type R = Result<(), String>;
 pub const PAYLOAD_VERSION: u32 = 1;
 
 fn lookup(ty: VarType, vr: u32) -> Result<&'static Variable, String> {
-    vars::index_of(ty, vr)
-        .map(|i| &VARIABLES[i])
-        .ok_or_else(|| touchdown_fmi2::no_variable(&format!("{ty:?}"), vr))
+    vars::index_of(ty, vr).map(|i| &VARIABLES[i]).ok_or_else(|| touchdown_fmi2::no_variable(&format!("{ty:?}"), vr))
 }
 
 fn parameters() -> impl Iterator<Item = &'static Variable> {
-    VARIABLES
-        .iter()
-        .filter(|v| v.causality == Causality::Parameter)
+    VARIABLES.iter().filter(|v| v.causality == Causality::Parameter)
 }
 
 impl DeckFmu {
     fn fresh(resources: Option<PathBuf>) -> DeckFmu {
-        DeckFmu {
-            resources,
-            config: DeckConfig::default(),
-            exp: Experiment::default(),
-            motion: None,
-            initialized: false,
-            time: 0.0,
-            sample: None,
-        }
+        DeckFmu { resources, config: DeckConfig::default(), exp: Experiment::default(), motion: None, initialized: false, time: 0.0, sample: None }
     }
 
     fn base(&self) -> &Path {
@@ -116,11 +104,7 @@ impl DeckFmu {
             return Err(format!("`{}` is an output and cannot be set", v.name));
         }
         if !matches!(cx.phase, Phase::Instantiated | Phase::InitializationMode) {
-            return Err(format!(
-                "`{}` is a fixed parameter: it can be set only before fmi2ExitInitializationMode (state is {})",
-                v.name,
-                cx.phase.name()
-            ));
+            return Err(format!("`{}` is a fixed parameter: it can be set only before fmi2ExitInitializationMode (state is {})", v.name, cx.phase.name()));
         }
         Ok(())
     }
@@ -133,10 +117,7 @@ impl DeckFmu {
             self.settable(cx, v)?;
             if let ParamValue::Real(f) = x {
                 if !f.is_finite() {
-                    return Err(format!(
-                        "parameter `{}` = {f} rejected: not a finite number",
-                        v.name
-                    ));
+                    return Err(format!("parameter `{}` = {f} rejected: not a finite number", v.name));
                 }
             }
             c.set(v.name, x).map_err(|e| e.to_string())?;
@@ -157,16 +138,8 @@ impl DeckFmu {
         conv: impl Fn(ParamValue) -> Option<T>,
         output: impl Fn(&DeckSample, u32) -> Option<T>,
     ) -> R {
-        let need_outputs = vr.iter().any(|&r| {
-            lookup(ty, r)
-                .map(|v| v.causality == Causality::Output)
-                .unwrap_or(false)
-        });
-        let sample = if need_outputs {
-            Some(self.outputs()?)
-        } else {
-            None
-        };
+        let need_outputs = vr.iter().any(|&r| lookup(ty, r).map(|v| v.causality == Causality::Output).unwrap_or(false));
+        let sample = if need_outputs { Some(self.outputs()?) } else { None };
         for (k, &r) in vr.iter().enumerate() {
             let v = lookup(ty, r)?;
             out[k] = match v.causality {
@@ -212,17 +185,9 @@ impl FmuModel for DeckFmu {
             if let Some(m) = &self.motion {
                 let what = match m.time_range() {
                     Some((a, b)) => format!("replay of a record over [{a}, {b}] s"),
-                    None => format!(
-                        "{} wave components, JONSWAP gamma {}",
-                        m.components().len(),
-                        m.gamma()
-                    ),
+                    None => format!("{} wave components, JONSWAP gamma {}", m.components().len(), m.gamma()),
                 };
-                cx.log.log(
-                    fmi2OK,
-                    CAT_EVENTS,
-                    &format!("deck motion built: {what}; start time {} s", self.time),
-                );
+                cx.log.log(fmi2OK, CAT_EVENTS, &format!("deck motion built: {what}; start time {} s", self.time));
             }
         }
         Ok(())
@@ -279,50 +244,23 @@ impl FmuModel for DeckFmu {
         )
     }
     fn set_real(&mut self, cx: &Context, vr: &[u32], v: &[f64]) -> R {
-        self.set_params(
-            cx,
-            vr,
-            VarType::Real,
-            v.iter().map(|&x| ParamValue::Real(x)).collect(),
-        )
+        self.set_params(cx, vr, VarType::Real, v.iter().map(|&x| ParamValue::Real(x)).collect())
     }
     fn set_integer(&mut self, cx: &Context, vr: &[u32], v: &[i32]) -> R {
-        self.set_params(
-            cx,
-            vr,
-            VarType::Integer,
-            v.iter().map(|&x| ParamValue::Integer(x)).collect(),
-        )
+        self.set_params(cx, vr, VarType::Integer, v.iter().map(|&x| ParamValue::Integer(x)).collect())
     }
     fn set_string(&mut self, cx: &Context, vr: &[u32], v: &[String]) -> R {
-        self.set_params(
-            cx,
-            vr,
-            VarType::String,
-            v.iter().map(|x| ParamValue::String(x.clone())).collect(),
-        )
+        self.set_params(cx, vr, VarType::String, v.iter().map(|x| ParamValue::String(x.clone())).collect())
     }
 
-    fn do_step(
-        &mut self,
-        _cx: &Context,
-        t: f64,
-        h: f64,
-        _no_set_prior: bool,
-    ) -> Result<StepOutcome, String> {
+    fn do_step(&mut self, _cx: &Context, t: f64, h: f64, _no_set_prior: bool) -> Result<StepOutcome, String> {
         let tol = 1e-9 * self.time.abs().max(1.0);
         if (t - self.time).abs() > tol {
-            return Err(format!(
-                "currentCommunicationPoint = {t} s does not match the FMU's time {} s",
-                self.time
-            ));
+            return Err(format!("currentCommunicationPoint = {t} s does not match the FMU's time {} s", self.time));
         }
         if let Some(stop) = self.exp.stop {
             if t + h > stop + 1e-9 * stop.abs().max(1.0) {
-                return Err(format!(
-                    "t + h = {} s is beyond the stop time {stop} s",
-                    t + h
-                ));
+                return Err(format!("t + h = {} s is beyond the stop time {stop} s", t + h));
             }
         }
         let m = self.motion.as_ref().ok_or("no deck motion")?;
@@ -377,13 +315,7 @@ impl FmuModel for DeckFmu {
         Ok(())
     }
 
-    fn deserialize_state(
-        &mut self,
-        _cx: &Context,
-        payload: &[u8],
-        _phase: Phase,
-        dst: &mut DeckState,
-    ) -> R {
+    fn deserialize_state(&mut self, _cx: &Context, payload: &[u8], _phase: Phase, dst: &mut DeckState) -> R {
         let mut r = Reader::new(payload);
         let time = r.f64("time")?;
         if !time.is_finite() {
@@ -392,11 +324,7 @@ impl FmuModel for DeckFmu {
         let initialized = match r.u8("initialized")? {
             0 => false,
             1 => true,
-            b => {
-                return Err(format!(
-                    "serialized state: initialized flag {b} is neither 0 nor 1"
-                ))
-            }
+            b => return Err(format!("serialized state: initialized flag {b} is neither 0 nor 1")),
         };
         let mut config = DeckConfig::default();
         for v in parameters() {
@@ -404,25 +332,14 @@ impl FmuModel for DeckFmu {
                 VarType::Real => ParamValue::Real(r.f64(v.name)?),
                 VarType::Integer => ParamValue::Integer(r.u32(v.name)? as i32),
                 VarType::String => ParamValue::String(r.string(v.name)?),
-                VarType::Boolean => {
-                    return Err(format!("`{}`: deckmotion has no Boolean parameter", v.name))
-                }
+                VarType::Boolean => return Err(format!("`{}`: deckmotion has no Boolean parameter", v.name)),
             };
-            config
-                .set(v.name, x)
-                .map_err(|e| format!("serialized state: {e}"))?;
+            config.set(v.name, x).map_err(|e| format!("serialized state: {e}"))?;
         }
         if r.remaining() != 0 {
-            return Err(format!(
-                "serialized state: {} bytes left after the parameters",
-                r.remaining()
-            ));
+            return Err(format!("serialized state: {} bytes left after the parameters", r.remaining()));
         }
-        *dst = DeckState {
-            time,
-            initialized,
-            config,
-        };
+        *dst = DeckState { time, initialized, config };
         Ok(())
     }
 }
@@ -438,38 +355,21 @@ mod tests {
     #[test]
     fn serialized_state_round_trips_every_parameter() {
         let log = Logger::silent(&vars::LOG_CATEGORIES);
-        let cx = Context {
-            phase: Phase::StepComplete,
-            log: &log,
-        };
+        let cx = Context { phase: Phase::StepComplete, log: &log };
         let mut m = DeckFmu::instantiate(None, &log).unwrap();
-        let mut st = DeckState {
-            time: 12.345,
-            initialized: true,
-            config: DeckConfig::default(),
-        };
+        let mut st = DeckState { time: 12.345, initialized: true, config: DeckConfig::default() };
         st.config.set("sea.Hs", ParamValue::Real(1.88)).unwrap();
         st.config.set("seed", ParamValue::Integer(-3)).unwrap();
-        st.config
-            .set("ship.rao", ParamValue::String("my ship.csv".into()))
-            .unwrap();
-        st.config
-            .set("replay.file", ParamValue::String("räcord.csv".into()))
-            .unwrap();
+        st.config.set("ship.rao", ParamValue::String("my ship.csv".into())).unwrap();
+        st.config.set("replay.file", ParamValue::String("räcord.csv".into())).unwrap();
         let mut bytes = Vec::new();
         m.serialize_state(&cx, &st, &mut bytes).unwrap();
         let mut back = DeckState::default();
-        m.deserialize_state(&cx, &bytes, Phase::StepComplete, &mut back)
-            .unwrap();
+        m.deserialize_state(&cx, &bytes, Phase::StepComplete, &mut back).unwrap();
         assert_eq!(back, st);
-        for bad in [
-            &bytes[..bytes.len() - 1],
-            &[bytes.as_slice(), &[0u8]].concat()[..],
-        ] {
+        for bad in [&bytes[..bytes.len() - 1], &[bytes.as_slice(), &[0u8]].concat()[..]] {
             let mut dst = DeckState::default();
-            assert!(m
-                .deserialize_state(&cx, bad, Phase::StepComplete, &mut dst)
-                .is_err());
+            assert!(m.deserialize_state(&cx, bad, Phase::StepComplete, &mut dst).is_err());
             assert_eq!(dst, DeckState::default());
         }
     }

@@ -69,10 +69,7 @@ impl Default for DeckConfig {
 }
 
 fn unknown(name: &str) -> DeckError {
-    DeckError::param(
-        name,
-        "no such parameter (see crates/deckmotion/variables.toml)",
-    )
+    DeckError::param(name, "no such parameter (see crates/deckmotion/variables.toml)")
 }
 
 impl DeckConfig {
@@ -142,20 +139,12 @@ impl DeckConfig {
 
     /// Set `name` from text (`name=value` on a command line), parsed by the parameter's type.
     pub fn set_from_str(&mut self, name: &str, text: &str) -> Result<(), DeckError> {
-        let v = crate::vars::find_by_name(name)
-            .filter(|v| v.causality == crate::vars::Causality::Parameter)
-            .ok_or_else(|| unknown(name))?;
+        let v = crate::vars::find_by_name(name).filter(|v| v.causality == crate::vars::Causality::Parameter).ok_or_else(|| unknown(name))?;
         let val = match v.ty {
-            crate::vars::VarType::Real => ParamValue::Real(
-                text.trim()
-                    .parse()
-                    .map_err(|_| DeckError::param(name, format!("`{text}` is not a number")))?,
-            ),
-            crate::vars::VarType::Integer => ParamValue::Integer(
-                text.trim()
-                    .parse()
-                    .map_err(|_| DeckError::param(name, format!("`{text}` is not an integer")))?,
-            ),
+            crate::vars::VarType::Real => ParamValue::Real(text.trim().parse().map_err(|_| DeckError::param(name, format!("`{text}` is not a number")))?),
+            crate::vars::VarType::Integer => {
+                ParamValue::Integer(text.trim().parse().map_err(|_| DeckError::param(name, format!("`{text}` is not an integer")))?)
+            }
             _ => ParamValue::String(text.to_string()),
         };
         self.set(name, val)
@@ -182,51 +171,26 @@ impl DeckConfig {
             0 => Source::Waves,
             1 => {
                 if self.replay_file.is_empty() {
-                    return Err(DeckError::param(
-                        "replay.file",
-                        "mode = 1 (replay) needs a record file",
-                    ));
+                    return Err(DeckError::param("replay.file", "mode = 1 (replay) needs a record file"));
                 }
                 Source::Replay(file::read_replay(&base.join(&self.replay_file))?)
             }
-            m => {
-                return Err(DeckError::param(
-                    "mode",
-                    format!("must be 0 (waves) or 1 (replay), got {m}"),
-                ))
-            }
+            m => return Err(DeckError::param("mode", format!("must be 0 (waves) or 1 (replay), got {m}"))),
         };
         let spectrum = match self.spectrum {
             0 => SpectrumKind::Jonswap,
             1 => SpectrumKind::PiersonMoskowitz,
-            s => {
-                return Err(DeckError::param(
-                    "sea.spectrum",
-                    format!("must be 0 (JONSWAP) or 1 (Pierson-Moskowitz), got {s}"),
-                ))
-            }
+            s => return Err(DeckError::param("sea.spectrum", format!("must be 0 (JONSWAP) or 1 (Pierson-Moskowitz), got {s}"))),
         };
         let spreading = match self.spreading {
             0 => Spreading::None,
             1 => Spreading::Cos2s(self.spreading_exponent),
             2 => Spreading::CosN(self.spreading_exponent),
-            s => {
-                return Err(DeckError::param(
-                    "sea.spreading",
-                    format!("must be 0 (none), 1 (cos-2s) or 2 (cos^n), got {s}"),
-                ))
-            }
+            s => return Err(DeckError::param("sea.spreading", format!("must be 0 (none), 1 (cos-2s) or 2 (cos^n), got {s}"))),
         };
-        let count = |n: &str, v: i32| {
-            usize::try_from(v).map_err(|_| DeckError::param(n, format!("must be >= 0, got {v}")))
-        };
-        let seed = u64::try_from(self.seed)
-            .map_err(|_| DeckError::param("seed", format!("must be >= 0, got {}", self.seed)))?;
-        let rao = if self.rao_file.is_empty() {
-            RaoSource::Barge(self.barge)
-        } else {
-            RaoSource::Table(file::read_rao(&base.join(&self.rao_file))?)
-        };
+        let count = |n: &str, v: i32| usize::try_from(v).map_err(|_| DeckError::param(n, format!("must be >= 0, got {v}")));
+        let seed = u64::try_from(self.seed).map_err(|_| DeckError::param("seed", format!("must be >= 0, got {}", self.seed)))?;
+        let rao = if self.rao_file.is_empty() { RaoSource::Barge(self.barge) } else { RaoSource::Table(file::read_rao(&base.join(&self.rao_file))?) };
         let p = DeckParams {
             source,
             spectrum,
@@ -260,10 +224,7 @@ mod tests {
     fn every_parameter_of_the_table_has_a_slot_and_its_start_value() {
         let c = DeckConfig::default();
         let mut n = 0;
-        for v in VARIABLES
-            .iter()
-            .filter(|v| v.causality == Causality::Parameter)
-        {
+        for v in VARIABLES.iter().filter(|v| v.causality == Causality::Parameter) {
             let s = v.start.unwrap();
             let got = c.get(v.name).unwrap_or_else(|e| panic!("{e}"));
             match (v.ty, got) {
@@ -288,14 +249,8 @@ mod tests {
         let mut s = crate::DeckSample::default();
         s.vel[2] = 1.5;
         s.alpha[0] = -2.0;
-        assert_eq!(
-            crate::vars::get_real_output(&s, crate::vars::vr::DECK_VZ),
-            Some(1.5)
-        );
-        assert_eq!(
-            crate::vars::get_real_output(&s, crate::vars::vr::DECK_ALPHAX),
-            Some(-2.0)
-        );
+        assert_eq!(crate::vars::get_real_output(&s, crate::vars::vr::DECK_VZ), Some(1.5));
+        assert_eq!(crate::vars::get_real_output(&s, crate::vars::vr::DECK_ALPHAX), Some(-2.0));
         assert!(crate::vars::MODEL_DESCRIPTION.contains("name=\"deck.wz\""));
     }
 
@@ -303,14 +258,8 @@ mod tests {
     fn bad_settings_name_the_parameter() {
         let mut c = DeckConfig::default();
         let e = c.set_from_str("sea.Hz", "2").unwrap_err().to_string();
-        assert!(
-            e.contains("sea.Hz") && e.contains("no such parameter"),
-            "{e}"
-        );
-        let e = c
-            .set("sea.Hs", ParamValue::Integer(2))
-            .unwrap_err()
-            .to_string();
+        assert!(e.contains("sea.Hz") && e.contains("no such parameter"), "{e}");
+        let e = c.set("sea.Hs", ParamValue::Integer(2)).unwrap_err().to_string();
         assert!(e.contains("sea.Hs") && e.contains("Real"), "{e}");
         c.set_from_str("sea.spreading", "7").unwrap();
         let e = c.resolve(Path::new(".")).unwrap_err().to_string();
@@ -319,8 +268,7 @@ mod tests {
         c.set_from_str("mode", "1").unwrap();
         let e = c.resolve(Path::new(".")).unwrap_err().to_string();
         assert!(e.contains("replay.file"), "{e}");
-        c.set_from_str("replay.file", "/nonexistent/deck.csv")
-            .unwrap();
+        c.set_from_str("replay.file", "/nonexistent/deck.csv").unwrap();
         let e = c.resolve(Path::new(".")).unwrap_err().to_string();
         assert!(e.contains("/nonexistent/deck.csv"), "{e}");
     }

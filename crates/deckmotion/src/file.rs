@@ -6,10 +6,7 @@ use crate::replay::Record;
 use crate::DeckError;
 
 fn read(path: &Path) -> Result<String, DeckError> {
-    std::fs::read_to_string(path).map_err(|e| DeckError::Io {
-        path: path.display().to_string(),
-        msg: e.to_string(),
-    })
+    std::fs::read_to_string(path).map_err(|e| DeckError::Io { path: path.display().to_string(), msg: e.to_string() })
 }
 
 /// Read and parse an RAO table (docs/deck-landing.md).

@@ -81,18 +81,10 @@ pub enum DeckError {
     Param { name: String, msg: String },
     /// An RAO table is malformed (`line` 0: the file as a whole).
     #[error("RAO file {file}, line {line}: {msg}")]
-    Rao {
-        file: String,
-        line: usize,
-        msg: String,
-    },
+    Rao { file: String, line: usize, msg: String },
     /// A replay record is malformed (`line` 0: the file as a whole).
     #[error("replay file {file}, line {line}: {msg}")]
-    Replay {
-        file: String,
-        line: usize,
-        msg: String,
-    },
+    Replay { file: String, line: usize, msg: String },
     /// A file could not be read.
     #[error("cannot read {path}: {msg}")]
     Io { path: String, msg: String },
@@ -100,10 +92,7 @@ pub enum DeckError {
 
 impl DeckError {
     pub(crate) fn param(name: &str, msg: impl Into<String>) -> DeckError {
-        DeckError::Param {
-            name: name.to_string(),
-            msg: msg.into(),
-        }
+        DeckError::Param { name: name.to_string(), msg: msg.into() }
     }
 }
 
@@ -150,12 +139,7 @@ pub struct DeckParams {
 }
 
 /// The default barge [assumed] (rao::Barge).
-pub const DEFAULT_BARGE: Barge = Barge {
-    length: 90.0,
-    beam: 50.0,
-    draft: 4.0,
-    kg: 6.0,
-};
+pub const DEFAULT_BARGE: Barge = Barge { length: 90.0, beam: 50.0, draft: 4.0, kg: 6.0 };
 
 impl Default for DeckParams {
     fn default() -> Self {
@@ -188,16 +172,8 @@ impl DeckParams {
     /// The frequency range in force, rad/s.
     pub fn omega_range(&self) -> (f64, f64) {
         let wp = 2.0 * std::f64::consts::PI / self.tp;
-        let lo = if self.omega_min == 0.0 {
-            0.4 * wp
-        } else {
-            self.omega_min
-        };
-        let hi = if self.omega_max == 0.0 {
-            5.0 * wp
-        } else {
-            self.omega_max
-        };
+        let lo = if self.omega_min == 0.0 { 0.4 * wp } else { self.omega_min };
+        let hi = if self.omega_max == 0.0 { 5.0 * wp } else { self.omega_max };
         (lo, hi)
     }
 
@@ -217,19 +193,11 @@ impl DeckParams {
                 Err(DeckError::param(n, format!("must be finite, got {v}")))
             }
         };
-        for (n, v) in [
-            ("lever.x", self.lever[0]),
-            ("lever.y", self.lever[1]),
-            ("lever.z", self.lever[2]),
-            ("time.offset", self.time_offset),
-        ] {
+        for (n, v) in [("lever.x", self.lever[0]), ("lever.y", self.lever[1]), ("lever.z", self.lever[2]), ("time.offset", self.time_offset)] {
             fin(n, v)?;
         }
         if !(self.ramp.is_finite() && self.ramp >= 0.0) {
-            return Err(DeckError::param(
-                "ramp",
-                format!("must be >= 0 s, got {}", self.ramp),
-            ));
+            return Err(DeckError::param("ramp", format!("must be >= 0 s, got {}", self.ramp)));
         }
         if let Source::Replay(_) = self.source {
             return Ok(());
@@ -240,79 +208,42 @@ impl DeckParams {
         // the steepness limit of breaking waves (Hs/Lp > 1/7 with Lp = g Tp^2 / 2 pi) no sea exists.
         let lp = G * self.tp * self.tp / (2.0 * std::f64::consts::PI);
         if self.hs > lp / 7.0 {
-            return Err(DeckError::param("sea.Hs", format!("{} m is steeper than breaking waves allow for Tp = {} s (Hs <= g Tp^2 / (14 pi) = {:.2} m)", self.hs, self.tp, lp / 7.0)));
-        }
-        if self.spectrum == SpectrumKind::Jonswap
-            && self.gamma != 0.0
-            && !(1.0..=7.0).contains(&self.gamma)
-        {
             return Err(DeckError::param(
-                "sea.gamma",
-                format!(
-                    "must be in [1, 7] (or 0 for DNV's value), got {}",
-                    self.gamma
-                ),
+                "sea.Hs",
+                format!("{} m is steeper than breaking waves allow for Tp = {} s (Hs <= g Tp^2 / (14 pi) = {:.2} m)", self.hs, self.tp, lp / 7.0),
             ));
+        }
+        if self.spectrum == SpectrumKind::Jonswap && self.gamma != 0.0 && !(1.0..=7.0).contains(&self.gamma) {
+            return Err(DeckError::param("sea.gamma", format!("must be in [1, 7] (or 0 for DNV's value), got {}", self.gamma)));
         }
         fin("sea.heading", self.heading_deg)?;
         match self.spreading {
             Spreading::None => {}
             Spreading::Cos2s(e) | Spreading::CosN(e) => {
                 if !(1.0..=100.0).contains(&e) {
-                    return Err(DeckError::param(
-                        "sea.spreadingExponent",
-                        format!("must be in [1, 100], got {e}"),
-                    ));
+                    return Err(DeckError::param("sea.spreadingExponent", format!("must be in [1, 100], got {e}")));
                 }
                 if self.n_dir < 15 {
-                    return Err(DeckError::param(
-                        "sea.directions",
-                        format!(
-                            "a spread sea needs at least 15 directions, got {}",
-                            self.n_dir
-                        ),
-                    ));
+                    return Err(DeckError::param("sea.directions", format!("a spread sea needs at least 15 directions, got {}", self.n_dir)));
                 }
             }
         }
         if self.n_freq < 50 {
-            return Err(DeckError::param(
-                "sea.frequencies",
-                format!("at least 50 frequencies are needed, got {}", self.n_freq),
-            ));
+            return Err(DeckError::param("sea.frequencies", format!("at least 50 frequencies are needed, got {}", self.n_freq)));
         }
-        let dirs = if self.spreading == Spreading::None {
-            1
-        } else {
-            self.n_dir
-        };
+        let dirs = if self.spreading == Spreading::None { 1 } else { self.n_dir };
         if self.n_freq.saturating_mul(dirs) > MAX_COMPONENTS {
-            return Err(DeckError::param(
-                "sea.frequencies",
-                format!(
-                    "{} x {dirs} components exceed the limit of {MAX_COMPONENTS}",
-                    self.n_freq
-                ),
-            ));
+            return Err(DeckError::param("sea.frequencies", format!("{} x {dirs} components exceed the limit of {MAX_COMPONENTS}", self.n_freq)));
         }
         let (lo, hi) = self.omega_range();
         if !(lo.is_finite() && lo > 0.0) {
-            return Err(DeckError::param(
-                "sea.omegaMin",
-                format!("must be > 0 rad/s (or 0 for automatic), got {lo}"),
-            ));
+            return Err(DeckError::param("sea.omegaMin", format!("must be > 0 rad/s (or 0 for automatic), got {lo}")));
         }
         if !(hi.is_finite() && hi > lo) {
-            return Err(DeckError::param(
-                "sea.omegaMax",
-                format!("must be above sea.omegaMin ({lo} rad/s), got {hi}"),
-            ));
+            return Err(DeckError::param("sea.omegaMax", format!("must be above sea.omegaMin ({lo} rad/s), got {hi}")));
         }
         if !(self.speed.is_finite() && self.speed.abs() <= 20.0) {
-            return Err(DeckError::param(
-                "ship.speed",
-                format!("must be within +-20 m/s, got {}", self.speed),
-            ));
+            return Err(DeckError::param("ship.speed", format!("must be within +-20 m/s, got {}", self.speed)));
         }
         if let RaoSource::Barge(b) = &self.rao {
             b.validate()?;
@@ -383,11 +314,7 @@ impl DeckMotion {
     pub fn new(p: &DeckParams) -> Result<DeckMotion, DeckError> {
         p.validate()?;
         let (kind, range, gamma) = match &p.source {
-            Source::Replay(rec) => (
-                Kind::Replay(rec.splines()),
-                Some((rec.time[0], *rec.time.last().unwrap())),
-                0.0,
-            ),
+            Source::Replay(rec) => (Kind::Replay(rec.splines()), Some((rec.time[0], *rec.time.last().unwrap())), 0.0),
             Source::Waves => {
                 let spec = WaveSpectrum::new(p.spectrum, p.hs, p.tp, p.gamma);
                 let (lo, hi) = p.omega_range();
@@ -419,14 +346,7 @@ impl DeckMotion {
                 (Kind::Waves(comps), None, spec.gamma)
             }
         };
-        Ok(DeckMotion {
-            kind,
-            lever: p.lever,
-            ramp: p.ramp,
-            time_offset: p.time_offset,
-            time_range: range,
-            gamma,
-        })
+        Ok(DeckMotion { kind, lever: p.lever, ramp: p.ramp, time_offset: p.time_offset, time_range: range, gamma })
     }
 
     /// The wave components (empty in replay).
@@ -478,11 +398,7 @@ impl DeckMotion {
                         (0.0, 0.0, 0.0)
                     } else {
                         let k = std::f64::consts::PI / self.ramp;
-                        (
-                            0.5 * (1.0 - (k * tau).lcos()),
-                            0.5 * k * (k * tau).lsin(),
-                            0.5 * k * k * (k * tau).lcos(),
-                        )
+                        (0.5 * (1.0 - (k * tau).lcos()), 0.5 * k * (k * tau).lsin(), 0.5 * k * k * (k * tau).lcos())
                     };
                     for m in 0..7 {
                         let (x0, v0, a0) = (x[m], v[m], a[m]);
@@ -506,35 +422,22 @@ impl DeckMotion {
         let (st, ct) = (th.lsin(), th.lcos());
         let (ss, cs) = (ps.lsin(), ps.lcos());
         // omega = e_x dph + Rx e_y dth + Rx Ry e_z dps (in G)
-        let omega = [
-            dph + dps * st,
-            dth * cf - dps * sf * ct,
-            dth * sf + dps * cf * ct,
-        ];
+        let omega = [dph + dps * st, dth * cf - dps * sf * ct, dth * sf + dps * cf * ct];
         let alpha = [
             ddph + ddps * st + dps * dth * ct,
             ddth * cf - dth * dph * sf - ddps * sf * ct - dps * (dph * cf * ct - dth * sf * st),
             ddth * sf + dth * dph * cf + ddps * cf * ct - dps * (dph * sf * ct + dth * cf * st),
         ];
         // R = Rx(ph) Ry(th) Rz(ps)
-        let r = [
-            [ct * cs, -ct * ss, st],
-            [cf * ss + sf * st * cs, cf * cs - sf * st * ss, -sf * ct],
-            [sf * ss - cf * st * cs, sf * cs + cf * st * ss, cf * ct],
-        ];
+        let r =
+            [[ct * cs, -ct * ss, st], [cf * ss + sf * st * cs, cf * cs - sf * st * ss, -sf * ct], [sf * ss - cf * st * cs, sf * cs + cf * st * ss, cf * ct]];
         let l = self.lever;
         let rho = [
             r[0][0] * l[0] + r[0][1] * l[1] + r[0][2] * l[2],
             r[1][0] * l[0] + r[1][1] * l[1] + r[1][2] * l[2],
             r[2][0] * l[0] + r[2][1] * l[1] + r[2][2] * l[2],
         ];
-        let cross = |a: [f64; 3], b: [f64; 3]| {
-            [
-                a[1] * b[2] - a[2] * b[1],
-                a[2] * b[0] - a[0] * b[2],
-                a[0] * b[1] - a[1] * b[0],
-            ]
-        };
+        let cross = |a: [f64; 3], b: [f64; 3]| [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]];
         let wr = cross(omega, rho);
         let ar = cross(alpha, rho);
         let wwr = cross(omega, wr);

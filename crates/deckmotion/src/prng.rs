@@ -39,13 +39,7 @@ mod tests {
         // Vigna's reference splitmix64.c, e.g. by the Rosetta Code task "Pseudo-random
         // numbers/Splitmix64"): an oracle independent of this code.
         let mut g = SplitMix64::new(1234567);
-        let want = [
-            6457827717110365317u64,
-            3203168211198807973,
-            9817491932198370423,
-            4593380528125082431,
-            16408922859458223821,
-        ];
+        let want = [6457827717110365317u64, 3203168211198807973, 9817491932198370423, 4593380528125082431, 16408922859458223821];
         for w in want {
             assert_eq!(g.next_u64(), w);
         }

@@ -32,10 +32,7 @@ impl C64 {
         C64 { re, im }
     }
     pub fn polar(amp: f64, phase: f64) -> C64 {
-        C64 {
-            re: amp * phase.lcos(),
-            im: amp * phase.lsin(),
-        }
+        C64 { re: amp * phase.lcos(), im: amp * phase.lsin() }
     }
     pub fn abs(self) -> f64 {
         self.re.lhypot(self.im)
@@ -44,30 +41,21 @@ impl C64 {
         self.im.latan2(self.re)
     }
     pub fn scale(self, s: f64) -> C64 {
-        C64 {
-            re: self.re * s,
-            im: self.im * s,
-        }
+        C64 { re: self.re * s, im: self.im * s }
     }
 }
 
 impl std::ops::Mul for C64 {
     type Output = C64;
     fn mul(self, o: C64) -> C64 {
-        C64 {
-            re: self.re * o.re - self.im * o.im,
-            im: self.re * o.im + self.im * o.re,
-        }
+        C64 { re: self.re * o.re - self.im * o.im, im: self.re * o.im + self.im * o.re }
     }
 }
 
 impl std::ops::Add for C64 {
     type Output = C64;
     fn add(self, o: C64) -> C64 {
-        C64 {
-            re: self.re + o.re,
-            im: self.im + o.im,
-        }
+        C64 { re: self.re + o.re, im: self.im + o.im }
     }
 }
 
@@ -75,10 +63,7 @@ impl std::ops::Div for C64 {
     type Output = C64;
     fn div(self, o: C64) -> C64 {
         let d = o.re * o.re + o.im * o.im;
-        C64 {
-            re: (self.re * o.re + self.im * o.im) / d,
-            im: (self.im * o.re - self.re * o.im) / d,
-        }
+        C64 { re: (self.re * o.re + self.im * o.im) / d, im: (self.im * o.re - self.re * o.im) / d }
     }
 }
 
@@ -86,7 +71,8 @@ impl std::ops::Div for C64 {
 pub const DOF: [&str; 6] = ["surge", "sway", "heave", "roll", "pitch", "yaw"];
 
 /// The CSV header of an RAO table.
-pub const RAO_HEADER: &str = "omega,heading,surge_amp,surge_phase,sway_amp,sway_phase,heave_amp,heave_phase,roll_amp,roll_phase,pitch_amp,pitch_phase,yaw_amp,yaw_phase";
+pub const RAO_HEADER: &str =
+    "omega,heading,surge_amp,surge_phase,sway_amp,sway_phase,heave_amp,heave_phase,roll_amp,roll_phase,pitch_amp,pitch_phase,yaw_amp,yaw_phase";
 
 /// An RAO table on a full grid of wave frequencies (ascending, rad/s) and headings (ascending, rad,
 /// covering the circle: a table given over 0..180 deg is mirrored about the ship's centre plane).
@@ -99,11 +85,7 @@ pub struct RaoTable {
 }
 
 fn rao_err(source: &str, line: usize, msg: impl Into<String>) -> DeckError {
-    DeckError::Rao {
-        file: source.to_string(),
-        line,
-        msg: msg.into(),
-    }
+    DeckError::Rao { file: source.to_string(), line, msg: msg.into() }
 }
 
 impl RaoTable {
@@ -125,78 +107,41 @@ impl RaoTable {
             if !header_seen {
                 let h: Vec<String> = l.split(',').map(|c| c.trim().to_string()).collect();
                 if h.join(",") != RAO_HEADER {
-                    return Err(rao_err(
-                        source,
-                        line,
-                        format!("the header must be `{RAO_HEADER}`, found `{l}`"),
-                    ));
+                    return Err(rao_err(source, line, format!("the header must be `{RAO_HEADER}`, found `{l}`")));
                 }
                 header_seen = true;
                 continue;
             }
             let cells: Vec<&str> = l.split(',').map(str::trim).collect();
             if cells.len() != 14 {
-                return Err(rao_err(
-                    source,
-                    line,
-                    format!("14 columns expected, found {}", cells.len()),
-                ));
+                return Err(rao_err(source, line, format!("14 columns expected, found {}", cells.len())));
             }
             let names: Vec<&str> = RAO_HEADER.split(',').collect();
             let mut v = [0.0; 14];
             for (k, c) in cells.iter().enumerate() {
-                v[k] = c.parse::<f64>().map_err(|_| {
-                    rao_err(
-                        source,
-                        line,
-                        format!("column `{}`: `{c}` is not a number", names[k]),
-                    )
-                })?;
+                v[k] = c.parse::<f64>().map_err(|_| rao_err(source, line, format!("column `{}`: `{c}` is not a number", names[k])))?;
                 if !v[k].is_finite() {
-                    return Err(rao_err(
-                        source,
-                        line,
-                        format!("column `{}`: {c} is not finite", names[k]),
-                    ));
+                    return Err(rao_err(source, line, format!("column `{}`: {c} is not finite", names[k])));
                 }
             }
             if v[0] <= 0.0 {
-                return Err(rao_err(
-                    source,
-                    line,
-                    format!("omega must be > 0 rad/s, found {}", v[0]),
-                ));
+                return Err(rao_err(source, line, format!("omega must be > 0 rad/s, found {}", v[0])));
             }
             if !(0.0..360.0).contains(&v[1]) {
-                return Err(rao_err(
-                    source,
-                    line,
-                    format!("heading must be in [0, 360) deg, found {}", v[1]),
-                ));
+                return Err(rao_err(source, line, format!("heading must be in [0, 360) deg, found {}", v[1])));
             }
             let mut h = [C64::default(); 6];
             for m in 0..6 {
                 let amp = v[2 + 2 * m];
                 if amp < 0.0 {
-                    return Err(rao_err(
-                        source,
-                        line,
-                        format!(
-                            "column `{}_amp`: an amplitude must be >= 0, found {amp}",
-                            DOF[m]
-                        ),
-                    ));
+                    return Err(rao_err(source, line, format!("column `{}_amp`: an amplitude must be >= 0, found {amp}", DOF[m])));
                 }
                 h[m] = C64::polar(amp, v[3 + 2 * m].to_radians());
             }
             rows.push((v[0], v[1], h, line));
         }
         if !header_seen {
-            return Err(rao_err(
-                source,
-                0,
-                format!("no header line `{RAO_HEADER}` (empty file?)"),
-            ));
+            return Err(rao_err(source, 0, format!("no header line `{RAO_HEADER}` (empty file?)")));
         }
         let mut omegas: Vec<f64> = rows.iter().map(|r| r.0).collect();
         let mut heads: Vec<f64> = rows.iter().map(|r| r.1).collect();
@@ -205,11 +150,7 @@ impl RaoTable {
         heads.sort_by(f64::total_cmp);
         heads.dedup();
         if omegas.len() < 2 {
-            return Err(rao_err(
-                source,
-                0,
-                format!("at least 2 frequencies needed, found {}", omegas.len()),
-            ));
+            return Err(rao_err(source, 0, format!("at least 2 frequencies needed, found {}", omegas.len())));
         }
         let (ni, nj) = (omegas.len(), heads.len());
         let mut grid: Vec<Option<[C64; 6]>> = vec![None; ni * nj];
@@ -217,11 +158,7 @@ impl RaoTable {
             let i = omegas.binary_search_by(|x| x.total_cmp(w)).unwrap();
             let j = heads.binary_search_by(|x| x.total_cmp(b)).unwrap();
             if grid[i * nj + j].is_some() {
-                return Err(rao_err(
-                    source,
-                    *line,
-                    format!("omega {w}, heading {b} appears twice"),
-                ));
+                return Err(rao_err(source, *line, format!("omega {w}, heading {b} appears twice")));
             }
             grid[i * nj + j] = Some(*h);
         }
@@ -236,11 +173,7 @@ impl RaoTable {
         let max_head = *heads.last().unwrap();
         let (headings, h) = if max_head <= 180.0 {
             // mirror: heading b -> 360 - b; sway, roll, yaw change sign
-            let mut full: Vec<(f64, usize, bool)> = heads
-                .iter()
-                .enumerate()
-                .map(|(j, &b)| (b, j, false))
-                .collect();
+            let mut full: Vec<(f64, usize, bool)> = heads.iter().enumerate().map(|(j, &b)| (b, j, false)).collect();
             for (j, &b) in heads.iter().enumerate() {
                 if b > 0.0 && b < 180.0 {
                     full.push((360.0 - b, j, true));
@@ -264,11 +197,7 @@ impl RaoTable {
         } else {
             (heads.iter().map(|b| b.to_radians()).collect(), grid)
         };
-        Ok(RaoTable {
-            omegas,
-            headings,
-            h,
-        })
+        Ok(RaoTable { omegas, headings, h })
     }
 
     /// Frequency range of the table, rad/s.
@@ -294,11 +223,7 @@ impl RaoTable {
             // the interval [h_j, h_j+1] containing b, wrapping from the last heading to the first
             let j = self.headings.iter().rposition(|&h| h <= b);
             match j {
-                Some(j) if j + 1 < nj => (
-                    j,
-                    j + 1,
-                    (b - self.headings[j]) / (self.headings[j + 1] - self.headings[j]),
-                ),
+                Some(j) if j + 1 < nj => (j, j + 1, (b - self.headings[j]) / (self.headings[j + 1] - self.headings[j])),
                 _ => {
                     let j0 = nj - 1;
                     let span = self.headings[0] + 2.0 * PI - self.headings[j0];
@@ -398,13 +323,7 @@ impl Barge {
         let heave = f3 / osc(c33, m + a33, 0.20);
         let roll = m4 / osc(c44, 1.2 * i44, 0.15);
         let pitch = m5 / osc(c55, i55 + a55, 0.20);
-        let horiz = sinc(ux)
-            * sinc(uy)
-            * if k * t < 1e-8 {
-                1.0
-            } else {
-                (1.0 - (-k * t).lexp()) / (k * t)
-            };
+        let horiz = sinc(ux) * sinc(uy) * if k * t < 1e-8 { 1.0 } else { (1.0 - (-k * t).lexp()) / (k * t) };
         let surge = C64::new(0.0, -cb * horiz);
         let sway = C64::new(0.0, -sb * horiz);
         [surge, sway, heave, roll, pitch, C64::default()]
@@ -419,36 +338,25 @@ impl Barge {
         let kb = t / 2.0;
         let c44 = rg * l * b.powi(3) / 12.0 + m * G * (kb - self.kg);
         let c55 = rg * b * l.powi(3) / 12.0 + m * G * (kb - self.kg);
-        [
-            (rg * l * b / (m + a33)).sqrt(),
-            (c44 / (1.2 * m * (0.35 * b).powi(2))).sqrt(),
-            (c55 / (m * (0.25 * l).powi(2) + a33 * l * l / 12.0)).sqrt(),
-        ]
+        [(rg * l * b / (m + a33)).sqrt(), (c44 / (1.2 * m * (0.35 * b).powi(2))).sqrt(), (c55 / (m * (0.25 * l).powi(2) + a33 * l * l / 12.0)).sqrt()]
     }
 
     /// Checks: positive finite dimensions, a positive draft below the ..., a positive roll restoring.
     pub fn validate(&self) -> Result<(), DeckError> {
-        for (n, v) in [
-            ("barge.length", self.length),
-            ("barge.beam", self.beam),
-            ("barge.draft", self.draft),
-        ] {
+        for (n, v) in [("barge.length", self.length), ("barge.beam", self.beam), ("barge.draft", self.draft)] {
             if !(v.is_finite() && v > 0.0) {
-                return Err(DeckError::param(
-                    n,
-                    format!("must be a positive length in m, got {v}"),
-                ));
+                return Err(DeckError::param(n, format!("must be a positive length in m, got {v}")));
             }
         }
         if !(self.kg.is_finite() && self.kg >= 0.0) {
-            return Err(DeckError::param(
-                "barge.KG",
-                format!("must be >= 0 m, got {}", self.kg),
-            ));
+            return Err(DeckError::param("barge.KG", format!("must be >= 0 m, got {}", self.kg)));
         }
         let gm = self.beam * self.beam / (12.0 * self.draft) + self.draft / 2.0 - self.kg;
         if gm <= 0.0 {
-            return Err(DeckError::param("barge.KG", format!("the barge is unstable in roll: GM = {gm:.3} m <= 0 (KG {} m too high for beam {} m and draft {} m)", self.kg, self.beam, self.draft)));
+            return Err(DeckError::param(
+                "barge.KG",
+                format!("the barge is unstable in roll: GM = {gm:.3} m <= 0 (KG {} m too high for beam {} m and draft {} m)", self.kg, self.beam, self.draft),
+            ));
         }
         Ok(())
     }

@@ -40,11 +40,7 @@ impl CubicSpline {
                 m[i] = d[i] - c[i] * m[i + 1];
             }
         }
-        CubicSpline {
-            x: x.to_vec(),
-            y: y.to_vec(),
-            m,
-        }
+        CubicSpline { x: x.to_vec(), y: y.to_vec(), m }
     }
 
     /// Value, first and second derivative at `t` (held at the end values, with zero derivatives,
@@ -81,11 +77,7 @@ pub struct Record {
 }
 
 fn err(source: &str, line: usize, msg: impl Into<String>) -> DeckError {
-    DeckError::Replay {
-        file: source.to_string(),
-        line,
-        msg: msg.into(),
-    }
+    DeckError::Replay { file: source.to_string(), line, msg: msg.into() }
 }
 
 impl Record {
@@ -105,47 +97,25 @@ impl Record {
             if !header {
                 let h: Vec<&str> = l.split(',').map(str::trim).collect();
                 if h != names {
-                    return Err(err(
-                        source,
-                        line,
-                        format!("the header must be `{REPLAY_HEADER}`, found `{l}`"),
-                    ));
+                    return Err(err(source, line, format!("the header must be `{REPLAY_HEADER}`, found `{l}`")));
                 }
                 header = true;
                 continue;
             }
             let cells: Vec<&str> = l.split(',').map(str::trim).collect();
             if cells.len() != 7 {
-                return Err(err(
-                    source,
-                    line,
-                    format!("7 columns expected, found {}", cells.len()),
-                ));
+                return Err(err(source, line, format!("7 columns expected, found {}", cells.len())));
             }
             let mut v = [0.0; 7];
             for (k, c) in cells.iter().enumerate() {
-                v[k] = c.parse::<f64>().map_err(|_| {
-                    err(
-                        source,
-                        line,
-                        format!("column `{}`: `{c}` is not a number", names[k]),
-                    )
-                })?;
+                v[k] = c.parse::<f64>().map_err(|_| err(source, line, format!("column `{}`: `{c}` is not a number", names[k])))?;
                 if !v[k].is_finite() {
-                    return Err(err(
-                        source,
-                        line,
-                        format!("column `{}`: {c} is not finite", names[k]),
-                    ));
+                    return Err(err(source, line, format!("column `{}`: {c} is not finite", names[k])));
                 }
             }
             if let Some(&last) = time.last() {
                 if v[0] <= last {
-                    return Err(err(
-                        source,
-                        line,
-                        format!("times must increase strictly: {} after {last}", v[0]),
-                    ));
+                    return Err(err(source, line, format!("times must increase strictly: {} after {last}", v[0])));
                 }
             }
             time.push(v[0]);
@@ -154,18 +124,10 @@ impl Record {
             }
         }
         if !header {
-            return Err(err(
-                source,
-                0,
-                format!("no header line `{REPLAY_HEADER}` (empty file?)"),
-            ));
+            return Err(err(source, 0, format!("no header line `{REPLAY_HEADER}` (empty file?)")));
         }
         if time.len() < 4 {
-            return Err(err(
-                source,
-                0,
-                format!("at least 4 rows needed, found {}", time.len()),
-            ));
+            return Err(err(source, 0, format!("at least 4 rows needed, found {}", time.len())));
         }
         Ok(Record { time, motion })
     }
@@ -189,11 +151,7 @@ mod tests {
         let line: Vec<f64> = x.iter().map(|t| 2.0 * t - 1.0).collect();
         let s = CubicSpline::new(&x, &line);
         let (y, dy, ddy) = s.eval(3.333);
-        assert!(
-            (y - (2.0 * 3.333 - 1.0)).abs() < 1e-12
-                && (dy - 2.0).abs() < 1e-12
-                && ddy.abs() < 1e-12
-        );
+        assert!((y - (2.0 * 3.333 - 1.0)).abs() < 1e-12 && (dy - 2.0).abs() < 1e-12 && ddy.abs() < 1e-12);
         let sine: Vec<f64> = x.iter().map(|&t| libm::sin(t)).collect();
         let s = CubicSpline::new(&x, &sine);
         for t in [2.0, 4.321, 7.5] {

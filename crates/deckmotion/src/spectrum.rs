@@ -69,8 +69,7 @@ impl WaveSpectrum {
         }
         let wp = self.wp();
         let r = wp / w;
-        let pm =
-            5.0 / 16.0 * self.hs * self.hs * wp.powi(4) / w.powi(5) * (-1.25 * r.powi(4)).lexp();
+        let pm = 5.0 / 16.0 * self.hs * self.hs * wp.powi(4) / w.powi(5) * (-1.25 * r.powi(4)).lexp();
         if self.gamma == 1.0 {
             return pm;
         }
@@ -98,10 +97,7 @@ impl Spreading {
     pub fn discretise(&self, m: usize) -> (Vec<f64>, Vec<f64>) {
         let (half, f): (f64, Box<dyn Fn(f64) -> f64>) = match *self {
             Spreading::None => return (vec![0.0], vec![1.0]),
-            Spreading::Cos2s(s) => (
-                PI,
-                Box::new(move |t: f64| (t / 2.0).lcos().abs().lpow(2.0 * s)),
-            ),
+            Spreading::Cos2s(s) => (PI, Box::new(move |t: f64| (t / 2.0).lcos().abs().lpow(2.0 * s))),
             Spreading::CosN(n) => (PI / 2.0, Box::new(move |t: f64| t.lcos().max(0.0).lpow(n))),
         };
         let d = 2.0 * half / m as f64;

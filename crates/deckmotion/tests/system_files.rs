@@ -24,11 +24,7 @@ fn attrs(text: &str, attr: &str) -> Vec<String> {
 }
 
 fn deck_inputs() -> Vec<&'static str> {
-    td::VARIABLES
-        .iter()
-        .filter(|v| v.causality == td::Causality::Input && v.name.starts_with("deck."))
-        .map(|v| v.name)
-        .collect()
+    td::VARIABLES.iter().filter(|v| v.causality == td::Causality::Input && v.name.starts_with("deck.")).map(|v| v.name).collect()
 }
 
 fn is_dm_output(n: &str) -> bool {
@@ -55,12 +51,7 @@ fn check_param(owner: &str, name: &str, ty: &str) {
 #[test]
 fn the_ssd_connects_every_deck_output_to_the_input_of_the_same_name() {
     let ssd = std::fs::read_to_string(format!("{DIR}/SystemStructure.ssd")).unwrap();
-    let (se, sc, ee, ec) = (
-        attrs(&ssd, "startElement"),
-        attrs(&ssd, "startConnector"),
-        attrs(&ssd, "endElement"),
-        attrs(&ssd, "endConnector"),
-    );
+    let (se, sc, ee, ec) = (attrs(&ssd, "startElement"), attrs(&ssd, "startConnector"), attrs(&ssd, "endElement"), attrs(&ssd, "endConnector"));
     assert_eq!(sc.len(), 12);
     for k in 0..sc.len() {
         assert_eq!((se[k].as_str(), ee[k].as_str()), ("deck", "lander"));
@@ -72,45 +63,19 @@ fn the_ssd_connects_every_deck_output_to_the_input_of_the_same_name() {
     let mut want: Vec<String> = deck_inputs().iter().map(|s| s.to_string()).collect();
     want.sort();
     assert_eq!(driven, want, "every deck input of touchdown is driven");
-    assert!(
-        ssd.contains("source=\"resources/deckmotion.fmu\"")
-            && ssd.contains("source=\"resources/touchdown.fmu\"")
-    );
+    assert!(ssd.contains("source=\"resources/deckmotion.fmu\"") && ssd.contains("source=\"resources/touchdown.fmu\""));
 }
 
 /// The parameter settings of each component/simulator: (owner, name) -> (type, value).
 fn ssd_params(ssd: &str) -> BTreeMap<(String, String), (String, String)> {
     let mut out = BTreeMap::new();
     for (owner, part) in [
-        (
-            "deck",
-            ssd.split("<ssd:Component name=\"deck\"")
-                .nth(1)
-                .unwrap()
-                .split("</ssd:Component>")
-                .next()
-                .unwrap(),
-        ),
-        (
-            "lander",
-            ssd.split("<ssd:Component name=\"lander\"")
-                .nth(1)
-                .unwrap()
-                .split("</ssd:Component>")
-                .next()
-                .unwrap(),
-        ),
+        ("deck", ssd.split("<ssd:Component name=\"deck\"").nth(1).unwrap().split("</ssd:Component>").next().unwrap()),
+        ("lander", ssd.split("<ssd:Component name=\"lander\"").nth(1).unwrap().split("</ssd:Component>").next().unwrap()),
     ] {
         for chunk in part.split("<ssv:Parameter name=\"").skip(1) {
             let name = chunk.split('"').next().unwrap().to_string();
-            let ty = chunk
-                .split("<ssv:")
-                .nth(1)
-                .unwrap()
-                .split(' ')
-                .next()
-                .unwrap()
-                .to_string();
+            let ty = chunk.split("<ssv:").nth(1).unwrap().split(' ').next().unwrap().to_string();
             let value = attrs(chunk, "value")[0].clone();
             out.insert((owner.to_string(), name), (ty, value));
         }
@@ -124,14 +89,7 @@ fn osp_params(osp: &str) -> BTreeMap<(String, String), (String, String)> {
         let owner = sim.split('"').next().unwrap().to_string();
         for chunk in sim.split("<InitialValue variable=\"").skip(1) {
             let name = chunk.split('"').next().unwrap().to_string();
-            let ty = chunk
-                .split("><")
-                .nth(1)
-                .unwrap()
-                .split(' ')
-                .next()
-                .unwrap()
-                .to_string();
+            let ty = chunk.split("><").nth(1).unwrap().split(' ').next().unwrap().to_string();
             let value = attrs(chunk, "value")[0].clone();
             out.insert((owner.clone(), name), (ty, value));
         }
@@ -150,10 +108,7 @@ fn the_osp_file_and_the_fmpy_script_are_the_same_system() {
     let vars: Vec<&String> = names.iter().skip(2).collect(); // after the two Simulator names
     assert_eq!(sims.len(), 24);
     for k in 0..12 {
-        assert_eq!(
-            (sims[2 * k].as_str(), sims[2 * k + 1].as_str()),
-            ("deck", "lander")
-        );
+        assert_eq!((sims[2 * k].as_str(), sims[2 * k + 1].as_str()), ("deck", "lander"));
         assert_eq!(vars[2 * k], vars[2 * k + 1]);
         assert!(is_dm_output(vars[2 * k]) && is_td_input(vars[2 * k + 1]));
     }
@@ -169,24 +124,11 @@ fn the_osp_file_and_the_fmpy_script_are_the_same_system() {
         assert!(py.contains(&format!("\"{n}\"")), "master_fmpy.py lacks {n}");
     }
     for ((owner, name), (_, value)) in &a {
-        let dict = if owner == "deck" {
-            "DECK_PARAMS"
-        } else {
-            "LANDER_PARAMS"
-        };
+        let dict = if owner == "deck" { "DECK_PARAMS" } else { "LANDER_PARAMS" };
         let line = py.lines().find(|l| l.starts_with(dict)).unwrap();
         let v: f64 = value.parse().unwrap();
-        let entry = line
-            .split(&format!("\"{name}\": "))
-            .nth(1)
-            .unwrap_or_else(|| panic!("{dict} lacks {name}"));
-        let got: f64 = entry
-            .split([',', '}'])
-            .next()
-            .unwrap()
-            .trim()
-            .parse()
-            .unwrap();
+        let entry = line.split(&format!("\"{name}\": ")).nth(1).unwrap_or_else(|| panic!("{dict} lacks {name}"));
+        let got: f64 = entry.split([',', '}']).next().unwrap().trim().parse().unwrap();
         assert_eq!(got, v, "{owner}.{name}");
     }
 }

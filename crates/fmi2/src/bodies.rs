@@ -65,12 +65,7 @@ unsafe fn instance_mut<'a, M: FmuModel>(c: fmi2Component) -> Option<&'a mut Inst
 }
 
 /// Common frame of every function taking an instance: state check, panic guard, error reporting.
-unsafe fn guard<M: FmuModel>(
-    c: fmi2Component,
-    fname: &str,
-    allowed: u32,
-    f: impl FnOnce(&mut Instance<M>) -> Result<fmi2Status, String>,
-) -> fmi2Status {
+unsafe fn guard<M: FmuModel>(c: fmi2Component, fname: &str, allowed: u32, f: impl FnOnce(&mut Instance<M>) -> Result<fmi2Status, String>) -> fmi2Status {
     let Some(inst) = (unsafe { instance_mut::<M>(c) }) else {
         return fmi2Error;
     };
@@ -138,12 +133,7 @@ pub fn get_version() -> *const c_char {
 }
 
 /// `fmi2SetDebugLogging`.
-pub unsafe fn set_debug_logging<M: FmuModel>(
-    c: fmi2Component,
-    logging_on: fmi2Boolean,
-    n_categories: usize,
-    categories: *const fmi2String,
-) -> fmi2Status {
+pub unsafe fn set_debug_logging<M: FmuModel>(c: fmi2Component, logging_on: fmi2Boolean, n_categories: usize, categories: *const fmi2String) -> fmi2Status {
     unsafe {
         guard::<M>(c, "fmi2SetDebugLogging", mask::SET_DEBUG_LOGGING, |inst| {
             let cats = slice_in(categories, n_categories, "categories")?;
@@ -175,11 +165,7 @@ fn pin_module() {
     // SAFETY: with FROM_ADDRESS the name is any address inside this module (this function's);
     // `module` receives the handle, which a pinned module never needs released.
     let _ = unsafe {
-        GetModuleHandleExW(
-            GET_MODULE_HANDLE_EX_FLAG_PIN | GET_MODULE_HANDLE_EX_FLAG_FROM_ADDRESS,
-            pin_module as *const () as *const u16,
-            &mut module,
-        )
+        GetModuleHandleExW(GET_MODULE_HANDLE_EX_FLAG_PIN | GET_MODULE_HANDLE_EX_FLAG_FROM_ADDRESS, pin_module as *const () as *const u16, &mut module)
     };
 }
 
@@ -215,20 +201,14 @@ unsafe fn instantiate_inner<M: FmuModel>(
         return fail("instanceName is NULL");
     }
     if fmu_type != fmi2CoSimulation {
-        return fail(&format!(
-            "fmuType = {fmu_type}: {} is a co-simulation FMU (fmi2CoSimulation = 1) only; Model Exchange is not provided",
-            M::NAME
-        ));
+        return fail(&format!("fmuType = {fmu_type}: {} is a co-simulation FMU (fmi2CoSimulation = 1) only; Model Exchange is not provided", M::NAME));
     }
     let guid = match unsafe { c_string(guid, "fmuGUID") } {
         Ok(g) => g,
         Err(e) => return fail(&e),
     };
     if guid != M::GUID {
-        return fail(&format!(
-            "fmuGUID {guid} does not match this binary's {} (modelDescription.xml and binary from different builds)",
-            M::GUID
-        ));
+        return fail(&format!("fmuGUID {guid} does not match this binary's {} (modelDescription.xml and binary from different builds)", M::GUID));
     }
     let resources = if resource_location.is_null() {
         None
@@ -263,10 +243,8 @@ pub unsafe fn instantiate<M: FmuModel>(
     logging_on: fmi2Boolean,
 ) -> fmi2Component {
     let _ = visible; // no user interface
-    catch_unwind(AssertUnwindSafe(|| unsafe {
-        instantiate_inner::<M>(instance_name, fmu_type, guid, resource_location, functions, logging_on)
-    }))
-    .unwrap_or(ptr::null_mut())
+    catch_unwind(AssertUnwindSafe(|| unsafe { instantiate_inner::<M>(instance_name, fmu_type, guid, resource_location, functions, logging_on) }))
+        .unwrap_or(ptr::null_mut())
 }
 
 /// `fmi2FreeInstance`.
@@ -300,11 +278,7 @@ pub unsafe fn setup_experiment<M: FmuModel>(
 ) -> fmi2Status {
     unsafe {
         guard::<M>(c, "fmi2SetupExperiment", mask::SETUP_EXPERIMENT, |inst| {
-            inst.setup_experiment(
-                (tolerance_defined != 0).then_some(tolerance),
-                start_time,
-                (stop_time_defined != 0).then_some(stop_time),
-            )
+            inst.setup_experiment((tolerance_defined != 0).then_some(tolerance), start_time, (stop_time_defined != 0).then_some(stop_time))
         })
     }
 }
@@ -441,12 +415,7 @@ pub unsafe fn serialize_fmu_state<M: FmuModel>(c: fmi2Component, state: fmi2FMUs
 }
 
 /// `fmi2DeSerializeFMUstate`.
-pub unsafe fn deserialize_fmu_state<M: FmuModel>(
-    c: fmi2Component,
-    serialized: *const fmi2Byte,
-    size: usize,
-    state: *mut fmi2FMUstate,
-) -> fmi2Status {
+pub unsafe fn deserialize_fmu_state<M: FmuModel>(c: fmi2Component, serialized: *const fmi2Byte, size: usize, state: *mut fmi2FMUstate) -> fmi2Status {
     unsafe {
         guard::<M>(c, "fmi2DeSerializeFMUstate", mask::FMU_STATE, |i| {
             if state.is_null() {
@@ -531,19 +500,10 @@ pub unsafe fn get_real_output_derivatives<M: FmuModel>(
             }
             let orders = slice_in(order, nvr, "order")?;
             if let Some(k) = orders.iter().position(|&o| o < 1 || o as i64 > M::MAX_OUTPUT_DERIVATIVE_ORDER as i64) {
-                return Err(format!(
-                    "order[{k}] = {}: the orders provided are 1..={} (maxOutputDerivativeOrder)",
-                    orders[k],
-                    M::MAX_OUTPUT_DERIVATIVE_ORDER
-                ));
+                return Err(format!("order[{k}] = {}: the orders provided are 1..={} (maxOutputDerivativeOrder)", orders[k], M::MAX_OUTPUT_DERIVATIVE_ORDER));
             }
             let (m, cx) = i.parts();
-            m.get_real_output_derivatives(
-                &cx,
-                InArray::new(vr, nvr, "vr"),
-                InArray::new(order, nvr, "order"),
-                OutArray::new(value, nvr, "value"),
-            )?;
+            m.get_real_output_derivatives(&cx, InArray::new(vr, nvr, "vr"), InArray::new(order, nvr, "order"), OutArray::new(value, nvr, "value"))?;
             Ok(fmi2OK)
         })
     }
@@ -649,4 +609,3 @@ pub unsafe fn get_string_status<M: FmuModel>(c: fmi2Component, s: fmi2StatusKind
         })
     }
 }
-

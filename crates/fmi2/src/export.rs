@@ -54,9 +54,7 @@ macro_rules! export_fmi2 {
             visible: $crate::types::fmi2Boolean,
             loggingOn: $crate::types::fmi2Boolean,
         ) -> $crate::types::fmi2Component {
-            unsafe {
-                $crate::bodies::instantiate::<$model>(instanceName, fmuType, fmuGUID, fmuResourceLocation, functions, visible, loggingOn)
-            }
+            unsafe { $crate::bodies::instantiate::<$model>(instanceName, fmuType, fmuGUID, fmuResourceLocation, functions, visible, loggingOn) }
         }
 
         #[no_mangle]
@@ -179,28 +177,19 @@ macro_rules! export_fmi2 {
 
         #[no_mangle]
         #[allow(non_snake_case)]
-        pub unsafe extern "C" fn fmi2GetFMUstate(
-            c: $crate::types::fmi2Component,
-            FMUstate: *mut $crate::types::fmi2FMUstate,
-        ) -> $crate::types::fmi2Status {
+        pub unsafe extern "C" fn fmi2GetFMUstate(c: $crate::types::fmi2Component, FMUstate: *mut $crate::types::fmi2FMUstate) -> $crate::types::fmi2Status {
             unsafe { $crate::bodies::get_fmu_state::<$model>(c, FMUstate) }
         }
 
         #[no_mangle]
         #[allow(non_snake_case)]
-        pub unsafe extern "C" fn fmi2SetFMUstate(
-            c: $crate::types::fmi2Component,
-            FMUstate: $crate::types::fmi2FMUstate,
-        ) -> $crate::types::fmi2Status {
+        pub unsafe extern "C" fn fmi2SetFMUstate(c: $crate::types::fmi2Component, FMUstate: $crate::types::fmi2FMUstate) -> $crate::types::fmi2Status {
             unsafe { $crate::bodies::set_fmu_state::<$model>(c, FMUstate) }
         }
 
         #[no_mangle]
         #[allow(non_snake_case)]
-        pub unsafe extern "C" fn fmi2FreeFMUstate(
-            c: $crate::types::fmi2Component,
-            FMUstate: *mut $crate::types::fmi2FMUstate,
-        ) -> $crate::types::fmi2Status {
+        pub unsafe extern "C" fn fmi2FreeFMUstate(c: $crate::types::fmi2Component, FMUstate: *mut $crate::types::fmi2FMUstate) -> $crate::types::fmi2Status {
             unsafe { $crate::bodies::free_fmu_state::<$model>(c, FMUstate) }
         }
 
@@ -247,9 +236,7 @@ macro_rules! export_fmi2 {
             dvKnown: *const $crate::types::fmi2Real,
             dvUnknown: *mut $crate::types::fmi2Real,
         ) -> $crate::types::fmi2Status {
-            unsafe {
-                $crate::bodies::get_directional_derivative::<$model>(c, vUnknown_ref, nUnknown, vKnown_ref, nKnown, dvKnown, dvUnknown)
-            }
+            unsafe { $crate::bodies::get_directional_derivative::<$model>(c, vUnknown_ref, nUnknown, vKnown_ref, nKnown, dvKnown, dvUnknown) }
         }
 
         #[no_mangle]
@@ -282,9 +269,7 @@ macro_rules! export_fmi2 {
             communicationStepSize: $crate::types::fmi2Real,
             noSetFMUStatePriorToCurrentPoint: $crate::types::fmi2Boolean,
         ) -> $crate::types::fmi2Status {
-            unsafe {
-                $crate::bodies::do_step::<$model>(c, currentCommunicationPoint, communicationStepSize, noSetFMUStatePriorToCurrentPoint)
-            }
+            unsafe { $crate::bodies::do_step::<$model>(c, currentCommunicationPoint, communicationStepSize, noSetFMUStatePriorToCurrentPoint) }
         }
 
         #[no_mangle]

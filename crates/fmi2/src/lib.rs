@@ -283,13 +283,7 @@ pub trait FmuModel: Sized + 'static {
     /// [`CAN_INTERPOLATE_INPUTS`](FmuModel::CAN_INTERPOLATE_INPUTS): the `order`-th time
     /// derivatives of the Real inputs `vr` for the next step (on `Err` nothing may have changed).
     /// (Default: an error saying the flag is set but the model does not implement it.)
-    fn set_real_input_derivatives(
-        &mut self,
-        cx: &Context,
-        vr: InArray<'_, u32>,
-        order: InArray<'_, i32>,
-        value: InArray<'_, f64>,
-    ) -> Result<(), String> {
+    fn set_real_input_derivatives(&mut self, cx: &Context, vr: InArray<'_, u32>, order: InArray<'_, i32>, value: InArray<'_, f64>) -> Result<(), String> {
         let _ = (cx, vr, order, value);
         Err(not_implemented("canInterpolateInputs = true", "set_real_input_derivatives"))
     }
@@ -297,13 +291,7 @@ pub trait FmuModel: Sized + 'static {
     /// `1..=`[`MAX_OUTPUT_DERIVATIVE_ORDER`](FmuModel::MAX_OUTPUT_DERIVATIVE_ORDER) (`order` is
     /// checked already). (Default: an error saying the flag is set but the model does not
     /// implement it.)
-    fn get_real_output_derivatives(
-        &mut self,
-        cx: &Context,
-        vr: InArray<'_, u32>,
-        order: InArray<'_, i32>,
-        value: OutArray<'_, f64>,
-    ) -> Result<(), String> {
+    fn get_real_output_derivatives(&mut self, cx: &Context, vr: InArray<'_, u32>, order: InArray<'_, i32>, value: OutArray<'_, f64>) -> Result<(), String> {
         let _ = (cx, vr, order, value);
         Err(not_implemented("maxOutputDerivativeOrder > 0", "get_real_output_derivatives"))
     }

@@ -5,8 +5,7 @@ use std::ffi::{CStr, CString};
 use crate::types::*;
 
 /// The log categories every model declares first, in this order (bits 0 to 5).
-pub const STANDARD_LOG_CATEGORIES: [&str; 6] =
-    ["logEvents", "logStatusWarning", "logStatusDiscard", "logStatusError", "logStatusFatal", "logAll"];
+pub const STANDARD_LOG_CATEGORIES: [&str; 6] = ["logEvents", "logStatusWarning", "logStatusDiscard", "logStatusError", "logStatusFatal", "logAll"];
 
 /// Category bit of `logEvents`.
 pub const CAT_EVENTS: u32 = 1 << 0;
@@ -48,13 +47,7 @@ pub struct Logger {
 impl Logger {
     /// A logger calling `cb` (if any) with `env` and the instance name `name`; debug logging `on`
     /// or off, every category of `categories` enabled.
-    pub fn new(
-        cb: fmi2CallbackLogger,
-        env: fmi2ComponentEnvironment,
-        name: CString,
-        on: bool,
-        categories: &'static [&'static str],
-    ) -> Logger {
+    pub fn new(cb: fmi2CallbackLogger, env: fmi2ComponentEnvironment, name: CString, on: bool, categories: &'static [&'static str]) -> Logger {
         Logger { cb, env, name, on, mask: every(categories), categories }
     }
 
@@ -89,11 +82,7 @@ impl Logger {
     pub fn set_debug_logging(&mut self, on: bool, categories: &[&str]) -> Result<(), String> {
         let mut m = 0;
         for c in categories {
-            let i = self
-                .categories
-                .iter()
-                .position(|k| k == c)
-                .ok_or_else(|| format!("unknown log category `{c}` (known: {})", self.categories.join(", ")))?;
+            let i = self.categories.iter().position(|k| k == c).ok_or_else(|| format!("unknown log category `{c}` (known: {})", self.categories.join(", ")))?;
             m |= 1 << i;
         }
         self.on = on;
@@ -117,16 +106,7 @@ fn every(categories: &[&str]) -> u32 {
 mod tests {
     use super::*;
 
-    static CATS: [&str; 8] = [
-        "logEvents",
-        "logStatusWarning",
-        "logStatusDiscard",
-        "logStatusError",
-        "logStatusFatal",
-        "logAll",
-        "logContact",
-        "logSolver",
-    ];
+    static CATS: [&str; 8] = ["logEvents", "logStatusWarning", "logStatusDiscard", "logStatusError", "logStatusFatal", "logAll", "logContact", "logSolver"];
 
     #[test]
     fn categories_are_switched_by_name() {

@@ -96,14 +96,12 @@ pub mod mask {
     pub const EXIT_INIT: u32 = InitializationMode.bit();
     pub const TERMINATE: u32 = StepComplete.bit() | StepFailed.bit() | StepCanceled.bit();
     pub const RESET: u32 = ALIVE & !StepInProgress.bit();
-    pub const GET: u32 =
-        InitializationMode.bit() | StepComplete.bit() | StepFailed.bit() | StepCanceled.bit() | Terminated.bit() | Error.bit();
+    pub const GET: u32 = InitializationMode.bit() | StepComplete.bit() | StepFailed.bit() | StepCanceled.bit() | Terminated.bit() | Error.bit();
     pub const SET: u32 = Instantiated.bit() | InitializationMode.bit() | StepComplete.bit();
     pub const FMU_STATE: u32 = ALIVE & !StepInProgress.bit();
     /// `fmi2FreeFMUstate`: also in `fatal` (the importer may free what it holds).
     pub const FREE_FMU_STATE: u32 = FMU_STATE | Fatal.bit();
-    pub const DIRECTIONAL: u32 =
-        InitializationMode.bit() | StepComplete.bit() | StepFailed.bit() | StepCanceled.bit() | Terminated.bit() | Error.bit();
+    pub const DIRECTIONAL: u32 = InitializationMode.bit() | StepComplete.bit() | StepFailed.bit() | StepCanceled.bit() | Terminated.bit() | Error.bit();
     pub const SET_INPUT_DERIVATIVES: u32 = Instantiated.bit() | InitializationMode.bit() | StepComplete.bit();
     pub const GET_OUTPUT_DERIVATIVES: u32 = StepComplete.bit() | StepFailed.bit() | StepCanceled.bit() | Terminated.bit() | Error.bit();
     pub const DO_STEP: u32 = StepComplete.bit();

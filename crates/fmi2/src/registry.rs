@@ -47,10 +47,7 @@ pub(crate) fn probe_u64(addr: usize) -> Option<u64> {
     let mut v = 0u64;
     // SAFETY: the kernel checks `addr` (EFAULT when unreadable); `v` is 8 writable bytes; both
     // descriptors are ours and closed here.
-    let ok = unsafe {
-        libc::write(fds[1], addr as *const libc::c_void, 8) == 8
-            && libc::read(fds[0], &mut v as *mut u64 as *mut libc::c_void, 8) == 8
-    };
+    let ok = unsafe { libc::write(fds[1], addr as *const libc::c_void, 8) == 8 && libc::read(fds[0], &mut v as *mut u64 as *mut libc::c_void, 8) == 8 };
     unsafe {
         libc::close(fds[0]);
         libc::close(fds[1]);

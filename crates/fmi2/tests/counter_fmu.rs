@@ -13,15 +13,7 @@ use touchdown_fmi2::envelope::{put_str, Reader};
 use touchdown_fmi2::*;
 
 const GUID: &str = "{c0a7e700-0000-4000-8000-000000000001}";
-const LOG_CATEGORIES: [&str; 7] = [
-    "logEvents",
-    "logStatusWarning",
-    "logStatusDiscard",
-    "logStatusError",
-    "logStatusFatal",
-    "logAll",
-    "logCounter",
-];
+const LOG_CATEGORIES: [&str; 7] = ["logEvents", "logStatusWarning", "logStatusDiscard", "logStatusError", "logStatusFatal", "logAll", "logCounter"];
 const CAT_COUNTER: u32 = 1 << 6;
 
 // value references: Real parameter rate 0, Real input u 1000, Real output x 2000; Integer

@@ -42,16 +42,7 @@ pub const CUSTOM: Case = Case {
 };
 
 #[allow(clippy::too_many_arguments)] // one argument per column of the table
-const fn paper(
-    number: i32,
-    modes: i32,
-    v: [f64; 3],
-    attitude: [f64; 3],
-    w: [f64; 3],
-    thrust: bool,
-    wind: bool,
-    description: &'static str,
-) -> Case {
+const fn paper(number: i32, modes: i32, v: [f64; 3], attitude: [f64; 3], w: [f64; 3], thrust: bool, wind: bool, description: &'static str) -> Case {
     Case {
         number,
         modes,
@@ -69,66 +60,12 @@ const fn paper(
 /// The paper's cases 1..=6 (index `n - 1`). Attitude triples are read (yaw, pitch, roll) and
 /// angular-velocity triples (wx, wy, wz) in G, as vehicle.md section 1 states [assumed reading].
 pub const PAPER_CASES: [Case; 6] = [
-    paper(
-        1,
-        0,
-        [0.0, 0.0, -1.8],
-        [0.0, 0.0, 0.0],
-        [0.0, 0.0, 0.0],
-        false,
-        false,
-        "1.8 m/s vertical, rigid",
-    ),
-    paper(
-        2,
-        5,
-        [0.0, 0.0, -1.8],
-        [0.0, 0.0, 0.0],
-        [0.0, 0.0, 0.0],
-        false,
-        false,
-        "1.8 m/s vertical, flexible (5 modes)",
-    ),
-    paper(
-        3,
-        3,
-        [0.0, 0.0, -2.45],
-        [0.0, 0.0, 0.0],
-        [0.0, 0.0, 0.0],
-        false,
-        false,
-        "2.45 m/s vertical, flexible (3 modes)",
-    ),
-    paper(
-        4,
-        3,
-        [-1.5, 0.0, -1.8],
-        [0.0, 4.0, 0.0],
-        [0.0, 4.0, 0.0],
-        false,
-        true,
-        "1-2-1 mode: pitch 4 deg, lateral -1.5 m/s, wind",
-    ),
-    paper(
-        5,
-        3,
-        [-1.5, 0.0, -1.8],
-        [45.0, 4.0, 0.0],
-        [0.0, 4.0, 0.0],
-        true,
-        true,
-        "2-2 mode: yaw 45 deg, pitch 4 deg, thrust aftereffect, wind",
-    ),
-    paper(
-        6,
-        3,
-        [-1.5, 0.0, -1.8],
-        [45.0, 4.0, 0.0],
-        [3.0, 4.0, 0.0],
-        true,
-        true,
-        "2-2 mode as case 5 with a 3 deg/s roll rate",
-    ),
+    paper(1, 0, [0.0, 0.0, -1.8], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0], false, false, "1.8 m/s vertical, rigid"),
+    paper(2, 5, [0.0, 0.0, -1.8], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0], false, false, "1.8 m/s vertical, flexible (5 modes)"),
+    paper(3, 3, [0.0, 0.0, -2.45], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0], false, false, "2.45 m/s vertical, flexible (3 modes)"),
+    paper(4, 3, [-1.5, 0.0, -1.8], [0.0, 4.0, 0.0], [0.0, 4.0, 0.0], false, true, "1-2-1 mode: pitch 4 deg, lateral -1.5 m/s, wind"),
+    paper(5, 3, [-1.5, 0.0, -1.8], [45.0, 4.0, 0.0], [0.0, 4.0, 0.0], true, true, "2-2 mode: yaw 45 deg, pitch 4 deg, thrust aftereffect, wind"),
+    paper(6, 3, [-1.5, 0.0, -1.8], [45.0, 4.0, 0.0], [3.0, 4.0, 0.0], true, true, "2-2 mode as case 5 with a 3 deg/s roll rate"),
 ];
 
 /// The defaults of case `n` (0 = custom, 1..=6 = the paper's); `None` outside 0..=6.
@@ -168,14 +105,6 @@ mod tests {
         assert_eq!(c4.init_w_deg, [0.0, 4.0, 0.0]);
         // Case 1 is case 2 with N = 0.
         let (c1, c2) = (case(1).unwrap(), case(2).unwrap());
-        assert_eq!(
-            Case {
-                number: 2,
-                modes: 5,
-                description: c2.description,
-                ..*c1
-            },
-            *c2
-        );
+        assert_eq!(Case { number: 2, modes: 5, description: c2.description, ..*c1 }, *c2);
     }
 }

@@ -15,13 +15,13 @@
 //! A linearisation: the contacts' penalty laws and the friction regularisation are smooth, so
 //! it is well defined, but it describes small motion about the state (use a settled state for
 //! the ringing after a landing).
-use touchdown_core::fmath;
 use nalgebra::DMatrix;
+use touchdown_core::fmath;
 
+use crate::lander::{Lander, BODIES, LEGS};
 use touchdown_core::integrator::{DaeModel, StepState};
 use touchdown_core::linalg::eigen::spd_solve;
 use touchdown_core::linalg::general::{general_eigen, null_space};
-use crate::lander::{Lander, BODIES, LEGS};
 
 /// One linearised mode.
 #[derive(Clone, Debug)]

@@ -79,10 +79,7 @@ fn fmt_pos(line: Option<usize>, column: Option<usize>) -> String {
 }
 
 fn invalid(field: impl Into<String>, reason: impl Into<String>) -> VehicleError {
-    VehicleError::Invalid {
-        field: field.into(),
-        reason: reason.into(),
-    }
+    VehicleError::Invalid { field: field.into(), reason: reason.into() }
 }
 
 /// The main body cabin (vehicle.md section 2, frame B).
@@ -457,19 +454,13 @@ impl Loader<'_> {
                     Some(b) if p.is_relative() => b.join(p),
                     _ => p.to_path_buf(),
                 };
-                let text = std::fs::read_to_string(&path).map_err(|e| VehicleError::Io {
-                    path: path.clone(),
-                    reason: e.to_string(),
-                })?;
+                let text = std::fs::read_to_string(&path).map_err(|e| VehicleError::Io { path: path.clone(), reason: e.to_string() })?;
                 Ok((path, text))
             }
             Loader::Embedded => match name {
                 REFERENCE_STIFFNESS_NAME => Ok((name.into(), REFERENCE_STIFFNESS_CSV.to_string())),
                 REFERENCE_DAMPING_NAME => Ok((name.into(), REFERENCE_DAMPING_CSV.to_string())),
-                _ => Err(VehicleError::Io {
-                    path: name.into(),
-                    reason: "not one of the embedded reference tables".into(),
-                }),
+                _ => Err(VehicleError::Io { path: name.into(), reason: "not one of the embedded reference tables".into() }),
             },
         }
     }
@@ -482,14 +473,8 @@ fn resolve_table(raw: RawTable, field: &str, loader: &Loader) -> Result<Table, V
             parse_csv_table(&text, &path)
         }
         (None, Some(x), Some(y)) => Ok(Table { x, y }),
-        (Some(_), _, _) => Err(invalid(
-            field,
-            "give either `file` or `x` and `y`, not both",
-        )),
-        (None, _, _) => Err(invalid(
-            field,
-            "needs `file = \"...csv\"` or both `x = [...]` and `y = [...]`",
-        )),
+        (Some(_), _, _) => Err(invalid(field, "give either `file` or `x` and `y`, not both")),
+        (None, _, _) => Err(invalid(field, "needs `file = \"...csv\"` or both `x = [...]` and `y = [...]`")),
     }
 }
 
@@ -500,11 +485,7 @@ pub fn parse_csv_table(text: &str, file: &Path) -> Result<Table, VehicleError> {
     let mut y = Vec::new();
     let mut seen_first = false;
     for (i, line) in text.lines().enumerate() {
-        let err = |reason: String| VehicleError::Csv {
-            file: file.to_path_buf(),
-            line: i + 1,
-            reason,
-        };
+        let err = |reason: String| VehicleError::Csv { file: file.to_path_buf(), line: i + 1, reason };
         let l = line.trim();
         if l.is_empty() || l.starts_with('#') {
             continue;
@@ -515,10 +496,7 @@ pub fn parse_csv_table(text: &str, file: &Path) -> Result<Table, VehicleError> {
         let parsed: Vec<Result<f64, _>> = fields.iter().map(|f| f.parse::<f64>()).collect();
         if first && parsed.iter().any(|p| p.is_err()) {
             if fields.len() != 2 {
-                return Err(err(format!(
-                    "header has {} columns, expected 2",
-                    fields.len()
-                )));
+                return Err(err(format!("header has {} columns, expected 2", fields.len())));
             }
             continue; // header
         }
@@ -527,25 +505,16 @@ pub fn parse_csv_table(text: &str, file: &Path) -> Result<Table, VehicleError> {
         }
         let mut v = [0.0; 2];
         for (k, p) in parsed.into_iter().enumerate() {
-            v[k] =
-                p.map_err(|_| err(format!("column {}: `{}` is not a number", k + 1, fields[k])))?;
+            v[k] = p.map_err(|_| err(format!("column {}: `{}` is not a number", k + 1, fields[k])))?;
             if !v[k].is_finite() {
-                return Err(err(format!(
-                    "column {}: `{}` is not finite",
-                    k + 1,
-                    fields[k]
-                )));
+                return Err(err(format!("column {}: `{}` is not finite", k + 1, fields[k])));
             }
         }
         x.push(v[0]);
         y.push(v[1]);
     }
     if x.is_empty() {
-        return Err(VehicleError::Csv {
-            file: file.to_path_buf(),
-            line: text.lines().count().max(1),
-            reason: "no data rows".into(),
-        });
+        return Err(VehicleError::Csv { file: file.to_path_buf(), line: text.lines().count().max(1), reason: "no data rows".into() });
     }
     Ok(Table { x, y })
 }
@@ -556,22 +525,12 @@ fn toml_error(e: &toml::de::Error, text: &str, file: Option<&Path>) -> VehicleEr
             let start = span.start.min(text.len());
             let before = &text[..start];
             let line = before.matches('\n').count() + 1;
-            let col = before
-                .rsplit('\n')
-                .next()
-                .map(|s| s.chars().count())
-                .unwrap_or(0)
-                + 1;
+            let col = before.rsplit('\n').next().map(|s| s.chars().count()).unwrap_or(0) + 1;
             (Some(line), Some(col))
         }
         None => (None, None),
     };
-    VehicleError::Toml {
-        file: file.map(Path::to_path_buf),
-        line,
-        column,
-        message: e.message().trim().to_string(),
-    }
+    VehicleError::Toml { file: file.map(Path::to_path_buf), line, column, message: e.message().trim().to_string() }
 }
 
 impl Vehicle {
@@ -579,8 +538,7 @@ impl Vehicle {
     /// and its two CSV tables (needs no files at run time).
     pub fn reference() -> Vehicle {
         // The embedded text is covered by tests; failing here would be a build defect.
-        Self::parse(REFERENCE_TOML, None, &Loader::Embedded)
-            .expect("the embedded reference vehicle is valid")
+        Self::parse(REFERENCE_TOML, None, &Loader::Embedded).expect("the embedded reference vehicle is valid")
     }
 
     /// Parse and validate a vehicle description. CSV tables named in it (`file = "..."`) are read
@@ -592,14 +550,8 @@ impl Vehicle {
     /// Read, parse and validate a vehicle description file; its CSV tables are read relative to
     /// the file's folder.
     pub fn from_file(path: &Path) -> Result<Vehicle, VehicleError> {
-        let text = std::fs::read_to_string(path).map_err(|e| VehicleError::Io {
-            path: path.to_path_buf(),
-            reason: e.to_string(),
-        })?;
-        let base = path
-            .parent()
-            .filter(|p| !p.as_os_str().is_empty())
-            .unwrap_or(Path::new("."));
+        let text = std::fs::read_to_string(path).map_err(|e| VehicleError::Io { path: path.to_path_buf(), reason: e.to_string() })?;
+        let base = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
         Self::parse(&text, Some(path), &Loader::Disk(Some(base)))
     }
 
@@ -634,12 +586,9 @@ impl Vehicle {
             tube.modal = None;
             if let Some(name) = tube.modal_file.take() {
                 let name = name.to_string_lossy().into_owned();
-                let (path, text) = loader
-                    .load(&name)
-                    .map_err(|e| invalid(&field, e.to_string()))?;
+                let (path, text) = loader.load(&name).map_err(|e| invalid(&field, e.to_string()))?;
                 let path = std::path::absolute(&path).unwrap_or(path);
-                let body = modal_file::from_toml_str(&text)
-                    .map_err(|e| invalid(&field, format!("{}: {e}", path.display())))?;
+                let body = modal_file::from_toml_str(&text).map_err(|e| invalid(&field, format!("{}: {e}", path.display())))?;
                 tube.modal_file = Some(path);
                 tube.modal = Some(body);
             }
@@ -666,11 +615,7 @@ impl Vehicle {
         pos("cabin.length", self.cabin.length)?;
         pos("cabin.diameter", self.cabin.diameter)?;
         // Leg parts.
-        for (name, p) in [
-            ("main_strut", &self.legs.main_strut),
-            ("spring_rod", &self.legs.spring_rod),
-            ("aux", &self.legs.aux),
-        ] {
+        for (name, p) in [("main_strut", &self.legs.main_strut), ("spring_rod", &self.legs.spring_rod), ("aux", &self.legs.aux)] {
             pos(&format!("legs.{name}.mass"), p.mass)?;
             inertia(&format!("legs.{name}.inertia"), &p.inertia)?;
             finite(&format!("legs.{name}.com_distance"), p.com_distance)?;
@@ -680,10 +625,7 @@ impl Vehicle {
         // Spring.
         table("spring.stiffness", &self.spring.stiffness)?;
         table("spring.damping", &self.spring.damping)?;
-        for (name, st) in [
-            ("extension_stop", &self.spring.extension_stop),
-            ("bottoming_stop", &self.spring.bottoming_stop),
-        ] {
+        for (name, st) in [("extension_stop", &self.spring.extension_stop), ("bottoming_stop", &self.spring.bottoming_stop)] {
             pos(&format!("spring.{name}.stiffness"), st.stiffness)?;
             nonneg(&format!("spring.{name}.damping"), st.damping)?;
         }
@@ -702,17 +644,11 @@ impl Vehicle {
         // Flexible bodies.
         let z = self.flex.damping_ratio;
         if !(z.is_finite() && (0.0..1.0).contains(&z)) {
-            return Err(invalid(
-                "flex.damping_ratio",
-                format!("{z} is not in [0, 1)"),
-            ));
+            return Err(invalid("flex.damping_ratio", format!("{z} is not in [0, 1)")));
         }
         let fp = &self.flex.footpad;
         if !(fp.mass.is_finite() && fp.mass >= 0.0 && fp.mass < self.legs.aux.mass) {
-            return Err(invalid(
-                "flex.footpad.mass",
-                format!("{} kg is not in [0, legs.aux.mass = {} kg)", fp.mass, self.legs.aux.mass),
-            ));
+            return Err(invalid("flex.footpad.mass", format!("{} kg is not in [0, legs.aux.mass = {} kg)", fp.mass, self.legs.aux.mass)));
         }
         let jf = Matrix3::from_diagonal(&Vector3::from(fp.inertia));
         if fp.inertia.iter().any(|x| !(x.is_finite() && *x >= 0.0)) || !touchdown_core::fe::is_physical_inertia(&jf, 1e-9) {
@@ -721,22 +657,12 @@ impl Vehicle {
                 format!("{:?} kg m^2 is not a physical inertia (each >= 0, none above the sum of the other two)", fp.inertia),
             ));
         }
-        for (name, t) in [
-            ("main_strut", &self.flex.main_strut),
-            ("spring_rod", &self.flex.spring_rod),
-            ("aux_strut", &self.flex.aux_strut),
-        ] {
+        for (name, t) in [("main_strut", &self.flex.main_strut), ("spring_rod", &self.flex.spring_rod), ("aux_strut", &self.flex.aux_strut)] {
             let f = |k: &str| format!("flex.{name}.{k}");
             pos(&f("outer_diameter"), t.outer_diameter)?;
             pos(&f("wall"), t.wall)?;
             if t.wall > 0.5 * t.outer_diameter {
-                return Err(invalid(
-                    f("wall"),
-                    format!(
-                        "{} m exceeds half the outer diameter {} m",
-                        t.wall, t.outer_diameter
-                    ),
-                ));
+                return Err(invalid(f("wall"), format!("{} m exceeds half the outer diameter {} m", t.wall, t.outer_diameter)));
             }
             pos(&f("youngs_modulus"), t.youngs_modulus)?;
             pos(&f("shear_modulus"), t.shear_modulus)?;
@@ -754,13 +680,7 @@ impl Vehicle {
             let field = format!("geometry.{name}");
             finite3(&field, p)?;
             if p[1] != 0.0 {
-                return Err(invalid(
-                    field,
-                    format!(
-                        "t = {} m: the leg is planar, its points must have t = 0",
-                        p[1]
-                    ),
-                ));
+                return Err(invalid(field, format!("t = {} m: the leg is planar, its points must have t = 0", p[1])));
             }
         }
         pos("geometry.aux_half_spacing", g.aux_half_spacing)?;
@@ -775,10 +695,7 @@ impl Vehicle {
         }
         let cross = (g.b[0] - g.a[0]) * (g.c[2] - g.a[2]) - (g.b[2] - g.a[2]) * (g.c[0] - g.a[0]);
         if cross.abs() <= 1e-9 * ab * ac {
-            return Err(invalid(
-                "geometry.c",
-                "A, B and C are collinear: the leg cannot stroke",
-            ));
+            return Err(invalid("geometry.c", "A, B and C are collinear: the leg cannot stroke"));
         }
         let s_max = self.spring.s_max;
         let (lm, lr) = (g.main_strut_length, g.spring_rod_length);
@@ -790,20 +707,17 @@ impl Vehicle {
         }
         let bc_min = bc - s_max;
         if lm >= bc_min {
-            return Err(invalid(
-                "geometry.main_strut_length",
-                format!("{lm} m is not shorter than |BC| at full stroke ({bc_min:.4} m)"),
-            ));
+            return Err(invalid("geometry.main_strut_length", format!("{lm} m is not shorter than |BC| at full stroke ({bc_min:.4} m)")));
         }
         if lr >= bc_min {
-            return Err(invalid(
-                "geometry.spring_rod_length",
-                format!("{lr} m is not shorter than |BC| at full stroke ({bc_min:.4} m)"),
-            ));
+            return Err(invalid("geometry.spring_rod_length", format!("{lr} m is not shorter than |BC| at full stroke ({bc_min:.4} m)")));
         }
         // The triangle ABC must close over the whole stroke 0..s_max.
         if bc_min <= (ac - ab).abs() {
-            return Err(invalid("spring.s_max", format!("at s = {s_max} m the triangle ABC cannot close (|BC| {bc_min:.4} <= ||AC| - |AB|| {:.4})", (ac - ab).abs())));
+            return Err(invalid(
+                "spring.s_max",
+                format!("at s = {s_max} m the triangle ABC cannot close (|BC| {bc_min:.4} <= ||AC| - |AB|| {:.4})", (ac - ab).abs()),
+            ));
         }
         Ok(())
     }
@@ -859,10 +773,7 @@ impl Vehicle {
         // Along AB from A, and perpendicular.
         let along = (r1 * r1 - r2 * r2 + dl * dl) / (2.0 * dl);
         let h = side * (r1 * r1 - along * along).sqrt();
-        let pos = (
-            a[0] + along * e[0] + h * n[0],
-            a[1] + along * e[1] + h * n[1],
-        );
+        let pos = (a[0] + along * e[0] + h * n[0], a[1] + along * e[1] + h * n[1]);
         let d_along = r2 / dl; // d(along)/ds, since d r2/ds = -1
         let d_h = -along / h * d_along;
         let rate = (d_along * e[0] + d_h * n[0], d_along * e[1] + d_h * n[1]);
@@ -892,11 +803,7 @@ pub enum FlexPart {
 
 impl FlexPart {
     /// The parts in the lander's order.
-    pub const ALL: [FlexPart; 3] = [
-        FlexPart::MainStrut,
-        FlexPart::SpringRod,
-        FlexPart::AuxStruts,
-    ];
+    pub const ALL: [FlexPart; 3] = [FlexPart::MainStrut, FlexPart::SpringRod, FlexPart::AuxStruts];
 
     /// Its position in [`FlexPart::ALL`] (and among a leg's three bodies).
     pub fn index(self) -> usize {
@@ -1014,17 +921,11 @@ impl Vehicle {
         let body = match (&tube.modal, &tube.modal_file) {
             (None, None) => return Ok(None),
             (None, Some(f)) => {
-                return Err(invalid(
-                    field,
-                    format!("{}: set but not read (build the vehicle with Vehicle::from_file or from_toml_str)", f.display()),
-                ))
+                return Err(invalid(field, format!("{}: set but not read (build the vehicle with Vehicle::from_file or from_toml_str)", f.display())))
             }
             (Some(b), _) => b,
         };
-        let label = tube
-            .modal_file
-            .as_ref()
-            .map_or_else(|| "modal data".to_string(), |f| f.display().to_string());
+        let label = tube.modal_file.as_ref().map_or_else(|| "modal data".to_string(), |f| f.display().to_string());
         let fail = |reason: String| invalid(&field, format!("{label}: {reason}"));
         let r = self.part_reference(part);
         let legs = format!("legs.{}", part.legs_key());
@@ -1040,10 +941,7 @@ impl Vehicle {
                 )));
             }
         }
-        for (what, c) in [
-            ("com", body.com),
-            ("invariants.i2 / i1", body.inv.i2 / body.inv.i1),
-        ] {
+        for (what, c) in [("com", body.com), ("invariants.i2 / i1", body.inv.i2 / body.inv.i1)] {
             if outside(c.norm(), MODAL_COM_TOL) {
                 return Err(fail(format!(
                     "{what} = [{}, {}, {}] m is not at the body-frame origin, the part's centre of mass ({legs}.com_distance) (distance {:.3e} m, tolerance {MODAL_COM_TOL:e} m)",
@@ -1055,11 +953,8 @@ impl Vehicle {
         for (what, j) in [("inertia", body.inertia), ("invariants.i7", body.inv.i7)] {
             let d = (j - r.inertia).amax() / scale;
             if outside(d, MODAL_MASS_TOL) {
-                let row = |m: &Matrix3<f64>, i: usize| {
-                    format!("[{:.6}, {:.6}, {:.6}]", m[(i, 0)], m[(i, 1)], m[(i, 2)])
-                };
-                let show =
-                    |m: &Matrix3<f64>| format!("[{}, {}, {}]", row(m, 0), row(m, 1), row(m, 2));
+                let row = |m: &Matrix3<f64>, i: usize| format!("[{:.6}, {:.6}, {:.6}]", m[(i, 0)], m[(i, 1)], m[(i, 2)]);
+                let show = |m: &Matrix3<f64>| format!("[{}, {}, {}]", row(m, 0), row(m, 1), row(m, 2));
                 return Err(fail(format!(
                     "{what} = {} kg m^2 differs from {legs}.inertia in B axes (leg at azimuth 0) = {} kg m^2 (largest difference {d:.3e} of the largest entry, tolerance {MODAL_MASS_TOL:e})",
                     show(&j),
@@ -1070,26 +965,16 @@ impl Vehicle {
         let mut interface = Vec::with_capacity(r.interface.len());
         let mut used = vec![false; body.interface.len()];
         for (name, want) in part.interface_names().iter().zip(&r.interface) {
-            let near: Vec<usize> = (0..body.interface.len())
-                .filter(|&i| (body.interface[i].pos - want).norm() <= MODAL_POINT_TOL)
-                .collect();
+            let near: Vec<usize> = (0..body.interface.len()).filter(|&i| (body.interface[i].pos - want).norm() <= MODAL_POINT_TOL).collect();
             let pos = format!("[{:.4}, {:.4}, {:.4}] m", want.x, want.y, want.z);
             match near.as_slice() {
                 [i] if !used[*i] => {
                     used[*i] = true;
                     interface.push(body.interface[*i].clone());
                 }
-                [i] => {
-                    return Err(fail(format!(
-                        "interface point {i} of the file is within {MODAL_POINT_TOL} m of two of the part's interface points"
-                    )))
-                }
+                [i] => return Err(fail(format!("interface point {i} of the file is within {MODAL_POINT_TOL} m of two of the part's interface points"))),
                 [] => {
-                    let nearest = body
-                        .interface
-                        .iter()
-                        .map(|p| (p.pos - want).norm())
-                        .fold(f64::INFINITY, f64::min);
+                    let nearest = body.interface.iter().map(|p| (p.pos - want).norm()).fold(f64::INFINITY, f64::min);
                     let hint = if nearest.is_finite() {
                         format!("the nearest of the file's {} interface points is {:.4} m away", body.interface.len(), nearest)
                     } else {
@@ -1108,10 +993,7 @@ impl Vehicle {
                 }
             }
         }
-        Ok(Some(ModalBody {
-            interface,
-            ..body.clone()
-        }))
+        Ok(Some(ModalBody { interface, ..body.clone() }))
     }
 }
 
@@ -1145,10 +1027,7 @@ fn nonneg(field: &str, v: f64) -> Result<(), VehicleError> {
 fn finite3(field: &str, v: &[f64; 3]) -> Result<(), VehicleError> {
     for (i, x) in v.iter().enumerate() {
         if !x.is_finite() {
-            return Err(invalid(
-                field,
-                format!("component {} = {x} is not finite", i + 1),
-            ));
+            return Err(invalid(field, format!("component {} = {x} is not finite", i + 1)));
         }
     }
     Ok(())
@@ -1159,14 +1038,7 @@ fn finite3(field: &str, v: &[f64; 3]) -> Result<(), VehicleError> {
 fn inertia(field: &str, i: &[f64; 3]) -> Result<(), VehicleError> {
     finite3(field, i)?;
     if let Some(k) = i.iter().position(|&x| x <= 0.0) {
-        return Err(invalid(
-            field,
-            format!(
-                "{} = {} kg m^2: the inertia tensor must be positive definite",
-                ["Ixx", "Iyy", "Izz"][k],
-                i[k]
-            ),
-        ));
+        return Err(invalid(field, format!("{} = {} kg m^2: the inertia tensor must be positive definite", ["Ixx", "Iyy", "Izz"][k], i[k])));
     }
     let sum: f64 = i.iter().sum();
     for k in 0..3 {
@@ -1188,37 +1060,17 @@ fn inertia(field: &str, i: &[f64; 3]) -> Result<(), VehicleError> {
 
 fn table(field: &str, t: &Table) -> Result<(), VehicleError> {
     if t.x.len() != t.y.len() {
-        return Err(invalid(
-            field,
-            format!("x has {} values but y has {}", t.x.len(), t.y.len()),
-        ));
+        return Err(invalid(field, format!("x has {} values but y has {}", t.x.len(), t.y.len())));
     }
     if t.x.len() < MIN_TABLE_POINTS {
-        return Err(invalid(
-            field,
-            format!(
-                "{} points: at least {MIN_TABLE_POINTS} are needed",
-                t.x.len()
-            ),
-        ));
+        return Err(invalid(field, format!("{} points: at least {MIN_TABLE_POINTS} are needed", t.x.len())));
     }
     for (i, (x, y)) in t.x.iter().zip(&t.y).enumerate() {
         if !x.is_finite() || !y.is_finite() {
-            return Err(invalid(
-                field,
-                format!("point {} ({x}, {y}) is not finite", i + 1),
-            ));
+            return Err(invalid(field, format!("point {} ({x}, {y}) is not finite", i + 1)));
         }
         if i > 0 && *x <= t.x[i - 1] {
-            return Err(invalid(
-                field,
-                format!(
-                    "x is not strictly increasing: x[{}] = {x} after x[{}] = {}",
-                    i + 1,
-                    i,
-                    t.x[i - 1]
-                ),
-            ));
+            return Err(invalid(field, format!("x is not strictly increasing: x[{}] = {x} after x[{}] = {}", i + 1, i, t.x[i - 1])));
         }
     }
     Ok(())
@@ -1229,10 +1081,7 @@ pub(crate) fn validate_contact(c: &ContactParams, prefix: &str) -> Result<(), Ve
     pos(&format!("{prefix}stiffness"), c.stiffness)?;
     finite(&format!("{prefix}exponent"), c.exponent)?;
     if c.exponent < 1.0 {
-        return Err(invalid(
-            format!("{prefix}exponent"),
-            format!("{} must be at least 1", c.exponent),
-        ));
+        return Err(invalid(format!("{prefix}exponent"), format!("{} must be at least 1", c.exponent)));
     }
     nonneg(&format!("{prefix}damping"), c.damping)?;
     pos(&format!("{prefix}dmax"), c.dmax)?;
@@ -1246,13 +1095,7 @@ pub(crate) fn validate_friction(f: &FrictionParams, prefix: &str) -> Result<(), 
     pos(&format!("{prefix}v_stiction"), f.v_stiction)?;
     pos(&format!("{prefix}v_friction"), f.v_friction)?;
     if f.v_friction <= f.v_stiction {
-        return Err(invalid(
-            format!("{prefix}v_friction"),
-            format!(
-                "{} m/s must exceed v_stiction = {} m/s",
-                f.v_friction, f.v_stiction
-            ),
-        ));
+        return Err(invalid(format!("{prefix}v_friction"), format!("{} m/s must exceed v_stiction = {} m/s", f.v_friction, f.v_stiction)));
     }
     Ok(())
 }
@@ -1287,10 +1130,7 @@ mod tests {
 
     /// A scratch directory unique to one test (no shared state between parallel tests).
     fn scratch(name: &str) -> PathBuf {
-        let d = std::env::temp_dir().join(format!(
-            "touchdown-vehicle-test-{}-{name}",
-            std::process::id()
-        ));
+        let d = std::env::temp_dir().join(format!("touchdown-vehicle-test-{}-{name}", std::process::id()));
         std::fs::create_dir_all(&d).unwrap();
         d
     }
@@ -1299,20 +1139,14 @@ mod tests {
         match Vehicle::from_toml_str(text, Some(&res_dir())) {
             Err(VehicleError::Invalid { field: f, reason }) => {
                 assert_eq!(f, field, "reason: {reason}");
-                assert!(
-                    reason.contains(reason_part),
-                    "reason `{reason}` lacks `{reason_part}`"
-                );
+                assert!(reason.contains(reason_part), "reason `{reason}` lacks `{reason_part}`");
             }
             other => panic!("expected Invalid({field}), got {other:?}"),
         }
     }
 
     fn replace(from: &str, to: &str) -> String {
-        assert!(
-            REFERENCE_TOML.contains(from),
-            "reference TOML lacks `{from}`"
-        );
+        assert!(REFERENCE_TOML.contains(from), "reference TOML lacks `{from}`");
         REFERENCE_TOML.replacen(from, to, 1)
     }
 
@@ -1333,52 +1167,15 @@ mod tests {
         assert_eq!(v.spring.stiffness.y[0], 25000.0);
         assert_eq!(v.spring.damping.x[0], -1.5);
         assert_eq!(v.spring.s_max, 0.30);
-        assert_eq!(
-            v.spring.extension_stop,
-            EndStop {
-                stiffness: 5e7,
-                damping: 5e4
-            }
-        );
-        assert_eq!(
-            v.spring.bottoming_stop,
-            EndStop {
-                stiffness: 1e8,
-                damping: 1e5
-            }
-        );
-        assert_eq!(
-            v.contact,
-            ContactParams {
-                stiffness: 1e8,
-                exponent: 2.0,
-                damping: 1e7,
-                dmax: 1e-4,
-                radius: 0.2
-            }
-        );
-        assert_eq!(
-            v.friction,
-            FrictionParams {
-                mu_static: 0.6,
-                mu_dynamic: 0.4,
-                v_stiction: 0.1,
-                v_friction: 1.0
-            }
-        );
+        assert_eq!(v.spring.extension_stop, EndStop { stiffness: 5e7, damping: 5e4 });
+        assert_eq!(v.spring.bottoming_stop, EndStop { stiffness: 1e8, damping: 1e5 });
+        assert_eq!(v.contact, ContactParams { stiffness: 1e8, exponent: 2.0, damping: 1e7, dmax: 1e-4, radius: 0.2 });
+        assert_eq!(v.friction, FrictionParams { mu_static: 0.6, mu_dynamic: 0.4, v_stiction: 0.1, v_friction: 1.0 });
         assert_eq!(v.thrust.t0, 92020.0);
         assert_eq!(v.thrust.profile.p, [-0.25, -0.15, -0.10]);
         assert_eq!(v.wind.speed, 10.0);
         assert_eq!(v.wind.direction_deg, 180.0);
-        assert_eq!(
-            v.wind.load,
-            WindParams {
-                density: 1.29,
-                cw: 0.9,
-                area: 45.3,
-                height: 7.70
-            }
-        );
+        assert_eq!(v.wind.load, WindParams { density: 1.29, cw: 0.9, area: 45.3, height: 7.70 });
         assert_eq!(v.flex.damping_ratio, 0.02);
         assert_eq!((v.flex.basis, v.flex.damping), (FlexBasis::CraigBampton, FlexDamping::Adams));
         assert_eq!(v.flex.footpad, Footpad { mass: 20.0, inertia: [0.3125, 0.3125, 0.625] });
@@ -1393,11 +1190,7 @@ mod tests {
         let f = 0.5 * w.density * v.wind.speed.powi(2) * w.cw * w.area;
         assert_relative_eq!(f, 2629.7, epsilon = 0.05);
         let p = v.thrust.profile;
-        let fp = |t: f64| {
-            p.p0 + (0..3)
-                .map(|i| p.p[i] * (p.alpha[i] * t + p.beta[i]).tanh())
-                .sum::<f64>()
-        };
+        let fp = |t: f64| p.p0 + (0..3).map(|i| p.p[i] * (p.alpha[i] * t + p.beta[i]).tanh()).sum::<f64>();
         assert_relative_eq!(fp(0.0), 1.0, epsilon = 5e-6);
         assert_relative_eq!(fp(0.3), 0.75, epsilon = 5e-6);
         assert_relative_eq!(fp(1.0), 0.20222, epsilon = 5e-6);
@@ -1441,10 +1234,7 @@ mod tests {
             let bc = ((r - 1.5f64).powi(2) + (z - 1.8f64).powi(2)).sqrt();
             assert_relative_eq!(ac, v.ac_length(), epsilon = 1e-12);
             assert_relative_eq!(bc, v.bc_length() - s, epsilon = 1e-12);
-            assert!(
-                r > 3.4 && z > -1.0,
-                "C moves outwards and up as the spring compresses"
-            );
+            assert!(r > 3.4 && z > -1.0, "C moves outwards and up as the spring compresses");
         }
         // Derivatives at 0: analytic vs central differences vs vehicle.md's check values.
         let ((_, _), (dr, dz)) = v.planar_foot_with_rate(0.0);
@@ -1478,75 +1268,25 @@ mod tests {
 
     #[test]
     fn paper_aux_inertia_rejected() {
-        expect_invalid(
-            &replace(
-                "inertia = [65.8, 55.3, 10.5]",
-                "inertia = [65.8, 55.3, 1.18]",
-            ),
-            "legs.aux.inertia",
-            "triangle",
-        );
+        expect_invalid(&replace("inertia = [65.8, 55.3, 10.5]", "inertia = [65.8, 55.3, 1.18]"), "legs.aux.inertia", "triangle");
     }
 
     #[test]
     fn non_positive_inertia_and_mass_rejected() {
-        expect_invalid(
-            &replace(
-                "inertia = [7.47, 7.46, 0.16]",
-                "inertia = [7.47, 7.46, -0.16]",
-            ),
-            "legs.main_strut.inertia",
-            "positive definite",
-        );
-        expect_invalid(
-            &replace("mass = 28.38", "mass = 0.0"),
-            "legs.spring_rod.mass",
-            "positive",
-        );
-        expect_invalid(
-            &replace("mass = 8325.38", "mass = nan"),
-            "cabin.mass",
-            "not finite",
-        );
-        expect_invalid(
-            &replace("mass = 8325.38", "mass = inf"),
-            "cabin.mass",
-            "not finite",
-        );
+        expect_invalid(&replace("inertia = [7.47, 7.46, 0.16]", "inertia = [7.47, 7.46, -0.16]"), "legs.main_strut.inertia", "positive definite");
+        expect_invalid(&replace("mass = 28.38", "mass = 0.0"), "legs.spring_rod.mass", "positive");
+        expect_invalid(&replace("mass = 8325.38", "mass = nan"), "cabin.mass", "not finite");
+        expect_invalid(&replace("mass = 8325.38", "mass = inf"), "cabin.mass", "not finite");
     }
 
     #[test]
     fn bad_geometry_rejected() {
-        expect_invalid(
-            &replace("main_strut_length = 2.00", "main_strut_length = 1.70"),
-            "geometry.spring_rod_length",
-            "overlap",
-        );
-        expect_invalid(
-            &replace("spring_rod_length = 1.60", "spring_rod_length = 3.2"),
-            "geometry.spring_rod_length",
-            "shorter",
-        );
-        expect_invalid(
-            &replace("main_strut_length = 2.00", "main_strut_length = 3.1"),
-            "geometry.main_strut_length",
-            "shorter",
-        );
-        expect_invalid(
-            &replace("c = [3.40, 0.0, -1.00]", "c = [1.50, 0.0, -1.00]"),
-            "geometry.c",
-            "collinear",
-        );
-        expect_invalid(
-            &replace("c = [3.40, 0.0, -1.00]", "c = [3.40, 0.1, -1.00]"),
-            "geometry.c",
-            "planar",
-        );
-        expect_invalid(
-            &replace("aux_half_spacing = 0.40", "aux_half_spacing = 0.0"),
-            "geometry.aux_half_spacing",
-            "positive",
-        );
+        expect_invalid(&replace("main_strut_length = 2.00", "main_strut_length = 1.70"), "geometry.spring_rod_length", "overlap");
+        expect_invalid(&replace("spring_rod_length = 1.60", "spring_rod_length = 3.2"), "geometry.spring_rod_length", "shorter");
+        expect_invalid(&replace("main_strut_length = 2.00", "main_strut_length = 3.1"), "geometry.main_strut_length", "shorter");
+        expect_invalid(&replace("c = [3.40, 0.0, -1.00]", "c = [1.50, 0.0, -1.00]"), "geometry.c", "collinear");
+        expect_invalid(&replace("c = [3.40, 0.0, -1.00]", "c = [3.40, 0.1, -1.00]"), "geometry.c", "planar");
+        expect_invalid(&replace("aux_half_spacing = 0.40", "aux_half_spacing = 0.0"), "geometry.aux_half_spacing", "positive");
     }
 
     /// `[cabin_contact]`: the reference values (the cabin's dimensions, the footpads' laws); a
@@ -1560,9 +1300,11 @@ mod tests {
         assert_eq!(c, CabinContact::from_cabin(&v.cabin, &v.contact, &v.friction));
         let start = REFERENCE_TOML.find("[cabin_contact]").unwrap();
         let end = start + REFERENCE_TOML[start..].find("[thrust]").unwrap();
-        let without = format!("{}{}", &REFERENCE_TOML[..start], &REFERENCE_TOML[end..])
-            .replacen("diameter = 3.0", "diameter = 2.8", 1)
-            .replacen("damping = 1.0e7", "damping = 2.0e7", 1);
+        let without = format!("{}{}", &REFERENCE_TOML[..start], &REFERENCE_TOML[end..]).replacen("diameter = 3.0", "diameter = 2.8", 1).replacen(
+            "damping = 1.0e7",
+            "damping = 2.0e7",
+            1,
+        );
         let w = Vehicle::from_toml_str(&without, Some(&res_dir())).unwrap();
         assert_eq!(w.cabin_contact.radius, 1.4);
         assert_eq!(w.cabin_contact.damping, 2.0e7);
@@ -1584,46 +1326,14 @@ mod tests {
 
     #[test]
     fn bad_contact_friction_rejected() {
-        expect_invalid(
-            &replace("stiffness = 1.0e8", "stiffness = -1.0e8"),
-            "contact.stiffness",
-            "positive",
-        );
-        expect_invalid(
-            &replace("exponent = 2.0", "exponent = 0.5"),
-            "contact.exponent",
-            "at least 1",
-        );
-        expect_invalid(
-            &replace("v_friction = 1.0", "v_friction = 0.05"),
-            "friction.v_friction",
-            "exceed",
-        );
-        expect_invalid(
-            &replace("mu_static = 0.6", "mu_static = -0.6"),
-            "friction.mu_static",
-            "negative",
-        );
-        expect_invalid(
-            &replace("damping_ratio = 0.02", "damping_ratio = 1.5"),
-            "flex.damping_ratio",
-            "[0, 1)",
-        );
-        expect_invalid(
-            &replace("wall = 0.008", "wall = 0.08"),
-            "flex.main_strut.wall",
-            "half",
-        );
-        expect_invalid(
-            &replace("mass = 20.0 ", "mass = 200.0 "),
-            "flex.footpad.mass",
-            "legs.aux.mass = 191.7 kg",
-        );
-        expect_invalid(
-            &replace("inertia = [0.3125, 0.3125, 0.625]", "inertia = [0.31, 0.31, 0.63]"),
-            "flex.footpad.inertia",
-            "not a physical inertia",
-        );
+        expect_invalid(&replace("stiffness = 1.0e8", "stiffness = -1.0e8"), "contact.stiffness", "positive");
+        expect_invalid(&replace("exponent = 2.0", "exponent = 0.5"), "contact.exponent", "at least 1");
+        expect_invalid(&replace("v_friction = 1.0", "v_friction = 0.05"), "friction.v_friction", "exceed");
+        expect_invalid(&replace("mu_static = 0.6", "mu_static = -0.6"), "friction.mu_static", "negative");
+        expect_invalid(&replace("damping_ratio = 0.02", "damping_ratio = 1.5"), "flex.damping_ratio", "[0, 1)");
+        expect_invalid(&replace("wall = 0.008", "wall = 0.08"), "flex.main_strut.wall", "half");
+        expect_invalid(&replace("mass = 20.0 ", "mass = 200.0 "), "flex.footpad.mass", "legs.aux.mass = 191.7 kg");
+        expect_invalid(&replace("inertia = [0.3125, 0.3125, 0.625]", "inertia = [0.31, 0.31, 0.63]"), "flex.footpad.inertia", "not a physical inertia");
         // the basis and the damping model are named; a misspelt one is an error naming the line
         // and the valid values
         for (from, to, valid) in [
@@ -1641,20 +1351,13 @@ mod tests {
     }
 
     fn inline_tables(stiff: &str, damp: &str) -> String {
-        replace(
-            "stiffness = { file = \"data/spring_stiffness.csv\" }",
-            stiff,
-        )
-        .replacen("damping = { file = \"data/spring_damping.csv\" }", damp, 1)
+        replace("stiffness = { file = \"data/spring_stiffness.csv\" }", stiff).replacen("damping = { file = \"data/spring_damping.csv\" }", damp, 1)
     }
 
     #[test]
     fn inline_tables_accepted_and_checked() {
         let d = "damping = { x = [-1.0, 0.0, 1.0], y = [-1e5, 0.0, 1e5] }";
-        let text = inline_tables(
-            "stiffness = { x = [0.0, 0.1, 0.3], y = [25000, 38000, 256000] }",
-            d,
-        );
+        let text = inline_tables("stiffness = { x = [0.0, 0.1, 0.3], y = [25000, 38000, 256000] }", d);
         let v = Vehicle::from_toml_str(&text, None).unwrap();
         assert_eq!(v.spring.stiffness.y, vec![25000.0, 38000.0, 256000.0]);
         assert_eq!(v.spring.damping.x, vec![-1.0, 0.0, 1.0]);
@@ -1665,24 +1368,12 @@ mod tests {
             }
             other => panic!("{other:?}"),
         };
-        bad(
-            "stiffness = { x = [0.0, 0.1, 0.1], y = [1, 2, 3] }",
-            "strictly increasing",
-        );
-        bad(
-            "stiffness = { x = [0.0, 0.2, 0.1], y = [1, 2, 3] }",
-            "strictly increasing",
-        );
+        bad("stiffness = { x = [0.0, 0.1, 0.1], y = [1, 2, 3] }", "strictly increasing");
+        bad("stiffness = { x = [0.0, 0.2, 0.1], y = [1, 2, 3] }", "strictly increasing");
         bad("stiffness = { x = [0.0, 0.1], y = [1, 2] }", "at least 3");
         bad("stiffness = { x = [0.0, 0.1, 0.2], y = [1, 2] }", "y has 2");
-        bad(
-            "stiffness = { x = [0.0, 0.1, 0.2], y = [1, nan, 3] }",
-            "not finite",
-        );
-        bad(
-            "stiffness = { file = \"a.csv\", x = [0.0, 0.1, 0.2], y = [1, 2, 3] }",
-            "not both",
-        );
+        bad("stiffness = { x = [0.0, 0.1, 0.2], y = [1, nan, 3] }", "not finite");
+        bad("stiffness = { file = \"a.csv\", x = [0.0, 0.1, 0.2], y = [1, 2, 3] }", "not both");
         bad("stiffness = { x = [0.0, 0.1, 0.2] }", "both");
     }
 
@@ -1701,12 +1392,7 @@ mod tests {
         let line_no = text.lines().position(|l| l.starts_with("lenght")).unwrap() + 1;
         match Vehicle::from_toml_str(&text, Some(&res_dir())) {
             Err(e @ VehicleError::Toml { .. }) => {
-                let VehicleError::Toml {
-                    line, ref message, ..
-                } = e
-                else {
-                    unreachable!()
-                };
+                let VehicleError::Toml { line, ref message, .. } = e else { unreachable!() };
                 assert_eq!(line, Some(line_no));
                 assert!(message.contains("lenght"), "{message}");
                 assert!(e.to_string().contains(&format!("line {line_no}")));
@@ -1715,10 +1401,7 @@ mod tests {
         }
         // Wrong type.
         let text = replace("gravity = 9.81", "gravity = \"9.81\"");
-        assert!(matches!(
-            Vehicle::from_toml_str(&text, Some(&res_dir())),
-            Err(VehicleError::Toml { line: Some(_), .. })
-        ));
+        assert!(matches!(Vehicle::from_toml_str(&text, Some(&res_dir())), Err(VehicleError::Toml { line: Some(_), .. })));
     }
 
     #[test]
@@ -1727,28 +1410,17 @@ mod tests {
         std::fs::create_dir_all(d.join("tables")).unwrap();
         std::fs::write(d.join("tables/k.csv"), "s,F\n0,1\n0.1,2\n\n0.2,3\n").unwrap();
         std::fs::write(d.join("tables/c.csv"), "# comment\n-1,-5\n0,0\n1,5\n").unwrap();
-        let text = inline_tables(
-            "stiffness = { file = \"tables/k.csv\" }",
-            "damping = { file = \"tables/c.csv\" }",
-        );
+        let text = inline_tables("stiffness = { file = \"tables/k.csv\" }", "damping = { file = \"tables/c.csv\" }");
         std::fs::write(d.join("v.toml"), &text).unwrap();
         let v = Vehicle::from_file(&d.join("v.toml")).unwrap();
-        assert_eq!(
-            v.spring.stiffness,
-            Table {
-                x: vec![0.0, 0.1, 0.2],
-                y: vec![1.0, 2.0, 3.0]
-            }
-        );
+        assert_eq!(v.spring.stiffness, Table { x: vec![0.0, 0.1, 0.2], y: vec![1.0, 2.0, 3.0] });
         assert_eq!(v.spring.damping.y, vec![-5.0, 0.0, 5.0]);
         // A bad row: file and line in the error.
         std::fs::write(d.join("tables/k.csv"), "s,F\n0,1\n0.1,x2\n0.2,3\n").unwrap();
         match Vehicle::from_file(&d.join("v.toml")) {
             Err(e @ VehicleError::Csv { .. }) => {
                 let msg = e.to_string();
-                let VehicleError::Csv { file, line, .. } = e else {
-                    unreachable!()
-                };
+                let VehicleError::Csv { file, line, .. } = e else { unreachable!() };
                 assert_eq!(line, 3);
                 assert!(file.ends_with("tables/k.csv"));
                 assert!(msg.contains("k.csv:3"), "{msg}");
@@ -1756,10 +1428,7 @@ mod tests {
             other => panic!("{other:?}"),
         }
         std::fs::write(d.join("tables/k.csv"), "0,1\n0.1,2,7\n").unwrap();
-        assert!(matches!(
-            Vehicle::from_file(&d.join("v.toml")),
-            Err(VehicleError::Csv { line: 2, .. })
-        ));
+        assert!(matches!(Vehicle::from_file(&d.join("v.toml")), Err(VehicleError::Csv { line: 2, .. })));
         // A missing table file.
         std::fs::remove_file(d.join("tables/k.csv")).unwrap();
         match Vehicle::from_file(&d.join("v.toml")) {
@@ -1767,51 +1436,25 @@ mod tests {
             other => panic!("{other:?}"),
         }
         // A missing vehicle file.
-        assert!(matches!(
-            Vehicle::from_file(&d.join("nope.toml")),
-            Err(VehicleError::Io { .. })
-        ));
+        assert!(matches!(Vehicle::from_file(&d.join("nope.toml")), Err(VehicleError::Io { .. })));
         std::fs::remove_dir_all(&d).ok();
     }
 
     #[test]
     fn csv_parser_edge_cases() {
         let p = Path::new("t.csv");
-        assert!(matches!(
-            parse_csv_table("", p),
-            Err(VehicleError::Csv { .. })
-        ));
-        assert!(matches!(
-            parse_csv_table("a,b\n", p),
-            Err(VehicleError::Csv { .. })
-        ));
-        assert!(matches!(
-            parse_csv_table("1,2\n3,inf\n", p),
-            Err(VehicleError::Csv { line: 2, .. })
-        ));
+        assert!(matches!(parse_csv_table("", p), Err(VehicleError::Csv { .. })));
+        assert!(matches!(parse_csv_table("a,b\n", p), Err(VehicleError::Csv { .. })));
+        assert!(matches!(parse_csv_table("1,2\n3,inf\n", p), Err(VehicleError::Csv { line: 2, .. })));
         let t = parse_csv_table(" 1 , 2 \r\n3,4\n", p).unwrap();
-        assert_eq!(
-            t,
-            Table {
-                x: vec![1.0, 3.0],
-                y: vec![2.0, 4.0]
-            }
-        );
+        assert_eq!(t, Table { x: vec![1.0, 3.0], y: vec![2.0, 4.0] });
     }
 
     #[test]
     fn tube_section_properties() {
         let t = Vehicle::reference().flex.main_strut;
         let (o, i) = (0.120f64, 0.104f64);
-        assert_relative_eq!(
-            t.area(),
-            std::f64::consts::PI / 4.0 * (o * o - i * i),
-            epsilon = 1e-15
-        );
-        assert_relative_eq!(
-            t.second_moment(),
-            std::f64::consts::PI / 64.0 * (o.powi(4) - i.powi(4)),
-            epsilon = 1e-15
-        );
+        assert_relative_eq!(t.area(), std::f64::consts::PI / 4.0 * (o * o - i * i), epsilon = 1e-15);
+        assert_relative_eq!(t.second_moment(), std::f64::consts::PI / 64.0 * (o.powi(4) - i.powi(4)), epsilon = 1e-15);
     }
 }

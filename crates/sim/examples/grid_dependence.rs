@@ -28,6 +28,11 @@ fn main() {
                 f05 = s.outputs().fn_total;
             }
         }
-        println!("modes {modes} tol {tol:e} maxStep {max_step:e} h {h:e}: FnTotal(0.5) {f05:.3} FnTotal({t_end}) {:.3} steps {} wall {:.2}", s.outputs().fn_total, s.stats().steps, t0.elapsed().as_secs_f64());
+        println!(
+            "modes {modes} tol {tol:e} maxStep {max_step:e} h {h:e}: FnTotal(0.5) {f05:.3} FnTotal({t_end}) {:.3} steps {} wall {:.2}",
+            s.outputs().fn_total,
+            s.stats().steps,
+            t0.elapsed().as_secs_f64()
+        );
     }
 }

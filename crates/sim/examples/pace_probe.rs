@@ -22,7 +22,11 @@ fn main() {
     let n = (t_end / h).round() as usize;
     let t0 = std::time::Instant::now();
     for i in 1..=n {
-        if exact { s.advance_exactly_to(i as f64 * h).unwrap(); } else { s.advance_to(i as f64 * h).unwrap(); }
+        if exact {
+            s.advance_exactly_to(i as f64 * h).unwrap();
+        } else {
+            s.advance_to(i as f64 * h).unwrap();
+        }
         if read {
             std::hint::black_box(s.outputs().fn_total);
         }

@@ -9,9 +9,9 @@
 use std::fmt;
 use std::path::Path;
 
+use crate::RunParams;
 use touchdown_model::cases;
 use touchdown_model::vehicle::{Vehicle, VehicleError};
-use crate::RunParams;
 
 /// A resolved setup: the vehicle (with parameter overrides applied) and the run parameters
 /// (with the case's defaults applied).
@@ -301,19 +301,13 @@ impl Config {
 
     /// A configuration over the given base vehicle; nothing set explicitly.
     pub fn with_vehicle(base: Vehicle) -> Config {
-        Config {
-            base,
-            explicit: vec![None; PARAMS.len()],
-        }
+        Config { base, explicit: vec![None; PARAMS.len()] }
     }
 
     /// A configuration whose base vehicle is read from `path` (e.g. the FMU's
     /// `resources/vehicle.toml`); its CSV tables are read relative to the file's folder.
     pub fn from_vehicle_file(path: &Path) -> Result<Config, ConfigError> {
-        let v = Vehicle::from_file(path).map_err(|source| ConfigError::Vehicle {
-            path: path.display().to_string(),
-            source,
-        })?;
+        let v = Vehicle::from_file(path).map_err(|source| ConfigError::Vehicle { path: path.display().to_string(), source })?;
         Ok(Config::with_vehicle(v))
     }
 
@@ -344,16 +338,9 @@ impl Config {
         let i = index(name)?;
         let info = &PARAMS[i];
         if value.param_type() != info.param_type {
-            return Err(ConfigError::WrongType {
-                name: info.name.into(),
-                expected: info.param_type,
-                given: value.param_type(),
-            });
+            return Err(ConfigError::WrongType { name: info.name.into(), expected: info.param_type, given: value.param_type() });
         }
-        check(info.slot, &value).map_err(|reason| ConfigError::InvalidValue {
-            name: info.name.into(),
-            reason,
-        })?;
+        check(info.slot, &value).map_err(|reason| ConfigError::InvalidValue { name: info.name.into(), reason })?;
         self.explicit[i] = Some(value);
         Ok(())
     }
@@ -363,16 +350,11 @@ impl Config {
     /// `true`/`false`/`1`/`0` (any case), String as given.
     pub fn set_from_str(&mut self, name: &str, text: &str) -> Result<(), ConfigError> {
         let info = &PARAMS[index(name)?];
-        let bad = |what: &str| ConfigError::InvalidValue {
-            name: info.name.into(),
-            reason: format!("`{text}` is not {what}"),
-        };
+        let bad = |what: &str| ConfigError::InvalidValue { name: info.name.into(), reason: format!("`{text}` is not {what}") };
         let t = text.trim();
         let value = match info.param_type {
             ParamType::Real => ParamValue::Real(t.parse::<f64>().map_err(|_| bad("a number"))?),
-            ParamType::Integer => {
-                ParamValue::Integer(t.parse::<i32>().map_err(|_| bad("an integer"))?)
-            }
+            ParamType::Integer => ParamValue::Integer(t.parse::<i32>().map_err(|_| bad("an integer"))?),
             ParamType::Boolean => ParamValue::Boolean(match t.to_ascii_lowercase().as_str() {
                 "true" | "1" => true,
                 "false" | "0" => false,
@@ -402,10 +384,7 @@ impl Config {
         let mut vehicle = if path.is_empty() {
             self.base.clone()
         } else {
-            Vehicle::from_file(Path::new(path)).map_err(|source| ConfigError::Vehicle {
-                path: path.into(),
-                source,
-            })?
+            Vehicle::from_file(Path::new(path)).map_err(|source| ConfigError::Vehicle { path: path.into(), source })?
         };
         let real = |s: Slot, v: &Vehicle| self.value(s, v).as_real().unwrap_or(f64::NAN);
         // Model overrides (the vehicle's own values where not set).
@@ -439,46 +418,26 @@ impl Config {
         if let Err(e) = vehicle.validate() {
             // Report a rejected model value under its parameter name when it has one.
             if let VehicleError::Invalid { field, reason } = &e {
-                if let Some(info) = PARAMS
-                    .iter()
-                    .find(|p| field_of(p.slot) == Some(field.as_str()))
-                {
-                    return Err(ConfigError::InvalidValue {
-                        name: info.name.into(),
-                        reason: reason.clone(),
-                    });
+                if let Some(info) = PARAMS.iter().find(|p| field_of(p.slot) == Some(field.as_str())) {
+                    return Err(ConfigError::InvalidValue { name: info.name.into(), reason: reason.clone() });
                 }
             }
-            return Err(ConfigError::Vehicle {
-                path: path.into(),
-                source: e,
-            });
+            return Err(ConfigError::Vehicle { path: path.into(), source: e });
         }
         let int = |s: Slot| self.value(s, &vehicle).as_integer().unwrap_or(0);
         let real = |s: Slot| self.value(s, &vehicle).as_real().unwrap_or(f64::NAN);
         let run = RunParams {
             case: int(Slot::Case),
             modes: int(Slot::Modes),
-            init_v: [
-                real(Slot::InitV(0)),
-                real(Slot::InitV(1)),
-                real(Slot::InitV(2)),
-            ],
+            init_v: [real(Slot::InitV(0)), real(Slot::InitV(1)), real(Slot::InitV(2))],
             init_yaw_deg: real(Slot::InitYaw),
             init_pitch_deg: real(Slot::InitPitch),
             init_roll_deg: real(Slot::InitRoll),
-            init_w_deg: [
-                real(Slot::InitW(0)),
-                real(Slot::InitW(1)),
-                real(Slot::InitW(2)),
-            ],
+            init_w_deg: [real(Slot::InitW(0)), real(Slot::InitW(1)), real(Slot::InitW(2))],
             init_clearance: real(Slot::Clearance),
             thrust_mode: int(Slot::ThrustMode),
             thrust_t0: vehicle.thrust.t0,
-            wind_enable: self
-                .value(Slot::WindEnable, &vehicle)
-                .as_bool()
-                .unwrap_or(false),
+            wind_enable: self.value(Slot::WindEnable, &vehicle).as_bool().unwrap_or(false),
             solver_tolerance: real(Slot::Tolerance),
             solver_max_step: real(Slot::MaxStep),
         };
@@ -540,21 +499,9 @@ impl Config {
 
 /// The vehicle-file field path a model parameter overrides.
 fn field_of(slot: Slot) -> Option<&'static str> {
-    const P: [&str; 3] = [
-        "thrust.profile.p[1]",
-        "thrust.profile.p[2]",
-        "thrust.profile.p[3]",
-    ];
-    const A: [&str; 3] = [
-        "thrust.profile.alpha[1]",
-        "thrust.profile.alpha[2]",
-        "thrust.profile.alpha[3]",
-    ];
-    const BE: [&str; 3] = [
-        "thrust.profile.beta[1]",
-        "thrust.profile.beta[2]",
-        "thrust.profile.beta[3]",
-    ];
+    const P: [&str; 3] = ["thrust.profile.p[1]", "thrust.profile.p[2]", "thrust.profile.p[3]"];
+    const A: [&str; 3] = ["thrust.profile.alpha[1]", "thrust.profile.alpha[2]", "thrust.profile.alpha[3]"];
+    const BE: [&str; 3] = ["thrust.profile.beta[1]", "thrust.profile.beta[2]", "thrust.profile.beta[3]"];
     Some(match slot {
         Slot::ThrustT0 => "thrust.t0",
         Slot::P0 => "thrust.profile.p0",
@@ -579,22 +526,13 @@ fn field_of(slot: Slot) -> Option<&'static str> {
 }
 
 fn index(name: &str) -> Result<usize, ConfigError> {
-    PARAMS
-        .iter()
-        .position(|p| p.name == name)
-        .ok_or_else(|| ConfigError::UnknownName {
-            name: name.into(),
-            suggestion: suggest(name),
-        })
+    PARAMS.iter().position(|p| p.name == name).ok_or_else(|| ConfigError::UnknownName { name: name.into(), suggestion: suggest(name) })
 }
 
 /// The parameter name closest to `name` (case-insensitive edit distance), if reasonably close.
 fn suggest(name: &str) -> Option<String> {
     let lower = name.to_ascii_lowercase();
-    let (best, dist) = PARAMS
-        .iter()
-        .map(|p| (p.name, edit_distance(&lower, &p.name.to_ascii_lowercase())))
-        .min_by_key(|&(_, d)| d)?;
+    let (best, dist) = PARAMS.iter().map(|p| (p.name, edit_distance(&lower, &p.name.to_ascii_lowercase()))).min_by_key(|&(_, d)| d)?;
     (dist <= (name.chars().count() / 3).max(2)).then(|| best.to_string())
 }
 
@@ -605,9 +543,7 @@ fn edit_distance(a: &str, b: &str) -> usize {
     for (i, ca) in a.chars().enumerate() {
         let mut cur = vec![i + 1; b.len() + 1];
         for (j, cb) in b.iter().enumerate() {
-            cur[j + 1] = (prev[j] + usize::from(ca != *cb))
-                .min(prev[j + 1] + 1)
-                .min(cur[j] + 1);
+            cur[j + 1] = (prev[j] + usize::from(ca != *cb)).min(prev[j + 1] + 1).min(cur[j] + 1);
         }
         prev = cur;
     }
@@ -655,11 +591,7 @@ fn check(slot: Slot, v: &ParamValue) -> Result<(), String> {
                         Err(format!("{x} deg is not within (-90, 90)"))
                     }
                 }
-                Slot::Clearance
-                | Slot::ThrustT0
-                | Slot::WindCw
-                | Slot::WindArea
-                | Slot::WindDensity => nonneg(),
+                Slot::Clearance | Slot::ThrustT0 | Slot::WindCw | Slot::WindArea | Slot::WindDensity => nonneg(),
                 Slot::Damping | Slot::MuStatic | Slot::MuDynamic => nonneg(),
                 Slot::Stiffness => positive("contact stiffness"),
                 Slot::Dmax => positive("penetration depth"),
@@ -705,10 +637,7 @@ mod tests {
     }
 
     fn scratch(name: &str) -> PathBuf {
-        let d = std::env::temp_dir().join(format!(
-            "touchdown-config-test-{}-{name}",
-            std::process::id()
-        ));
+        let d = std::env::temp_dir().join(format!("touchdown-config-test-{}-{name}", std::process::id()));
         std::fs::create_dir_all(&d).unwrap();
         d
     }
@@ -730,54 +659,12 @@ mod tests {
     fn names_match_interface_md() {
         let names: Vec<&str> = Config::parameters().iter().map(|p| p.name).collect();
         let mut expected = vec!["case", "modes"];
-        expected.extend([
-            "init.vx",
-            "init.vy",
-            "init.vz",
-            "init.yaw",
-            "init.pitch",
-            "init.roll",
-            "init.wx",
-            "init.wy",
-            "init.wz",
-            "init.clearance",
-        ]);
-        expected.extend([
-            "thrust.mode",
-            "thrust.T0",
-            "thrust.p0",
-            "thrust.p[1]",
-            "thrust.p[2]",
-            "thrust.p[3]",
-        ]);
-        expected.extend([
-            "thrust.alpha[1]",
-            "thrust.alpha[2]",
-            "thrust.alpha[3]",
-            "thrust.beta[1]",
-            "thrust.beta[2]",
-            "thrust.beta[3]",
-        ]);
-        expected.extend([
-            "wind.enable",
-            "wind.Cw",
-            "wind.area",
-            "wind.density",
-            "wind.height",
-        ]);
-        expected.extend([
-            "contact.stiffness",
-            "contact.exponent",
-            "contact.damping",
-            "contact.dmax",
-            "contact.radius",
-        ]);
-        expected.extend([
-            "contact.muStatic",
-            "contact.muDynamic",
-            "contact.vStiction",
-            "contact.vFriction",
-        ]);
+        expected.extend(["init.vx", "init.vy", "init.vz", "init.yaw", "init.pitch", "init.roll", "init.wx", "init.wy", "init.wz", "init.clearance"]);
+        expected.extend(["thrust.mode", "thrust.T0", "thrust.p0", "thrust.p[1]", "thrust.p[2]", "thrust.p[3]"]);
+        expected.extend(["thrust.alpha[1]", "thrust.alpha[2]", "thrust.alpha[3]", "thrust.beta[1]", "thrust.beta[2]", "thrust.beta[3]"]);
+        expected.extend(["wind.enable", "wind.Cw", "wind.area", "wind.density", "wind.height"]);
+        expected.extend(["contact.stiffness", "contact.exponent", "contact.damping", "contact.dmax", "contact.radius"]);
+        expected.extend(["contact.muStatic", "contact.muDynamic", "contact.vStiction", "contact.vFriction"]);
         expected.extend(["solver.tolerance", "solver.maxStep", "vehicle"]);
         assert_eq!(names, expected);
         // Every slot distinct.
@@ -797,31 +684,18 @@ mod tests {
 
     #[test]
     fn every_name_accepted_with_its_type_only() {
-        let all = [
-            ParamType::Real,
-            ParamType::Integer,
-            ParamType::Boolean,
-            ParamType::String,
-        ];
+        let all = [ParamType::Real, ParamType::Integer, ParamType::Boolean, ParamType::String];
         for info in Config::parameters() {
             let mut c = Config::reference();
             let v = sample(info, info.param_type);
-            c.set(info.name, v.clone())
-                .unwrap_or_else(|e| panic!("{}: {e}", info.name));
+            c.set(info.name, v.clone()).unwrap_or_else(|e| panic!("{}: {e}", info.name));
             assert_eq!(c.get(info.name).unwrap(), v);
             assert!(c.is_set(info.name).unwrap());
             for t in all.iter().filter(|t| **t != info.param_type) {
                 let before = c.get(info.name).unwrap();
                 match c.set(info.name, sample(info, *t)) {
-                    Err(ConfigError::WrongType {
-                        name,
-                        expected,
-                        given,
-                    }) => {
-                        assert_eq!(
-                            (name.as_str(), expected, given),
-                            (info.name, info.param_type, *t)
-                        );
+                    Err(ConfigError::WrongType { name, expected, given }) => {
+                        assert_eq!((name.as_str(), expected, given), (info.name, info.param_type, *t));
                     }
                     other => panic!("{}: {other:?}", info.name),
                 }
@@ -835,14 +709,8 @@ mod tests {
         let r = Config::reference();
         for info in Config::parameters() {
             let mut c = Config::reference();
-            c.set_from_str(info.name, info.default)
-                .unwrap_or_else(|e| panic!("{}: {e}", info.name));
-            assert_eq!(
-                c.get(info.name).unwrap(),
-                r.get(info.name).unwrap(),
-                "{}",
-                info.name
-            );
+            c.set_from_str(info.name, info.default).unwrap_or_else(|e| panic!("{}: {e}", info.name));
+            assert_eq!(c.get(info.name).unwrap(), r.get(info.name).unwrap(), "{}", info.name);
             assert!(!info.description.is_empty());
         }
         // And interface.md's defaults.
@@ -877,10 +745,7 @@ mod tests {
             assert_eq!(r.case, n);
             assert_eq!(r.modes, k.modes);
             assert_eq!(r.init_v, k.init_v);
-            assert_eq!(
-                (r.init_yaw_deg, r.init_pitch_deg, r.init_roll_deg),
-                (k.yaw_deg, k.pitch_deg, k.roll_deg)
-            );
+            assert_eq!((r.init_yaw_deg, r.init_pitch_deg, r.init_roll_deg), (k.yaw_deg, k.pitch_deg, k.roll_deg));
             assert_eq!(r.init_w_deg, k.init_w_deg);
             assert_eq!(r.thrust_mode, k.thrust_mode);
             assert_eq!(r.wind_enable, k.wind_enable);
@@ -954,16 +819,8 @@ mod tests {
     #[test]
     fn unknown_names_suggest() {
         let mut c = Config::reference();
-        let e = c
-            .set("contact.mustatic", ParamValue::Real(0.5))
-            .unwrap_err();
-        assert_eq!(
-            e,
-            ConfigError::UnknownName {
-                name: "contact.mustatic".into(),
-                suggestion: Some("contact.muStatic".into())
-            }
-        );
+        let e = c.set("contact.mustatic", ParamValue::Real(0.5)).unwrap_err();
+        assert_eq!(e, ConfigError::UnknownName { name: "contact.mustatic".into(), suggestion: Some("contact.muStatic".into()) });
         assert!(e.to_string().contains("did you mean `contact.muStatic`"));
         match c.get("init.vzz") {
             Err(ConfigError::UnknownName { suggestion, .. }) => {
@@ -972,19 +829,10 @@ mod tests {
             other => panic!("{other:?}"),
         }
         match c.set_from_str("thrust.p[4]", "1") {
-            Err(ConfigError::UnknownName {
-                suggestion: Some(s),
-                ..
-            }) => assert!(s.starts_with("thrust.p["), "{s}"),
+            Err(ConfigError::UnknownName { suggestion: Some(s), .. }) => assert!(s.starts_with("thrust.p["), "{s}"),
             other => panic!("{other:?}"),
         }
-        assert!(matches!(
-            c.get("completely.unrelated.thing"),
-            Err(ConfigError::UnknownName {
-                suggestion: None,
-                ..
-            })
-        ));
+        assert!(matches!(c.get("completely.unrelated.thing"), Err(ConfigError::UnknownName { suggestion: None, .. })));
     }
 
     #[test]
@@ -1030,10 +878,7 @@ mod tests {
         }
         // Typed set rejects NaN too.
         let mut c = Config::reference();
-        assert!(matches!(
-            c.set("init.wx", ParamValue::Real(f64::NAN)),
-            Err(ConfigError::InvalidValue { .. })
-        ));
+        assert!(matches!(c.set("init.wx", ParamValue::Real(f64::NAN)), Err(ConfigError::InvalidValue { .. })));
         assert!(!c.is_set("init.wx").unwrap());
     }
 
@@ -1070,16 +915,10 @@ mod tests {
         let mut b = Config::reference();
         for info in Config::parameters() {
             let text = a.get(info.name).unwrap().to_string();
-            b.set_from_str(info.name, &text)
-                .unwrap_or_else(|e| panic!("{}={text}: {e}", info.name));
+            b.set_from_str(info.name, &text).unwrap_or_else(|e| panic!("{}={text}: {e}", info.name));
         }
         for info in Config::parameters() {
-            assert_eq!(
-                a.get(info.name).unwrap(),
-                b.get(info.name).unwrap(),
-                "{}",
-                info.name
-            );
+            assert_eq!(a.get(info.name).unwrap(), b.get(info.name).unwrap(), "{}", info.name);
         }
     }
 
@@ -1090,74 +929,38 @@ mod tests {
         assert_eq!(c.base_vehicle(), &Vehicle::reference());
         // A missing file.
         match Config::from_vehicle_file(Path::new("/nonexistent/dir/vehicle.toml")) {
-            Err(ConfigError::Vehicle {
-                path,
-                source: VehicleError::Io { .. },
-            }) => assert!(path.contains("nonexistent")),
+            Err(ConfigError::Vehicle { path, source: VehicleError::Io { .. } }) => assert!(path.contains("nonexistent")),
             other => panic!("{other:?}"),
         }
         // A `vehicle` path naming a file with other values, loaded at resolve, overrides on top.
         let d = scratch("vehicle");
-        let text = touchdown_model::vehicle::REFERENCE_TOML
-            .replacen("mu_static = 0.6", "mu_static = 0.7", 1)
-            .replacen("damping = 1.0e7", "damping = 2.0e7", 1);
+        let text = touchdown_model::vehicle::REFERENCE_TOML.replacen("mu_static = 0.6", "mu_static = 0.7", 1).replacen("damping = 1.0e7", "damping = 2.0e7", 1);
         std::fs::create_dir_all(d.join("data")).unwrap();
         for f in ["spring_stiffness.csv", "spring_damping.csv"] {
             std::fs::copy(res_dir().join("data").join(f), d.join("data").join(f)).unwrap();
         }
         std::fs::write(d.join("v.toml"), &text).unwrap();
         let mut c = Config::reference();
-        c.set(
-            "vehicle",
-            ParamValue::String(d.join("v.toml").display().to_string()),
-        )
-        .unwrap();
+        c.set("vehicle", ParamValue::String(d.join("v.toml").display().to_string())).unwrap();
         c.set("contact.damping", ParamValue::Real(3e6)).unwrap();
         let s = c.resolve().unwrap();
         assert_eq!(s.vehicle.friction.mu_static, 0.7);
         assert_eq!(s.vehicle.contact.damping, 3e6);
         // A vehicle file with an impossible inertia: the error names the file and the field.
-        std::fs::write(
-            d.join("bad.toml"),
-            text.replacen(
-                "inertia = [65.8, 55.3, 10.5]",
-                "inertia = [65.8, 55.3, 1.18]",
-                1,
-            ),
-        )
-        .unwrap();
-        c.set(
-            "vehicle",
-            ParamValue::String(d.join("bad.toml").display().to_string()),
-        )
-        .unwrap();
+        std::fs::write(d.join("bad.toml"), text.replacen("inertia = [65.8, 55.3, 10.5]", "inertia = [65.8, 55.3, 1.18]", 1)).unwrap();
+        c.set("vehicle", ParamValue::String(d.join("bad.toml").display().to_string())).unwrap();
         match c.resolve() {
             Err(e @ ConfigError::Vehicle { .. }) => {
                 let msg = e.to_string();
-                assert!(
-                    msg.contains("bad.toml") && msg.contains("legs.aux.inertia"),
-                    "{msg}"
-                );
+                assert!(msg.contains("bad.toml") && msg.contains("legs.aux.inertia"), "{msg}");
             }
             other => panic!("{other:?}"),
         }
         // A syntax error in it: line and column in the message.
         std::fs::write(d.join("syntax.toml"), "gravity = 9.81\n[cabin\n").unwrap();
-        c.set(
-            "vehicle",
-            ParamValue::String(d.join("syntax.toml").display().to_string()),
-        )
-        .unwrap();
+        c.set("vehicle", ParamValue::String(d.join("syntax.toml").display().to_string())).unwrap();
         match c.resolve() {
-            Err(ConfigError::Vehicle {
-                source:
-                    VehicleError::Toml {
-                        line: Some(2),
-                        column: Some(_),
-                        ..
-                    },
-                ..
-            }) => {}
+            Err(ConfigError::Vehicle { source: VehicleError::Toml { line: Some(2), column: Some(_), .. }, .. }) => {}
             other => panic!("{other:?}"),
         }
         // Empty path: back to the base vehicle.
@@ -1181,10 +984,7 @@ mod tests {
         let c = cases::case(0).unwrap();
         assert_eq!(c.modes, r.modes);
         assert_eq!(c.init_v, r.init_v);
-        assert_eq!(
-            [c.yaw_deg, c.pitch_deg, c.roll_deg],
-            [r.init_yaw_deg, r.init_pitch_deg, r.init_roll_deg]
-        );
+        assert_eq!([c.yaw_deg, c.pitch_deg, c.roll_deg], [r.init_yaw_deg, r.init_pitch_deg, r.init_roll_deg]);
         assert_eq!(c.init_w_deg, r.init_w_deg);
         assert_eq!(c.thrust_mode, r.thrust_mode);
         assert_eq!(c.wind_enable, r.wind_enable);

@@ -195,7 +195,15 @@ pub struct Outputs {
 impl Outputs {
     /// The name of the first output that is not finite (interface.md names), if any.
     pub fn first_non_finite(&self) -> Option<String> {
-        let vec3 = [("body.x/y/z", self.body_pos), ("body.vx/vy/vz", self.body_vel), ("body.ax/ay/az", self.body_acc), ("body.theta", self.body_theta), ("body.wx/wy/wz", self.body_omega), ("deck.Fx/Fy/Fz", self.deck_force), ("deck.Mx/My/Mz", self.deck_moment)];
+        let vec3 = [
+            ("body.x/y/z", self.body_pos),
+            ("body.vx/vy/vz", self.body_vel),
+            ("body.ax/ay/az", self.body_acc),
+            ("body.theta", self.body_theta),
+            ("body.wx/wy/wz", self.body_omega),
+            ("deck.Fx/Fy/Fz", self.deck_force),
+            ("deck.Mx/My/Mz", self.deck_moment),
+        ];
         for (n, v) in vec3 {
             if v.iter().any(|x| !x.is_finite()) {
                 return Some(n.into());

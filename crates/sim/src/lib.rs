@@ -13,16 +13,16 @@ pub mod config;
 pub mod io;
 pub mod vars;
 
-pub use touchdown_model::lander::Topology;
 pub use io::{Energy, InputDerivatives, Inputs, LegOutputs, Outputs, RunParams, INPUT_DERIVATIVE_ORDER, TOLERANCE_RANGE};
+pub use touchdown_model::lander::Topology;
 
-use touchdown_core::fmath;
-use touchdown_core::bytes::{ByteReader, ByteWriter};
+use crate::config::Setup;
 use std::cell::{Cell, OnceCell, RefCell};
+use touchdown_core::bytes::{ByteReader, ByteWriter};
+use touchdown_core::fmath;
 use touchdown_core::integrator::{interpolate, GaSettings, GaState, GenAlpha, StepState};
 use touchdown_core::math::{cardan_from_matrix, rot_x, rot_y, rot_z, V3};
-use crate::config::Setup;
-use touchdown_model::lander::{BodyFrames, ContactEval, Deck, Lander, SpringEval, LanderState, LedgerAt, StepBooking, ThrustState, CABIN_CONTACTS, LEGS};
+use touchdown_model::lander::{BodyFrames, ContactEval, Deck, Lander, LanderState, LedgerAt, SpringEval, StepBooking, ThrustState, CABIN_CONTACTS, LEGS};
 
 /// Errors of the simulation API. Every message names the offending item.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -256,7 +256,13 @@ impl Simulation {
         }
         let (lo, hi) = TOLERANCE_RANGE;
         if !(lo..=hi).contains(&r.solver_tolerance) {
-            return Err(SimError::InvalidValue { name: "solver.tolerance".into(), reason: format!("{} is outside the usable range {lo:e}..{hi:e} (tighter tolerances cannot be integrated, looser ones give wrong loads)", r.solver_tolerance) });
+            return Err(SimError::InvalidValue {
+                name: "solver.tolerance".into(),
+                reason: format!(
+                    "{} is outside the usable range {lo:e}..{hi:e} (tighter tolerances cannot be integrated, looser ones give wrong loads)",
+                    r.solver_tolerance
+                ),
+            });
         }
         let (mut lander, q_ref) = Lander::with_modes(&setup.vehicle, opts.topology, r.modes as usize).map_err(|e| SimError::Build(e.to_string()))?;
         lander.set_energy_step_test(opts.energy_step_test);
@@ -264,9 +270,7 @@ impl Simulation {
         apply_environment(&mut lander, r.wind_enable, &inputs, 0.0);
         let r_gb = rot_x(r.init_roll_deg.to_radians()) * rot_y(r.init_pitch_deg.to_radians()) * rot_z(r.init_yaw_deg.to_radians());
         let w = V3::from(r.init_w_deg).map(f64::to_radians);
-        let (q0, v0) = lander
-            .initial_state(&q_ref, &r_gb, r.init_clearance, V3::from(r.init_v), w, 0.0)
-            .map_err(|e| SimError::Build(e.to_string()))?;
+        let (q0, v0) = lander.initial_state(&q_ref, &r_gb, r.init_clearance, V3::from(r.init_v), w, 0.0).map_err(|e| SimError::Build(e.to_string()))?;
         let mut settings = GaSettings { tol: r.solver_tolerance, h_max: r.solver_max_step, rho_inf: opts.rho_inf, ..GaSettings::default() };
         if let Some(h) = opts.fixed_step {
             settings.adaptive = false;
@@ -292,7 +296,19 @@ impl Simulation {
         };
         let eval = Evaluator { lander: lander.clone(), state: StepState::new(n, m), shifted: StepState::new(n, m), react: [None, None] };
         let now_lander = RefCell::new(lander.clone());
-        let mut s = Simulation { setup: setup.clone(), lander, ga, backup: st.clone(), st, serialized_len: 0, eval: RefCell::new(eval), out: OnceCell::new(), out_base: OnceCell::new(), now_lander, now_ok: Cell::new(false) };
+        let mut s = Simulation {
+            setup: setup.clone(),
+            lander,
+            ga,
+            backup: st.clone(),
+            st,
+            serialized_len: 0,
+            eval: RefCell::new(eval),
+            out: OnceCell::new(),
+            out_base: OnceCell::new(),
+            now_lander,
+            now_ok: Cell::new(false),
+        };
         // No step yet: the mean forces are the instantaneous ones.
         let o = *s.outputs();
         if let Some(n) = o.first_non_finite() {
@@ -804,7 +820,11 @@ impl Simulation {
         }
         let (n, m) = (r.u64().map_err(bad)?, r.u64().map_err(bad)?);
         if n != st.ga.cur.q.len() as u64 || m != st.ga.cur.lam.len() as u64 {
-            return Err(SimError::BadState(format!("state of a model with {n} coordinates and {m} constraints, this one has {} and {}", st.ga.cur.q.len(), st.ga.cur.lam.len())));
+            return Err(SimError::BadState(format!(
+                "state of a model with {n} coordinates and {m} constraints, this one has {} and {}",
+                st.ga.cur.q.len(),
+                st.ga.cur.lam.len()
+            )));
         }
         let res: Result<(), String> = (|| {
             st.ga.read(&mut r)?;
@@ -1110,11 +1130,18 @@ impl Simulation {
         o.thrust = lander.thrust().thrust(lander.profile(), t);
         o.stability_margin = lander.stability_margin(t);
         o.tipped_over = led.tipped || o.stability_margin < 0.0;
-        o.tipped_over_time = if led.tipped { led.tipped_time } else if o.tipped_over { t } else { -1.0 };
+        o.tipped_over_time = if led.tipped {
+            led.tipped_time
+        } else if o.tipped_over {
+            t
+        } else {
+            -1.0
+        };
         let (ke, pe, se) = lander.energies_from(&springs, &contacts, &cabin);
         let dissipated = led.dissipated(se);
         let initial_total = lander.ledger().initial_total;
-        o.energy = Energy { kinetic: ke, potential: pe, strain: se, dissipated, work: led.work, residual: initial_total + led.work - (ke + pe + se + dissipated) };
+        o.energy =
+            Energy { kinetic: ke, potential: pe, strain: se, dissipated, work: led.work, residual: initial_total + led.work - (ke + pe + se + dissipated) };
         o.solver_steps = self.ga.st.stats.steps;
         o
     }
@@ -1329,7 +1356,10 @@ fn validate_inputs(i: &Inputs) -> Result<(), SimError> {
     }
     for (v, n) in i.deck_rpy[..2].iter().zip(["deck.roll", "deck.pitch"]) {
         if v.abs() >= 1.0 {
-            return Err(SimError::InvalidValue { name: n.into(), reason: format!("{v} rad: a deck tilted by more than 1 rad (57 deg) is outside the model's range") });
+            return Err(SimError::InvalidValue {
+                name: n.into(),
+                reason: format!("{v} rad: a deck tilted by more than 1 rad (57 deg) is outside the model's range"),
+            });
         }
     }
     // Finite but extreme inputs overflow the contact and projection arithmetic (deck.x = 1e20
@@ -1347,13 +1377,22 @@ fn validate_inputs(i: &Inputs) -> Result<(), SimError> {
         }
     }
     if i.deck_rpy[2].abs() > INPUT_LIMITS.deck_yaw {
-        return Err(SimError::InvalidValue { name: "deck.yaw".into(), reason: format!("{} rad: outside the accepted range |deck.yaw| <= {:e} rad", i.deck_rpy[2], INPUT_LIMITS.deck_yaw) });
+        return Err(SimError::InvalidValue {
+            name: "deck.yaw".into(),
+            reason: format!("{} rad: outside the accepted range |deck.yaw| <= {:e} rad", i.deck_rpy[2], INPUT_LIMITS.deck_yaw),
+        });
     }
     if i.thrust_command > INPUT_LIMITS.thrust {
-        return Err(SimError::InvalidValue { name: "thrust.command".into(), reason: format!("{} N: outside the accepted range 0..{:e} N", i.thrust_command, INPUT_LIMITS.thrust) });
+        return Err(SimError::InvalidValue {
+            name: "thrust.command".into(),
+            reason: format!("{} N: outside the accepted range 0..{:e} N", i.thrust_command, INPUT_LIMITS.thrust),
+        });
     }
     if i.wind_direction_deg.abs() > INPUT_LIMITS.wind_direction {
-        return Err(SimError::InvalidValue { name: "wind.direction".into(), reason: format!("{} deg: outside the accepted range |wind.direction| <= {:e} deg", i.wind_direction_deg, INPUT_LIMITS.wind_direction) });
+        return Err(SimError::InvalidValue {
+            name: "wind.direction".into(),
+            reason: format!("{} deg: outside the accepted range |wind.direction| <= {:e} deg", i.wind_direction_deg, INPUT_LIMITS.wind_direction),
+        });
     }
     check_finite("wind.speed", i.wind_speed)?;
     if i.wind_speed < 0.0 || i.wind_speed > 100.0 {

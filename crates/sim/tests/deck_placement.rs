@@ -33,7 +33,13 @@ fn lowest_footpad_starts_init_clearance_above_any_deck_pose() {
                 let o = sim.outputs();
                 for (k, l) in o.legs.iter().enumerate() {
                     assert!(gaps[k] >= c - 1e-12, "leg {}: gap {} below the clearance", k + 1, gaps[k]);
-                    assert!(l.penetration == 0.0 && l.fn_ == 0.0 && !l.in_contact, "z {z}, roll {roll}: leg {} penetrates {} m, Fn {} N", k + 1, l.penetration, l.fn_);
+                    assert!(
+                        l.penetration == 0.0 && l.fn_ == 0.0 && !l.in_contact,
+                        "z {z}, roll {roll}: leg {} penetrates {} m, Fn {} N",
+                        k + 1,
+                        l.penetration,
+                        l.fn_
+                    );
                 }
                 assert_eq!(o.fn_total, 0.0);
                 assert_eq!(o.energy.residual, 0.0);

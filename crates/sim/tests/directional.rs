@@ -35,7 +35,11 @@ fn step_index(output: &str) -> usize {
     }
 }
 fn input_scale(input: &str) -> f64 {
-    if input == "thrust.command" { 1e6 } else { 1.0 }
+    if input == "thrust.command" {
+        1e6
+    } else {
+        1.0
+    }
 }
 
 /// Worst relative difference per output group over all declared (output, input) pairs at this
@@ -65,7 +69,11 @@ fn check(label: &str, s: &Simulation, worst: &mut Vec<(String, f64)>, at_roundin
             .iter()
             .map(|&h0| {
                 let h = h0 * input_scale(iv.name);
-                if x0 - h < 0.0 && iv.name == "thrust.command" { (at(h), y0, h) } else { (at(h), at(-h), 2.0 * h) }
+                if x0 - h < 0.0 && iv.name == "thrust.command" {
+                    (at(h), y0, h)
+                } else {
+                    (at(h), at(-h), 2.0 * h)
+                }
             })
             .collect();
         for (i, ov) in outs.iter().enumerate() {
@@ -82,7 +90,11 @@ fn check(label: &str, s: &Simulation, worst: &mut Vec<(String, f64)>, at_roundin
                 [e.kinetic, e.potential, e.strain, e.dissipated, e.work].iter().fold(0.0f64, |m, x| m.max(x.abs()))
             } else if ov.name.starts_with("deck.M") {
                 fsum * lever
-            } else if (ov.name.starts_with("leg[") && !ov.name.ends_with("penetration")) || ov.name.starts_with("deck.F") || ov.name == "FnTotal" || ov.name == "body.contactFn" {
+            } else if (ov.name.starts_with("leg[") && !ov.name.ends_with("penetration"))
+                || ov.name.starts_with("deck.F")
+                || ov.name == "FnTotal"
+                || ov.name == "body.contactFn"
+            {
                 fsum
             } else {
                 0.0
@@ -101,7 +113,11 @@ fn check(label: &str, s: &Simulation, worst: &mut Vec<(String, f64)>, at_roundin
             // deck pose; the table declares no dependence (exact at a step's end only).
             let inside_step = ov.name == "energy.dissipated" && an != 0.0;
             if !declared && !inside_step {
-                assert!(an == 0.0 && f.abs() <= round, "{label}: d {} / d {iname} is not declared but analytic {an:e}, differences {f:e} (rounding {round:e})", ov.name);
+                assert!(
+                    an == 0.0 && f.abs() <= round,
+                    "{label}: d {} / d {iname} is not declared but analytic {an:e}, differences {f:e} (rounding {round:e})",
+                    ov.name
+                );
                 continue;
             }
             // Entries at the differences' rounding level are checked absolutely; the others
@@ -148,7 +164,13 @@ fn check(label: &str, s: &Simulation, worst: &mut Vec<(String, f64)>, at_roundin
 
 fn group_of(name: &str) -> String {
     let n = name.split('.').next_back().unwrap();
-    if name.starts_with("leg[") { format!("leg.{n}") } else if name.starts_with("deck.") { "deck wrench".into() } else { name.to_string() }
+    if name.starts_with("leg[") {
+        format!("leg.{n}")
+    } else if name.starts_with("deck.") {
+        "deck wrench".into()
+    } else {
+        name.to_string()
+    }
 }
 
 fn sim(case: i32, thrust_mode: i32) -> Simulation {
@@ -258,7 +280,13 @@ fn the_feedthrough_jacobian_matches_central_differences() {
     // thrust.T is linear in the command: 1e-9 (measured 1.6e-10); the energies' entries the
     // oracle resolves: 2e-7 (measured 6.1e-8, the cabin's contact).
     for (g, w) in &worst {
-        let bound = if g == "thrust.T" { 1e-9 } else if g.starts_with("energy.") { 2e-7 } else { 1e-6 };
+        let bound = if g == "thrust.T" {
+            1e-9
+        } else if g.starts_with("energy.") {
+            2e-7
+        } else {
+            1e-6
+        };
         assert!(*w < bound, "{g}: {w:e}");
     }
     assert!(worst.iter().any(|(g, _)| g == "body.contactFn"), "the cabin's contact was compared");

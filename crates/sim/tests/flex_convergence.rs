@@ -220,7 +220,14 @@ fn case2_loads(veh: Vehicle, modes: i32, t_end: f64) -> [f64; 6] {
 #[test]
 fn case_2_design_loads_against_n_10() {
     let t_end = 0.6;
-    let names = ["peak main-joint force", "peak aux-joint force", "peak main-joint force, 100 Hz low-pass", "peak aux-joint force, 100 Hz low-pass", "peak 5 ms leg load", "peak body.az, 100 Hz low-pass"];
+    let names = [
+        "peak main-joint force",
+        "peak aux-joint force",
+        "peak main-joint force, 100 Hz low-pass",
+        "peak aux-joint force, 100 Hz low-pass",
+        "peak 5 ms leg load",
+        "peak body.az, 100 Hz low-pass",
+    ];
     let show = |x: &[f64; 6]| (0..6).map(|i| if i < 5 { format!("{:.2} kN", x[i] / 1e3) } else { format!("{:.2} m/s^2", x[i]) }).collect::<Vec<_>>().join(", ");
     let reference = case2_loads(Vehicle::reference(), 10, t_end);
     println!("case 2, 0-{t_end} s, Craig-Bampton basis, Adams' damping ({}):\n  N = 10: {}", names.join(", "), show(&reference));

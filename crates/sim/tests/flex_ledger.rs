@@ -2,9 +2,9 @@
 //! (now with modal strain energy and modal damping) in cases 2-6 with their default modes, and
 //! the peak-deflection output.
 use touchdown_core::linalg::independent_rows;
-use touchdown_sim::config::{Config, ParamValue};
 use touchdown_model::lander::{Lander, Topology, LEGS};
 use touchdown_model::vehicle::Vehicle;
+use touchdown_sim::config::{Config, ParamValue};
 use touchdown_sim::{Inputs, SimOptions, Simulation};
 
 /// Dependent rows per leg for N = 1, 3, 5, and the rank decision's robustness: the same count at
@@ -42,7 +42,12 @@ fn flexible_aux_struts_remove_most_of_the_redundancy() {
                 }
             }
             let counts: Vec<usize> = [1e-6, 1e-9, 1e-12].iter().map(|&tol| independent_rows(&j, nr, w, tol).1.len()).collect();
-            assert!(counts.iter().all(|&c| c == per_leg[k]), "N = {n} leg {}: dependent rows {counts:?} at tolerances 1e-6/1e-9/1e-12 vs {}", k + 1, per_leg[k]);
+            assert!(
+                counts.iter().all(|&c| c == per_leg[k]),
+                "N = {n} leg {}: dependent rows {counts:?} at tolerances 1e-6/1e-9/1e-12 vs {}",
+                k + 1,
+                per_leg[k]
+            );
             assert_eq!(per_leg[k], 0, "the constraint modes remove the A+/A- redundancy");
         }
     }

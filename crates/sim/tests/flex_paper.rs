@@ -132,8 +132,17 @@ fn rigid_and_flexible_differ_in_acceleration_at_the_vehicles_modes() {
     let d_lp: Vec<f64> = lr[..n02].iter().zip(&lf[..n02]).map(|(a, b)| b - a).collect();
     let rel_lp = rms(&d_lp) / rms(&lr[..n02]);
     println!("cases 1 vs 2 (N = 5), tol 1e-8, {DT} s samples, 0-{t_end} s:");
-    println!("  max |z2 - z1| = {:.3} % of the peak displacement ({dz_peak:.4} m); max |vz2 - vz1| = {:.3} % of the peak speed ({vz_peak:.3} m/s)", 100.0 * dz, 100.0 * dv);
-    println!("  body.az over 0-0.2 s: RMS difference = {:.1} % of the rigid RMS ({:.1} % low-passed at 100 Hz); numerical error of case 2 (1e-8 vs 1e-9) {:.2} %", 100.0 * rel_az, 100.0 * rel_lp, 100.0 * rel_num);
+    println!(
+        "  max |z2 - z1| = {:.3} % of the peak displacement ({dz_peak:.4} m); max |vz2 - vz1| = {:.3} % of the peak speed ({vz_peak:.3} m/s)",
+        100.0 * dz,
+        100.0 * dv
+    );
+    println!(
+        "  body.az over 0-0.2 s: RMS difference = {:.1} % of the rigid RMS ({:.1} % low-passed at 100 Hz); numerical error of case 2 (1e-8 vs 1e-9) {:.2} %",
+        100.0 * rel_az,
+        100.0 * rel_lp,
+        100.0 * rel_num
+    );
     // Measured 1.2 % and 4.3 % (the Craig-Bampton basis carries the legs' static flexibility:
     // the flexible vehicle rides ~2 mm lower), against 64 % for the acceleration: bounds ~2x.
     assert!(dz < 0.025 && dv < 0.08, "displacement and velocity nearly equal: {dz:e}, {dv:e} of the peaks");
@@ -183,10 +192,14 @@ fn rel_lp(x: &[f64], reference: &[f64], n: usize) -> f64 {
 
 /// The lowest system mode carried by the main struts and spring rods (> 5 Hz), Hz.
 fn strut_bending(sm: &SystemModes) -> f64 {
-    sm.modes.iter().find(|m| {
-        let (p, _) = part_shares(m);
-        m.freq_hz > 5.0 && p[1] + p[2] >= 0.5
-    }).unwrap().freq_hz
+    sm.modes
+        .iter()
+        .find(|m| {
+            let (p, _) = part_shares(m);
+            m.freq_hz > 5.0 && p[1] + p[2] >= 0.5
+        })
+        .unwrap()
+        .freq_hz
 }
 
 #[test]
@@ -195,7 +208,10 @@ fn mode_study_of_case_2() {
     // step falls below 1e-12 s; see docs/flexible-bodies.md); its numerical error is measured.
     let (t_end, tol) = (0.5, 1e-7);
     let n = (t_end / DT).round() as usize + 1;
-    let az = |modes: i32, tol: f64, basis: FlexBasis| { let [_, _, _, a] = run_basis(2, modes, tol, t_end, basis); a };
+    let az = |modes: i32, tol: f64, basis: FlexBasis| {
+        let [_, _, _, a] = run_basis(2, modes, tol, t_end, basis);
+        a
+    };
     let (cb, lo) = (FlexBasis::CraigBampton, FlexBasis::Lowest);
     let cb10 = az(10, tol, cb);
     let cb5 = az(5, tol, cb);
@@ -203,10 +219,17 @@ fn mode_study_of_case_2() {
     println!("case 2, body.az low-passed at 100 Hz over 0-{t_end} s, tol {tol:e}: RMS of the difference in % of the reference's RMS (numerical error of CB N = 5, {tol:e} vs 1e-8: {:.3} %)", 100.0 * num);
     let mut table = Vec::new();
     for basis in [cb, lo] {
-        let ns: &[i32] = match basis { FlexBasis::CraigBampton => &[0, 1, 3, 5, 10, 14, 20], FlexBasis::Lowest => &[1, 3, 5, 10, 20] };
+        let ns: &[i32] = match basis {
+            FlexBasis::CraigBampton => &[0, 1, 3, 5, 10, 14, 20],
+            FlexBasis::Lowest => &[1, 3, 5, 10, 20],
+        };
         let ref5 = if basis == cb { cb5.clone() } else { az(5, tol, basis) };
         for &m in ns {
-            let x = match (basis, m) { (FlexBasis::CraigBampton, 5) => cb5.clone(), (FlexBasis::CraigBampton, 10) => cb10.clone(), _ => az(m, tol, basis) };
+            let x = match (basis, m) {
+                (FlexBasis::CraigBampton, 5) => cb5.clone(),
+                (FlexBasis::CraigBampton, 10) => cb10.clone(),
+                _ => az(m, tol, basis),
+            };
             let (e5, e10) = (rel_lp(&x, &ref5, n), rel_lp(&x, &cb10, n));
             println!("  {basis:?} N = {m:2}: vs N = 5 of the basis {:6.2} %, vs Craig-Bampton N = 10 {:6.2} %", 100.0 * e5, 100.0 * e10);
             table.push((basis, m, e5, e10));

@@ -58,7 +58,10 @@ fn stiffened_struts_converge_to_the_rigid_model_as_one_over_e() {
                 d[i] = d[i].max((a[i] - b[i]).abs());
             }
         }
-        println!("E, G x {f:e}: max over 0-{t1} s of |z_flex - z_rigid| {:.3e} m, |stroke difference| {:.3e} m, |FnTotalMean difference| {:.3e} N", d[0], d[1], d[2]);
+        println!(
+            "E, G x {f:e}: max over 0-{t1} s of |z_flex - z_rigid| {:.3e} m, |stroke difference| {:.3e} m, |FnTotalMean difference| {:.3e} N",
+            d[0], d[1], d[2]
+        );
         dz.push(d);
     }
     // 1/f: measured f dz(f) / dz(1) = 1.02, 1.01, 1.02 (f = 10, 100, 1000) for z, 1.12, 1.09, 1.09

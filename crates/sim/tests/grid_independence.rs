@@ -49,9 +49,7 @@ fn the_master_step_does_not_change_the_results() {
         let (fine, steps_fine) = drive(modes, 1e-6, 1e-4, t_end);
         let peak_fn = fine.iter().map(|o| o.fn_total).fold(0.0, f64::max);
         // the peak 5 ms leg load, from the 0.1 ms record
-        let peak_load = (0..4)
-            .flat_map(|k| fine.windows(51).map(move |w| (w[50].legs[k].impulse - w[0].legs[k].impulse) / 5e-3))
-            .fold(0.0, f64::max);
+        let peak_load = (0..4).flat_map(|k| fine.windows(51).map(move |w| (w[50].legs[k].impulse - w[0].legs[k].impulse) / 5e-3)).fold(0.0, f64::max);
         let common: Vec<f64> = (1..=200).map(|i| i as f64 * 0.05).collect();
         for h in [1e-3, 1e-2, 5e-2, t_end] {
             let (run, steps) = drive(modes, 1e-6, h, t_end);

@@ -236,7 +236,6 @@ fn the_deck_heave_derivatives_are_consistent() {
     assert!((vz - h[1]).abs() < A * W * (W * 1e-3f64).powi(3));
 }
 
-
 #[test]
 fn derivatives_set_inside_an_internal_step_act_from_that_time() {
     // At its own pace the integrator is past the current time: a change of the derivatives

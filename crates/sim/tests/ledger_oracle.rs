@@ -94,7 +94,11 @@ fn parked_vehicle_creeps_and_friction_dissipates_the_wind_power() {
     let d0 = sim.outputs().energy.dissipated;
     sim.advance_to(T0 + SPAN).unwrap();
     let p_calm = (sim.outputs().energy.dissipated - d0) / SPAN;
-    println!("parked without wind, {T0}-{} s: dissipation {p_calm:.4} W (the footpads creep outwards), body speed {:.2e} m/s", T0 + SPAN, sim.outputs().body_vel[0].hypot(sim.outputs().body_vel[1]));
+    println!(
+        "parked without wind, {T0}-{} s: dissipation {p_calm:.4} W (the footpads creep outwards), body speed {:.2e} m/s",
+        T0 + SPAN,
+        sim.outputs().body_vel[0].hypot(sim.outputs().body_vel[1])
+    );
     for opts in [SimOptions::default(), SimOptions { energy_step_test: false, ..SimOptions::default() }] {
         let mut sim = sim_with(&s, &opts);
         sim.advance_to(T0).unwrap();

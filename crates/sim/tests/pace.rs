@@ -62,7 +62,10 @@ fn the_internal_steps_do_not_depend_on_the_output_grid() {
         let (odd, steps_odd, _) = series_at(modes, 1e-6, &odd_t, false);
         let mut one = sim(modes, 1e-6);
         one.advance_to(t_end).unwrap();
-        println!("modes {modes}: internal steps to {t_end} s with 1 ms / 10 ms / 0.37 s outputs / one call: {steps_fine} / {steps_coarse} / {steps_odd} / {}", one.stats().steps);
+        println!(
+            "modes {modes}: internal steps to {t_end} s with 1 ms / 10 ms / 0.37 s outputs / one call: {steps_fine} / {steps_coarse} / {steps_odd} / {}",
+            one.stats().steps
+        );
         assert_eq!(steps_fine, steps_coarse);
         assert_eq!(steps_fine, steps_odd);
         assert_eq!(steps_fine, one.stats().steps);

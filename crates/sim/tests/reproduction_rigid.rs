@@ -28,9 +28,7 @@ impl Run {
     /// samples, `max_i (J(t_i + 5 ms) - J(t_i)) / 5 ms` (exact: `J` is the exact impulse).
     fn peak_leg_load(&self, legs: &[usize]) -> f64 {
         let o = &self.out;
-        legs.iter()
-            .flat_map(|&k| (0..o.len() - 5).map(move |i| (o[i + 5].legs[k].impulse - o[i].legs[k].impulse) / 5e-3))
-            .fold(f64::NEG_INFINITY, f64::max)
+        legs.iter().flat_map(|&k| (0..o.len() - 5).map(move |i| (o[i + 5].legs[k].impulse - o[i].legs[k].impulse) / 5e-3)).fold(f64::NEG_INFINITY, f64::max)
     }
     /// Peak of `f` over the legs and the samples outside the footpads' touchdown spikes: a
     /// sample is inside one when some leg's contact force exceeds twice its 5 ms mean (from the
@@ -136,7 +134,13 @@ fn reproduction_rows_3_4_6_7_8_11() {
     };
     let (raw_i, raw_e) = (r(6).max_over_legs(&all, |l| l.aux_joint_force), exact6.max_over_legs(&all, |l| l.aux_joint_force));
     let (sp_i, sp_e) = (aux[5], exact6.max_outside_spikes(|l| l.aux_joint_force));
-    println!("  case 6 peak aux joint force: raw {:.1} kN (interpolated) vs {:.1} kN (on the grid); outside the spikes {:.2} vs {:.2} kN", raw_i * 1e-3, raw_e * 1e-3, sp_i * 1e-3, sp_e * 1e-3);
+    println!(
+        "  case 6 peak aux joint force: raw {:.1} kN (interpolated) vs {:.1} kN (on the grid); outside the spikes {:.2} vs {:.2} kN",
+        raw_i * 1e-3,
+        raw_e * 1e-3,
+        sp_i * 1e-3,
+        sp_e * 1e-3
+    );
     assert!((sp_i / sp_e - 1.0).abs() < 1e-3, "outside the spikes the peaks agree: {sp_i} vs {sp_e}");
     quoted("smallest peak aux joint force of the six cases, kN", amin * 1e-3, 43.0, 1.0);
     quoted("largest peak aux joint force of the six cases, kN", amax * 1e-3, 141.0, 1.0);

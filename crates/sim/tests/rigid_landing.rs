@@ -90,7 +90,11 @@ fn case4_lands_1_2_1() {
 
 fn two_two(case: i32, dt: f64) {
     let t = first_contacts(case, 1e-5, dt, 0.6);
-    println!("case {case} first contacts (resolution 1e-5 s to 20 ms, then {dt} s): legs 1..4 at {t:.5?} s; |t1 - t4| = {:.1e} s, |t2 - t3| = {:.1e} s", (t[0] - t[3]).abs(), (t[1] - t[2]).abs());
+    println!(
+        "case {case} first contacts (resolution 1e-5 s to 20 ms, then {dt} s): legs 1..4 at {t:.5?} s; |t1 - t4| = {:.1e} s, |t2 - t3| = {:.1e} s",
+        (t[0] - t[3]).abs(),
+        (t[1] - t[2]).abs()
+    );
     let first_pair = t[0].max(t[3]);
     let second_pair = t[1].min(t[2]);
     assert!(first_pair + 5.0 * dt < second_pair, "legs 1 and 4 before legs 2 and 3");
@@ -183,7 +187,10 @@ fn stable(case: i32) {
             min_margin = min_margin.min(o.stability_margin);
         }
     });
-    println!("case {case} rigid: min stability margin after touchdown {min_margin:.3} m, max stroke {max_stroke:.4} m (s_max 0.30), tilt at 10 s {:.3} deg", sim.outputs().body_tilt_deg);
+    println!(
+        "case {case} rigid: min stability margin after touchdown {min_margin:.3} m, max stroke {max_stroke:.4} m (s_max 0.30), tilt at 10 s {:.3} deg",
+        sim.outputs().body_tilt_deg
+    );
     assert!(touched);
     // Upright landings never re-base an angle coordinate (|theta2| <= 9.5 deg against the 45 deg
     // threshold): they run exactly the code path they ran before re-basing existed.

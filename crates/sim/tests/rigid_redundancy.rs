@@ -108,7 +108,12 @@ fn compare(extra: &[(&str, &str)], opts_red: SimOptions, opts_min: SimOptions, t
             }
         }
     }
-    println!("  split: max |dq| positions/angles = {:.3e} (m, rad), max |dv| = {:.3e} (m/s, rad/s), largest |v| component seen {vmax:.3} -> {:.3e} relative to it", dpv.0, dpv.1, dpv.1 / vmax);
+    println!(
+        "  split: max |dq| positions/angles = {:.3e} (m, rad), max |dv| = {:.3e} (m/s, rad/s), largest |v| component seen {vmax:.3} -> {:.3e} relative to it",
+        dpv.0,
+        dpv.1,
+        dpv.1 / vmax
+    );
     ([dq, ds, dsf / pk_sf, dfn / pk_fn], dj, (va, vb), (dpv.0, dpv.1, vmax))
 }
 
@@ -121,7 +126,10 @@ fn reduced_topology_same_motion_fixed_steps() {
     let times = grid(1e-3, 0.05);
     let ([dq, ds, dsf, dfn], dj, (va, vb), (dp, dv, vmax)) = compare(&[("solver.tolerance", TOL)], mk(Topology::Redundant), mk(Topology::Reduced), &times);
     println!("fixed step h = {h} s, case 4, 0..50 ms (leg 1 touchdown), 1 ms samples: max rel diff of all body q and q_dot = {dq:.3e}; strokes {ds:.3e} m; spring force diff / its peak {dsf:.3e}; Fn diff / its peak (raw samples) {dfn:.3e}");
-    println!("  joint reactions rel diff (B, aux, C): {:.3e} {:.3e} {:.3e} (min-norm multipliers of different joint sets: reported, not asserted)", dj[0], dj[1], dj[2]);
+    println!(
+        "  joint reactions rel diff (B, aux, C): {:.3e} {:.3e} {:.3e} (min-norm multipliers of different joint sets: reported, not asserted)",
+        dj[0], dj[1], dj[2]
+    );
     println!("  max constraint violation: redundant {va:.3e}, reduced {vb:.3e}");
     // 1e-9 relative to the scale of each kind of quantity (positions: 1 m; velocities: the
     // largest speed in the run: 1e-8, the Newton iteration stopping at 1 % of the 1e-6

@@ -246,7 +246,11 @@ fn state_round_trip_across_re_basings_is_bit_identical() {
         }
         assert_eq!(sim.lander().frames(), a.lander().frames(), "{what}: frames");
     }
-    println!("state saved at 1.0 s (before the tip-over), {} samples to 4.5 s bit-identical after restore and deserialize; {} re-basings after the save", times.len(), f1 - f0);
+    println!(
+        "state saved at 1.0 s (before the tip-over), {} samples to 4.5 s bit-identical after restore and deserialize; {} re-basings after the save",
+        times.len(),
+        f1 - f0
+    );
     // An image whose cabin reference orientation is scaled (not a rotation) is rejected and
     // leaves the simulation as it was.
     let mut image = Vec::new();

@@ -59,7 +59,10 @@ fn only_the_yaw_pitch_roll_reading_gives_the_papers_landing_modes() {
         let mut both = true;
         for (case, tri, want) in table {
             let m = landing_mode(case, tri[idx[0]], tri[idx[1]], tri[idx[2]]);
-            println!("reading {name}: case {case} {tri:?} -> yaw {}, pitch {}, roll {}: landing mode {m} (paper {want})", tri[idx[0]], tri[idx[1]], tri[idx[2]]);
+            println!(
+                "reading {name}: case {case} {tri:?} -> yaw {}, pitch {}, roll {}: landing mode {m} (paper {want})",
+                tri[idx[0]], tri[idx[1]], tri[idx[2]]
+            );
             both &= m == want;
         }
         if both {

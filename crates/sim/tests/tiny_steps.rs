@@ -8,8 +8,8 @@
 //! Oracles: the constraints (they must still hold to the integrator's constraint tolerance), the
 //! energy ledger (a sliver must not create or destroy energy), and the run without the sliver (the
 //! motion after it is the same to the tolerance level).
-use touchdown_sim::config::Config;
 use touchdown_core::integrator::H_TAYLOR;
+use touchdown_sim::config::Config;
 use touchdown_sim::{Inputs, Simulation};
 
 fn sim(modes: i32, clearance: f64) -> Simulation {

@@ -13,7 +13,6 @@ use serde::{Deserialize, Serialize};
 
 use crate::FMI2_FUNCTIONS;
 
-
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct Table {
@@ -448,7 +447,6 @@ fn expand(table: &Table) -> Vec<Var> {
     out
 }
 
-
 /// 1-based `<ModelVariables>` indices of the inputs named by `entries` (input names or groups),
 /// sorted, without duplicates.
 fn dependency_indices(groups: &BTreeMap<String, Vec<String>>, vars: &[Var], owner: &str, entries: &[String]) -> Vec<usize> {
@@ -508,26 +506,12 @@ fn model_description(table: &Table, vars: &[Var], guid: &str, version: &str) -> 
                 .iter()
                 .map(|(name, u)| UnitXml {
                     name: name.clone(),
-                    base: BaseUnitXml {
-                        kg: u.kg,
-                        m: u.m,
-                        s: u.s,
-                        a: u.a,
-                        k: u.k,
-                        mol: u.mol,
-                        cd: u.cd,
-                        rad: u.rad,
-                        factor: u.factor.map(fmt_f64),
-                    },
+                    base: BaseUnitXml { kg: u.kg, m: u.m, s: u.s, a: u.a, k: u.k, mol: u.mol, cd: u.cd, rad: u.rad, factor: u.factor.map(fmt_f64) },
                 })
                 .collect(),
         },
         log_categories: LogCategories {
-            categories: table
-                .log_category
-                .iter()
-                .map(|c| CategoryXml { name: c.name.clone(), description: c.description.clone() })
-                .collect(),
+            categories: table.log_category.iter().map(|c| CategoryXml { name: c.name.clone(), description: c.description.clone() }).collect(),
         },
         default_experiment: DefaultExperiment {
             start_time: fmt_f64(m.start_time),
@@ -564,8 +548,7 @@ fn model_description(table: &Table, vars: &[Var], guid: &str, version: &str) -> 
             // checks that exactly the declared outputs change). InitialUnknowns: at
             // initialisation every output may depend on every parameter, and on the inputs of
             // its `initialDependencies` (the placement on the deck pose, the initial thrust).
-            let params: Vec<usize> =
-                vars.iter().enumerate().filter(|(_, v)| v.causality == "parameter").map(|(i, _)| i + 1).collect();
+            let params: Vec<usize> = vars.iter().enumerate().filter(|(_, v)| v.causality == "parameter").map(|(i, _)| i + 1).collect();
             let mut outs = Vec::new();
             let mut inits = Vec::new();
             for (i, v) in vars.iter().enumerate().filter(|(_, v)| v.causality == "output") {
@@ -575,10 +558,7 @@ fn model_description(table: &Table, vars: &[Var], guid: &str, version: &str) -> 
                 all.extend(dependency_indices(&table.group, vars, &v.name, di));
                 inits.push(unknown(i + 1, &all.into_iter().collect::<Vec<_>>()));
             }
-            ModelStructure {
-                outputs: Unknowns { unknowns: outs },
-                initial_unknowns: Unknowns { unknowns: inits },
-            }
+            ModelStructure { outputs: Unknowns { unknowns: outs }, initial_unknowns: Unknowns { unknowns: inits } }
         },
     };
     let mut body = String::new();
@@ -673,12 +653,8 @@ fn rust_code(table: &Table, vars: &[Var], guid: &str, source: &str) -> String {
     writeln!(w, "    match vr {{").unwrap();
     for v in vars.iter().filter(|v| v.ty == "Real" && v.causality == "output") {
         let (d, _) = v.deps.as_ref().unwrap();
-        let ins: Vec<String> = dependency_indices(&table.group, vars, &v.name, d)
-            .into_iter()
-            .map(|i| &vars[i - 1])
-            .filter(|x| x.ty == "Real")
-            .map(|x| x.vr.to_string())
-            .collect();
+        let ins: Vec<String> =
+            dependency_indices(&table.group, vars, &v.name, d).into_iter().map(|i| &vars[i - 1]).filter(|x| x.ty == "Real").map(|x| x.vr.to_string()).collect();
         writeln!(w, "        {} => Some(&[{}]),", v.vr, ins.join(", ")).unwrap();
     }
     writeln!(w, "        _ => None,\n    }}\n}}").unwrap();
@@ -703,7 +679,8 @@ fn html_table(table: &Table, vars: &[Var]) -> String {
             "input" => "Inputs",
             _ => "Outputs",
         };
-        writeln!(s, "<h3>{title}</h3>\n<table>\n<tr><th>name</th><th>type</th><th>value reference</th><th>unit</th><th>start</th><th>description</th></tr>").unwrap();
+        writeln!(s, "<h3>{title}</h3>\n<table>\n<tr><th>name</th><th>type</th><th>value reference</th><th>unit</th><th>start</th><th>description</th></tr>")
+            .unwrap();
         for v in vars.iter().filter(|v| v.causality == caus) {
             writeln!(
                 s,

@@ -21,10 +21,7 @@ pub fn bench(opts: &BenchOptions) -> Result<String, CmdError> {
         return Err(usage("--repeat must be at least 1"));
     }
     if !(opts.t_end.is_finite() && opts.t_end > 0.0) {
-        return Err(usage(format!(
-            "--t-end must be finite and > 0, got {}",
-            opts.t_end
-        )));
+        return Err(usage(format!("--t-end must be finite and > 0, got {}", opts.t_end)));
     }
     if opts.cases.is_empty() {
         return Err(usage("--cases: no case given"));
@@ -32,15 +29,9 @@ pub fn bench(opts: &BenchOptions) -> Result<String, CmdError> {
     let mut setups = Vec::new();
     for &c in &opts.cases {
         if !(1..=6).contains(&c) {
-            return Err(usage(format!(
-                "--cases: case {c} is not one of the paper's cases 1..6"
-            )));
+            return Err(usage(format!("--cases: case {c} is not one of the paper's cases 1..6")));
         }
-        setups.push(build_setup(&ModelSpec {
-            case: c,
-            modes: opts.modes,
-            ..Default::default()
-        })?);
+        setups.push(build_setup(&ModelSpec { case: c, modes: opts.modes, ..Default::default() })?);
     }
     let mut s = String::new();
     let _ = writeln!(
@@ -57,26 +48,15 @@ pub fn bench(opts: &BenchOptions) -> Result<String, CmdError> {
         let mut walls = Vec::with_capacity(opts.repeat);
         let mut stats = None;
         for _ in 0..opts.repeat {
-            let mut sim = Simulation::new(setup).map_err(|e| {
-                runtime(format!(
-                    "case {}: {}",
-                    setup.run.case,
-                    sim_error_message(&e, setup, true)
-                ))
-            })?;
+            let mut sim = Simulation::new(setup).map_err(|e| runtime(format!("case {}: {}", setup.run.case, sim_error_message(&e, setup, true))))?;
             let t0 = Instant::now();
-            sim.advance_to(opts.t_end)
-                .map_err(|e| runtime(format!("case {}: {e}", setup.run.case)))?;
+            sim.advance_to(opts.t_end).map_err(|e| runtime(format!("case {}: {e}", setup.run.case)))?;
             walls.push(t0.elapsed().as_secs_f64());
             stats = Some(sim.stats());
         }
         walls.sort_by(f64::total_cmp);
         let n = walls.len();
-        let median = if n % 2 == 1 {
-            walls[n / 2]
-        } else {
-            0.5 * (walls[n / 2 - 1] + walls[n / 2])
-        };
+        let median = if n % 2 == 1 { walls[n / 2] } else { 0.5 * (walls[n / 2 - 1] + walls[n / 2]) };
         let st = stats.unwrap_or_default();
         let _ = writeln!(
             s,
@@ -207,7 +187,8 @@ pub fn pace_bench(opts: &PaceBenchOptions) -> Result<String, CmdError> {
             let mut walls = Vec::with_capacity(opts.repeat);
             let mut stats = None;
             for _ in 0..opts.repeat {
-                let mut sim = Simulation::with_inputs(&setup, inputs).map_err(|e| runtime(format!("case {}: {}", case, sim_error_message(&e, &setup, true))))?;
+                let mut sim =
+                    Simulation::with_inputs(&setup, inputs).map_err(|e| runtime(format!("case {}: {}", case, sim_error_message(&e, &setup, true))))?;
                 let t0 = Instant::now();
                 drive(&mut sim, d, opts.t_end)?;
                 walls.push(t0.elapsed().as_secs_f64());

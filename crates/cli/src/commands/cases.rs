@@ -174,10 +174,7 @@ struct FigureGroup {
 /// The catalogue, in the order the files are written.
 const FIGURES: [FigureGroup; 8] = [
     FigureGroup { skipped: "Figs. 6-8 (rigid vs flexible): need case 1 rigid and case 2 flexible", draw: rigid_vs_flexible },
-    FigureGroup {
-        skipped: "Fig. 9 (mode truncation): needs case 2 flexible at several mode counts (run `touchdown cases` without --modes)",
-        draw: mode_study,
-    },
+    FigureGroup { skipped: "Fig. 9 (mode truncation): needs case 2 flexible at several mode counts (run `touchdown cases` without --modes)", draw: mode_study },
     FigureGroup { skipped: "Fig. 10 (1.8 vs 2.45 m/s): needs cases 2 and 3", draw: speed_comparison },
     FigureGroup { skipped: "Figs. 11-12 (lateral motion): need one of cases 4, 5, 6", draw: lateral },
     FigureGroup { skipped: "fig13_case4_contact_forces: needs case 4", draw: |r, x| contact_forces(r, x, 4, "fig13_case4_contact_forces") },

@@ -47,12 +47,7 @@ impl SeaCase {
         let mut v = Vec::new();
         for (ss, hs, tp) in [(4, 1.88, 8.8), (5, 3.25, 9.7)] {
             for (h, name) in [(180.0, "head"), (90.0, "beam")] {
-                v.push(SeaCase {
-                    name: format!("SS{ss} {name}"),
-                    hs,
-                    tp,
-                    heading: h,
-                });
+                v.push(SeaCase { name: format!("SS{ss} {name}"), hs, tp, heading: h });
             }
         }
         v
@@ -96,12 +91,7 @@ impl Default for DeckStudyOptions {
             t_land: 3.0,
             dt: 5e-3,
             jobs: 1,
-            model: ModelSpec {
-                case: 1,
-                modes: Some(0),
-                sets: Vec::new(),
-                vehicle: None,
-            },
+            model: ModelSpec { case: 1, modes: Some(0), sets: Vec::new(), vehicle: None },
             deck_sets: Vec::new(),
         }
     }
@@ -183,47 +173,23 @@ pub struct DeckStudyReport {
 pub fn sea_motion(sea: &SeaCase, deck_sets: &[String]) -> Result<DeckMotion, CmdError> {
     let mut c = DeckConfig::default();
     for s in deck_sets {
-        let (n, v) = s
-            .split_once('=')
-            .ok_or_else(|| usage(format!("--deck-set {s}: expected NAME=VALUE")))?;
-        c.set_from_str(n.trim(), v.trim())
-            .map_err(|e| usage(format!("--deck-set {s}: {e}")))?;
+        let (n, v) = s.split_once('=').ok_or_else(|| usage(format!("--deck-set {s}: expected NAME=VALUE")))?;
+        c.set_from_str(n.trim(), v.trim()).map_err(|e| usage(format!("--deck-set {s}: {e}")))?;
     }
-    for (n, v) in [
-        ("sea.Hs", sea.hs),
-        ("sea.Tp", sea.tp),
-        ("sea.heading", sea.heading),
-    ] {
-        c.set_from_str(n, &v.to_string())
-            .map_err(|e| usage(format!("sea {}: {e}", sea.name)))?;
+    for (n, v) in [("sea.Hs", sea.hs), ("sea.Tp", sea.tp), ("sea.heading", sea.heading)] {
+        c.set_from_str(n, &v.to_string()).map_err(|e| usage(format!("sea {}: {e}", sea.name)))?;
     }
-    let p = c
-        .resolve(Path::new("."))
-        .map_err(|e| usage(format!("sea {}: {e}", sea.name)))?;
+    let p = c.resolve(Path::new(".")).map_err(|e| usage(format!("sea {}: {e}", sea.name)))?;
     DeckMotion::new(&p).map_err(|e| usage(format!("sea {}: {e}", sea.name)))
 }
 
 /// The inputs `base` with the deck pose and twist of `s`.
 pub fn deck_inputs(base: &Inputs, s: &DeckSample) -> Inputs {
-    Inputs {
-        deck_pos: s.pos,
-        deck_rpy: s.rpy,
-        deck_vel: s.vel,
-        deck_omega: s.omega,
-        ..*base
-    }
+    Inputs { deck_pos: s.pos, deck_rpy: s.rpy, deck_vel: s.vel, deck_omega: s.omega, ..*base }
 }
 
 /// One landing at motion time `t0`: the deck inputs set from `motion` at the start of every step.
-pub fn land(
-    setup: &Setup,
-    base: &Inputs,
-    motion: &DeckMotion,
-    sea: usize,
-    t0: f64,
-    t_land: f64,
-    dt: f64,
-) -> Landing {
+pub fn land(setup: &Setup, base: &Inputs, motion: &DeckMotion, sea: usize, t0: f64, t_land: f64, dt: f64) -> Landing {
     let s0 = motion.sample(t0);
     let mut l = Landing {
         sea,
@@ -295,12 +261,7 @@ pub fn sea_stats(motion: &DeckMotion, t_first: f64) -> SeaStats {
         z += s.pos[2].powi(2);
     }
     let n = n as f64;
-    SeaStats {
-        rms_roll_deg: (r / n).sqrt().to_degrees(),
-        rms_pitch_deg: (p / n).sqrt().to_degrees(),
-        rms_heave_vel: (v / n).sqrt(),
-        rms_heave: (z / n).sqrt(),
-    }
+    SeaStats { rms_roll_deg: (r / n).sqrt().to_degrees(), rms_pitch_deg: (p / n).sqrt().to_degrees(), rms_heave_vel: (v / n).sqrt(), rms_heave: (z / n).sqrt() }
 }
 
 fn check(opts: &DeckStudyOptions) -> Result<(), CmdError> {
@@ -319,16 +280,10 @@ fn check(opts: &DeckStudyOptions) -> Result<(), CmdError> {
         }
     }
     if !(opts.t_land.is_finite() && opts.t_land > 0.0 && opts.t_land <= 60.0) {
-        return Err(usage(format!(
-            "--t-land {}: must be in (0, 60] s",
-            opts.t_land
-        )));
+        return Err(usage(format!("--t-land {}: must be in (0, 60] s", opts.t_land)));
     }
     if !(opts.dt.is_finite() && opts.dt >= 1e-4 && opts.dt <= 0.05) {
-        return Err(usage(format!(
-            "--dt {}: must be in [1e-4, 0.05] s",
-            opts.dt
-        )));
+        return Err(usage(format!("--dt {}: must be in [1e-4, 0.05] s", opts.dt)));
     }
     Ok(())
 }
@@ -338,64 +293,32 @@ pub fn deck_study(opts: &DeckStudyOptions) -> Result<DeckStudyReport, CmdError> 
     check(opts)?;
     let setup = build_setup(&opts.model)?;
     let base = build_inputs(&opts.model)?;
-    let motions: Vec<DeckMotion> = opts
-        .seas
-        .iter()
-        .map(|s| sea_motion(s, &opts.deck_sets))
-        .collect::<Result<_, _>>()?;
-    let plan: Vec<(usize, f64)> = (0..opts.seas.len())
-        .flat_map(|s| (0..opts.phases).map(move |k| (s, opts.t_first + k as f64 * opts.spacing)))
-        .collect();
-    let landings = map_parallel(opts.jobs, &plan, |_, &(s, t0)| {
-        land(&setup, &base, &motions[s], s, t0, opts.t_land, opts.dt)
-    });
+    let motions: Vec<DeckMotion> = opts.seas.iter().map(|s| sea_motion(s, &opts.deck_sets)).collect::<Result<_, _>>()?;
+    let plan: Vec<(usize, f64)> = (0..opts.seas.len()).flat_map(|s| (0..opts.phases).map(move |k| (s, opts.t_first + k as f64 * opts.spacing))).collect();
+    let landings = map_parallel(opts.jobs, &plan, |_, &(s, t0)| land(&setup, &base, &motions[s], s, t0, opts.t_land, opts.dt));
     let stats: Vec<SeaStats> = map_parallel(opts.jobs, &motions, |_, m| sea_stats(m, opts.t_first));
-    std::fs::create_dir_all(&opts.out_dir)
-        .map_err(|e| runtime(format!("cannot create {}: {e}", opts.out_dir.display())))?;
+    std::fs::create_dir_all(&opts.out_dir).map_err(|e| runtime(format!("cannot create {}: {e}", opts.out_dir.display())))?;
     let mut written = Vec::new();
     let csv = opts.out_dir.join("deck_study.csv");
-    std::fs::write(&csv, landings_csv(&opts.seas, &landings))
-        .map_err(|e| runtime(format!("cannot write {}: {e}", csv.display())))?;
+    std::fs::write(&csv, landings_csv(&opts.seas, &landings)).map_err(|e| runtime(format!("cannot write {}: {e}", csv.display())))?;
     written.push(csv);
     for (stem, fig) in figures(&opts.seas, &landings) {
         for (ext, svg) in [("svg", true), ("png", false)] {
             let p = opts.out_dir.join(format!("{stem}.{ext}"));
-            if svg {
-                write_svg(&fig, &p)
-            } else {
-                write_png(&fig, &p)
-            }
-            .map_err(|e| runtime(e.to_string()))?;
+            if svg { write_svg(&fig, &p) } else { write_png(&fig, &p) }.map_err(|e| runtime(e.to_string()))?;
             written.push(p);
         }
     }
     let summary = summary_md(opts, &setup, &landings, &stats);
     let md = opts.out_dir.join("deck_study.md");
-    std::fs::write(&md, &summary)
-        .map_err(|e| runtime(format!("cannot write {}: {e}", md.display())))?;
+    std::fs::write(&md, &summary).map_err(|e| runtime(format!("cannot write {}: {e}", md.display())))?;
     written.push(md);
-    let failed: Vec<String> = landings
-        .iter()
-        .filter_map(|l| {
-            l.failure
-                .as_ref()
-                .map(|f| format!("{} t0 = {:.1} s: {f}", opts.seas[l.sea].name, l.t0))
-        })
-        .collect();
+    let failed: Vec<String> =
+        landings.iter().filter_map(|l| l.failure.as_ref().map(|f| format!("{} t0 = {:.1} s: {f}", opts.seas[l.sea].name, l.t0))).collect();
     if !failed.is_empty() {
-        return Err(runtime(format!(
-            "{} of {} landings failed (results written): {}",
-            failed.len(),
-            landings.len(),
-            failed.join("; ")
-        )));
+        return Err(runtime(format!("{} of {} landings failed (results written): {}", failed.len(), landings.len(), failed.join("; "))));
     }
-    Ok(DeckStudyReport {
-        landings,
-        stats,
-        written,
-        summary,
-    })
+    Ok(DeckStudyReport { landings, stats, written, summary })
 }
 
 /// deck_study.csv: one row per landing.
@@ -427,22 +350,12 @@ pub fn landings_csv(seas: &[SeaCase], ls: &[Landing]) -> String {
 
 /// A series owning its data (markers or a line).
 fn owned(label: impl Into<String>, x: Vec<f64>, y: Vec<f64>, markers: bool) -> Series<'static> {
-    Series {
-        label: label.into(),
-        x: Cow::Owned(x),
-        y: Cow::Owned(y),
-        markers,
-    }
+    Series { label: label.into(), x: Cow::Owned(x), y: Cow::Owned(y), markers }
 }
 
 /// Two vertical lines at `-x` and `x` from `lo` to `hi` (one legend entry: a NaN breaks the line).
 fn vlines(label: &str, x: f64, lo: f64, hi: f64) -> Series<'static> {
-    owned(
-        label,
-        vec![-x, -x, f64::NAN, x, x],
-        vec![lo, hi, f64::NAN, lo, hi],
-        false,
-    )
+    owned(label, vec![-x, -x, f64::NAN, x, x], vec![lo, hi, f64::NAN, lo, hi], false)
 }
 
 fn range(v: impl Iterator<Item = f64>) -> (f64, f64) {
@@ -468,11 +381,7 @@ pub fn figures(seas: &[SeaCase], ls: &[Landing]) -> Vec<(String, Figure<'static>
             .enumerate()
             .map(|(i, s)| {
                 let pts: Vec<(f64, f64)> = ok.iter().filter(|l| l.sea == i).map(|l| f(l)).collect();
-                (
-                    s.name.clone(),
-                    pts.iter().map(|p| p.0).collect(),
-                    pts.iter().map(|p| p.1).collect(),
-                )
+                (s.name.clone(), pts.iter().map(|p| p.0).collect(), pts.iter().map(|p| p.1).collect())
             })
             .collect()
     };
@@ -484,19 +393,10 @@ pub fn figures(seas: &[SeaCase], ls: &[Landing]) -> Vec<(String, Figure<'static>
     for (n, x, y) in data {
         p = p.with(owned(n, x, y, true));
     }
-    p = p.with(vlines(
-        "STANAG 4154 heave velocity +-1.0 m/s",
-        STANAG_HEAVE_VEL,
-        lo,
-        hi,
-    ));
+    p = p.with(vlines("STANAG 4154 heave velocity +-1.0 m/s", STANAG_HEAVE_VEL, lo, hi));
     out.push((
         "deck_load_vs_heave_velocity".to_string(),
-        Figure::new(
-            "Peak 5 ms leg load against the deck heave velocity",
-            "deck heave velocity at touchdown (m/s, up positive)",
-        )
-        .panel(p),
+        Figure::new("Peak 5 ms leg load against the deck heave velocity", "deck heave velocity at touchdown (m/s, up positive)").panel(p),
     ));
     // 2. min stability margin vs roll
     let data = per_sea(&|l| (l.deck_roll_deg, l.min_margin));
@@ -505,33 +405,12 @@ pub fn figures(seas: &[SeaCase], ls: &[Landing]) -> Vec<(String, Figure<'static>
     for (n, x, y) in data {
         p = p.with(owned(n, x, y, true));
     }
-    p = p.with(vlines(
-        "STANAG 4154 roll +-2.5 deg",
-        STANAG_ROLL_DEG,
-        lo,
-        hi,
-    ));
-    out.push((
-        "deck_margin_vs_roll".to_string(),
-        Figure::new(
-            "Minimum stability margin against the deck roll",
-            "deck roll at touchdown (deg)",
-        )
-        .panel(p),
-    ));
+    p = p.with(vlines("STANAG 4154 roll +-2.5 deg", STANAG_ROLL_DEG, lo, hi));
+    out.push(("deck_margin_vs_roll".to_string(), Figure::new("Minimum stability margin against the deck roll", "deck roll at touchdown (deg)").panel(p)));
     // 3. outcome over heave velocity and roll
     let mut p = Panel::new("deck roll at touchdown (deg)").legend(Legend::UpperLeft);
-    for o in [
-        Outcome::Landed,
-        Outcome::Bottomed,
-        Outcome::CabinContact,
-        Outcome::TippedOver,
-    ] {
-        let pts: Vec<(f64, f64)> = ok
-            .iter()
-            .filter(|l| l.outcome == o)
-            .map(|l| (l.deck_vz, l.deck_roll_deg))
-            .collect();
+    for o in [Outcome::Landed, Outcome::Bottomed, Outcome::CabinContact, Outcome::TippedOver] {
+        let pts: Vec<(f64, f64)> = ok.iter().filter(|l| l.outcome == o).map(|l| (l.deck_vz, l.deck_roll_deg)).collect();
         if pts.is_empty() {
             continue;
         }
@@ -541,30 +420,16 @@ pub fn figures(seas: &[SeaCase], ls: &[Landing]) -> Vec<(String, Figure<'static>
     }
     let v = STANAG_HEAVE_VEL;
     let r = STANAG_ROLL_DEG;
-    p = p.with(owned(
-        "STANAG 4154 limits (heave velocity 1.0 m/s, roll 2.5 deg)",
-        vec![-v, v, v, -v, -v],
-        vec![-r, -r, r, r, -r],
-        false,
-    ));
+    p = p.with(owned("STANAG 4154 limits (heave velocity 1.0 m/s, roll 2.5 deg)", vec![-v, v, v, -v, -v], vec![-r, -r, r, r, -r], false));
     out.push((
         "deck_outcome".to_string(),
-        Figure::new(
-            "Outcome against the deck's heave velocity and roll",
-            "deck heave velocity at touchdown (m/s, up positive)",
-        )
-        .panel(p),
+        Figure::new("Outcome against the deck's heave velocity and roll", "deck heave velocity at touchdown (m/s, up positive)").panel(p),
     ));
     out
 }
 
 /// deck_study.md: the seas, their RMS motion against STANAG 4154, and the landings' statistics.
-pub fn summary_md(
-    opts: &DeckStudyOptions,
-    setup: &Setup,
-    ls: &[Landing],
-    stats: &[SeaStats],
-) -> String {
+pub fn summary_md(opts: &DeckStudyOptions, setup: &Setup, ls: &[Landing], stats: &[SeaStats]) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "# Deck-landing study\n");
     let _ = writeln!(
@@ -579,13 +444,14 @@ pub fn summary_md(
         opts.t_land,
         opts.dt
     );
-    let _ = writeln!(s, "| sea | Hs (m) | Tp (s) | heading (deg) | RMS roll (deg) | RMS pitch (deg) | RMS heave (m) | RMS heave velocity (m/s) | within STANAG 4154 (RMS) |");
+    let _ = writeln!(
+        s,
+        "| sea | Hs (m) | Tp (s) | heading (deg) | RMS roll (deg) | RMS pitch (deg) | RMS heave (m) | RMS heave velocity (m/s) | within STANAG 4154 (RMS) |"
+    );
     let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|");
     for (i, sea) in opts.seas.iter().enumerate() {
         let st = &stats[i];
-        let within = st.rms_roll_deg <= STANAG_ROLL_DEG
-            && st.rms_pitch_deg <= STANAG_PITCH_DEG
-            && st.rms_heave_vel <= STANAG_HEAVE_VEL;
+        let within = st.rms_roll_deg <= STANAG_ROLL_DEG && st.rms_pitch_deg <= STANAG_PITCH_DEG && st.rms_heave_vel <= STANAG_HEAVE_VEL;
         let _ = writeln!(
             s,
             "| {} | {} | {} | {} | {:.2} | {:.2} | {:.3} | {:.3} | {} |",
@@ -610,11 +476,7 @@ pub fn summary_md(
         let (mmin, _) = range(ok.iter().map(|l| l.min_margin));
         let beyond = ok
             .iter()
-            .filter(|l| {
-                l.deck_roll_deg.abs() > STANAG_ROLL_DEG
-                    || l.deck_pitch_deg.abs() > STANAG_PITCH_DEG
-                    || l.deck_vz.abs() > STANAG_HEAVE_VEL
-            })
+            .filter(|l| l.deck_roll_deg.abs() > STANAG_ROLL_DEG || l.deck_pitch_deg.abs() > STANAG_PITCH_DEG || l.deck_vz.abs() > STANAG_HEAVE_VEL)
             .count();
         let _ = writeln!(
             s,

@@ -48,7 +48,8 @@ pub enum Outcome {
 
 impl Outcome {
     /// Every outcome, in the summary's order.
-    pub const ALL: [Outcome; 6] = [Outcome::Stable, Outcome::TippedOver, Outcome::Bottomed, Outcome::LegOverload, Outcome::ExcessiveSlide, Outcome::SolverFailure];
+    pub const ALL: [Outcome; 6] =
+        [Outcome::Stable, Outcome::TippedOver, Outcome::Bottomed, Outcome::LegOverload, Outcome::ExcessiveSlide, Outcome::SolverFailure];
 
     pub fn name(self) -> &'static str {
         match self {
@@ -71,9 +72,9 @@ impl Outcome {
             return Ok(None);
         }
         match Outcome::from_name(s) {
-            Some(Outcome::Stable) | None => Err(format!(
-                "[boundary] failure = `{s}`: expected `any` or one of tipped_over, bottomed, leg_overload, excessive_slide, solver_failure"
-            )),
+            Some(Outcome::Stable) | None => {
+                Err(format!("[boundary] failure = `{s}`: expected `any` or one of tipped_over, bottomed, leg_overload, excessive_slide, solver_failure"))
+            }
             Some(o) => Ok(Some(o)),
         }
     }
@@ -217,7 +218,13 @@ fn open_table(study: &Study, opts: &EnvelopeOptions) -> Result<(Appender, usize)
                     key_path.display()
                 )))
             }
-            Err(_) => return Err(usage(format!("`{}` exists but `{}` does not: not a table this command wrote (use --restart to replace it)", path.display(), key_path.display()))),
+            Err(_) => {
+                return Err(usage(format!(
+                    "`{}` exists but `{}` does not: not a table this command wrote (use --restart to replace it)",
+                    path.display(),
+                    key_path.display()
+                )))
+            }
         }
         read_rows(&path, &header).map_err(usage)?
     } else {
@@ -302,7 +309,8 @@ pub fn envelope(opts: &EnvelopeOptions) -> Result<EnvelopeReport, CmdError> {
     if complete {
         write_sorted(&path, &header(&study.c), &rows).map_err(runtime)?;
     }
-    let landings: Vec<Landing> = rows.values().map(|f| Landing::parse(&study.c, f)).collect::<Result<_, _>>().map_err(|e| runtime(format!("{}: {e}", path.display())))?;
+    let landings: Vec<Landing> =
+        rows.values().map(|f| Landing::parse(&study.c, f)).collect::<Result<_, _>>().map_err(|e| runtime(format!("{}: {e}", path.display())))?;
     let ran = ran.into_inner();
     let mut text = format!(
         "touchdown envelope: {} landing(s) in the table ({} simulated now in {:.1} s{}, --jobs {})",

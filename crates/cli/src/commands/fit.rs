@@ -7,8 +7,7 @@ use touchdown_core::fit::{fit_thrust, ThrustFit};
 /// with `#` ignored, fields separated by commas (or by white space / semicolons). Errors name the
 /// file and the line.
 pub fn read_two_columns(path: &Path) -> Result<(Vec<f64>, Vec<f64>), CmdError> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| usage(format!("cannot read `{}`: {e}", path.display())))?;
+    let text = std::fs::read_to_string(path).map_err(|e| usage(format!("cannot read `{}`: {e}", path.display())))?;
     let (mut t, mut y) = (Vec::new(), Vec::new());
     let mut seen_data = false;
     let mut seen_header = false;
@@ -20,29 +19,19 @@ pub fn read_two_columns(path: &Path) -> Result<(Vec<f64>, Vec<f64>), CmdError> {
         let fields: Vec<&str> = if l.contains(',') {
             l.split(',').map(str::trim).collect()
         } else {
-            l.split(|c: char| c.is_whitespace() || c == ';')
-                .filter(|s| !s.is_empty())
-                .collect()
+            l.split(|c: char| c.is_whitespace() || c == ';').filter(|s| !s.is_empty()).collect()
         };
         let nums: Vec<Option<f64>> = fields.iter().map(|f| f.parse::<f64>().ok()).collect();
         let where_ = || format!("`{}` line {}", path.display(), i + 1);
         if !seen_data && !seen_header && nums.iter().any(Option::is_none) {
             if fields.len() != 2 {
-                return Err(usage(format!(
-                    "{}: expected 2 columns (time, normalised thrust), found {}: `{l}`",
-                    where_(),
-                    fields.len()
-                )));
+                return Err(usage(format!("{}: expected 2 columns (time, normalised thrust), found {}: `{l}`", where_(), fields.len())));
             }
             seen_header = true;
             continue;
         }
         if fields.len() != 2 {
-            return Err(usage(format!(
-                "{}: expected 2 columns (time, normalised thrust), found {}",
-                where_(),
-                fields.len()
-            )));
+            return Err(usage(format!("{}: expected 2 columns (time, normalised thrust), found {}", where_(), fields.len())));
         }
         match (nums[0], nums[1]) {
             (Some(a), Some(b)) => {
@@ -115,14 +104,7 @@ pub fn fit(opts: &FitOptions) -> Result<FitReport, CmdError> {
     let fit = fit_thrust(&t, &y).map_err(|e| usage(format!("`{}`: {e}", opts.input.display())))?;
     let p = &fit.profile;
     let mut r = String::new();
-    let _ = writeln!(
-        r,
-        "# fit-thrust: {} ({} points, t = {} .. {} s)",
-        opts.input.display(),
-        t.len(),
-        t[0],
-        t[t.len() - 1]
-    );
+    let _ = writeln!(r, "# fit-thrust: {} ({} points, t = {} .. {} s)", opts.input.display(), t.len(), t[0], t[t.len() - 1]);
     let _ = writeln!(r, "# f(t) = p0 + sum_i p_i tanh(alpha_i t + beta_i)");
     let _ = writeln!(r, "# p0 = {:.6}", p.p0);
     for i in 0..3 {
@@ -142,47 +124,26 @@ pub fn fit(opts: &FitOptions) -> Result<FitReport, CmdError> {
         r,
         "# {} Levenberg-Marquardt iterations, {}",
         fit.iterations,
-        if fit.converged {
-            "converged"
-        } else {
-            "NOT converged (best parameters found)"
-        }
+        if fit.converged { "converged" } else { "NOT converged (best parameters found)" }
     );
     let toml = profile_toml(&fit, &opts.input.display().to_string(), t.len());
     if let Some(out) = &opts.out {
-        std::fs::write(out, &toml)
-            .map_err(|e| runtime(format!("cannot write `{}`: {e}", out.display())))?;
+        std::fs::write(out, &toml).map_err(|e| runtime(format!("cannot write `{}`: {e}", out.display())))?;
     }
     if let Some(pp) = &opts.plot {
         let fig = fit_figure(&t, &y, &fit);
-        let res = if plot_kind(pp)? {
-            write_png(&fig, pp)
-        } else {
-            write_svg(&fig, pp)
-        };
+        let res = if plot_kind(pp)? { write_png(&fig, pp) } else { write_svg(&fig, pp) };
         res.map_err(rt)?;
     }
-    Ok(FitReport {
-        fit,
-        report: r,
-        toml,
-    })
+    Ok(FitReport { fit, report: r, toml })
 }
 
 /// `true` for `.png`, `false` for `.svg`; other names are a usage error.
 fn plot_kind(p: &Path) -> Result<bool, CmdError> {
-    match p
-        .extension()
-        .and_then(|e| e.to_str())
-        .map(str::to_ascii_lowercase)
-        .as_deref()
-    {
+    match p.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
         Some("svg") => Ok(false),
         Some("png") => Ok(true),
-        _ => Err(usage(format!(
-            "--plot `{}`: the file name must end in .svg or .png",
-            p.display()
-        ))),
+        _ => Err(usage(format!("--plot `{}`: the file name must end in .svg or .png", p.display()))),
     }
 }
 
@@ -190,32 +151,11 @@ fn plot_kind(p: &Path) -> Result<bool, CmdError> {
 pub fn fit_figure<'a>(t: &'a [f64], y: &'a [f64], fit: &ThrustFit) -> Figure<'a> {
     let (t0, t1) = (t[0], t[t.len() - 1]);
     let n = 600;
-    let tf: Vec<f64> = (0..=n)
-        .map(|i| t0 + (t1 - t0) * i as f64 / n as f64)
-        .collect();
+    let tf: Vec<f64> = (0..=n).map(|i| t0 + (t1 - t0) * i as f64 / n as f64).collect();
     let yf: Vec<f64> = tf.iter().map(|&x| fit.profile.f(x)).collect();
-    let res: Vec<f64> = t
-        .iter()
-        .zip(y)
-        .map(|(&x, &v)| v - fit.profile.f(x))
-        .collect();
-    let fitted = Series {
-        label: format!("fit, RMS {:.4}", fit.rms),
-        x: tf.into(),
-        y: yf.into(),
-        markers: false,
-    };
-    Figure::new(
-        "Thrust aftereffect: data and fitted profile",
-        axis_label("time", "s"),
-    )
-    .panel(
-        Panel::new(axis_label("normalised thrust", ""))
-            .with(Series::points("data", t, y))
-            .with(fitted),
-    )
-    .panel(
-        Panel::new(axis_label("residual (data - fit)", ""))
-            .with(Series::with_y("residual", t, res)),
-    )
+    let res: Vec<f64> = t.iter().zip(y).map(|(&x, &v)| v - fit.profile.f(x)).collect();
+    let fitted = Series { label: format!("fit, RMS {:.4}", fit.rms), x: tf.into(), y: yf.into(), markers: false };
+    Figure::new("Thrust aftereffect: data and fitted profile", axis_label("time", "s"))
+        .panel(Panel::new(axis_label("normalised thrust", "")).with(Series::points("data", t, y)).with(fitted))
+        .panel(Panel::new(axis_label("residual (data - fit)", "")).with(Series::with_y("residual", t, res)))
 }

@@ -21,11 +21,7 @@ pub fn params_table() -> String {
             p.name,
             p.param_type,
             p.unit,
-            if p.default.is_empty() {
-                "(empty)"
-            } else {
-                p.default
-            },
+            if p.default.is_empty() { "(empty)" } else { p.default },
             md_escape(p.description)
         );
     }

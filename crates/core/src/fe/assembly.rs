@@ -63,29 +63,13 @@ pub fn mat3(a: &[[f64; 3]; 3]) -> Matrix3<f64> {
 
 /// Converts a matrix to a row-major array.
 pub fn arr3(m: &Matrix3<f64>) -> [[f64; 3]; 3] {
-    [
-        [m[(0, 0)], m[(0, 1)], m[(0, 2)]],
-        [m[(1, 0)], m[(1, 1)], m[(1, 2)]],
-        [m[(2, 0)], m[(2, 1)], m[(2, 2)]],
-    ]
+    [[m[(0, 0)], m[(0, 1)], m[(0, 2)]], [m[(1, 0)], m[(1, 1)], m[(1, 2)]], [m[(2, 0)], m[(2, 1)], m[(2, 2)]]]
 }
 
 impl FeModel {
     /// A straight line of `n_elem` equal elements from `a` to `b` (nodes `0..=n_elem`).
-    pub fn line(
-        a: Vector3<f64>,
-        b: Vector3<f64>,
-        n_elem: usize,
-        section: Section,
-        material: Material,
-        theory: BeamTheory,
-    ) -> Result<Self, FeError> {
-        let mut m = Self {
-            nodes: vec![],
-            elements: vec![],
-            masses: vec![],
-            theory,
-        };
+    pub fn line(a: Vector3<f64>, b: Vector3<f64>, n_elem: usize, section: Section, material: Material, theory: BeamTheory) -> Result<Self, FeError> {
+        let mut m = Self { nodes: vec![], elements: vec![], masses: vec![], theory };
         m.add_line(a, b, n_elem, section, material, None, None)?;
         Ok(m)
     }
@@ -105,9 +89,7 @@ impl FeModel {
         end: Option<usize>,
     ) -> Result<Vec<usize>, FeError> {
         if n_elem == 0 {
-            return Err(FeError::InvalidInput(
-                "a line needs at least one element".into(),
-            ));
+            return Err(FeError::InvalidInput("a line needs at least one element".into()));
         }
         let mut ids = Vec::with_capacity(n_elem + 1);
         for i in 0..=n_elem {
@@ -123,9 +105,7 @@ impl FeModel {
                 Some(id) => {
                     let q = self.node(id)?;
                     if (q - p).norm() > 1e-9 {
-                        return Err(FeError::InvalidInput(format!(
-                            "node {id} is not at the line end"
-                        )));
+                        return Err(FeError::InvalidInput(format!("node {id} is not at the line end")));
                     }
                     ids.push(id);
                 }
@@ -136,13 +116,7 @@ impl FeModel {
             }
         }
         for w in ids.windows(2) {
-            self.elements.push(BeamElement {
-                n1: w[0],
-                n2: w[1],
-                section,
-                material,
-                y_ref: None,
-            });
+            self.elements.push(BeamElement { n1: w[0], n2: w[1], section, material, y_ref: None });
         }
         Ok(ids)
     }
@@ -152,12 +126,7 @@ impl FeModel {
         self.nodes
             .get(i)
             .map(|p| Vector3::new(p[0], p[1], p[2]))
-            .ok_or_else(|| {
-                FeError::InvalidInput(format!(
-                    "node index {i} out of range ({} nodes)",
-                    self.nodes.len()
-                ))
-            })
+            .ok_or_else(|| FeError::InvalidInput(format!("node index {i} out of range ({} nodes)", self.nodes.len())))
     }
 
     /// Index of the node nearest to `p`.
@@ -181,47 +150,27 @@ impl FeModel {
         }
         for (i, p) in self.nodes.iter().enumerate() {
             if p.iter().any(|x| !x.is_finite()) {
-                return Err(FeError::InvalidInput(format!(
-                    "node {i} has a non-finite coordinate"
-                )));
+                return Err(FeError::InvalidInput(format!("node {i} has a non-finite coordinate")));
             }
         }
         for (i, e) in self.elements.iter().enumerate() {
             if e.n1 >= self.nodes.len() || e.n2 >= self.nodes.len() || e.n1 == e.n2 {
-                return Err(FeError::InvalidInput(format!(
-                    "element {i} has invalid nodes ({}, {})",
-                    e.n1, e.n2
-                )));
+                return Err(FeError::InvalidInput(format!("element {i} has invalid nodes ({}, {})", e.n1, e.n2)));
             }
         }
         for (i, pm) in self.masses.iter().enumerate() {
             if pm.node >= self.nodes.len() {
-                return Err(FeError::InvalidInput(format!(
-                    "point mass {i} on missing node {}",
-                    pm.node
-                )));
+                return Err(FeError::InvalidInput(format!("point mass {i} on missing node {}", pm.node)));
             }
-            if !(pm.mass.is_finite() && pm.mass >= 0.0)
-                || pm
-                    .offset
-                    .iter()
-                    .chain(pm.inertia.iter().flatten())
-                    .any(|x| !x.is_finite())
-            {
-                return Err(FeError::InvalidInput(format!(
-                    "point mass {i} has an invalid mass, offset or inertia"
-                )));
+            if !(pm.mass.is_finite() && pm.mass >= 0.0) || pm.offset.iter().chain(pm.inertia.iter().flatten()).any(|x| !x.is_finite()) {
+                return Err(FeError::InvalidInput(format!("point mass {i} has an invalid mass, offset or inertia")));
             }
             let j = mat3(&pm.inertia);
             if (j - j.transpose()).amax() > 1e-9 * j.amax().max(1e-300) {
-                return Err(FeError::InvalidInput(format!(
-                    "point mass {i} inertia is not symmetric"
-                )));
+                return Err(FeError::InvalidInput(format!("point mass {i} inertia is not symmetric")));
             }
             if j.symmetric_eigenvalues().min() < -1e-9 * j.trace().abs() {
-                return Err(FeError::InvalidInput(format!(
-                    "point mass {i} inertia is not positive semi-definite"
-                )));
+                return Err(FeError::InvalidInput(format!("point mass {i} inertia is not positive semi-definite")));
             }
         }
         Ok(())
@@ -236,14 +185,7 @@ impl FeModel {
         for e in &self.elements {
             let p1 = self.node(e.n1)?;
             let p2 = self.node(e.n2)?;
-            let (ke, me) = global_matrices(
-                &p1,
-                &p2,
-                e.y_ref.map(Vector3::from),
-                &e.section,
-                &e.material,
-                self.theory,
-            )?;
+            let (ke, me) = global_matrices(&p1, &p2, e.y_ref.map(Vector3::from), &e.section, &e.material, self.theory)?;
             let map = |a: usize| {
                 if a < 6 {
                     6 * e.n1 + a
@@ -310,25 +252,14 @@ impl FeModel {
 }
 
 /// Mass, CoM and inertia about the CoM from an assembled mass matrix of `model`.
-pub(crate) fn mass_properties_of(
-    model: &FeModel,
-    m: &DMatrix<f64>,
-) -> (f64, Vector3<f64>, Matrix3<f64>) {
+pub(crate) fn mass_properties_of(model: &FeModel, m: &DMatrix<f64>) -> (f64, Vector3<f64>, Matrix3<f64>) {
     let r = model.rigid_modes(&Vector3::zeros());
     let mr = r.transpose() * m * &r;
     let mass = mr[(0, 0)];
     // M_tr = S_t^T M S_r = -skew(m c)
     let mtr = mr.fixed_view::<3, 3>(0, 3).into_owned();
-    let mc = Vector3::new(
-        mtr[(2, 1)] - mtr[(1, 2)],
-        mtr[(0, 2)] - mtr[(2, 0)],
-        mtr[(1, 0)] - mtr[(0, 1)],
-    ) * -0.5;
-    let com = if mass > 0.0 {
-        mc / mass
-    } else {
-        Vector3::zeros()
-    };
+    let mc = Vector3::new(mtr[(2, 1)] - mtr[(1, 2)], mtr[(0, 2)] - mtr[(2, 0)], mtr[(1, 0)] - mtr[(0, 1)]) * -0.5;
+    let com = if mass > 0.0 { mc / mass } else { Vector3::zeros() };
     let i0 = mr.fixed_view::<3, 3>(3, 3).into_owned();
     let sc = skew(&com);
     let ic = i0 - sc.transpose() * sc * mass;
@@ -351,9 +282,7 @@ impl Fixity {
         let mut fixed = vec![false; NODE_DOF * n_nodes];
         for (node, mask) in &self.fixed {
             if *node >= n_nodes {
-                return Err(FeError::InvalidInput(format!(
-                    "boundary condition on missing node {node}"
-                )));
+                return Err(FeError::InvalidInput(format!("boundary condition on missing node {node}")));
             }
             for d in 0..6 {
                 fixed[6 * node + d] |= mask[d];
@@ -378,21 +307,8 @@ mod tests {
         let mat = Material::steel();
         let s = tube_section(0.12, 0.008, mat.poisson()).unwrap();
         let l = 2.0;
-        let mut m = FeModel::line(
-            Vector3::zeros(),
-            Vector3::new(0.0, 0.0, l),
-            4,
-            s,
-            mat,
-            BeamTheory::EulerBernoulli,
-        )
-        .unwrap();
-        m.masses.push(PointMass {
-            node: 4,
-            offset: [0.1, 0.0, 0.0],
-            mass: 10.0,
-            inertia: [[1.0, 0.0, 0.0], [0.0, 2.0, 0.0], [0.0, 0.0, 2.5]],
-        });
+        let mut m = FeModel::line(Vector3::zeros(), Vector3::new(0.0, 0.0, l), 4, s, mat, BeamTheory::EulerBernoulli).unwrap();
+        m.masses.push(PointMass { node: 4, offset: [0.1, 0.0, 0.0], mass: 10.0, inertia: [[1.0, 0.0, 0.0], [0.0, 2.0, 0.0], [0.0, 0.0, 2.5]] });
         let (mass, com, i) = m.mass_properties().unwrap();
         let mt = mat.density * s.area * l;
         assert!((mass - mt - 10.0).abs() < 1e-9 * mass);
@@ -401,19 +317,9 @@ mod tests {
         // Izz: tube polar rho*Ip*L (EB keeps torsional inertia) + point mass 2.5 + 10*(0.1-cx)^2 + mt*cx^2
         let ip = mat.density * (s.iy + s.iz) * l;
         let izz = ip + 2.5 + 10.0 * (0.1 - c.x).powi(2) + mt * c.x * c.x;
-        assert!(
-            (i[(2, 2)] - izz).abs() < 1e-9 * izz,
-            "{} vs {}",
-            i[(2, 2)],
-            izz
-        );
+        assert!((i[(2, 2)] - izz).abs() < 1e-9 * izz, "{} vs {}", i[(2, 2)], izz);
         // Ixx: line mass mt L^2/12 + mt (1-cz)^2 + 1.0 + 10 (L - cz)^2 (EB: no section rotary inertia)
         let ixx = mt * l * l / 12.0 + mt * (1.0 - c.z).powi(2) + 1.0 + 10.0 * (l - c.z).powi(2);
-        assert!(
-            (i[(0, 0)] - ixx).abs() < 1e-9 * ixx,
-            "{} vs {}",
-            i[(0, 0)],
-            ixx
-        );
+        assert!((i[(0, 0)] - ixx).abs() < 1e-9 * ixx, "{} vs {}", i[(0, 0)], ixx);
     }
 }

@@ -70,9 +70,7 @@ impl ModalDamping {
     /// Checks a constant ratio is finite and `>= 0`.
     pub fn validate(&self) -> Result<(), FeError> {
         match *self {
-            ModalDamping::Constant(z) if !(z.is_finite() && z >= 0.0) => Err(
-                FeError::InvalidInput(format!("damping ratio must be >= 0, got {z}")),
-            ),
+            ModalDamping::Constant(z) if !(z.is_finite() && z >= 0.0) => Err(FeError::InvalidInput(format!("damping ratio must be >= 0, got {z}"))),
             _ => Ok(()),
         }
     }
@@ -104,11 +102,7 @@ pub const RANK_TOL: f64 = 1e-9;
 /// `damping` gives `c_modal`; the rigid data are kept. Errors name the problem: no interface
 /// point, modes not orthogonal to rigid-body motion, interface displacements the modes cannot
 /// represent, fewer fixed-interface modes in the data than `n_fixed`.
-pub fn interface_basis(
-    body: &ModalBody,
-    n_fixed: usize,
-    damping: ModalDamping,
-) -> Result<ModalBody, FeError> {
+pub fn interface_basis(body: &ModalBody, n_fixed: usize, damping: ModalDamping) -> Result<ModalBody, FeError> {
     let (x, omega2) = interface_transform(body, n_fixed)?;
     if x.ncols() == body.n_modes() {
         // The data hold exactly `n_fixed` fixed-interface modes: the basis spans the data's
@@ -122,16 +116,11 @@ pub fn interface_basis(
 
 /// The coefficients `X` (`n_e x n`) of [`interface_basis`]'s modes in `body`'s modes (new modes
 /// `E X`, mass-normalised) and their squared circular frequencies, ascending.
-pub fn interface_transform(
-    body: &ModalBody,
-    n_fixed: usize,
-) -> Result<(DMatrix<f64>, Vec<f64>), FeError> {
+pub fn interface_transform(body: &ModalBody, n_fixed: usize) -> Result<(DMatrix<f64>, Vec<f64>), FeError> {
     let ne = body.n_modes();
     let np = body.interface.len();
     if np == 0 {
-        return Err(FeError::InvalidInput(
-            "the Craig-Bampton basis needs at least one interface point".into(),
-        ));
+        return Err(FeError::InvalidInput("the Craig-Bampton basis needs at least one interface point".into()));
     }
     let nb = 6 * np;
     let inv = &body.inv;
@@ -206,11 +195,7 @@ pub fn interface_transform(
         kf_chol = Some(kf);
     }
     // Constraint modes: least strain energy for each unit interface displacement.
-    let cp = c
-        .clone()
-        .svd(true, true)
-        .pseudo_inverse(RANK_TOL * smax)
-        .map_err(|e| FeError::InvalidInput(e.into()))?;
+    let cp = c.clone().svd(true, true).pseudo_inverse(RANK_TOL * smax).map_err(|e| FeError::InvalidInput(e.into()))?;
     let psi = match &kf_chol {
         Some(kf) => {
             let w = spd_solve(kf, &(z0.transpose() * &kz * &cp))?;
@@ -239,9 +224,7 @@ pub fn interface_transform(
         }
         let nm = x.column(j).dot(&(&i6 * x.column(j))).sqrt();
         if !(nm.is_finite() && nm > 0.0) {
-            return Err(FeError::RigidModes(
-                "a Craig-Bampton mode vanished after removing rigid-body motion".into(),
-            ));
+            return Err(FeError::RigidModes("a Craig-Bampton mode vanished after removing rigid-body motion".into()));
         }
         x.column_mut(j).scale_mut(1.0 / nm);
         let amax = x.column(j).amax();
@@ -316,35 +299,13 @@ fn transform(body: &ModalBody, x: &DMatrix<f64>, omega2: &[f64]) -> ModalBody {
         mass: body.mass,
         com: body.com,
         inertia: body.inertia,
-        freqs_hz: omega2
-            .iter()
-            .map(|w2| w2.max(0.0).sqrt() / (2.0 * std::f64::consts::PI))
-            .collect(),
+        freqs_hz: omega2.iter().map(|w2| w2.max(0.0).sqrt() / (2.0 * std::f64::consts::PI)).collect(),
         m_modal: DVector::from_iterator(n, (0..n).map(|j| i6[(j, j)])),
         k_modal,
         c_modal: DVector::zeros(n),
         damping: body.damping,
-        interface: body
-            .interface
-            .iter()
-            .map(|p| InterfacePoint {
-                node: p.node,
-                pos: p.pos,
-                phi: &p.phi * x,
-                psi: &p.psi * x,
-            })
-            .collect(),
-        inv: Invariants {
-            i1: inv.i1,
-            i2: inv.i2,
-            i3: &inv.i3 * x,
-            i4: &inv.i4 * x,
-            i5,
-            i6,
-            i7: inv.i7,
-            i8,
-            i9,
-        },
+        interface: body.interface.iter().map(|p| InterfacePoint { node: p.node, pos: p.pos, phi: &p.phi * x, psi: &p.psi * x }).collect(),
+        inv: Invariants { i1: inv.i1, i2: inv.i2, i3: &inv.i3 * x, i4: &inv.i4 * x, i5, i6, i7: inv.i7, i8, i9 },
     }
 }
 

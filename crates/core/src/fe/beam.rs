@@ -24,11 +24,7 @@ pub struct Material {
 impl Material {
     /// Steel of vehicle.md section 9: E 206 GPa, G 79.3 GPa, 7850 kg/m^3.
     pub fn steel() -> Self {
-        Self {
-            youngs: 206e9,
-            shear: 79.3e9,
-            density: 7850.0,
-        }
+        Self { youngs: 206e9, shear: 79.3e9, density: 7850.0 }
     }
     /// Poisson's ratio `E / (2 G) - 1`.
     pub fn poisson(&self) -> f64 {
@@ -36,15 +32,9 @@ impl Material {
     }
     /// Checks all values are finite and positive.
     pub fn validate(&self) -> Result<(), FeError> {
-        for (v, n) in [
-            (self.youngs, "Young's modulus"),
-            (self.shear, "shear modulus"),
-            (self.density, "density"),
-        ] {
+        for (v, n) in [(self.youngs, "Young's modulus"), (self.shear, "shear modulus"), (self.density, "density")] {
             if !(v.is_finite() && v > 0.0) {
-                return Err(FeError::InvalidInput(format!(
-                    "material {n} must be finite and > 0, got {v}"
-                )));
+                return Err(FeError::InvalidInput(format!("material {n} must be finite and > 0, got {v}")));
             }
         }
         Ok(())
@@ -76,20 +66,11 @@ pub struct Section {
 ///
 /// `outer_diameter` and `wall` in m; `poisson` dimensionless.
 pub fn tube_section(outer_diameter: f64, wall: f64, poisson: f64) -> Result<Section, FeError> {
-    if !(outer_diameter.is_finite()
-        && wall.is_finite()
-        && outer_diameter > 0.0
-        && wall > 0.0
-        && 2.0 * wall <= outer_diameter)
-    {
-        return Err(FeError::InvalidInput(format!(
-            "tube section needs 0 < wall <= OD/2, got OD {outer_diameter} m, wall {wall} m"
-        )));
+    if !(outer_diameter.is_finite() && wall.is_finite() && outer_diameter > 0.0 && wall > 0.0 && 2.0 * wall <= outer_diameter) {
+        return Err(FeError::InvalidInput(format!("tube section needs 0 < wall <= OD/2, got OD {outer_diameter} m, wall {wall} m")));
     }
     if !(poisson.is_finite() && poisson > -1.0 && poisson < 0.5) {
-        return Err(FeError::InvalidInput(format!(
-            "Poisson's ratio {poisson} outside (-1, 0.5)"
-        )));
+        return Err(FeError::InvalidInput(format!("Poisson's ratio {poisson} outside (-1, 0.5)")));
     }
     let ro = 0.5 * outer_diameter;
     let ri = ro - wall;
@@ -98,16 +79,8 @@ pub fn tube_section(outer_diameter: f64, wall: f64, poisson: f64) -> Result<Sect
     let m = ri / ro;
     let m2 = m * m;
     let nu = poisson;
-    let kappa = 6.0 * (1.0 + nu) * (1.0 + m2).powi(2)
-        / ((7.0 + 6.0 * nu) * (1.0 + m2).powi(2) + (20.0 + 12.0 * nu) * m2);
-    Ok(Section {
-        area,
-        iy: i,
-        iz: i,
-        j: 2.0 * i,
-        kappa_y: kappa,
-        kappa_z: kappa,
-    })
+    let kappa = 6.0 * (1.0 + nu) * (1.0 + m2).powi(2) / ((7.0 + 6.0 * nu) * (1.0 + m2).powi(2) + (20.0 + 12.0 * nu) * m2);
+    Ok(Section { area, iy: i, iz: i, j: 2.0 * i, kappa_y: kappa, kappa_z: kappa })
 }
 
 /// Beam theory of the elements.
@@ -124,18 +97,9 @@ pub enum BeamTheory {
 }
 
 fn check_section(s: &Section) -> Result<(), FeError> {
-    for (v, n) in [
-        (s.area, "area"),
-        (s.iy, "iy"),
-        (s.iz, "iz"),
-        (s.j, "j"),
-        (s.kappa_y, "kappa_y"),
-        (s.kappa_z, "kappa_z"),
-    ] {
+    for (v, n) in [(s.area, "area"), (s.iy, "iy"), (s.iz, "iz"), (s.j, "j"), (s.kappa_y, "kappa_y"), (s.kappa_z, "kappa_z")] {
         if !(v.is_finite() && v > 0.0) {
-            return Err(FeError::InvalidInput(format!(
-                "section {n} must be finite and > 0, got {v}"
-            )));
+            return Err(FeError::InvalidInput(format!("section {n} must be finite and > 0, got {v}")));
         }
     }
     Ok(())
@@ -143,32 +107,14 @@ fn check_section(s: &Section) -> Result<(), FeError> {
 
 /// Planar bending blocks in the DOF order (v1, rz1, v2, rz2) with the x-y sign convention
 /// `rz = dv/dx`: (stiffness, mass).
-fn bending_plane(
-    e: f64,
-    i: f64,
-    rho: f64,
-    a: f64,
-    l: f64,
-    phi: f64,
-    rotary: bool,
-) -> ([[f64; 4]; 4], [[f64; 4]; 4]) {
+fn bending_plane(e: f64, i: f64, rho: f64, a: f64, l: f64, phi: f64, rotary: bool) -> ([[f64; 4]; 4], [[f64; 4]; 4]) {
     let c = e * i / ((1.0 + phi) * l.powi(3));
     let l2 = l * l;
     let k = [
         [12.0 * c, 6.0 * l * c, -12.0 * c, 6.0 * l * c],
-        [
-            6.0 * l * c,
-            (4.0 + phi) * l2 * c,
-            -6.0 * l * c,
-            (2.0 - phi) * l2 * c,
-        ],
+        [6.0 * l * c, (4.0 + phi) * l2 * c, -6.0 * l * c, (2.0 - phi) * l2 * c],
         [-12.0 * c, -6.0 * l * c, 12.0 * c, -6.0 * l * c],
-        [
-            6.0 * l * c,
-            (2.0 - phi) * l2 * c,
-            -6.0 * l * c,
-            (4.0 + phi) * l2 * c,
-        ],
+        [6.0 * l * c, (2.0 - phi) * l2 * c, -6.0 * l * c, (4.0 + phi) * l2 * c],
     ];
     let p = phi;
     let p2 = p * p;
@@ -180,24 +126,14 @@ fn bending_plane(
     let m14 = -(13.0 / 420.0 + 3.0 / 40.0 * p + p2 / 24.0) * l * mt;
     let m22 = (1.0 / 105.0 + p / 60.0 + p2 / 120.0) * l2 * mt;
     let m24 = -(1.0 / 140.0 + p / 60.0 + p2 / 120.0) * l2 * mt;
-    let mut m = [
-        [m11, m12, m13, m14],
-        [m12, m22, -m14, m24],
-        [m13, -m14, m11, -m12],
-        [m14, m24, -m12, m22],
-    ];
+    let mut m = [[m11, m12, m13, m14], [m12, m22, -m14, m24], [m13, -m14, m11, -m12], [m14, m24, -m12, m22]];
     if rotary {
         let mr = rho * i / (d * l);
         let r11 = 6.0 / 5.0 * mr;
         let r12 = (0.1 - 0.5 * p) * l * mr;
         let r22 = (2.0 / 15.0 + p / 6.0 + p2 / 3.0) * l2 * mr;
         let r24 = (-1.0 / 30.0 - p / 6.0 + p2 / 6.0) * l2 * mr;
-        let r = [
-            [r11, r12, -r11, r12],
-            [r12, r22, -r12, r24],
-            [-r11, -r12, r11, -r12],
-            [r12, r24, -r12, r22],
-        ];
+        let r = [[r11, r12, -r11, r12], [r12, r22, -r12, r24], [-r11, -r12, r11, -r12], [r12, r24, -r12, r22]];
         for a in 0..4 {
             for b in 0..4 {
                 m[a][b] += r[a][b];
@@ -209,18 +145,11 @@ fn bending_plane(
 
 /// Element stiffness and consistent mass matrices in local coordinates (length `l` m), DOF order
 /// `[u1 v1 w1 rx1 ry1 rz1 u2 v2 w2 rx2 ry2 rz2]`. Units: N/m, N, N m/rad for K; kg, kg m, kg m^2 for M.
-pub fn local_matrices(
-    section: &Section,
-    material: &Material,
-    l: f64,
-    theory: BeamTheory,
-) -> Result<(Mat12, Mat12), FeError> {
+pub fn local_matrices(section: &Section, material: &Material, l: f64, theory: BeamTheory) -> Result<(Mat12, Mat12), FeError> {
     check_section(section)?;
     material.validate()?;
     if !(l.is_finite() && l > 0.0) {
-        return Err(FeError::InvalidInput(format!(
-            "element length must be > 0, got {l}"
-        )));
+        return Err(FeError::InvalidInput(format!("element length must be > 0, got {l}")));
     }
     let (e, g, rho) = (material.youngs, material.shear, material.density);
     let a = section.area;
@@ -244,11 +173,7 @@ pub fn local_matrices(
     }
     let (phi_y, phi_z, rotary) = match theory {
         BeamTheory::EulerBernoulli => (0.0, 0.0, false),
-        BeamTheory::Timoshenko => (
-            12.0 * e * section.iz / (section.kappa_y * g * a * l * l),
-            12.0 * e * section.iy / (section.kappa_z * g * a * l * l),
-            true,
-        ),
+        BeamTheory::Timoshenko => (12.0 * e * section.iz / (section.kappa_y * g * a * l * l), 12.0 * e * section.iy / (section.kappa_z * g * a * l * l), true),
     };
     // x-y plane: (v, rz), rz = +dv/dx
     let (kb, mb) = bending_plane(e, section.iz, rho, a, l, phi_y, rotary);
@@ -275,17 +200,11 @@ pub fn local_matrices(
 /// Rotation whose rows are the local axes (x along `p2 - p1`, y perpendicular to x in the plane
 /// of `y_ref`, z = x cross y) in global components: `v_local = R v_global`. When `y_ref` is
 /// `None` or parallel to the axis, a perpendicular direction is chosen (fine for tubes).
-pub fn local_frame(
-    p1: &Vector3<f64>,
-    p2: &Vector3<f64>,
-    y_ref: Option<Vector3<f64>>,
-) -> Result<Matrix3<f64>, FeError> {
+pub fn local_frame(p1: &Vector3<f64>, p2: &Vector3<f64>, y_ref: Option<Vector3<f64>>) -> Result<Matrix3<f64>, FeError> {
     let d = p2 - p1;
     let l = d.norm();
     if !(l.is_finite() && l > 0.0) {
-        return Err(FeError::InvalidInput(
-            "beam element with coincident or non-finite nodes".into(),
-        ));
+        return Err(FeError::InvalidInput("beam element with coincident or non-finite nodes".into()));
     }
     let ex = d / l;
     let pick = |r: Vector3<f64>| {
@@ -311,11 +230,7 @@ pub fn local_frame(
         })
         .ok_or_else(|| FeError::InvalidInput("cannot build a beam local frame".into()))?;
     let ez = ex.cross(&ey);
-    Ok(Matrix3::from_rows(&[
-        ex.transpose(),
-        ey.transpose(),
-        ez.transpose(),
-    ]))
+    Ok(Matrix3::from_rows(&[ex.transpose(), ey.transpose(), ez.transpose()]))
 }
 
 /// Element matrices in global coordinates: `T^T K_local T` with `T = diag(R, R, R, R)`.
@@ -345,10 +260,7 @@ mod tests {
         let s = tube_section(0.12, 0.008, 0.3).unwrap();
         let a = std::f64::consts::PI * (0.06f64.powi(2) - 0.052f64.powi(2));
         assert!((s.area - a).abs() < 1e-15);
-        assert!(
-            (s.iy - std::f64::consts::PI / 4.0 * (0.06f64.powi(4) - 0.052f64.powi(4))).abs()
-                < 1e-18
-        );
+        assert!((s.iy - std::f64::consts::PI / 4.0 * (0.06f64.powi(4) - 0.052f64.powi(4))).abs() < 1e-18);
         // thin tube: kappa between the thin-wall limit 2(1+nu)/(4+3nu) = 0.5306 and solid 0.886
         assert!(s.kappa_y > 0.53 && s.kappa_y < 0.56, "{}", s.kappa_y);
         let solid = tube_section(0.1, 0.05, 0.3).unwrap();
@@ -383,10 +295,7 @@ mod tests {
                     }
                 }
                 let f = k * x;
-                assert!(
-                    f.amax() < 1e-6 * k.amax(),
-                    "rigid mode {i} strains the element"
-                );
+                assert!(f.amax() < 1e-6 * k.amax(), "rigid mode {i} strains the element");
                 if i < 3 {
                     let l = (p2 - p1).norm();
                     let mass = (x.transpose() * m * x)[(0, 0)];

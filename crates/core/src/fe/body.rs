@@ -40,12 +40,8 @@ impl BodyFrame {
     /// Checks the axes are a proper rotation (1e-9).
     pub fn validate(&self) -> Result<(), FeError> {
         let e = self.axes.transpose() * self.axes - Matrix3::identity();
-        if !(e.amax() < 1e-9 && (self.axes.determinant() - 1.0).abs() < 1e-9)
-            || self.origin.iter().any(|x| !x.is_finite())
-        {
-            return Err(FeError::InvalidInput(
-                "body frame axes must be a rotation matrix and the origin finite".into(),
-            ));
+        if !(e.amax() < 1e-9 && (self.axes.determinant() - 1.0).abs() < 1e-9) || self.origin.iter().any(|x| !x.is_finite()) {
+            return Err(FeError::InvalidInput("body frame axes must be a rotation matrix and the origin finite".into()));
         }
         Ok(())
     }
@@ -136,9 +132,7 @@ impl ModalBody {
     pub fn truncated(&self, n: usize) -> Result<ModalBody, FeError> {
         let have = self.n_modes();
         if n > have {
-            return Err(FeError::InvalidInput(format!(
-                "{n} modes requested, the modal data have only {have}"
-            )));
+            return Err(FeError::InvalidInput(format!("{n} modes requested, the modal data have only {have}")));
         }
         let cols = |m: &DMatrix<f64>| m.columns(0, n).into_owned();
         let inv = &self.inv;
@@ -151,16 +145,7 @@ impl ModalBody {
             k_modal: self.k_modal.rows(0, n).into_owned(),
             c_modal: self.c_modal.rows(0, n).into_owned(),
             damping: self.damping,
-            interface: self
-                .interface
-                .iter()
-                .map(|p| InterfacePoint {
-                    node: p.node,
-                    pos: p.pos,
-                    phi: cols(&p.phi),
-                    psi: cols(&p.psi),
-                })
-                .collect(),
+            interface: self.interface.iter().map(|p| InterfacePoint { node: p.node, pos: p.pos, phi: cols(&p.phi), psi: cols(&p.psi) }).collect(),
             inv: Invariants {
                 i1: inv.i1,
                 i2: inv.i2,
@@ -194,11 +179,7 @@ fn to_body(a: &Matrix3<f64>, v: &DMatrix<f64>) -> DMatrix<f64> {
 
 /// Computes the invariants from the mass matrix `m_body` (body axes), node positions in the body
 /// frame and mode shapes `phi` (body axes, n_dof x N). See the module documentation.
-pub fn invariants(
-    m_body: &DMatrix<f64>,
-    nodes_body: &[Vector3<f64>],
-    phi: &DMatrix<f64>,
-) -> Invariants {
+pub fn invariants(m_body: &DMatrix<f64>, nodes_body: &[Vector3<f64>], phi: &DMatrix<f64>) -> Invariants {
     let ndof = 6 * nodes_body.len();
     let n = phi.ncols();
     let mut st = DMatrix::zeros(ndof, 3);
@@ -234,11 +215,7 @@ pub fn invariants(
     let tt = st.transpose() * &mst;
     let tr = st.transpose() * &msr;
     let i1 = tt.trace() / 3.0;
-    let i2 = Vector3::new(
-        tr[(2, 1)] - tr[(1, 2)],
-        tr[(0, 2)] - tr[(2, 0)],
-        tr[(1, 0)] - tr[(0, 1)],
-    ) * -0.5;
+    let i2 = Vector3::new(tr[(2, 1)] - tr[(1, 2)], tr[(0, 2)] - tr[(2, 0)], tr[(1, 0)] - tr[(0, 1)]) * -0.5;
     let i3 = mst.transpose() * phi;
     let i4 = msr.transpose() * phi;
     let i6 = phi.transpose() * m_body * phi;
@@ -268,27 +245,12 @@ pub fn invariants(
                 .collect()
         })
         .collect();
-    Invariants {
-        i1,
-        i2,
-        i3,
-        i4,
-        i5,
-        i6,
-        i7,
-        i8,
-        i9,
-    }
+    Invariants { i1, i2, i3, i4, i5, i6, i7, i8, i9 }
 }
 
 /// Adds the lumped I5, I8, I9 terms of a point mass `m` at `s` (body frame) with translational
 /// mode slice `ph` (3 x N).
-fn add_point_mass_deformation_terms(
-    inv: &mut Invariants,
-    m: f64,
-    s: &Vector3<f64>,
-    ph: &DMatrix<f64>,
-) {
+fn add_point_mass_deformation_terms(inv: &mut Invariants, m: f64, s: &Vector3<f64>, ph: &DMatrix<f64>) {
     let n = ph.ncols();
     let col = |j: usize| Vector3::new(ph[(0, j)], ph[(1, j)], ph[(2, j)]);
     for j in 0..n {
@@ -323,18 +285,11 @@ pub fn build_modal_body(
         to_body(&frame.axes, &half.transpose())
     };
     let phi = to_body(&frame.axes, &basis.shapes);
-    let nodes_body: Vec<Vector3<f64>> = model
-        .nodes
-        .iter()
-        .map(|p| frame.axes.transpose() * (Vector3::from(*p) - frame.origin))
-        .collect();
+    let nodes_body: Vec<Vector3<f64>> = model.nodes.iter().map(|p| frame.axes.transpose() * (Vector3::from(*p) - frame.origin)).collect();
     let mut inv = invariants(&m_body, &nodes_body, &phi);
     if !model.masses.is_empty() && n_modes > 0 {
         // deformation terms: beams by G_j with their own M, point masses exactly (lumped)
-        let beams = FeModel {
-            masses: vec![],
-            ..model.clone()
-        };
+        let beams = FeModel { masses: vec![], ..model.clone() };
         let (_, mb) = beams.assemble()?;
         let mb_body = to_body(&frame.axes, &to_body(&frame.axes, &mb).transpose());
         let inv_b = invariants(&mb_body, &nodes_body, &phi);
@@ -345,8 +300,7 @@ pub fn build_modal_body(
             let d = frame.axes.transpose() * Vector3::from(pm.offset);
             let s = nodes_body[pm.node] + d;
             let rot = skew(&d) * phi.rows(6 * pm.node + 3, 3);
-            let ph = phi.rows(6 * pm.node, 3).into_owned()
-                - DMatrix::from_iterator(3, phi.ncols(), rot.iter().copied());
+            let ph = phi.rows(6 * pm.node, 3).into_owned() - DMatrix::from_iterator(3, phi.ncols(), rot.iter().copied());
             add_point_mass_deformation_terms(&mut inv, pm.mass, &s, &ph);
         }
     }
@@ -361,29 +315,10 @@ pub fn build_modal_body(
     let m_modal = DVector::from_iterator(n, (0..n).map(|j| inv.i6[(j, j)]));
     let mut interface = Vec::with_capacity(interface_nodes.len());
     for &nd in interface_nodes {
-        let pos = *nodes_body
-            .get(nd)
-            .ok_or_else(|| FeError::InvalidInput(format!("interface node {nd} out of range")))?;
-        interface.push(InterfacePoint {
-            node: nd,
-            pos,
-            phi: phi.rows(6 * nd, 3).into_owned(),
-            psi: phi.rows(6 * nd + 3, 3).into_owned(),
-        });
+        let pos = *nodes_body.get(nd).ok_or_else(|| FeError::InvalidInput(format!("interface node {nd} out of range")))?;
+        interface.push(InterfacePoint { node: nd, pos, phi: phi.rows(6 * nd, 3).into_owned(), psi: phi.rows(6 * nd + 3, 3).into_owned() });
     }
-    ModalBody {
-        mass,
-        com,
-        inertia,
-        freqs_hz: basis.freqs_hz(),
-        m_modal,
-        k_modal,
-        c_modal: DVector::zeros(n),
-        damping,
-        interface,
-        inv,
-    }
-    .with_damping(damping)
+    ModalBody { mass, com, inertia, freqs_hz: basis.freqs_hz(), m_modal, k_modal, c_modal: DVector::zeros(n), damping, interface, inv }.with_damping(damping)
 }
 
 #[cfg(test)]
@@ -392,30 +327,16 @@ mod truncation_tests {
     use crate::fe::{aux_frame, BeamTheory, Material, Tube};
 
     fn tube() -> Tube {
-        Tube {
-            outer_diameter: 0.11,
-            wall: 0.01,
-            material: Material::steel(),
-        }
+        Tube { outer_diameter: 0.11, wall: 0.01, material: Material::steel() }
     }
 
     /// An asymmetric two-tube frame (like the auxiliary struts, with unequal tubes' lengths) in an
     /// oblique body frame, so every invariant is populated.
     fn frame_body(n: usize) -> ModalBody {
-        let (model, an) = aux_frame(
-            Vector3::new(1.5, 0.4, 0.3),
-            Vector3::new(1.4, -0.5, 0.2),
-            Vector3::new(3.4, 0.0, -1.0),
-            8,
-            &tube(),
-            BeamTheory::Timoshenko,
-        )
-        .unwrap();
+        let (model, an) =
+            aux_frame(Vector3::new(1.5, 0.4, 0.3), Vector3::new(1.4, -0.5, 0.2), Vector3::new(3.4, 0.0, -1.0), 8, &tube(), BeamTheory::Timoshenko).unwrap();
         let c = std::f64::consts::FRAC_1_SQRT_2;
-        let frame = BodyFrame {
-            origin: Vector3::new(2.0, 0.1, -0.2),
-            axes: Matrix3::new(c, -c, 0.0, c, c, 0.0, 0.0, 0.0, 1.0),
-        };
+        let frame = BodyFrame { origin: Vector3::new(2.0, 0.1, -0.2), axes: Matrix3::new(c, -c, 0.0, c, c, 0.0, 0.0, 0.0, 1.0) };
         let iface = [an.a_plus, an.a_minus, an.c];
         build_modal_body(&model, &frame, &iface, Reduction::default(), n, ModalDamping::Constant(0.02)).unwrap()
     }
@@ -449,27 +370,16 @@ mod truncation_tests {
         assert_eq!(t.inv.i5.len(), 3);
         assert!(t.inv.i5.iter().all(|m| m.shape() == (3, 3)));
         assert!(t.inv.i9.iter().all(|r| r.len() == 3));
-        assert_eq!(
-            (t.inv.i1, t.inv.i2, t.inv.i7),
-            (full.inv.i1, full.inv.i2, full.inv.i7)
-        );
-        assert_eq!(
-            (t.mass, t.com, t.inertia),
-            (full.mass, full.com, full.inertia)
-        );
+        assert_eq!((t.inv.i1, t.inv.i2, t.inv.i7), (full.inv.i1, full.inv.i2, full.inv.i7));
+        assert_eq!((t.mass, t.com, t.inertia), (full.mass, full.com, full.inertia));
         // The body is populated: a test on zeros would prove nothing (I3, I4 are rounding-level:
         // the modes are M-orthogonal to the rigid-body modes).
-        assert!(
-            t.inv.i5[1].amax() > 1e-3 && t.inv.i8[0].amax() > 1e-3 && t.inv.i9[0][2].amax() > 1e-3
-        );
+        assert!(t.inv.i5[1].amax() > 1e-3 && t.inv.i8[0].amax() > 1e-3 && t.inv.i9[0][2].amax() > 1e-3);
         assert!(t.interface[2].phi.amax() > 1e-3 && t.interface[0].psi.amax() > 1e-3);
         // Keeping all modes is the identity; more than N is an error naming both counts.
         assert_eq!(full.truncated(8).unwrap(), full);
         let e = full.truncated(9).unwrap_err().to_string();
-        assert!(
-            e.contains("9 modes requested") && e.contains("only 8"),
-            "{e}"
-        );
+        assert!(e.contains("9 modes requested") && e.contains("only 8"), "{e}");
     }
 
     /// Largest difference of two bodies' arrays, each relative to the array's largest entry.
@@ -477,10 +387,7 @@ mod truncation_tests {
         let dd = |x: &[f64], y: &[f64], floor: f64| {
             assert_eq!(x.len(), y.len());
             let s = x.iter().fold(floor, |m: f64, v| m.max(v.abs()));
-            x.iter()
-                .zip(y)
-                .map(|(p, q)| (p - q).abs() / s)
-                .fold(0.0, f64::max)
+            x.iter().zip(y).map(|(p, q)| (p - q).abs() / s).fold(0.0, f64::max)
         };
         let d = |x: &[f64], y: &[f64]| dd(x, y, 1e-300);
         // I3, I4 vanish for modes M-orthogonal to the rigid-body modes (they are rounding
@@ -494,14 +401,10 @@ mod truncation_tests {
             .max(dd(a.inv.i4.as_slice(), b.inv.i4.as_slice(), sm))
             .max(d(a.inv.i6.as_slice(), b.inv.i6.as_slice()));
         for (p, q) in a.interface.iter().zip(&b.interface) {
-            w = w
-                .max(d(p.phi.as_slice(), q.phi.as_slice()))
-                .max(d(p.psi.as_slice(), q.psi.as_slice()));
+            w = w.max(d(p.phi.as_slice(), q.phi.as_slice())).max(d(p.psi.as_slice(), q.psi.as_slice()));
         }
         for j in 0..a.n_modes() {
-            w = w
-                .max(d(a.inv.i5[j].as_slice(), b.inv.i5[j].as_slice()))
-                .max(d(a.inv.i8[j].as_slice(), b.inv.i8[j].as_slice()));
+            w = w.max(d(a.inv.i5[j].as_slice(), b.inv.i5[j].as_slice())).max(d(a.inv.i8[j].as_slice(), b.inv.i8[j].as_slice()));
             for k in 0..a.n_modes() {
                 w = w.max(d(a.inv.i9[j][k].as_slice(), b.inv.i9[j][k].as_slice()));
             }
@@ -522,10 +425,6 @@ mod truncation_tests {
             let e = max_rel_diff(&t, &direct);
             assert!(e < 1e-12, "n = {n}: {e:e}");
         }
-        assert_eq!(
-            full.truncated(0).unwrap(),
-            frame_body(0),
-            "the rigid body is the same bitwise"
-        );
+        assert_eq!(full.truncated(0).unwrap(), frame_body(0), "the rigid body is the same bitwise");
     }
 }

@@ -24,9 +24,7 @@ pub enum Reduction {
 
 impl Default for Reduction {
     fn default() -> Self {
-        Reduction::CraigBampton {
-            fixed_interface_modes: 20,
-        }
+        Reduction::CraigBampton { fixed_interface_modes: 20 }
     }
 }
 
@@ -43,10 +41,7 @@ pub struct ModalBasis {
 impl ModalBasis {
     /// Natural frequencies in Hz.
     pub fn freqs_hz(&self) -> Vec<f64> {
-        self.omega2
-            .iter()
-            .map(|w2| w2.max(0.0).sqrt() / (2.0 * std::f64::consts::PI))
-            .collect()
+        self.omega2.iter().map(|w2| w2.max(0.0).sqrt() / (2.0 * std::f64::consts::PI)).collect()
     }
 }
 
@@ -56,16 +51,11 @@ const RIGID_RATIO: f64 = 1e-3;
 /// Checks the 6 lowest eigenvalues are rigid-body modes (near zero against the 7th).
 pub(crate) fn split_rigid(values: &[f64]) -> Result<(), FeError> {
     if values.len() < 7 {
-        return Err(FeError::RigidModes(format!(
-            "only {} modes in the basis, need more than 6",
-            values.len()
-        )));
+        return Err(FeError::RigidModes(format!("only {} modes in the basis, need more than 6", values.len())));
     }
     let l6 = values[6];
     if !(l6 > 0.0) {
-        return Err(FeError::RigidModes(format!(
-            "7th eigenvalue {l6:e} is not positive: mechanism or disconnected model"
-        )));
+        return Err(FeError::RigidModes(format!("7th eigenvalue {l6:e} is not positive: mechanism or disconnected model")));
     }
     if values[5].abs() > RIGID_RATIO * l6 {
         return Err(FeError::RigidModes(format!(
@@ -82,10 +72,7 @@ pub(crate) fn split_rigid(values: &[f64]) -> Result<(), FeError> {
 /// in a vector is weighted by the highest mesh frequencies).
 fn clean(shapes: &mut DMatrix<f64>, r: &DMatrix<f64>, m: &DMatrix<f64>) -> Result<(), FeError> {
     let mr = r.transpose() * m * r;
-    let chol = mr
-        .clone()
-        .cholesky()
-        .ok_or_else(|| FeError::RigidModes("rigid-body mass matrix is singular".into()))?;
+    let chol = mr.clone().cholesky().ok_or_else(|| FeError::RigidModes("rigid-body mass matrix is singular".into()))?;
     let proj = chol.solve(&(r.transpose() * m * &*shapes));
     *shapes -= r * proj;
     let n = shapes.ncols();
@@ -98,9 +85,7 @@ fn clean(shapes: &mut DMatrix<f64>, r: &DMatrix<f64>, m: &DMatrix<f64>) -> Resul
         }
         let nm = shapes.column(j).dot(&(m * shapes.column(j))).sqrt();
         if !(nm.is_finite() && nm > 0.0) {
-            return Err(FeError::RigidModes(
-                "a deformation mode vanished after removing rigid-body motion".into(),
-            ));
+            return Err(FeError::RigidModes("a deformation mode vanished after removing rigid-body motion".into()));
         }
         shapes.column_mut(j).scale_mut(1.0 / nm);
     }
@@ -108,25 +93,15 @@ fn clean(shapes: &mut DMatrix<f64>, r: &DMatrix<f64>, m: &DMatrix<f64>) -> Resul
 }
 
 /// Keeps eigenpairs 6..6+n of a free problem, checked.
-fn keep_elastic(
-    values: &[f64],
-    vectors: &DMatrix<f64>,
-    n: usize,
-) -> Result<(Vec<f64>, DMatrix<f64>), FeError> {
+fn keep_elastic(values: &[f64], vectors: &DMatrix<f64>, n: usize) -> Result<(Vec<f64>, DMatrix<f64>), FeError> {
     split_rigid(values)?;
     if 6 + n > values.len() {
-        return Err(FeError::InvalidInput(format!(
-            "{n} deformation modes requested, the basis has only {}",
-            values.len() - 6
-        )));
+        return Err(FeError::InvalidInput(format!("{n} deformation modes requested, the basis has only {}", values.len() - 6)));
     }
     // a few extra modes so that a degenerate cluster cut by the truncation is resolved
     // deterministically (see `canonicalise`)
     let n_ext = (n + 4).min(values.len() - 6);
-    Ok((
-        values[6..6 + n_ext].to_vec(),
-        vectors.columns(6, n_ext).into_owned(),
-    ))
+    Ok((values[6..6 + n_ext].to_vec(), vectors.columns(6, n_ext).into_owned()))
 }
 
 /// The `n_modes` lowest deformation modes of the free (unconstrained) model with stiffness `k`
@@ -142,36 +117,25 @@ pub fn reduce(
 ) -> Result<ModalBasis, FeError> {
     let ndof = model.n_dof();
     if k.nrows() != ndof || m.nrows() != ndof {
-        return Err(FeError::InvalidInput(
-            "K/M size does not match the model".into(),
-        ));
+        return Err(FeError::InvalidInput("K/M size does not match the model".into()));
     }
     let r = model.rigid_modes(&Vector3::zeros());
     if n_modes == 0 {
-        return Ok(ModalBasis {
-            omega2: vec![],
-            shapes: DMatrix::zeros(ndof, 0),
-        });
+        return Ok(ModalBasis { omega2: vec![], shapes: DMatrix::zeros(ndof, 0) });
     }
     let (omega2, mut shapes) = match reduction {
         Reduction::FreeFree => {
             let e = sym_generalized_eigen_blocked(k, m, 3)?;
             keep_elastic(e.values.as_slice(), &e.vectors, n_modes)?
         }
-        Reduction::CraigBampton {
-            fixed_interface_modes,
-        } => {
+        Reduction::CraigBampton { fixed_interface_modes } => {
             if interface_nodes.is_empty() {
-                return Err(FeError::InvalidInput(
-                    "Craig-Bampton needs at least one interface node".into(),
-                ));
+                return Err(FeError::InvalidInput("Craig-Bampton needs at least one interface node".into()));
             }
             let mut is_b = vec![false; ndof];
             for &nd in interface_nodes {
                 if nd >= model.nodes.len() {
-                    return Err(FeError::InvalidInput(format!(
-                        "interface node {nd} out of range"
-                    )));
+                    return Err(FeError::InvalidInput(format!("interface node {nd} out of range")));
                 }
                 for d in 0..6 {
                     is_b[6 * nd + d] = true;
@@ -249,17 +213,13 @@ pub(crate) fn momentum_clusters(values: &[f64], vecs: &mut DMatrix<f64>, h: &DMa
     let mut start = 0;
     while start < total {
         let mut end = start + 1;
-        while end < total
-            && (values[end] - values[start]).abs() <= CLUSTER_TOL * values[start].abs().max(1e-300)
-        {
+        while end < total && (values[end] - values[start]).abs() <= CLUSTER_TOL * values[start].abs().max(1e-300) {
             end += 1;
         }
         let k = end - start;
         if k > 1 {
             let hc = h.columns(start, k);
-            let b = DMatrix::from_fn(k, k, |i, j| {
-                (0..6).map(|d| (d + 1) as f64 * hc[(d, i)] * hc[(d, j)]).sum::<f64>()
-            });
+            let b = DMatrix::from_fn(k, k, |i, j| (0..6).map(|d| (d + 1) as f64 * hc[(d, i)] * hc[(d, j)]).sum::<f64>());
             let se = nalgebra::SymmetricEigen::new(b);
             let mut order: Vec<usize> = (0..k).collect();
             order.sort_by(|&a, &c| se.eigenvalues[a].total_cmp(&se.eigenvalues[c]));
@@ -286,9 +246,7 @@ fn canonicalise(omega2: Vec<f64>, mut shapes: DMatrix<f64>, n: usize) -> (Vec<f6
     let mut start = 0;
     while start < total {
         let mut end = start + 1;
-        while end < total
-            && (omega2[end] - omega2[start]).abs() <= CLUSTER_TOL * omega2[start].abs().max(1e-300)
-        {
+        while end < total && (omega2[end] - omega2[start]).abs() <= CLUSTER_TOL * omega2[start].abs().max(1e-300) {
             end += 1;
         }
         let k = end - start;
@@ -312,8 +270,7 @@ fn canonicalise(omega2: Vec<f64>, mut shapes: DMatrix<f64>, n: usize) -> (Vec<f6
             order.sort_by(|&a, &c| e.eigenvalues[a].total_cmp(&e.eigenvalues[c]));
             let q = DMatrix::from_fn(k, k, |i, j| e.eigenvectors[(i, order[j])]);
             let rotated = &pc * &q;
-            let lam =
-                DMatrix::from_diagonal(&nalgebra::DVector::from_column_slice(&omega2[start..end]));
+            let lam = DMatrix::from_diagonal(&nalgebra::DVector::from_column_slice(&omega2[start..end]));
             let lr = q.transpose() * lam * &q;
             shapes.columns_mut(start, k).copy_from(&rotated);
             for i in 0..k {
@@ -324,12 +281,7 @@ fn canonicalise(omega2: Vec<f64>, mut shapes: DMatrix<f64>, n: usize) -> (Vec<f6
     }
     for j in 0..shapes.ncols() {
         let amax = shapes.column(j).amax();
-        if let Some(v) = shapes
-            .column(j)
-            .iter()
-            .find(|v| v.abs() > 0.1 * amax)
-            .copied()
-        {
+        if let Some(v) = shapes.column(j).iter().find(|v| v.abs() > 0.1 * amax).copied() {
             if v < 0.0 {
                 shapes.column_mut(j).neg_mut();
             }
@@ -341,10 +293,7 @@ fn canonicalise(omega2: Vec<f64>, mut shapes: DMatrix<f64>, n: usize) -> (Vec<f6
 
 /// Normal modes of the model with the boundary conditions `fixity` (all modes, ascending), as
 /// full-length shapes (fixed DOF zero). For checks against analytic cases.
-pub fn constrained_modes(
-    model: &FeModel,
-    fixity: &Fixity,
-) -> Result<(Vec<f64>, DMatrix<f64>), FeError> {
+pub fn constrained_modes(model: &FeModel, fixity: &Fixity) -> Result<(Vec<f64>, DMatrix<f64>), FeError> {
     let (k, m) = model.assemble()?;
     let free = fixity.free_dofs(model.nodes.len())?;
     if free.is_empty() {

@@ -4,9 +4,9 @@
 use nalgebra::Vector3;
 
 use super::assembly::FeModel;
+use super::basis::ModalDamping;
 use super::beam::{tube_section, BeamTheory, Material};
 use super::body::{build_modal_body, BodyFrame, ModalBody};
-use super::basis::ModalDamping;
 use super::modal::Reduction;
 use super::tuning::{tune_mass, DensityScale, MassTarget, TuneReport};
 use super::FeError;
@@ -24,13 +24,7 @@ pub struct Tube {
 
 /// A straight strut of `n_elem` elements from `start` to `end` (model coordinates, m). Returns
 /// the model and its end nodes `[start, end]` (the interface nodes of section 9).
-pub fn tube_strut(
-    start: Vector3<f64>,
-    end: Vector3<f64>,
-    n_elem: usize,
-    tube: &Tube,
-    theory: BeamTheory,
-) -> Result<(FeModel, [usize; 2]), FeError> {
+pub fn tube_strut(start: Vector3<f64>, end: Vector3<f64>, n_elem: usize, tube: &Tube, theory: BeamTheory) -> Result<(FeModel, [usize; 2]), FeError> {
     let s = tube_section(tube.outer_diameter, tube.wall, tube.material.poisson())?;
     let m = FeModel::line(start, end, n_elem, s, tube.material, theory)?;
     Ok((m, [0, n_elem]))
@@ -54,11 +48,7 @@ pub struct AuxNodes {
 impl AuxNodes {
     /// The mirror-image node pair (same index along both tubes) whose midpoint is nearest to
     /// `p` (e.g. the part's centre of mass): the attachment nodes for the tuning mass.
-    pub fn mirror_pair_nearest(
-        &self,
-        model: &FeModel,
-        p: &Vector3<f64>,
-    ) -> Result<[usize; 2], FeError> {
+    pub fn mirror_pair_nearest(&self, model: &FeModel, p: &Vector3<f64>) -> Result<[usize; 2], FeError> {
         let mut best = None;
         for (&i, &j) in self.tube_plus.iter().zip(&self.tube_minus) {
             let d = ((model.node(i)? + model.node(j)?) * 0.5 - p).norm();
@@ -66,8 +56,7 @@ impl AuxNodes {
                 best = Some((d, [i, j]));
             }
         }
-        best.map(|b| b.1)
-            .ok_or_else(|| FeError::InvalidInput("auxiliary frame has no nodes".into()))
+        best.map(|b| b.1).ok_or_else(|| FeError::InvalidInput("auxiliary frame has no nodes".into()))
     }
 }
 
@@ -81,21 +70,10 @@ pub fn aux_frame(
     theory: BeamTheory,
 ) -> Result<(FeModel, AuxNodes), FeError> {
     let s = tube_section(tube.outer_diameter, tube.wall, tube.material.poisson())?;
-    let mut m = FeModel {
-        nodes: vec![],
-        elements: vec![],
-        masses: vec![],
-        theory,
-    };
+    let mut m = FeModel { nodes: vec![], elements: vec![], masses: vec![], theory };
     let l1 = m.add_line(a_plus, c, n_elem, s, tube.material, None, None)?;
     let l2 = m.add_line(a_minus, c, n_elem, s, tube.material, None, Some(l1[n_elem]))?;
-    let nodes = AuxNodes {
-        a_plus: l1[0],
-        a_minus: l2[0],
-        c: l1[n_elem],
-        tube_plus: l1,
-        tube_minus: l2,
-    };
+    let nodes = AuxNodes { a_plus: l1[0], a_minus: l2[0], c: l1[n_elem], tube_plus: l1, tube_minus: l2 };
     Ok((m, nodes))
 }
 

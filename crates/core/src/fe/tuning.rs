@@ -76,22 +76,12 @@ struct Moments {
 
 fn moments(mass: f64, com: &Vector3<f64>, j: &Matrix3<f64>, about: &Vector3<f64>) -> Moments {
     let d = com - about;
-    Moments {
-        m: mass,
-        h: d * mass,
-        c: Matrix3::identity() * (0.5 * j.trace()) - j + d * d.transpose() * mass,
-    }
+    Moments { m: mass, h: d * mass, c: Matrix3::identity() * (0.5 * j.trace()) - j + d * d.transpose() * mass }
 }
 
 /// Mass `m_L`, offset `d` from the target CoM and own second moment of the added masses (about
 /// their common centre, less the spread `m_L s_u` of a split over several nodes).
-fn residual(
-    alpha: f64,
-    t: &Moments,
-    f: &Moments,
-    target: &Moments,
-    s_u: &Matrix3<f64>,
-) -> Option<(f64, Vector3<f64>, Matrix3<f64>)> {
+fn residual(alpha: f64, t: &Moments, f: &Moments, target: &Moments, s_u: &Matrix3<f64>) -> Option<(f64, Vector3<f64>, Matrix3<f64>)> {
     let ml = target.m - alpha * t.m - f.m;
     if !(ml > 0.0) {
         return None;
@@ -123,12 +113,7 @@ fn feasible(alpha: f64, t: &Moments, f: &Moments, target: &Moments, s_u: &Matrix
 /// nodes' spread `mean (p_i - p_mean)(p_i - p_mean)^T`: the group has exactly the mass, centre and
 /// inertia of the single point mass. Errors name why the target cannot be met (e.g. the fixed
 /// masses alone exceed the target mass or inertia, or a fixed `alpha` is too large).
-pub fn tune_mass(
-    model: &FeModel,
-    target: &MassTarget,
-    scale: DensityScale,
-    attach: &[usize],
-) -> Result<(FeModel, TuneReport), FeError> {
+pub fn tune_mass(model: &FeModel, target: &MassTarget, scale: DensityScale, attach: &[usize]) -> Result<(FeModel, TuneReport), FeError> {
     model.validate()?;
     let mut p_mean = Vector3::zeros();
     let mut s_u = Matrix3::zeros();
@@ -139,55 +124,31 @@ pub fn tune_mass(
         let q = model.node(n)? - p_mean;
         s_u += q * q.transpose() / attach.len() as f64;
     }
-    if !(target.mass.is_finite() && target.mass > 0.0) || target.com.iter().any(|x| !x.is_finite())
-    {
-        return Err(FeError::Tuning(format!(
-            "target mass {} must be > 0 and the CoM finite",
-            target.mass
-        )));
+    if !(target.mass.is_finite() && target.mass > 0.0) || target.com.iter().any(|x| !x.is_finite()) {
+        return Err(FeError::Tuning(format!("target mass {} must be > 0 and the CoM finite", target.mass)));
     }
     if target.inertia.iter().any(|x| !x.is_finite())
         || (target.inertia - target.inertia.transpose()).amax() > 1e-9 * target.inertia.amax()
         || !super::is_physical_inertia(&target.inertia, 0.0)
         || target.inertia.symmetric_eigenvalues().min() <= 0.0
     {
-        return Err(FeError::Tuning(
-            "target inertia is not symmetric positive definite and physical".into(),
-        ));
+        return Err(FeError::Tuning("target inertia is not symmetric positive definite and physical".into()));
     }
     let c0 = target.com;
-    let beams = FeModel {
-        masses: vec![],
-        ..model.clone()
-    };
+    let beams = FeModel { masses: vec![], ..model.clone() };
     let (_, mb) = beams.assemble()?;
     let (mt, ct, jt) = mass_properties_of(&beams, &mb);
-    let fixed = FeModel {
-        elements: vec![],
-        ..model.clone()
-    };
+    let fixed = FeModel { elements: vec![], ..model.clone() };
     let (_, mf_mat) = fixed.assemble()?;
     let (mf, cf, jf) = mass_properties_of(&fixed, &mf_mat);
     let t = moments(mt, &ct, &jt, &c0);
-    let f = if mf > 0.0 {
-        moments(mf, &cf, &jf, &c0)
-    } else {
-        Moments {
-            m: 0.0,
-            h: Vector3::zeros(),
-            c: Matrix3::zeros(),
-        }
-    };
+    let f = if mf > 0.0 { moments(mf, &cf, &jf, &c0) } else { Moments { m: 0.0, h: Vector3::zeros(), c: Matrix3::zeros() } };
     let tg = moments(target.mass, &c0, &target.inertia, &c0);
     if !feasible(0.0, &t, &f, &tg, &s_u) {
-        return Err(FeError::Tuning(
-            "the fixed point masses alone exceed the target mass or inertia (no feasible density scale, even 0)".into(),
-        ));
+        return Err(FeError::Tuning("the fixed point masses alone exceed the target mass or inertia (no feasible density scale, even 0)".into()));
     }
     if !(mt > 0.0) {
-        return Err(FeError::Tuning(
-            "the model has no beam mass to scale".into(),
-        ));
+        return Err(FeError::Tuning("the model has no beam mass to scale".into()));
     }
     // bisection for alpha_max in [0, alpha_mass)
     let alpha_mass = (target.mass - f.m) / t.m;
@@ -217,62 +178,31 @@ pub fn tune_mass(
                 )));
             }
             if !feasible(a, &t, &f, &tg, &s_u) {
-                return Err(FeError::Tuning(format!(
-                    "at density scale {a} the beams exceed the target inertia (largest feasible scale {alpha_max:.6})"
-                )));
+                return Err(FeError::Tuning(format!("at density scale {a} the beams exceed the target inertia (largest feasible scale {alpha_max:.6})")));
             }
             a
         }
         DensityScale::FractionOfMax(fr) => {
             if !(fr.is_finite() && fr > 0.0 && fr < 1.0) {
-                return Err(FeError::Tuning(format!(
-                    "density fraction {fr} must be in (0, 1)"
-                )));
+                return Err(FeError::Tuning(format!("density fraction {fr} must be in (0, 1)")));
             }
             fr * alpha_max
         }
     };
-    let (ml, d, cl) = residual(alpha, &t, &f, &tg, &s_u)
-        .ok_or_else(|| FeError::Tuning("no mass left for the point mass".into()))?;
+    let (ml, d, cl) = residual(alpha, &t, &f, &tg, &s_u).ok_or_else(|| FeError::Tuning("no mass left for the point mass".into()))?;
     let pos = c0 + d;
-    let nodes: Vec<usize> = if attach.is_empty() {
-        vec![model
-            .nearest_node(&pos)
-            .ok_or_else(|| FeError::Tuning("model has no nodes".into()))?]
-    } else {
-        attach.to_vec()
-    };
+    let nodes: Vec<usize> =
+        if attach.is_empty() { vec![model.nearest_node(&pos).ok_or_else(|| FeError::Tuning("model has no nodes".into()))?] } else { attach.to_vec() };
     let k = nodes.len() as f64;
-    let centre = if attach.is_empty() {
-        model.node(nodes[0])?
-    } else {
-        p_mean
-    };
+    let centre = if attach.is_empty() { model.node(nodes[0])? } else { p_mean };
     let off = pos - centre;
     let jl = (Matrix3::identity() * cl.trace() - cl) / k;
-    let pms: Vec<PointMass> = nodes
-        .iter()
-        .map(|&n| PointMass {
-            node: n,
-            offset: [off.x, off.y, off.z],
-            mass: ml / k,
-            inertia: arr3(&jl),
-        })
-        .collect();
+    let pms: Vec<PointMass> = nodes.iter().map(|&n| PointMass { node: n, offset: [off.x, off.y, off.z], mass: ml / k, inertia: arr3(&jl) }).collect();
     let mut out = model.clone();
     for e in &mut out.elements {
         e.material.density *= alpha;
     }
     out.masses.extend(pms.iter().cloned());
     let point_mass_realisability = cl.symmetric_eigenvalues().min() / k;
-    Ok((
-        out,
-        TuneReport {
-            alpha,
-            alpha_max,
-            point_masses: pms,
-            beam_mass: alpha * mt,
-            point_mass_realisability,
-        },
-    ))
+    Ok((out, TuneReport { alpha, alpha_max, point_masses: pms, beam_mass: alpha * mt, point_mass_realisability }))
 }

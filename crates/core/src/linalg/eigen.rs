@@ -7,9 +7,7 @@
 //! slightly negative by rounding); `M` must be symmetric positive definite.
 // `!(x > 0.0)` is deliberate throughout: it also rejects NaN.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
-use faer::linalg::triangular_solve::{
-    solve_lower_triangular_in_place, solve_upper_triangular_in_place,
-};
+use faer::linalg::triangular_solve::{solve_lower_triangular_in_place, solve_upper_triangular_in_place};
 use faer::{Mat, Par, Side};
 use nalgebra::{DMatrix, DVector};
 
@@ -104,19 +102,10 @@ pub fn sym_generalized_eigen(k: &DMatrix<f64>, m: &DMatrix<f64>) -> Result<GenEi
 /// blocks of `block` DOF (e.g. 3 for the translation / rotation triples of FE nodes; falls back to
 /// the diagonal when `block` does not divide the size). Better accuracy when the mass of a block
 /// is strongly anisotropic in the chosen axes.
-pub fn sym_generalized_eigen_blocked(
-    k: &DMatrix<f64>,
-    m: &DMatrix<f64>,
-    block: usize,
-) -> Result<GenEigen, EigenError> {
+pub fn sym_generalized_eigen_blocked(k: &DMatrix<f64>, m: &DMatrix<f64>, block: usize) -> Result<GenEigen, EigenError> {
     let n = k.nrows();
     if k.ncols() != n || m.nrows() != n || m.ncols() != n {
-        return Err(EigenError::Shape {
-            k_rows: k.nrows(),
-            k_cols: k.ncols(),
-            m_rows: m.nrows(),
-            m_cols: m.ncols(),
-        });
+        return Err(EigenError::Shape { k_rows: k.nrows(), k_cols: k.ncols(), m_rows: m.nrows(), m_cols: m.ncols() });
     }
     if n == 0 {
         return Err(EigenError::Empty);
@@ -127,11 +116,7 @@ pub fn sym_generalized_eigen_blocked(
     // M' = D M D has identity diagonal blocks, K' = D K D, the same eigenvalues, eigenvectors
     // x = D x'. Without it, small rotational masses in oblique axes inflate the rounding errors of
     // L^-1 K L^-T (rigid-body modes of a free beam came out at ~1 Hz instead of ~0).
-    let bs = if block > 1 && n.is_multiple_of(block) {
-        block
-    } else {
-        1
-    };
+    let bs = if block > 1 && n.is_multiple_of(block) { block } else { 1 };
     let mut dsc = DMatrix::zeros(n, n);
     for b0 in (0..n).step_by(bs) {
         let blk = m.view((b0, b0), (bs, bs)).into_owned();
@@ -140,18 +125,14 @@ pub fn sym_generalized_eigen_blocked(
         if let Some(i) = (0..bs).find(|&i| !(e.eigenvalues[i] > 0.0)) {
             return Err(EigenError::MassNotPositiveDefinite { index: b0 + i });
         }
-        let inv_sqrt = &e.eigenvectors
-            * DMatrix::from_diagonal(&e.eigenvalues.map(|l| 1.0 / l.sqrt()))
-            * e.eigenvectors.transpose();
+        let inv_sqrt = &e.eigenvectors * DMatrix::from_diagonal(&e.eigenvalues.map(|l| 1.0 / l.sqrt())) * e.eigenvectors.transpose();
         dsc.view_mut((b0, b0), (bs, bs)).copy_from(&inv_sqrt);
     }
     let m = &(&dsc * m * &dsc);
     let k = &(&dsc * k * &dsc);
     let mf = to_faer_sym(m);
     let llt = mf.llt(Side::Lower).map_err(|e| match e {
-        faer::linalg::cholesky::llt::factor::LltError::NonPositivePivot { index } => {
-            EigenError::MassNotPositiveDefinite { index }
-        }
+        faer::linalg::cholesky::llt::factor::LltError::NonPositivePivot { index } => EigenError::MassNotPositiveDefinite { index },
     })?;
     let l = llt.L();
     // X = L^-1 K
@@ -161,9 +142,7 @@ pub fn sym_generalized_eigen_blocked(
     let mut c = x.transpose().to_owned();
     solve_lower_triangular_in_place(l, c.as_mut(), Par::Seq);
     let cs = Mat::from_fn(n, n, |i, j| 0.5 * (c[(i, j)] + c[(j, i)]));
-    let evd = cs
-        .self_adjoint_eigen(Side::Lower)
-        .map_err(|_| EigenError::NoConvergence)?;
+    let evd = cs.self_adjoint_eigen(Side::Lower).map_err(|_| EigenError::NoConvergence)?;
     let s = evd.S().column_vector();
     let mut y = evd.U().to_owned();
     // x = L^-T y
@@ -187,12 +166,7 @@ pub fn sym_generalized_eigen_blocked(
 pub fn spd_solve(a: &DMatrix<f64>, b: &DMatrix<f64>) -> Result<DMatrix<f64>, EigenError> {
     let n = a.nrows();
     if a.ncols() != n || b.nrows() != n {
-        return Err(EigenError::Shape {
-            k_rows: a.nrows(),
-            k_cols: a.ncols(),
-            m_rows: b.nrows(),
-            m_cols: b.ncols(),
-        });
+        return Err(EigenError::Shape { k_rows: a.nrows(), k_cols: a.ncols(), m_rows: b.nrows(), m_cols: b.ncols() });
     }
     if n == 0 {
         return Err(EigenError::Empty);
@@ -203,9 +177,7 @@ pub fn spd_solve(a: &DMatrix<f64>, b: &DMatrix<f64>) -> Result<DMatrix<f64>, Eig
     }
     let af = to_faer_sym(a);
     let llt = af.llt(Side::Lower).map_err(|e| match e {
-        faer::linalg::cholesky::llt::factor::LltError::NonPositivePivot { index } => {
-            EigenError::MassNotPositiveDefinite { index }
-        }
+        faer::linalg::cholesky::llt::factor::LltError::NonPositivePivot { index } => EigenError::MassNotPositiveDefinite { index },
     })?;
     let l = llt.L();
     let mut x = Mat::from_fn(n, b.ncols(), |i, j| b[(i, j)]);
@@ -252,25 +224,13 @@ mod tests {
     fn bad_inputs_are_errors() {
         let k = DMatrix::from_row_slice(2, 2, &[1.0, 0.5, 0.0, 1.0]);
         let m = DMatrix::identity(2, 2);
-        assert!(matches!(
-            sym_generalized_eigen(&k, &m),
-            Err(EigenError::NotSymmetric { which: "K", .. })
-        ));
+        assert!(matches!(sym_generalized_eigen(&k, &m), Err(EigenError::NotSymmetric { which: "K", .. })));
         let k = DMatrix::identity(2, 2);
         let m = DMatrix::from_row_slice(2, 2, &[1.0, 0.0, 0.0, -1.0]);
-        assert!(matches!(
-            sym_generalized_eigen(&k, &m),
-            Err(EigenError::MassNotPositiveDefinite { .. })
-        ));
+        assert!(matches!(sym_generalized_eigen(&k, &m), Err(EigenError::MassNotPositiveDefinite { .. })));
         let m = DMatrix::from_row_slice(2, 2, &[1.0, 0.0, 0.0, f64::NAN]);
-        assert!(matches!(
-            sym_generalized_eigen(&k, &m),
-            Err(EigenError::NonFiniteInput("M"))
-        ));
-        assert!(matches!(
-            sym_generalized_eigen(&k, &DMatrix::identity(3, 3)),
-            Err(EigenError::Shape { .. })
-        ));
+        assert!(matches!(sym_generalized_eigen(&k, &m), Err(EigenError::NonFiniteInput("M"))));
+        assert!(matches!(sym_generalized_eigen(&k, &DMatrix::identity(3, 3)), Err(EigenError::Shape { .. })));
     }
 
     #[test]

@@ -57,15 +57,7 @@ impl Clone for DenseLu {
 impl DenseLu {
     /// Workspace for an `n x n` matrix and right-hand sides of up to `max_rhs` columns.
     pub fn new(n: usize, max_rhs: usize) -> Self {
-        DenseLu {
-            n,
-            max_rhs: max_rhs.max(1),
-            a: Square::zeros(n),
-            perm: vec![0; n],
-            perm_inv: vec![0; n],
-            work: vec![0.0; n],
-            factored: false,
-        }
+        DenseLu { n, max_rhs: max_rhs.max(1), a: Square::zeros(n), perm: vec![0; n], perm_inv: vec![0; n], work: vec![0.0; n], factored: false }
     }
     pub fn dim(&self) -> usize {
         self.n
@@ -392,19 +384,7 @@ impl BlockArrowLu {
         let x = groups.iter().map(|g| vec![0.0; g.len() * nb]).collect();
         let r = groups.iter().map(|g| vec![0.0; g.len() * nb]).collect();
         let tmp_g = groups.iter().map(|g| vec![0.0; g.len()]).collect();
-        BlockArrowLu {
-            n,
-            groups,
-            border,
-            owner,
-            foreign,
-            blocks,
-            x,
-            r,
-            schur: DenseLu::new(nb, 1),
-            tmp_g,
-            tmp_b: vec![0.0; nb],
-        }
+        BlockArrowLu { n, groups, border, owner, foreign, blocks, x, r, schur: DenseLu::new(nb, 1), tmp_g, tmp_b: vec![0.0; nb] }
     }
 
     pub fn dim(&self) -> usize {
@@ -592,9 +572,7 @@ impl MinNormProjector {
         if nd == 0 {
             return Ok(());
         }
-        let dot = |a: usize, b: usize| -> f64 {
-            j[a * cols..(a + 1) * cols].iter().zip(&j[b * cols..(b + 1) * cols]).map(|(x, y)| x * y).sum()
-        };
+        let dot = |a: usize, b: usize| -> f64 { j[a * cols..(a + 1) * cols].iter().zip(&j[b * cols..(b + 1) * cols]).map(|(x, y)| x * y).sum() };
         // Symmetric: each dot once (dot(a, b) and dot(b, a) are the same sum, bit for bit).
         for (p, &a) in self.indep.iter().enumerate() {
             for (q, &b) in self.indep.iter().enumerate().take(p + 1) {

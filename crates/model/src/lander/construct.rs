@@ -1,13 +1,13 @@
 //! Building the lander from a vehicle: bodies, the joints of each leg, redundancy detection.
-use super::*;
-use touchdown_core::body::{BodyKin, FlexInertia, FlexTerms, ModalCoords, ModalVec, RigidInertia, MAX_MODES};
 use super::flex::FIXED_INTERFACE_MODES;
+use super::*;
+use crate::leg::{joint_specs, JointKind, JointRole, LegLayout};
+use crate::vehicle::{FlexPart, Vehicle};
+use touchdown_core::body::{BodyKin, FlexInertia, FlexTerms, ModalCoords, ModalVec, RigidInertia, MAX_MODES};
 use touchdown_core::joint::{Joint, Row, RowModes, RIGID_SLOT};
 use touchdown_core::linalg::{independent_rows, MinNormProjector};
 use touchdown_core::math::{rot_z, M3, V3};
 use touchdown_core::spline::Akima;
-use crate::leg::{joint_specs, JointKind, JointRole, LegLayout};
-use crate::vehicle::{FlexPart, Vehicle};
 
 impl Lander {
     /// Build the rigid model from a vehicle. Returns the model and the reference configuration
@@ -133,10 +133,9 @@ impl Lander {
                 };
                 for (fi, row, si, sj) in slots {
                     let m = match row {
-                        Row::Point { .. } => RowModes {
-                            i: [si.map_or(RIGID_SLOT, |n| push_pt(n, &mut mvec)), RIGID_SLOT],
-                            j: sj.map_or(RIGID_SLOT, |n| push_pt(n, &mut mvec)),
-                        },
+                        Row::Point { .. } => {
+                            RowModes { i: [si.map_or(RIGID_SLOT, |n| push_pt(n, &mut mvec)), RIGID_SLOT], j: sj.map_or(RIGID_SLOT, |n| push_pt(n, &mut mvec)) }
+                        }
                         Row::Perp { a: va, b: vb } => RowModes {
                             i: [si.map_or(RIGID_SLOT, |n| push_dir(n, va, &mut mvec)), RIGID_SLOT],
                             j: sj.map_or(RIGID_SLOT, |n| push_dir(n, vb, &mut mvec)),
@@ -254,7 +253,10 @@ impl Lander {
             // arms of metres, mode slices of 0.01-1 m per unit modal coordinate).
             let (ind, dep) = independent_rows(&self.jleg, nr, w, 1e-9);
             if self.modes == 0 && ind.len() != 17 {
-                return Err(ModelError::leg(k, format!("the joints leave {} independent constraint equations, expected 17 (1 degree of freedom per leg)", ind.len())));
+                return Err(ModelError::leg(
+                    k,
+                    format!("the joints leave {} independent constraint equations, expected 17 (1 degree of freedom per leg)", ind.len()),
+                ));
             }
             if self.modes > 0 && (ind.len() < 17 || ind.len() >= w - 6) {
                 return Err(ModelError::leg(k, format!("the joints leave {} independent constraint equations for {} leg coordinates", ind.len(), w - 6)));

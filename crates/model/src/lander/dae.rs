@@ -1,9 +1,9 @@
 //! The lander as a [`DaeModel`] for the generalized-alpha integrator.
 use super::*;
+use nalgebra::{Matrix6, Vector6};
 use touchdown_core::integrator::{DaeModel, StepState};
 use touchdown_core::joint::FlexRowEval;
 use touchdown_core::math::{M3, V3};
-use nalgebra::{Matrix6, Vector6};
 
 impl DaeModel for Lander {
     fn n(&self) -> usize {

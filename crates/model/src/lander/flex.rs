@@ -1,11 +1,11 @@
 //! The flexible parts of a leg (vehicle.md section 9): FE models reduced to modal bodies, and
 //! their floating-frame inertia in the lander's body frames.
-use touchdown_core::body::{FlexInertia, RigidInertia};
-use touchdown_core::fe::{self, BeamTheory, BodyFrame, DensityScale, FeModel, Material, MassTarget, ModalBody, PointMass, Reduction, TuneReport, Tube};
-use touchdown_core::math::{M3, V3};
 use crate::error::ModelError;
 use crate::leg::LegLayout;
 use crate::vehicle::{FlexBasis, FlexPart, Vehicle};
+use touchdown_core::body::{FlexInertia, RigidInertia};
+use touchdown_core::fe::{self, BeamTheory, BodyFrame, DensityScale, FeModel, MassTarget, Material, ModalBody, PointMass, Reduction, Tube, TuneReport};
+use touchdown_core::math::{M3, V3};
 
 /// Fixed-interface normal modes of the built-in Craig-Bampton reduction of every part: the
 /// largest `modes` (a run with `modes = N` takes its basis from these data).
@@ -54,11 +54,7 @@ pub fn part_models(veh: &Vehicle) -> Result<Vec<PartModel>, ModelError> {
         aux.masses.push(PointMass { node: an.c, offset: [0.0; 3], mass: fp.mass, inertia: [[j[0], 0.0, 0.0], [0.0, j[1], 0.0], [0.0, 0.0, j[2]]] });
     }
     let pair = an.mirror_pair_nearest(&aux, &lay.com_of(FlexPart::AuxStruts)).map_err(err("flex.aux_strut"))?;
-    let specs = [
-        (main, vec![0, 20], vec![]),
-        (rod, vec![0, 16], vec![]),
-        (aux, vec![an.a_plus, an.a_minus, an.c], pair.to_vec()),
-    ];
+    let specs = [(main, vec![0, 20], vec![]), (rod, vec![0, 16], vec![]), (aux, vec![an.a_plus, an.a_minus, an.c], pair.to_vec())];
     let mut out = Vec::new();
     for (part, (model, interface, attach)) in FlexPart::ALL.into_iter().zip(specs) {
         let tg = target(part);
@@ -88,8 +84,9 @@ pub fn full_modal_parts(veh: &Vehicle) -> Result<Vec<ModalBody>, ModelError> {
         }
         let pm = &models.as_ref().expect("built above")[part.index()];
         let n_all = 6 * pm.interface.len() - 6 + FIXED_INTERFACE_MODES;
-        let body = fe::build_modal_body(&pm.model, &pm.frame, &pm.interface, Reduction::CraigBampton { fixed_interface_modes: FIXED_INTERFACE_MODES }, n_all, damping)
-            .map_err(|e| ModelError::part(part.name(), e))?;
+        let body =
+            fe::build_modal_body(&pm.model, &pm.frame, &pm.interface, Reduction::CraigBampton { fixed_interface_modes: FIXED_INTERFACE_MODES }, n_all, damping)
+                .map_err(|e| ModelError::part(part.name(), e))?;
         out.push(body);
     }
     Ok(out)

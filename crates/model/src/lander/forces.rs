@@ -1,12 +1,12 @@
 //! Force elements: the hydro-pneumatic spring with end stops, IMPACT contact with friction,
 //! thrust and wind, assembled into the generalized applied forces.
 use super::*;
+use nalgebra::Matrix3x6;
 use touchdown_core::body::MAX_MODES;
 use touchdown_core::forces::{friction_force, impact};
+use touchdown_core::forces::{ContactParams, FrictionParams, Impact};
 use touchdown_core::joint::RIGID_SLOT;
 use touchdown_core::math::{M3, V3};
-use nalgebra::Matrix3x6;
-use touchdown_core::forces::{ContactParams, FrictionParams, Impact};
 
 /// The IMPACT normal force and, while it presses, the friction force on the tangential part of
 /// the relative velocity, with their derivatives: the one contact law of the footpads and the

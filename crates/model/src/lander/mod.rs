@@ -378,10 +378,7 @@ impl Lander {
 
     /// Largest residual of the full (including dependent) constraint rows at the current state.
     pub fn max_constraint_violation(&self) -> f64 {
-        self.full_rows
-            .iter()
-            .map(|fr| self.row_eval(fr, false).ev.phi.abs())
-            .fold(0.0, f64::max)
+        self.full_rows.iter().map(|fr| self.row_eval(fr, false).ev.phi.abs()).fold(0.0, f64::max)
     }
 
     // ---- read access (the fields are private: the lander keeps its invariants) ----

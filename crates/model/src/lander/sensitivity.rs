@@ -5,8 +5,8 @@
 //! the contact law's analytic derivatives (`contact_law`: IMPACT and regularised Coulomb
 //! friction), the deck wrench and the stability margin. Forward mode: one tangent per call, no
 //! allocation.
-use super::*;
 use super::forces::ContactEval;
+use super::*;
 use touchdown_core::math::V3;
 
 /// A first-order change of the deck at time `t`: of its origin (m), of its attitude as a small

@@ -1,6 +1,6 @@
 //! The stability margin: the CoM's distance to the footprint's edge.
-use touchdown_core::fmath;
 use super::*;
+use touchdown_core::fmath;
 use touchdown_core::math::V3;
 
 /// Signed distance from `p` to the boundary of the convex hull of `pts` (positive inside).

@@ -72,7 +72,16 @@ pub fn tip_over(vx: f64, vy: f64, modes: i32, t_end: f64) -> TipOver {
     let f = *sim.lander().frames();
     let mean = fns.iter().sum::<f64>() / fns.len() as f64;
     let swing = fns.iter().map(|x| (x - mean).abs()).fold(0.0, f64::max);
-    TipOver { last: *sim.outputs(), worst_residual: worst, ke0, max_speed_last_s: vmax, fn_mean_last_s: mean, fn_swing_last_s: swing, switches: f.switches, cabin_based: f.based[0] }
+    TipOver {
+        last: *sim.outputs(),
+        worst_residual: worst,
+        ke0,
+        max_speed_last_s: vmax,
+        fn_mean_last_s: mean,
+        fn_swing_last_s: swing,
+        switches: f.switches,
+        cabin_based: f.based[0],
+    }
 }
 
 /// Check a tip-over's end state (measured figures in the callers' comments).
@@ -104,4 +113,3 @@ pub fn check_tip_over(what: &str, r: &TipOver) {
     assert!(r.worst_residual < 1e-3 * r.ke0, "{what}: ledger residual {} J", r.worst_residual);
     assert!(r.cabin_based && r.switches >= 13, "{what}: every body re-based ({} re-basings)", r.switches);
 }
-

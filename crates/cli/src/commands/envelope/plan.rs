@@ -62,7 +62,6 @@ pub struct ModelSection {
     pub vehicle: String,
 }
 
-
 /// `[design]`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -287,13 +286,22 @@ impl Plan {
         pos("leg_load_window", r.leg_load_window)?;
         pos("settle_speed", r.settle_speed)?;
         pos("settle_rate_deg", r.settle_rate_deg)?;
-        for (n, v) in [("active_stroke_rate", r.active_stroke_rate), ("impact_window", r.impact_window), ("active_hold", r.active_hold), ("settle_hold", r.settle_hold), ("tip_tilt_deg", r.tip_tilt_deg)] {
+        for (n, v) in [
+            ("active_stroke_rate", r.active_stroke_rate),
+            ("impact_window", r.impact_window),
+            ("active_hold", r.active_hold),
+            ("settle_hold", r.settle_hold),
+            ("tip_tilt_deg", r.tip_tilt_deg),
+        ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(err(format!("[run] {n} = {v}: must be >= 0")));
             }
         }
         if !(r.tip_margin.is_finite() && r.tip_margin <= 0.0) {
-            return Err(err(format!("[run] tip_margin = {}: must be <= 0 (a margin below it, with the tilt beyond tip_tilt_deg, stops the landing as tipped)", r.tip_margin)));
+            return Err(err(format!(
+                "[run] tip_margin = {}: must be <= 0 (a margin below it, with the tilt beyond tip_tilt_deg, stops the landing as tipped)",
+                r.tip_margin
+            )));
         }
         let ratio = r.dt_quiet / r.dt;
         if (ratio - ratio.round()).abs() > 1e-9 * ratio || ratio.round() < 1.0 {
@@ -468,7 +476,9 @@ pub fn norm_cdf(x: f64) -> f64 {
     let z = x.abs() / std::f64::consts::SQRT_2;
     let t = 1.0 / (1.0 + 0.5 * z);
     let poly = -z * z - 1.26551223
-        + t * (1.00002368 + t * (0.37409196 + t * (0.09678418 + t * (-0.18628806 + t * (0.27886807 + t * (-1.13520398 + t * (1.48851587 + t * (-0.82215223 + t * 0.17087277))))))));
+        + t * (1.00002368
+            + t * (0.37409196
+                + t * (0.09678418 + t * (-0.18628806 + t * (0.27886807 + t * (-1.13520398 + t * (1.48851587 + t * (-0.82215223 + t * 0.17087277))))))));
     let erfc = t * poly.exp();
     if x >= 0.0 {
         1.0 - 0.5 * erfc
@@ -479,9 +489,11 @@ pub fn norm_cdf(x: f64) -> f64 {
 
 /// Inverse standard normal CDF (Acklam's algorithm, relative error below 1.15e-9), p in (0, 1).
 pub fn norm_inv(p: f64) -> f64 {
-    const A: [f64; 6] = [-3.969683028665376e+01, 2.209460984245205e+02, -2.759285104469687e+02, 1.383_577_518_672_69e2, -3.066479806614716e+01, 2.506628277459239e+00];
+    const A: [f64; 6] =
+        [-3.969683028665376e+01, 2.209460984245205e+02, -2.759285104469687e+02, 1.383_577_518_672_69e2, -3.066479806614716e+01, 2.506628277459239e+00];
     const B: [f64; 5] = [-5.447609879822406e+01, 1.615858368580409e+02, -1.556989798598866e+02, 6.680131188771972e+01, -1.328068155288572e+01];
-    const C: [f64; 6] = [-7.784894002430293e-03, -3.223964580411365e-01, -2.400758277161838e+00, -2.549732539343734e+00, 4.374664141464968e+00, 2.938163982698783e+00];
+    const C: [f64; 6] =
+        [-7.784894002430293e-03, -3.223964580411365e-01, -2.400758277161838e+00, -2.549732539343734e+00, 4.374664141464968e+00, 2.938163982698783e+00];
     const D: [f64; 4] = [7.784695709041462e-03, 3.224671290700398e-01, 2.445134137142996e+00, 3.754408661907416e+00];
     let plow = 0.02425;
     if p < plow {

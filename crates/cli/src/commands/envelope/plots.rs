@@ -53,11 +53,7 @@ fn nodes(px: &[f64], py: &[f64]) -> (Vec<f64>, Vec<f64>, Vec<(usize, usize)>) {
     };
     let (dx, dy) = (distinct(px), distinct(py));
     if dx.len() <= 60 && dy.len() <= 60 && dx.len() >= 2 && dy.len() >= 2 {
-        let at: Vec<(usize, usize)> = px
-            .iter()
-            .zip(py)
-            .map(|(x, y)| (dx.partition_point(|v| v < x), dy.partition_point(|v| v < y)))
-            .collect();
+        let at: Vec<(usize, usize)> = px.iter().zip(py).map(|(x, y)| (dx.partition_point(|v| v < x), dy.partition_point(|v| v < y))).collect();
         let mut seen = vec![vec![false; dy.len()]; dx.len()];
         for &(i, j) in &at {
             seen[i][j] = true;
@@ -105,7 +101,12 @@ fn contour(f: &Field, level: f64) -> Vec<[(f64, f64); 2]> {
     for i in 0..f.x.len().saturating_sub(1) {
         for j in 0..f.y.len().saturating_sub(1) {
             // corners counter-clockwise from (i, j)
-            let c = [(f.x[i], f.y[j], f.v[i][j]), (f.x[i + 1], f.y[j], f.v[i + 1][j]), (f.x[i + 1], f.y[j + 1], f.v[i + 1][j + 1]), (f.x[i], f.y[j + 1], f.v[i][j + 1])];
+            let c = [
+                (f.x[i], f.y[j], f.v[i][j]),
+                (f.x[i + 1], f.y[j], f.v[i + 1][j]),
+                (f.x[i + 1], f.y[j + 1], f.v[i + 1][j + 1]),
+                (f.x[i], f.y[j + 1], f.v[i][j + 1]),
+            ];
             if c.iter().any(|p| !p.2.is_finite()) {
                 continue;
             }
@@ -151,7 +152,14 @@ fn extent(v: impl Iterator<Item = f64>) -> (f64, f64) {
 }
 
 /// One outcome map on a drawing area.
-fn draw_map<DB: DrawingBackend>(root: &DrawingArea<DB, plotters::coord::Shift>, study: &Study, s: &Summary, ls: &[Landing], kx: usize, ky: usize) -> Result<(), String> {
+fn draw_map<DB: DrawingBackend>(
+    root: &DrawingArea<DB, plotters::coord::Shift>,
+    study: &Study,
+    s: &Summary,
+    ls: &[Landing],
+    kx: usize,
+    ky: usize,
+) -> Result<(), String> {
     let names = &s.variables;
     let px: Vec<f64> = ls.iter().map(|l| l.values[kx]).collect();
     let py: Vec<f64> = ls.iter().map(|l| l.values[ky]).collect();
@@ -166,7 +174,13 @@ fn draw_map<DB: DrawingBackend>(root: &DrawingArea<DB, plotters::coord::Shift>, 
         .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)
         .map_err(|e| e.to_string())?;
     ch.configure_mesh().x_desc(names[kx].as_str()).y_desc(names[ky].as_str()).label_style(("sans-serif", 15)).draw().map_err(|e| e.to_string())?;
-    let r = if ls.len() > 2000 { 2 } else if ls.len() > 300 { 3 } else { 5 };
+    let r = if ls.len() > 2000 {
+        2
+    } else if ls.len() > 300 {
+        3
+    } else {
+        5
+    };
     for o in Outcome::ALL {
         let pts: Vec<(f64, f64)> = ls.iter().filter(|l| l.outcome == o).map(|l| (l.values[kx], l.values[ky])).collect();
         if pts.is_empty() {
@@ -230,7 +244,13 @@ fn draw_map<DB: DrawingBackend>(root: &DrawingArea<DB, plotters::coord::Shift>, 
             ch.draw_series(std::iter::once(Text::new(format!("{lv}"), at, ("sans-serif", 13).into_font().color(&grey)))).map_err(|e| e.to_string())?;
         }
     }
-    ch.configure_series_labels().background_style(WHITE.mix(0.85)).border_style(BLACK).label_font(("sans-serif", 14)).position(SeriesLabelPosition::UpperRight).draw().map_err(|e| e.to_string())?;
+    ch.configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 14))
+        .position(SeriesLabelPosition::UpperRight)
+        .draw()
+        .map_err(|e| e.to_string())?;
     root.present().map_err(|e| e.to_string())
 }
 
@@ -242,7 +262,13 @@ fn draw_histograms<DB: DrawingBackend>(root: &DrawingArea<DB, plotters::coord::S
     for (area, (m, label)) in areas.iter().zip(KEY_METRICS.iter()) {
         let v: Vec<f64> = ls.iter().map(|l| l.get(m)).filter(|x| x.is_finite()).collect();
         let (lo, hi) = extent(v.iter().copied());
-        let (lo, hi) = if lo.is_finite() && hi > lo { (lo, hi) } else if lo.is_finite() { (lo - 0.5, lo + 0.5) } else { (0.0, 1.0) };
+        let (lo, hi) = if lo.is_finite() && hi > lo {
+            (lo, hi)
+        } else if lo.is_finite() {
+            (lo - 0.5, lo + 0.5)
+        } else {
+            (0.0, 1.0)
+        };
         let bins = 30usize;
         let mut counts = vec![0u32; bins];
         for x in &v {
@@ -256,7 +282,14 @@ fn draw_histograms<DB: DrawingBackend>(root: &DrawingArea<DB, plotters::coord::S
             .build_cartesian_2d(lo..hi, 0u32..(top + top / 10 + 1))
             .map_err(|e| e.to_string())?;
         let short = |v: &f64| if v.abs() >= 1e4 { format!("{:.0}k", v / 1e3) } else { format!("{v:.3}") };
-        ch.configure_mesh().x_desc(*label).y_desc("landings").x_labels(5).x_label_formatter(&short).label_style(("sans-serif", 12)).draw().map_err(|e| e.to_string())?;
+        ch.configure_mesh()
+            .x_desc(*label)
+            .y_desc("landings")
+            .x_labels(5)
+            .x_label_formatter(&short)
+            .label_style(("sans-serif", 12))
+            .draw()
+            .map_err(|e| e.to_string())?;
         let wbin = (hi - lo) / bins as f64;
         ch.draw_series(counts.iter().enumerate().map(|(i, &c)| {
             let x0 = lo + wbin * i as f64;
@@ -295,9 +328,11 @@ fn draw_ranking<DB: DrawingBackend>(root: &DrawingArea<DB, plotters::coord::Shif
         .map_err(|e| e.to_string())?;
     for (k, e) in s.ranking.iter().enumerate() {
         let row = (n - 1 - k) as f64;
-        ch.draw_series(std::iter::once(Rectangle::new([(0.0, row + 0.2), (e.spread, row + 0.8)], RGBColor(214, 39, 40).mix(0.8).filled()))).map_err(|e| e.to_string())?;
+        ch.draw_series(std::iter::once(Rectangle::new([(0.0, row + 0.2), (e.spread, row + 0.8)], RGBColor(214, 39, 40).mix(0.8).filled())))
+            .map_err(|e| e.to_string())?;
         if e.rho_margin.is_finite() {
-            ch.draw_series(std::iter::once(PathElement::new(vec![(0.0, row + 0.5), (e.rho_margin.abs(), row + 0.5)], BLACK.stroke_width(4)))).map_err(|e| e.to_string())?;
+            ch.draw_series(std::iter::once(PathElement::new(vec![(0.0, row + 0.5), (e.rho_margin.abs(), row + 0.5)], BLACK.stroke_width(4))))
+                .map_err(|e| e.to_string())?;
         }
     }
     root.present().map_err(|e| e.to_string())
@@ -330,14 +365,8 @@ pub fn draw_all(study: &Study, s: &Summary, ls: &[Landing], dir: &Path) -> Resul
         return Ok(files);
     }
     let names = &s.variables;
-    let mut maps: Vec<(usize, usize)> = study
-        .c
-        .plan
-        .plots
-        .maps
-        .iter()
-        .filter_map(|[a, b]| Some((names.iter().position(|n| n == a)?, names.iter().position(|n| n == b)?)))
-        .collect();
+    let mut maps: Vec<(usize, usize)> =
+        study.c.plan.plots.maps.iter().filter_map(|[a, b]| Some((names.iter().position(|n| n == a)?, names.iter().position(|n| n == b)?))).collect();
     if maps.is_empty() && names.len() >= 2 {
         maps.push(if study.c.kind == Kind::Boundary { (0, names.len() - 1) } else { (0, 1) });
     }

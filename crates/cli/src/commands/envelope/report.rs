@@ -157,7 +157,13 @@ impl Summary {
                 let mut v: Vec<f64> = ls.iter().map(|l| l.get(m)).filter(|x| x.is_finite()).collect();
                 v.sort_by(f64::total_cmp);
                 let k = v.len();
-                let median = if k == 0 { f64::NAN } else if k % 2 == 1 { v[k / 2] } else { 0.5 * (v[k / 2 - 1] + v[k / 2]) };
+                let median = if k == 0 {
+                    f64::NAN
+                } else if k % 2 == 1 {
+                    v[k / 2]
+                } else {
+                    0.5 * (v[k / 2 - 1] + v[k / 2])
+                };
                 Stat { name: m, n: k, min: v.first().copied().unwrap_or(f64::NAN), median, max: v.last().copied().unwrap_or(f64::NAN) }
             })
             .collect();
@@ -194,7 +200,13 @@ impl Summary {
                 let with_margin: Vec<usize> = (0..n).filter(|&i| ls[i].get("min_margin").is_finite()).collect();
                 let xm: Vec<f64> = with_margin.iter().map(|&i| x[i]).collect();
                 let mm: Vec<f64> = with_margin.iter().map(|&i| ls[i].get("min_margin")).collect();
-                Effect { name: name.clone(), groups, spread: if spread.is_finite() { spread } else { 0.0 }, rho_failure: spearman(&x, &fail), rho_margin: spearman(&xm, &mm) }
+                Effect {
+                    name: name.clone(),
+                    groups,
+                    spread: if spread.is_finite() { spread } else { 0.0 },
+                    rho_failure: spearman(&x, &fail),
+                    rho_margin: spearman(&xm, &mm),
+                }
             })
             .collect();
         let key = |e: &Effect| (e.spread, if e.rho_margin.is_finite() { e.rho_margin.abs() } else { 0.0 });
@@ -289,7 +301,11 @@ fn markdown(study: &Study, s: &Summary) -> String {
         let _ = writeln!(m, "| {label} | {} | {} | {} | {} |", st.n, sci(st.min), sci(st.median), sci(st.max));
     }
     let vars = s.variables.join(" | ");
-    for (title, list, unit) in [("Worst cases: smallest stability margin", &s.worst_margin, "m"), ("Worst cases: largest leg load", &s.worst_leg_load, "N"), ("Worst cases: largest stroke", &s.worst_stroke, "m")] {
+    for (title, list, unit) in [
+        ("Worst cases: smallest stability margin", &s.worst_margin, "m"),
+        ("Worst cases: largest leg load", &s.worst_leg_load, "N"),
+        ("Worst cases: largest stroke", &s.worst_stroke, "m"),
+    ] {
         let _ = writeln!(m, "\n## {title}\n\n| index | value ({unit}) | outcome | {vars} |\n|---|---|---|{}", "---|".repeat(s.variables.len()));
         for w in list {
             let vals = w.values.iter().map(|v| g(*v)).collect::<Vec<_>>().join(" | ");
@@ -301,7 +317,12 @@ fn markdown(study: &Study, s: &Summary) -> String {
         "\n## Parameters ranked by their effect on failure\n\nFailure = any outcome but stable. Spread: largest minus smallest failure rate over the groups of the parameter's values (by value when it takes at most 10, else 5 equal-count groups by rank). Spearman's rho with the failure indicator and with the minimum stability margin.\n\n| rank | parameter | spread | rho (failure) | rho (min margin) | failure rate per group (range: rate) |\n|---|---|---|---|---|---|"
     );
     for (i, e) in s.ranking.iter().enumerate() {
-        let groups = e.groups.iter().map(|(a, b, r, _)| if a == b { format!("{}: {r:.3}", g(*a)) } else { format!("{}..{}: {r:.3}", g(*a), g(*b)) }).collect::<Vec<_>>().join("; ");
+        let groups = e
+            .groups
+            .iter()
+            .map(|(a, b, r, _)| if a == b { format!("{}: {r:.3}", g(*a)) } else { format!("{}..{}: {r:.3}", g(*a), g(*b)) })
+            .collect::<Vec<_>>()
+            .join("; ");
         let _ = writeln!(m, "| {} | {} | {:.3} | {} | {} | {groups} |", i + 1, e.name, e.spread, g(e.rho_failure), g(e.rho_margin));
     }
     if let Some(b) = &c.plan.boundary {
@@ -320,7 +341,16 @@ fn markdown(study: &Study, s: &Summary) -> String {
         for p in &s.boundary {
             let o = p.others.iter().map(|v| g(*v)).collect::<Vec<_>>().join(" | ");
             let bv = if p.bracketed { g(p.value()) } else { "not bracketed".into() };
-            let _ = writeln!(m, "| {} | {o} | {} | {} | {bv} | {} / {} | {} |", p.point, g(p.lo_side), g(p.hi_side), p.lo_outcome.name(), p.hi_outcome.name(), p.landings);
+            let _ = writeln!(
+                m,
+                "| {} | {o} | {} | {} | {bv} | {} / {} | {} |",
+                p.point,
+                g(p.lo_side),
+                g(p.hi_side),
+                p.lo_outcome.name(),
+                p.hi_outcome.name(),
+                p.landings
+            );
         }
     }
     m
@@ -330,7 +360,15 @@ fn boundary_csv(study: &Study, s: &Summary) -> String {
     let mut h: Vec<String> = vec!["point".into()];
     h.extend(s.variables[..s.variables.len() - 1].iter().cloned());
     let name = study.c.plan.boundary.as_ref().map_or("x", |b| b.name.as_str());
-    h.extend([format!("{name}_lo_side"), format!("{name}_hi_side"), "boundary".into(), "bracketed".into(), "outcome_lo".into(), "outcome_hi".into(), "landings".into()]);
+    h.extend([
+        format!("{name}_lo_side"),
+        format!("{name}_hi_side"),
+        "boundary".into(),
+        "bracketed".into(),
+        "outcome_lo".into(),
+        "outcome_hi".into(),
+        "landings".into(),
+    ]);
     let mut out = super::table::csv_line(&h);
     for p in &s.boundary {
         let num = |v: f64| {
