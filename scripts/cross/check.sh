@@ -102,17 +102,19 @@ x86_64-w64-mingw32-gcc "${cflags[@]}" -shared "$root/fmu-tests/cross/bcryptprimi
     -o "$work/bcryptprimitives.dll" -ladvapi32 -static-libgcc
 python3 scripts/cross/harness_config.py "$fmu" "$work/config.txt" >/dev/null
 export RUST_BACKTRACE=0 WINEPREFIX="$cross/wineprefix" WINEDEBUG=-all WINEDLLOVERRIDES="mscoree,mshtml="
-wine_server() { # (re)start this prefix's wineserver, persistent until killed
-    wineserver -k 2>/dev/null || true
+wine_server() { # [kill]: (re)start this prefix's wineserver, persistent until killed
+    [ "${1:-}" = kill ] && { wineserver -k 2>/dev/null || true; }
     wineserver -w 2>/dev/null || true
     wineserver -p
 }
-wine_server
-trap 'wineserver -k 2>/dev/null || true' EXIT
 uri_unix="file://$work/fmu/resources"
 uri_win="file:///$(winepath -w "$work/fmu/resources" 2>/dev/null | tr '\\' '/')"
 winlib="$(winepath -w "$win" 2>/dev/null)"
 wincfg="$(winepath -w "$work/config.txt" 2>/dev/null)"
+# (after the first wine commands: they create the prefix on a fresh clone, and wineserver needs
+# it; -w waits for that server to finish and exit)
+wine_server
+trap 'wineserver -k 2>/dev/null || true' EXIT
 h_lin() { "$work/harness-linux64" "$1" "$work/config.txt" "$lin" "$uri_unix" "${@:2}"; }
 h_arm() { qemu-aarch64 -L /usr/aarch64-linux-gnu "$work/harness-aarch64" "$1" "$work/config.txt" "$arm" "$uri_unix" "${@:2}"; }
 # One wineserver for the whole check (persistent until the trap kills it): a CI run once failed
@@ -126,7 +128,7 @@ h_win() {
     h_win_once "$@" 2>"$err" || rc=$?
     if [ "$rc" -ne 0 ] && grep -q '^wine client error' "$err"; then
         echo "note wine lost its server ($(grep -m1 '^wine client error' "$err")): run repeated once" >&2
-        wine_server
+        wine_server kill
         rc=0
         h_win_once "$@" 2>"$err" || rc=$?
     fi
