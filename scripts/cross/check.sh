@@ -104,7 +104,8 @@ python3 scripts/cross/harness_config.py "$fmu" "$work/config.txt" >/dev/null
 export RUST_BACKTRACE=0 WINEPREFIX="$cross/wineprefix" WINEDEBUG=-all WINEDLLOVERRIDES="mscoree,mshtml="
 wine_server() { # [kill]: (re)start this prefix's wineserver, persistent until killed
     [ "${1:-}" = kill ] && { wineserver -k 2>/dev/null || true; }
-    wineserver -w 2>/dev/null || true
+    # (a persistent server left by an interrupted earlier check would never exit: killed)
+    timeout 60 wineserver -w 2>/dev/null || { wineserver -k 2>/dev/null || true; }
     wineserver -p
 }
 uri_unix="file://$work/fmu/resources"
