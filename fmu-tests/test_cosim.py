@@ -155,7 +155,9 @@ def test_the_master_step_does_not_change_the_results(md, unzipdir, modes):
     accumulated as t += h, and one 2 s step: FnTotal and the contact impulses (whose 5 ms
     differences are the leg loads) at every 50 ms and at the end. Measured through the
     Simulation API (crates/sim/tests/grid_independence.rs, 10 s, 0.1-50 ms): within 8e-10 of the
-    peaks; bound 1e-8 of the peak (the issue asked for 0.5 %)."""
+    peaks. Measured here: FnTotal within 4.7e-11 of its peak, impulses within 5.2e-14 of theirs
+    (the times accumulated as t += h differ in the last bits); bounds about 4x: 2e-10 and 2e-13
+    (the issue asked for 0.5 %)."""
     names = ["FnTotal"] + [f"leg[{k}].impulse" for k in LEGS]
 
     def run(h, t_end=2.0):
@@ -177,8 +179,8 @@ def test_the_master_step_does_not_change_the_results(md, unzipdir, modes):
         other = run(h)
         assert set(other) <= set(fine) and 40 in other
         for k, v in other.items():
-            assert abs(v[0] - fine[k][0]) <= 1e-8 * peak_fn, (h, k * 0.05, v[0], fine[k][0])
-            assert np.max(np.abs(v[1:] - fine[k][1:])) <= 1e-8 * peak_imp, (h, k * 0.05)
+            assert abs(v[0] - fine[k][0]) <= 2e-10 * peak_fn, (h, k * 0.05, v[0], fine[k][0])
+            assert np.max(np.abs(v[1:] - fine[k][1:])) <= 2e-13 * peak_imp, (h, k * 0.05)
 
 
 def _fn_series(md, unzipdir, tolerance, params, n=300):

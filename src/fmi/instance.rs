@@ -49,18 +49,6 @@ impl Stage {
     }
 }
 
-/// Inputs with every field zero: the seed of one input's change (`Simulation::input_sensitivity`).
-const ZERO_INPUTS: Inputs = Inputs {
-    thrust_command: 0.0,
-    thrust_cutoff: false,
-    deck_pos: [0.0; 3],
-    deck_rpy: [0.0; 3],
-    deck_vel: [0.0; 3],
-    deck_omega: [0.0; 3],
-    wind_speed: 0.0,
-    wind_direction_deg: 0.0,
-};
-
 /// One touchdown instance's model data.
 pub struct TouchdownFmu {
     resources: Option<PathBuf>,
@@ -471,7 +459,7 @@ impl FmuModel for TouchdownFmu {
             if x == 0.0 {
                 continue;
             }
-            let mut d = ZERO_INPUTS;
+            let mut d = Inputs::ZERO;
             vars::set_real_input(&mut d, r, x);
             let o = sim.input_sensitivity(&d);
             for (y, &u) in out.iter_mut().zip(unknown) {

@@ -82,6 +82,21 @@ pub struct Inputs {
     pub wind_direction_deg: f64,
 }
 
+impl Inputs {
+    /// Every field zero (not the defaults: no wind, the wind from 0 deg): the seed of one input's
+    /// change for `Simulation::input_sensitivity`.
+    pub const ZERO: Inputs = Inputs {
+        thrust_command: 0.0,
+        thrust_cutoff: false,
+        deck_pos: [0.0; 3],
+        deck_rpy: [0.0; 3],
+        deck_vel: [0.0; 3],
+        deck_omega: [0.0; 3],
+        wind_speed: 0.0,
+        wind_direction_deg: 0.0,
+    };
+}
+
 impl Default for Inputs {
     fn default() -> Self {
         Inputs {

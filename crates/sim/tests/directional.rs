@@ -12,10 +12,11 @@ use touchdown_sim::config::{Config, ParamValue};
 use touchdown_sim::vars::{get_real_input, get_real_output, real_output_dependencies, set_real_input, Causality, VarType, VARIABLES};
 use touchdown_sim::{Inputs, Simulation};
 
+/// `Inputs::ZERO`, checked against the variable table: every Real input reads 0 in it.
 fn zero_inputs() -> Inputs {
-    let mut d = Inputs::default();
+    let d = Inputs::ZERO;
     for v in VARIABLES.iter().filter(|v| v.causality == Causality::Input && v.ty == VarType::Real) {
-        set_real_input(&mut d, v.vr, 0.0);
+        assert_eq!(get_real_input(&d, v.vr), Some(0.0), "`{}` of Inputs::ZERO", v.name);
     }
     d
 }

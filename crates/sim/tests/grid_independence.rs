@@ -7,8 +7,8 @@
 //! Oracles: (1) driven as a master drives an FMU (`t += h`, h = 0.1, 1, 10, 50 ms, and one call
 //! to 10 s), the default vehicle (interface.md's defaults), rigid and with 3 modes, gives FnTotal
 //! and the contact impulses (whose 5 ms differences are the leg loads) at the common times every
-//! 50 ms and at the end within 0.5 % of their peak of each other (the issue's bound; measured:
-//! at rounding level, the internal steps are the same); (2) each converges to the tolerance-1e-10
+//! 50 ms and at the end within 5e-11 (FnTotal) and 3e-9 (leg loads) of their peak of each other
+//! (the issue asked 0.5 %; measured at rounding level: the internal steps are the same); (2) each converges to the tolerance-1e-10
 //! result as the tolerance falls (FnTotal at 0.5 s and the peak 5 ms leg load over 0-0.5 s).
 //!
 //! Run: `cargo test --release -p touchdown-sim --test grid_independence -- --nocapture`.
@@ -70,8 +70,11 @@ fn the_master_step_does_not_change_the_results() {
                 dfn / peak_fn,
                 dload / peak_load
             );
-            assert!(dfn <= 5e-3 * peak_fn, "modes {modes}, h {h}: FnTotal differs by {dfn} N at a common time");
-            assert!(dload <= 5e-3 * peak_load, "modes {modes}, h {h}: 5 ms leg loads differ by up to {dload} N");
+            // the issue's bound is 0.5 % of the peaks; measured: FnTotal 3.3e-13 rigid, 1.5e-11
+            // with 3 modes, loads 5.5e-10 / 7.7e-10 (the times accumulated as t += h differ in
+            // their last bits): bounds about 3-4x the larger
+            assert!(dfn <= 5e-11 * peak_fn, "modes {modes}, h {h}: FnTotal differs by {dfn} N at a common time");
+            assert!(dload <= 3e-9 * peak_load, "modes {modes}, h {h}: 5 ms leg loads differ by up to {dload} N");
             // the reason: the internal steps are the integrator's own, whatever the master's grid
             assert_eq!(steps, steps_fine, "modes {modes}, h {h}: other internal steps");
         }

@@ -120,8 +120,7 @@ fn reproduction_rows_3_4_6_7_8_11() {
     let (amin, amax) = (aux.iter().cloned().fold(f64::INFINITY, f64::min), aux.iter().cloned().fold(0.0, f64::max));
     // The statistic does not depend on where the samples fall inside the steps: case 6
     // landing on every sample (advance_exactly_to: other internal steps, other touchdown
-    // instants by microseconds) gives the same peak (measured 0.0 %; bound 0.1 %, a few times
-    // the tolerance's effect on the loads, rigid_convergence), while its raw peak is 176 kN
+    // instants by microseconds) gives the same peak (measured 1.0e-6 apart; bound 5e-6), while its raw peak is 176 kN
     // against the interpolated run's 1.04 MN.
     let exact6 = {
         let mut sim = Simulation::new(&setup(6, &[])).unwrap();
@@ -135,13 +134,14 @@ fn reproduction_rows_3_4_6_7_8_11() {
     let (raw_i, raw_e) = (r(6).max_over_legs(&all, |l| l.aux_joint_force), exact6.max_over_legs(&all, |l| l.aux_joint_force));
     let (sp_i, sp_e) = (aux[5], exact6.max_outside_spikes(|l| l.aux_joint_force));
     println!(
-        "  case 6 peak aux joint force: raw {:.1} kN (interpolated) vs {:.1} kN (on the grid); outside the spikes {:.2} vs {:.2} kN",
+        "  case 6 peak aux joint force: raw {:.1} kN (interpolated) vs {:.1} kN (on the grid); outside the spikes {:.2} vs {:.2} kN ({:+.2e})",
         raw_i * 1e-3,
         raw_e * 1e-3,
         sp_i * 1e-3,
-        sp_e * 1e-3
+        sp_e * 1e-3,
+        sp_i / sp_e - 1.0
     );
-    assert!((sp_i / sp_e - 1.0).abs() < 1e-3, "outside the spikes the peaks agree: {sp_i} vs {sp_e}");
+    assert!((sp_i / sp_e - 1.0).abs() < 5e-6, "outside the spikes the peaks agree: {sp_i} vs {sp_e}");
     quoted("smallest peak aux joint force of the six cases, kN", amin * 1e-3, 43.0, 1.0);
     quoted("largest peak aux joint force of the six cases, kN", amax * 1e-3, 141.0, 1.0);
     // Row 7: the 2-2 cases oscillate laterally more; the contact forces settle to steady,
